@@ -1,0 +1,156 @@
+"""The admissible torques U(x) (eq. 34/115): a polytope in torque space.
+
+With F = A(x) u + b(x) (notes §3), the cone ``G F ≤ h`` and the torque box
+give ``U(x) = {u : G A u ≤ h − G b, |u| ≤ u_max}``. Emptiness (a blocked
+state) is decided exactly: an interval for one input, half-plane clipping of
+the torque box for two, a linear programme otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog
+
+from gaitstop.contact.friction_cone import FrictionCone
+
+UNBOUNDED_TORQUE = 1e6
+"""Box half-width (N m) used for emptiness tests when a joint has no torque limit."""
+
+
+@dataclass(frozen=True)
+class AdmissibleSet:
+    """``{u : G u ≤ h}``: the torques keeping the GRF in the cone at one state.
+
+    Attributes
+    ----------
+    G : numpy.ndarray
+        Shape (k, m), cone rows (in torque space) followed by the torque box.
+    h : numpy.ndarray
+        Shape (k,).
+    is_empty : bool
+        True when no torque is admissible (U(x) = ∅, a blocked state).
+    vertices : numpy.ndarray or None
+        For m ≤ 2, the polytope's vertices (m = 1: the interval's two ends;
+        m = 2: the polygon, counter-clockwise); None for m > 2.
+    """
+
+    G: np.ndarray
+    h: np.ndarray
+    is_empty: bool
+    vertices: np.ndarray | None
+
+    def contains(self, u: np.ndarray, tolerance: float = 1e-9) -> bool:
+        """Whether torque ``u`` is admissible to within ``tolerance``."""
+        return bool(np.all(self.G @ np.asarray(u) <= self.h + tolerance))
+
+
+def torque_space_inequalities(
+    A: np.ndarray, b: np.ndarray, cone: FrictionCone, torque_limits: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(G, h)`` of U(x) from the GRF's affine form ``F = A u + b``.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        Shape (2, m).
+    b : numpy.ndarray
+        Shape (2,).
+    cone : FrictionCone
+    torque_limits : numpy.ndarray
+        Shape (m,); infinite entries add no box row.
+    """
+    cone_matrix, cone_bound = cone.inequalities()
+    m = A.shape[1]
+    rows = [cone_matrix @ A]
+    bounds = [cone_bound - cone_matrix @ b]
+    finite = np.isfinite(torque_limits)
+    identity = np.eye(m)[finite]
+    rows += [identity, -identity]
+    bounds += [torque_limits[finite], torque_limits[finite]]
+    return np.vstack(rows), np.concatenate(bounds)
+
+
+def _interval(G: np.ndarray, h: np.ndarray) -> np.ndarray | None:
+    lower, upper = -UNBOUNDED_TORQUE, UNBOUNDED_TORQUE
+    for coefficient, bound in zip(G[:, 0], h):
+        if coefficient > 0.0:
+            upper = min(upper, bound / coefficient)
+        elif coefficient < 0.0:
+            lower = max(lower, bound / coefficient)
+        elif bound < 0.0:
+            return None
+    return np.array([[lower], [upper]]) if lower <= upper else None
+
+
+def _clip_polygon(G: np.ndarray, h: np.ndarray) -> np.ndarray | None:
+    """Sutherland-Hodgman clipping of a large square by each half-plane ``g·u ≤ h``."""
+    s = UNBOUNDED_TORQUE
+    polygon = np.array([[-s, -s], [s, -s], [s, s], [-s, s]])
+    for row, bound in zip(G, h):
+        values = polygon @ row - bound
+        inside = values <= 0.0
+        if inside.all():
+            continue
+        if not inside.any():
+            return None
+        clipped = []
+        count = len(polygon)
+        for index in range(count):
+            following = (index + 1) % count
+            if inside[index]:
+                clipped.append(polygon[index])
+            if inside[index] != inside[following]:
+                t = values[index] / (values[index] - values[following])
+                clipped.append(polygon[index] + t * (polygon[following] - polygon[index]))
+        polygon = np.array(clipped)
+    return polygon
+
+
+def _linear_programme_is_feasible(G: np.ndarray, h: np.ndarray) -> bool:
+    m = G.shape[1]
+    result = linprog(
+        np.zeros(m), A_ub=G, b_ub=h, bounds=[(-UNBOUNDED_TORQUE, UNBOUNDED_TORQUE)] * m,
+        method="highs",
+    )
+    return result.status == 0
+
+
+def polytope(G: np.ndarray, h: np.ndarray) -> AdmissibleSet:
+    """The :class:`AdmissibleSet` ``{u : G u ≤ h}`` with its emptiness decided exactly."""
+    m = G.shape[1]
+    if m == 1:
+        vertices = _interval(G, h)
+        return AdmissibleSet(G, h, vertices is None, vertices)
+    if m == 2:
+        vertices = _clip_polygon(G, h)
+        return AdmissibleSet(G, h, vertices is None, vertices)
+    return AdmissibleSet(G, h, not _linear_programme_is_feasible(G, h), None)
+
+
+def admissible_set(model, x: np.ndarray, cone: FrictionCone | None = None) -> AdmissibleSet:
+    """U(x): torques that keep the GRF in the cone, under F_max and the torque limits.
+
+    Parameters
+    ----------
+    model : StandingModel
+    x : numpy.ndarray
+        State (q, q̇), shape (2n,).
+    cone : FrictionCone, optional
+        Defaults to the model's own.
+
+    Returns
+    -------
+    AdmissibleSet
+    """
+    A, b = model.grf_affine(model.check_state(x))
+    G, h = torque_space_inequalities(
+        A, b, cone or model.friction_cone, model.torque_limits
+    )
+    return polytope(G, h)
+
+
+def is_blocked(model, x: np.ndarray, cone: FrictionCone | None = None) -> bool:
+    """Whether U(x) = ∅: no admissible torque keeps the foot from slipping or lifting."""
+    return admissible_set(model, x, cone).is_empty

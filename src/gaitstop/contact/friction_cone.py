@@ -1,0 +1,80 @@
+"""The planar friction cone Q (eq. 7) with a bound on the normal force.
+
+In the plane the cone ``F_N ≥ 0, |F_T| ≤ μ F_N`` is exactly the pyramid
+``−F_N ≤ 0, F_T − μF_N ≤ 0, −F_T − μF_N ≤ 0``; with ``F_N ≤ F_max`` it is the
+triangle drawn in the thesis's Fig. 5.8.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FrictionCone:
+    """Friction pyramid with coefficient ``mu`` and normal-force bound ``f_max``.
+
+    Parameters
+    ----------
+    mu : float
+        Coefficient of static friction, > 0.
+    f_max : float
+        Upper bound on F_N, N (``inf`` for none).
+    """
+
+    mu: float
+    f_max: float = np.inf
+
+    def __post_init__(self):
+        if not (np.isfinite(self.mu) and self.mu > 0.0):
+            raise ValueError(f"friction coefficient mu must be positive and finite, got {self.mu}")
+        if not self.f_max > 0.0:
+            raise ValueError(f"f_max must be positive, got {self.f_max}")
+
+    def inequalities(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(G, h)`` with the cone as ``G F ≤ h`` on F = (F_T, F_N).
+
+        Rows: lift-off ``−F_N ≤ 0``; slip forward ``F_T − μF_N ≤ 0``; slip
+        backward ``−F_T − μF_N ≤ 0``; and ``F_N ≤ F_max`` when finite.
+        """
+        rows = [[0.0, -1.0], [1.0, -self.mu], [-1.0, -self.mu]]
+        bounds = [0.0, 0.0, 0.0]
+        if np.isfinite(self.f_max):
+            rows.append([0.0, 1.0])
+            bounds.append(self.f_max)
+        return np.array(rows), np.array(bounds)
+
+    def contains(self, force: np.ndarray, tolerance: float = 0.0) -> bool:
+        """Whether (F_T, F_N) satisfies every inequality to within ``tolerance`` N."""
+        matrix, bound = self.inequalities()
+        return bool(np.all(matrix @ np.asarray(force) <= bound + tolerance))
+
+    def margin(self, force: np.ndarray) -> float:
+        """Signed Euclidean distance (N) from (F_T, F_N) to the set's boundary.
+
+        Positive inside, negative outside, zero on the boundary. The set is the
+        cone truncated at ``F_max`` (a triangle) or the cone itself.
+        """
+        force = np.asarray(force, dtype=float)
+        apex = np.zeros(2)
+        directions = [np.array([self.mu, 1.0]), np.array([-self.mu, 1.0])]
+        if np.isfinite(self.f_max):
+            corners = [self.f_max * d for d in directions]
+            segments = [(apex, corners[0]), (apex, corners[1]), (corners[0], corners[1])]
+            distance = min(_distance_to_segment(force, a, b) for a, b in segments)
+        else:
+            distance = min(_distance_to_ray(force, apex, d) for d in directions)
+        return distance if self.contains(force) else -distance
+
+
+def _distance_to_segment(point: np.ndarray, start: np.ndarray, end: np.ndarray) -> float:
+    direction = end - start
+    t = np.clip((point - start) @ direction / (direction @ direction), 0.0, 1.0)
+    return float(np.linalg.norm(point - start - t * direction))
+
+
+def _distance_to_ray(point: np.ndarray, start: np.ndarray, direction: np.ndarray) -> float:
+    t = max(0.0, (point - start) @ direction / (direction @ direction))
+    return float(np.linalg.norm(point - start - t * direction))

@@ -1,0 +1,118 @@
+"""The exception tree of gaitstop.
+
+Every error that gaitstop raises on bad input derives from :class:`GaitstopError`
+and carries the offending names or values as fields, so that a caller can
+report them or act on them without parsing the message.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+class GaitstopError(Exception):
+    """Root of every error gaitstop raises on purpose."""
+
+
+class RobotDescriptionError(GaitstopError):
+    """A robot description cannot be turned into a standing model."""
+
+
+class NotUrdfError(RobotDescriptionError):
+    """The source is neither a built-in name, an existing file, nor URDF text.
+
+    Attributes
+    ----------
+    source : str
+        The (possibly shortened) source that was given.
+    reason : str
+        Why it was rejected.
+    """
+
+    def __init__(self, source: str, reason: str):
+        self.source = source
+        self.reason = reason
+        super().__init__(f"not a URDF robot description ({reason}): {source!r}")
+
+
+class UnsupportedJointError(RobotDescriptionError):
+    """A joint type the planar chain cannot represent (prismatic, planar, …)."""
+
+    def __init__(self, joint: str, joint_type: str):
+        self.joint = joint
+        self.joint_type = joint_type
+        super().__init__(
+            f"joint {joint!r} has unsupported type {joint_type!r}; only revolute, "
+            "continuous and fixed joints are supported (lock it with locked_joints)"
+        )
+
+
+class ClosedLoopError(RobotDescriptionError):
+    """The kinematic graph is not a tree (a link with two parents, or a cycle)."""
+
+    def __init__(self, link: str, detail: str):
+        self.link = link
+        super().__init__(f"closed kinematic loop at link {link!r}: {detail}")
+
+
+class JointAxisError(RobotDescriptionError):
+    """Joint axes are not parallel to the sagittal axis, or that axis is not horizontal."""
+
+    def __init__(self, joint: str, axis: Sequence[float], detail: str):
+        self.joint = joint
+        self.axis = tuple(float(a) for a in axis)
+        super().__init__(f"joint {joint!r} with world axis {self.axis}: {detail}")
+
+
+class FootFrameError(RobotDescriptionError):
+    """The stance (or swing) foot frame is unknown or cannot be chosen uniquely.
+
+    Attributes
+    ----------
+    frame : str or None
+        The requested frame, or None when auto-detection failed.
+    candidates : tuple of str
+        Frames that could have been meant.
+    """
+
+    def __init__(self, frame: str | None, candidates: Sequence[str], detail: str):
+        self.frame = frame
+        self.candidates = tuple(candidates)
+        super().__init__(f"foot frame {frame!r}: {detail}; candidates: {list(self.candidates)}")
+
+
+class InertiaError(RobotDescriptionError):
+    """A link has a non-positive mass or a rotational inertia that is not positive definite."""
+
+    def __init__(self, link: str, detail: str):
+        self.link = link
+        super().__init__(f"link {link!r}: {detail}")
+
+
+class ChainStructureError(RobotDescriptionError):
+    """The robot does not reduce to a planar chain of at least two links."""
+
+    def __init__(self, detail: str, names: Sequence[str] = ()):
+        self.names = tuple(names)
+        super().__init__(detail + (f": {list(self.names)}" if self.names else ""))
+
+
+class AsymmetricLegsError(RobotDescriptionError):
+    """The two legs are not identical in the sagittal plane, so they cannot be merged."""
+
+    def __init__(self, stance_joint: str, swing_joint: str, offset: float):
+        self.stance_joint = stance_joint
+        self.swing_joint = swing_joint
+        self.offset = offset
+        super().__init__(
+            f"legs differ in the sagittal plane: joint {swing_joint!r} lies {offset:.3g} m "
+            f"from its stance counterpart {stance_joint!r}"
+        )
+
+
+class StateError(GaitstopError):
+    """A state or input has the wrong shape or non-finite entries."""
+
+    def __init__(self, name: str, detail: str):
+        self.name = name
+        super().__init__(f"{name}: {detail}")

@@ -1,0 +1,205 @@
+"""The standing model: an n-link chain pivoting on the stance foot (thesis §3.2).
+
+``x = (q, q̇)`` with ``q0`` the absolute angle of link 0 from the horizontal
+(unactuated) and ``q1..q_{n-1}`` relative joint angles; ``u`` are the n−1
+joint torques, ``B = [0; I]``. Pinocchio supplies the rigid-body algorithms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from gaitstop.contact.friction_cone import FrictionCone
+from gaitstop.errors import StateError
+from gaitstop.model.planar_chain import PlanarChain, build_fixed_base_model
+
+PLANE_ROWS = [0, 2]
+"""Rows of a 3-D vector that hold the plane coordinates (horizontal x, vertical z)."""
+
+
+@dataclass(frozen=True)
+class DynamicsDerivatives:
+    """Jacobians of ``ẋ = f(x, u)``: ``state`` (2n × 2n) and ``input`` (2n × n−1)."""
+
+    state: np.ndarray
+    input: np.ndarray
+
+
+class StandingModel:
+    """A point-foot biped in double support, as a planar chain on Pinocchio.
+
+    Parameters
+    ----------
+    chain : PlanarChain
+        The chain's parameters.
+    gravity : float
+        Magnitude of gravity, m/s².
+    friction_cone : FrictionCone
+        The contact's friction pyramid and normal-force bound.
+
+    Attributes
+    ----------
+    chain : PlanarChain
+    pin_model : pinocchio.Model
+        Fixed-base model, joint 1 the foot pivot.
+    n_links : int
+    n_inputs : int
+        n − 1 actuated joints.
+    total_mass : float
+    gravity : float
+    friction_cone : FrictionCone
+    torque_limits : numpy.ndarray
+        Shape (n − 1,), N m.
+    equilibrium : numpy.ndarray
+        The upright equilibrium x* (relative joints at zero, CoM above the foot).
+    equilibrium_input : numpy.ndarray
+        The torques u* holding x* (gravity compensation; zero when every
+        link's centre of mass lies on its axis).
+    """
+
+    def __init__(self, chain: PlanarChain, gravity: float, friction_cone: FrictionCone):
+        self.chain = chain
+        self.gravity = float(gravity)
+        self.friction_cone = friction_cone
+        self.pin_model = build_fixed_base_model(chain, self.gravity)
+        self._data = self.pin_model.createData()
+        self.n_links = chain.n_links
+        self.n_inputs = self.n_links - 1
+        self.total_mass = float(np.sum(chain.masses))
+        self.torque_limits = chain.torque_limits.copy()
+        self._tau = np.zeros(self.n_links)
+        self._gravity_vector = self.pin_model.gravity.linear.copy()[PLANE_ROWS]
+        self.equilibrium = self._upright_equilibrium()
+        self.equilibrium_input = pin.computeGeneralizedGravity(
+            self.pin_model, self._data, self.equilibrium[: self.n_links]
+        )[1:].copy()
+
+    @property
+    def name(self) -> str:
+        """The robot's name."""
+        return self.chain.name
+
+    def _upright_equilibrium(self) -> np.ndarray:
+        q = np.zeros(self.n_links)
+        com_in_link0 = self.com(q)
+        q[0] = np.pi / 2 - np.arctan2(com_in_link0[1], com_in_link0[0])
+        return np.concatenate([q, np.zeros(self.n_links)])
+
+    def check_state(self, x: np.ndarray, name: str = "x") -> np.ndarray:
+        """Return ``x`` as a float array of shape (2n,), or raise :class:`StateError`."""
+        x = np.asarray(x, dtype=float)
+        if x.shape != (2 * self.n_links,):
+            raise StateError(name, f"expected shape ({2 * self.n_links},), got {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise StateError(name, f"non-finite entries at {np.flatnonzero(~np.isfinite(x)).tolist()}")
+        return x
+
+    def check_input(self, u: np.ndarray, name: str = "u") -> np.ndarray:
+        """Return ``u`` as a float array of shape (n−1,), or raise :class:`StateError`."""
+        u = np.asarray(u, dtype=float)
+        if u.shape != (self.n_inputs,):
+            raise StateError(name, f"expected shape ({self.n_inputs},), got {u.shape}")
+        if not np.all(np.isfinite(u)):
+            raise StateError(name, "non-finite entries")
+        return u
+
+    def joint_torques(self, u: np.ndarray) -> np.ndarray:
+        """``B u``: the generalised torques, zero at the unactuated pivot."""
+        self._tau[1:] = u
+        return self._tau
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Inertia matrix D(q) (eq. 4), from Pinocchio's CRBA, symmetric (n × n)."""
+        upper = pin.crba(self.pin_model, self._data, q)
+        return np.triu(upper) + np.triu(upper, 1).T
+
+    def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Coriolis, centrifugal and gravity terms H(q, q̇) + G(q) (eq. 4)."""
+        return pin.nonLinearEffects(self.pin_model, self._data, q, v).copy()
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """q̈ = D⁻¹(B u − H − G), by Pinocchio's ABA."""
+        return pin.aba(self.pin_model, self._data, q, v, self.joint_torques(u)).copy()
+
+    def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """State derivative ẋ = f(x) + g(x) u (eq. 5)."""
+        n = self.n_links
+        a = pin.aba(self.pin_model, self._data, x[:n], x[n:], self.joint_torques(u))
+        return np.concatenate([x[n:], a])
+
+    def dynamics_derivatives(self, x: np.ndarray, u: np.ndarray) -> DynamicsDerivatives:
+        """∂ẋ/∂x and ∂ẋ/∂u from Pinocchio's analytic ABA derivatives."""
+        n = self.n_links
+        pin.computeABADerivatives(
+            self.pin_model, self._data, x[:n], x[n:], self.joint_torques(u)
+        )
+        state = np.zeros((2 * n, 2 * n))
+        state[:n, n:] = np.eye(n)
+        state[n:, :n] = self._data.ddq_dq
+        state[n:, n:] = self._data.ddq_dv
+        minv = self._data.Minv
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        control = np.zeros((2 * n, self.n_inputs))
+        control[n:] = minv[:, 1:]
+        return DynamicsDerivatives(state=state, input=control)
+
+    def com(self, q: np.ndarray) -> np.ndarray:
+        """Centre of mass in plane coordinates (horizontal, vertical) relative to the foot."""
+        return pin.centerOfMass(self.pin_model, self._data, q)[PLANE_ROWS]
+
+    def grf(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Ground reaction force (F_T, F_N) = m (c̈ − g) (eq. 26), from the centroidal momentum rate."""
+        n = self.n_links
+        q, v = x[:n], x[n:]
+        a = pin.aba(self.pin_model, self._data, q, v, self.joint_torques(u))
+        pin.centerOfMass(self.pin_model, self._data, q, v, a)
+        return self.total_mass * (self._data.acom[0][PLANE_ROWS] - self._gravity_vector)
+
+    def grf_affine(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, b)`` with (F_T, F_N) = A u + b at state x (notes §3).
+
+        Returns
+        -------
+        A : numpy.ndarray
+            Shape (2, n−1): ``m J_c D⁻¹ B``.
+        b : numpy.ndarray
+            Shape (2,): the GRF with zero torque.
+        """
+        n = self.n_links
+        q, v = x[:n], x[n:]
+        self._tau[:] = 0.0
+        a = pin.aba(self.pin_model, self._data, q, v, self._tau)
+        pin.centerOfMass(self.pin_model, self._data, q, v, a)
+        b = self.total_mass * (self._data.acom[0][PLANE_ROWS] - self._gravity_vector)
+        jacobian = pin.jacobianCenterOfMass(self.pin_model, self._data, q)[PLANE_ROWS]
+        minv = pin.computeMinverse(self.pin_model, self._data, q)
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        return self.total_mass * jacobian @ minv[:, 1:], b
+
+    def energy(self, x: np.ndarray) -> float:
+        """Kinetic plus potential energy, J."""
+        n = self.n_links
+        kinetic = pin.computeKineticEnergy(self.pin_model, self._data, x[:n], x[n:])
+        potential = pin.computePotentialEnergy(self.pin_model, self._data, x[:n])
+        return float(kinetic + potential)
+
+    def summary(self) -> str:
+        """A short human-readable description of the model."""
+        x_star = self.equilibrium
+        force = self.grf(x_star, self.equilibrium_input)
+        lines = [
+            f"{self.name}: {self.n_links}-link standing chain, total mass {self.total_mass:.4g} kg,"
+            f" g = {self.gravity} m/s²",
+            "links (foot up): " + ", ".join(
+                f"{name} {mass:.4g} kg" for name, mass in zip(self.chain.link_names, self.chain.masses)
+            ),
+            f"friction: mu = {self.friction_cone.mu}, F_max = {self.friction_cone.f_max} N;"
+            f" torque limits {self.torque_limits.tolist()} N m",
+            "upright equilibrium q* = " + np.array2string(x_star[: self.n_links], precision=4),
+            "holding torques u* = " + np.array2string(self.equilibrium_input, precision=4) + " N m",
+            f"equilibrium GRF (F_T, F_N) = ({force[0]:.4g}, {force[1]:.4g}) N",
+        ]
+        return "\n".join(lines)
