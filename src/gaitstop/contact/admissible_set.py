@@ -111,7 +111,10 @@ def _clip_polygon(G: np.ndarray, h: np.ndarray) -> np.ndarray | None:
 def _linear_programme_is_feasible(G: np.ndarray, h: np.ndarray) -> bool:
     m = G.shape[1]
     result = linprog(
-        np.zeros(m), A_ub=G, b_ub=h, bounds=[(-UNBOUNDED_TORQUE, UNBOUNDED_TORQUE)] * m,
+        np.zeros(m),
+        A_ub=G,
+        b_ub=h,
+        bounds=[(-UNBOUNDED_TORQUE, UNBOUNDED_TORQUE)] * m,
         method="highs",
     )
     return result.status == 0
@@ -145,9 +148,7 @@ def admissible_set(model, x: np.ndarray, cone: FrictionCone | None = None) -> Ad
     AdmissibleSet
     """
     A, b = model.grf_affine(model.check_state(x))
-    G, h = torque_space_inequalities(
-        A, b, cone or model.friction_cone, model.torque_limits
-    )
+    G, h = torque_space_inequalities(A, b, cone or model.friction_cone, model.torque_limits)
     return polytope(G, h)
 
 

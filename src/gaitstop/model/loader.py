@@ -20,7 +20,9 @@ def _read_source(source: str | Path) -> tuple[str, str, StandingOptions]:
             raise NotUrdfError(str(source), "no such file")
         return source.read_text(), str(source), StandingOptions()
     if not isinstance(source, str):
-        raise NotUrdfError(repr(source), f"expected a robot name, path or URDF text, got {type(source).__name__}")
+        raise NotUrdfError(
+            repr(source), f"expected a robot name, path or URDF text, got {type(source).__name__}"
+        )
     if source.lstrip().startswith("<"):
         return source, "<URDF string>", StandingOptions()
     if source in builtin_robots():

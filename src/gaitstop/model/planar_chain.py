@@ -134,7 +134,9 @@ def build_floating_base_model(chain: PlanarChain, gravity: float) -> pin.Model:
     model.gravity.linear = np.array([0.0, 0.0, -gravity])
     parent = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
     model.appendBodyToJoint(
-        parent, _spatial_inertia(chain.masses[0], chain.coms[0], chain.inertias[0]), pin.SE3.Identity()
+        parent,
+        _spatial_inertia(chain.masses[0], chain.coms[0], chain.inertias[0]),
+        pin.SE3.Identity(),
     )
     for index in range(1, chain.n_links):
         parent = model.addJoint(

@@ -37,7 +37,9 @@ class FeetChoice:
     swing: str | None
 
 
-def choose_feet(tree: KinematicTree, foot_frame: str | None, swing_foot_frame: str | None) -> FeetChoice:
+def choose_feet(
+    tree: KinematicTree, foot_frame: str | None, swing_foot_frame: str | None
+) -> FeetChoice:
     """Pick the stance and swing foot links, given or by name (``*foot*``).
 
     With no foot named and none found, the tree's root is the foot (a chain
@@ -60,14 +62,18 @@ def choose_feet(tree: KinematicTree, foot_frame: str | None, swing_foot_frame: s
             return FeetChoice(stance=tree.root, swing=None)
         if len(candidates) > 2:
             raise FootFrameError(None, candidates, "more than two foot links; pass foot_frame")
-        return FeetChoice(stance=candidates[0], swing=candidates[1] if len(candidates) == 2 else None)
+        return FeetChoice(
+            stance=candidates[0], swing=candidates[1] if len(candidates) == 2 else None
+        )
     if swing_foot_frame is None:
         others = [link for link in candidates if link != foot_frame]
         if len(others) > 1:
             raise FootFrameError(None, others, "ambiguous swing foot; pass swing_foot_frame")
         swing_foot_frame = others[0] if others else None
     if swing_foot_frame == foot_frame:
-        raise FootFrameError(swing_foot_frame, candidates, "stance and swing foot are the same link")
+        raise FootFrameError(
+            swing_foot_frame, candidates, "stance and swing foot are the same link"
+        )
     return FeetChoice(stance=foot_frame, swing=swing_foot_frame)
 
 

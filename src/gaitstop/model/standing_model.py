@@ -94,7 +94,9 @@ class StandingModel:
         if x.shape != (2 * self.n_links,):
             raise StateError(name, f"expected shape ({2 * self.n_links},), got {x.shape}")
         if not np.all(np.isfinite(x)):
-            raise StateError(name, f"non-finite entries at {np.flatnonzero(~np.isfinite(x)).tolist()}")
+            raise StateError(
+                name, f"non-finite entries at {np.flatnonzero(~np.isfinite(x)).tolist()}"
+            )
         return x
 
     def check_input(self, u: np.ndarray, name: str = "u") -> np.ndarray:
@@ -133,9 +135,7 @@ class StandingModel:
     def dynamics_derivatives(self, x: np.ndarray, u: np.ndarray) -> DynamicsDerivatives:
         """∂ẋ/∂x and ∂ẋ/∂u from Pinocchio's analytic ABA derivatives."""
         n = self.n_links
-        pin.computeABADerivatives(
-            self.pin_model, self._data, x[:n], x[n:], self.joint_torques(u)
-        )
+        pin.computeABADerivatives(self.pin_model, self._data, x[:n], x[n:], self.joint_torques(u))
         state = np.zeros((2 * n, 2 * n))
         state[:n, n:] = np.eye(n)
         state[n:, :n] = self._data.ddq_dq
@@ -151,7 +151,7 @@ class StandingModel:
         return pin.centerOfMass(self.pin_model, self._data, q)[PLANE_ROWS]
 
     def grf(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Ground reaction force (F_T, F_N) = m (c̈ − g) (eq. 26), from the centroidal momentum rate."""
+        """Ground reaction force (F_T, F_N) = m (c̈ − g) (eq. 26), from the momentum rate."""
         n = self.n_links
         q, v = x[:n], x[n:]
         a = pin.aba(self.pin_model, self._data, q, v, self.joint_torques(u))
@@ -193,8 +193,10 @@ class StandingModel:
         lines = [
             f"{self.name}: {self.n_links}-link standing chain, total mass {self.total_mass:.4g} kg,"
             f" g = {self.gravity} m/s²",
-            "links (foot up): " + ", ".join(
-                f"{name} {mass:.4g} kg" for name, mass in zip(self.chain.link_names, self.chain.masses)
+            "links (foot up): "
+            + ", ".join(
+                f"{name} {mass:.4g} kg"
+                for name, mass in zip(self.chain.link_names, self.chain.masses)
             ),
             f"friction: mu = {self.friction_cone.mu}, F_max = {self.friction_cone.f_max} N;"
             f" torque limits {self.torque_limits.tolist()} N m",

@@ -1,0 +1,26 @@
+# Two entry points: `make demo` and `make test`. Each bootstraps .venv here.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test urdf bench
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/gaitstop model --robot rabbit
+
+test: $(STAMP)
+	$(BIN)/ruff check src tests scripts
+	$(BIN)/python -m pytest
+
+urdf: $(STAMP)
+	$(BIN)/python scripts/build_urdf.py
+
+bench: $(STAMP)
+	$(BIN)/python scripts/bench_model.py

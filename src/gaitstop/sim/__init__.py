@@ -1,0 +1,1 @@
+"""Simulation: integrators and (later) the closed-loop plant."""

@@ -1,0 +1,217 @@
+"""load_biped: built-in robots, re-rooting and leg merging, and every error case."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import gaitstop
+from gaitstop import errors
+from gaitstop.robots import builtin_robot, example_robot_data_file
+from helpers import random_states
+
+DOUBLE_PENDULUM = (
+    "cmeel.prefix/share/example-robot-data/robots/double_pendulum_description/urdf/"
+    "double_pendulum_simple.urdf"
+)
+
+
+def _link(name, mass=1.0, inertia=0.1, z=0.2):
+    return (
+        f'<link name="{name}"><inertial><origin xyz="0 0 {z}"/><mass value="{mass}"/>'
+        f'<inertia ixx="{inertia}" ixy="0" ixz="0" iyy="{inertia}" iyz="0" izz="{inertia}"/>'
+        "</inertial></link>"
+    )
+
+
+def _joint(name, parent, child, z=0.0, axis="0 -1 0", kind="revolute", x=0.0):
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{x} 0 {z}"/><axis xyz="{axis}"/>'
+        '<limit lower="-3" upper="3" effort="50" velocity="10"/></joint>'
+    )
+
+
+def _robot(*parts):
+    return '<robot name="test">' + "".join(parts) + "</robot>"
+
+
+def _chain(second_axis="0 -1 0", second_kind="revolute", mass=1.0, inertia=0.1):
+    return _robot(
+        '<link name="foot"/>',
+        _joint("pivot", "foot", "a", kind="continuous"),
+        _link("a"),
+        _joint("j1", "a", "b", z=0.5, axis=second_axis, kind=second_kind),
+        _link("b", mass=mass, inertia=inertia),
+    )
+
+
+def _biped(swing_knee_z=-0.4):
+    """A torso with two two-link legs; the swing knee height is a parameter."""
+    parts = [_link("torso", mass=10.0, z=0.3)]
+    for side, knee_z in (("left", -0.4), ("right", swing_knee_z)):
+        parts += [
+            _joint(f"{side}_hip", "torso", f"{side}_thigh"),
+            _link(f"{side}_thigh", z=-0.2),
+            _joint(f"{side}_knee", f"{side}_thigh", f"{side}_shin", z=knee_z),
+            _link(f"{side}_shin", z=-0.2),
+            _joint(f"{side}_ankle", f"{side}_shin", f"{side}_foot", z=-0.4, kind="fixed"),
+            f'<link name="{side}_foot"/>',
+        ]
+    return _robot(*parts)
+
+
+def _configuration(model: pin.Model, angles: np.ndarray) -> np.ndarray:
+    """Pinocchio configuration for joint angles (continuous joints take cos and sin)."""
+    parts = []
+    for joint, angle in zip(model.joints[1:], angles):
+        parts.append([np.cos(angle), np.sin(angle)] if joint.nq == 2 else [angle])
+    return np.concatenate(parts)
+
+
+def test_builtin_models_have_the_expected_structure(models):
+    assert {name: m.n_links for name, m in models.items()} == {
+        "acrobot": 2,
+        "rabbit": 3,
+        "chain4": 4,
+        "rabbit5": 3,
+        "bolt": 3,
+    }
+    assert models["rabbit"].total_mass == pytest.approx(32.0)
+    np.testing.assert_allclose(models["rabbit"].torque_limits, [200.0, 200.0])
+
+
+def test_rabbit5_has_the_same_dynamics_as_rabbit(models):
+    rabbit, rabbit5 = models["rabbit"], models["rabbit5"]
+    for field in ("joint_positions", "masses", "coms", "inertias", "torque_limits"):
+        np.testing.assert_allclose(
+            getattr(rabbit5.chain, field), getattr(rabbit.chain, field), atol=1e-12
+        )
+    for x in random_states(rabbit, 5, seed=40):
+        u = np.array([20.0, -30.0])
+        np.testing.assert_allclose(rabbit5.dynamics(x, u), rabbit.dynamics(x, u), atol=1e-10)
+        np.testing.assert_allclose(rabbit5.grf(x, u), rabbit.grf(x, u), atol=1e-10)
+
+
+def test_bolt_is_a_three_link_chain_with_bolt_total_mass(models):
+    bolt_urdf = builtin_robot("bolt").urdf
+    full = pin.buildModelFromUrdf(str(bolt_urdf))
+    full_mass = sum(inertia.mass for inertia in full.inertias)
+    bolt = models["bolt"]
+    assert bolt.n_links == 3
+    assert bolt.total_mass == pytest.approx(full_mass, rel=1e-12)
+    assert bolt.chain.joint_names == ("FL_KFE", "FL_HFE")
+
+
+def test_chain_urdf_loads_as_it_is(models):
+    """A foot-rooted chain keeps the URDF's joints: D(q) equals Pinocchio's own URDF model."""
+    for name in ("acrobot", "rabbit", "chain4"):
+        model = models[name]
+        direct = pin.buildModelFromUrdf(str(builtin_robot(name).urdf))
+        data = direct.createData()
+        for x in random_states(model, 3, seed=41):
+            q = x[: model.n_links]
+            urdf_q = q.copy()
+            urdf_q[0] -= model.chain.reference_angle
+            expected = pin.crba(direct, data, _configuration(direct, urdf_q))
+            expected = np.triu(expected) + np.triu(expected, 1).T
+            np.testing.assert_allclose(model.mass_matrix(q), expected, atol=1e-12)
+
+
+def test_double_pendulum_about_x_loads():
+    path = example_robot_data_file(DOUBLE_PENDULUM)
+    model = gaitstop.load_biped(path)
+    direct = pin.buildModelFromUrdf(str(path))
+    data = direct.createData()
+    assert model.n_links == 2
+    for x in random_states(model, 3, seed=42):
+        q = x[:2]
+        urdf_q = q - np.array([model.chain.reference_angle, 0.0])
+        configuration = _configuration(direct, urdf_q)
+        expected = pin.crba(direct, data, configuration)
+        expected = np.triu(expected) + np.triu(expected, 1).T
+        np.testing.assert_allclose(model.mass_matrix(q), expected, atol=1e-12)
+        gravity = pin.computeGeneralizedGravity(direct, data, configuration)
+        np.testing.assert_allclose(model.nonlinear_effects(q, np.zeros(2)), gravity, atol=1e-12)
+
+
+def test_urdf_string_and_path_give_the_same_model(tmp_path):
+    text = _chain()
+    path = tmp_path / "chain.urdf"
+    path.write_text(text)
+    from_text, from_path = gaitstop.load_biped(text), gaitstop.load_biped(str(path))
+    np.testing.assert_allclose(from_text.chain.masses, from_path.chain.masses)
+    assert from_text.n_links == 2
+
+
+def test_biped_tree_is_rerooted_and_merged():
+    model = gaitstop.load_biped(_biped())
+    assert model.n_links == 3
+    assert model.total_mass == pytest.approx(14.0)
+    np.testing.assert_allclose(model.chain.masses, [2.0, 2.0, 10.0])
+    assert model.chain.joint_names == ("left_knee", "left_hip")
+    swapped = gaitstop.load_biped(_biped(), foot_frame="right_foot")
+    np.testing.assert_allclose(swapped.chain.coms, model.chain.coms, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("source", "options", "error", "names"),
+    [
+        (_chain(second_axis="0 -1 1"), {}, errors.JointAxisError, "j1"),
+        (_chain(second_axis="0 -1 1"), {"locked_joints": []}, errors.JointAxisError, "j1"),
+        (_chain(second_kind="prismatic"), {}, errors.UnsupportedJointError, "j1"),
+        (_chain(mass=-1.0), {}, errors.InertiaError, "'b'"),
+        (_chain(inertia=-0.1), {}, errors.InertiaError, "'b'"),
+        (_chain(), {"foot_frame": "toe"}, errors.FootFrameError, "toe"),
+        (_chain(), {"locked_joints": ["j1"]}, errors.ChainStructureError, "at least two links"),
+        (_chain(), {"locked_joints": ["nope"]}, errors.ChainStructureError, "nope"),
+        (_biped(swing_knee_z=-0.3), {}, errors.AsymmetricLegsError, "right_hip"),
+        (
+            _biped()
+            .replace("right_foot", "rear_foot")
+            .replace("left_foot", "front_foot")
+            .replace(
+                "</robot>",
+                '<joint name="x" type="fixed"><parent link="torso"/>'
+                '<child link="tail_foot"/></joint><link name="tail_foot"/></robot>',
+            ),
+            {},
+            errors.FootFrameError,
+            "more than two",
+        ),
+        (
+            _robot('<link name="foot"/>', _joint("pivot", "foot", "a"), _link("a")),
+            {},
+            errors.ChainStructureError,
+            "at least two links",
+        ),
+        (
+            _robot(
+                '<link name="a"/>',
+                _link("b"),
+                _link("c"),
+                _joint("j", "a", "b"),
+                _joint("k", "c", "b"),
+            ),
+            {},
+            errors.ClosedLoopError,
+            "'b'",
+        ),
+        (
+            _robot(_link("a"), _link("b"), _joint("j", "a", "b"), _joint("k", "b", "a")),
+            {},
+            errors.ClosedLoopError,
+            "root",
+        ),
+        ("<sdf version='1.6'/>", {}, errors.NotUrdfError, "<sdf>"),
+        ("<robot><link", {}, errors.NotUrdfError, "XML"),
+        ("no_such_robot", {}, errors.NotUrdfError, "neither a built-in"),
+    ],
+)
+def test_errors_are_typed_and_name_the_culprit(source, options, error, names):
+    with pytest.raises(error, match=names):
+        gaitstop.load_biped(source, **options)
+
+
+def test_every_error_is_a_gaitstop_error():
+    with pytest.raises(errors.GaitstopError):
+        gaitstop.load_biped("<robot/>")
