@@ -86,3 +86,16 @@ def test_upright_equilibrium_is_not_blocked(model):
     region = admissible_set(model, model.equilibrium)
     assert not region.is_empty
     assert region.contains(model.equilibrium_input)
+
+
+def test_three_input_emptiness_agrees_with_a_linear_programme(models):
+    """Fourier-Motzkin + clipping (m = 3) against scipy's LP on the same polytopes."""
+    from gaitstop.contact.admissible_set import _linear_programme_is_feasible
+
+    chain4 = models["chain4"]
+    verdicts = set()
+    for x in random_states(chain4, 80, seed=34, speed=5.0):
+        region = admissible_set(chain4, x)
+        assert region.is_empty == (not _linear_programme_is_feasible(region.G, region.h))
+        verdicts.add(region.is_empty)
+    assert verdicts == {True, False}

@@ -3,7 +3,8 @@
 With F = A(x) u + b(x) (notes §3), the cone ``G F ≤ h`` and the torque box
 give ``U(x) = {u : G A u ≤ h − G b, |u| ≤ u_max}``. Emptiness (a blocked
 state) is decided exactly: an interval for one input, half-plane clipping of
-the torque box for two, a linear programme otherwise.
+the torque box for two, Fourier-Motzkin elimination to two for three, and a
+linear programme beyond.
 """
 
 from __future__ import annotations
@@ -85,27 +86,45 @@ def _interval(G: np.ndarray, h: np.ndarray) -> np.ndarray | None:
 
 
 def _clip_polygon(G: np.ndarray, h: np.ndarray) -> np.ndarray | None:
-    """Sutherland-Hodgman clipping of a large square by each half-plane ``g·u ≤ h``."""
+    """Sutherland-Hodgman clipping of a large square by each half-plane ``g·u ≤ h``.
+
+    Plain floats: for a handful of vertices this is several times faster than
+    numpy's per-call overhead.
+    """
     s = UNBOUNDED_TORQUE
-    polygon = np.array([[-s, -s], [s, -s], [s, s], [-s, s]])
-    for row, bound in zip(G, h):
-        values = polygon @ row - bound
-        inside = values <= 0.0
-        if inside.all():
+    polygon = [(-s, -s), (s, -s), (s, s), (-s, s)]
+    for (g0, g1), bound in zip(G.tolist(), h.tolist()):
+        values = [g0 * a + g1 * b - bound for a, b in polygon]
+        if max(values) <= 0.0:
             continue
-        if not inside.any():
+        if min(values) > 0.0:
             return None
         clipped = []
         count = len(polygon)
         for index in range(count):
             following = (index + 1) % count
-            if inside[index]:
+            value, next_value = values[index], values[following]
+            if value <= 0.0:
                 clipped.append(polygon[index])
-            if inside[index] != inside[following]:
-                t = values[index] / (values[index] - values[following])
-                clipped.append(polygon[index] + t * (polygon[following] - polygon[index]))
-        polygon = np.array(clipped)
-    return polygon
+            if (value <= 0.0) != (next_value <= 0.0):
+                t = value / (value - next_value)
+                (a0, a1), (b0, b1) = polygon[index], polygon[following]
+                clipped.append((a0 + t * (b0 - a0), a1 + t * (b1 - a1)))
+        polygon = clipped
+    return np.array(polygon)
+
+
+def _eliminate_last_input(G: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fourier-Motzkin: the projection of ``{u : G u ≤ h}`` onto all inputs but the last."""
+    last = G[:, -1]
+    upper, lower, free = last > 0.0, last < 0.0, last == 0.0
+    scaled_upper = np.hstack([G[upper, :-1], h[upper, None]]) / last[upper, None]
+    scaled_lower = np.hstack([G[lower, :-1], h[lower, None]]) / -last[lower, None]
+    combined = (scaled_upper[:, None, :] + scaled_lower[None, :, :]).reshape(-1, G.shape[1])
+    return (
+        np.vstack([G[free, :-1], combined[:, :-1]]),
+        np.concatenate([h[free], combined[:, -1]]),
+    )
 
 
 def _linear_programme_is_feasible(G: np.ndarray, h: np.ndarray) -> bool:
@@ -129,6 +148,9 @@ def polytope(G: np.ndarray, h: np.ndarray) -> AdmissibleSet:
     if m == 2:
         vertices = _clip_polygon(G, h)
         return AdmissibleSet(G, h, vertices is None, vertices)
+    if m == 3:
+        projected = _clip_polygon(*_eliminate_last_input(G, h))
+        return AdmissibleSet(G, h, projected is None, None)
     return AdmissibleSet(G, h, not _linear_programme_is_feasible(G, h), None)
 
 

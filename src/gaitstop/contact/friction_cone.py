@@ -32,19 +32,23 @@ class FrictionCone:
             raise ValueError(f"friction coefficient mu must be positive and finite, got {self.mu}")
         if not self.f_max > 0.0:
             raise ValueError(f"f_max must be positive, got {self.f_max}")
-
-    def inequalities(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(G, h)`` with the cone as ``G F ≤ h`` on F = (F_T, F_N).
-
-        Rows: lift-off ``−F_N ≤ 0``; slip forward ``F_T − μF_N ≤ 0``; slip
-        backward ``−F_T − μF_N ≤ 0``; and ``F_N ≤ F_max`` when finite.
-        """
         rows = [[0.0, -1.0], [1.0, -self.mu], [-1.0, -self.mu]]
         bounds = [0.0, 0.0, 0.0]
         if np.isfinite(self.f_max):
             rows.append([0.0, 1.0])
             bounds.append(self.f_max)
-        return np.array(rows), np.array(bounds)
+        matrix, bound = np.array(rows), np.array(bounds)
+        matrix.flags.writeable = False
+        bound.flags.writeable = False
+        object.__setattr__(self, "_inequalities", (matrix, bound))
+
+    def inequalities(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(G, h)`` with the cone as ``G F ≤ h`` on F = (F_T, F_N) (read-only arrays).
+
+        Rows: lift-off ``−F_N ≤ 0``; slip forward ``F_T − μF_N ≤ 0``; slip
+        backward ``−F_T − μF_N ≤ 0``; and ``F_N ≤ F_max`` when finite.
+        """
+        return self._inequalities
 
     def contains(self, force: np.ndarray, tolerance: float = 0.0) -> bool:
         """Whether (F_T, F_N) satisfies every inequality to within ``tolerance`` N."""

@@ -16,7 +16,7 @@ from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import StateError
 from gaitstop.model.planar_chain import PlanarChain, build_fixed_base_model
 
-PLANE_ROWS = [0, 2]
+PLANE = slice(0, 3, 2)
 """Rows of a 3-D vector that hold the plane coordinates (horizontal x, vertical z)."""
 
 
@@ -71,7 +71,10 @@ class StandingModel:
         self.total_mass = float(np.sum(chain.masses))
         self.torque_limits = chain.torque_limits.copy()
         self._tau = np.zeros(self.n_links)
-        self._gravity_vector = self.pin_model.gravity.linear.copy()[PLANE_ROWS]
+        self._zero_torque = np.zeros(self.n_links)
+        self._state_jacobian_template = np.zeros((2 * self.n_links, 2 * self.n_links))
+        self._state_jacobian_template[: self.n_links, self.n_links :] = np.eye(self.n_links)
+        self._gravity_vector = self.pin_model.gravity.linear.copy()[PLANE]
         self.equilibrium = self._upright_equilibrium()
         self.equilibrium_input = pin.computeGeneralizedGravity(
             self.pin_model, self._data, self.equilibrium[: self.n_links]
@@ -129,34 +132,38 @@ class StandingModel:
     def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State derivative ẋ = f(x) + g(x) u (eq. 5)."""
         n = self.n_links
-        a = pin.aba(self.pin_model, self._data, x[:n], x[n:], self.joint_torques(u))
-        return np.concatenate([x[n:], a])
+        tau = self._tau
+        tau[1:] = u
+        return np.concatenate((x[n:], pin.aba(self.pin_model, self._data, x[:n], x[n:], tau)))
 
     def dynamics_derivatives(self, x: np.ndarray, u: np.ndarray) -> DynamicsDerivatives:
         """∂ẋ/∂x and ∂ẋ/∂u from Pinocchio's analytic ABA derivatives."""
         n = self.n_links
-        pin.computeABADerivatives(self.pin_model, self._data, x[:n], x[n:], self.joint_torques(u))
-        state = np.zeros((2 * n, 2 * n))
-        state[:n, n:] = np.eye(n)
-        state[n:, :n] = self._data.ddq_dq
-        state[n:, n:] = self._data.ddq_dv
-        minv = self._data.Minv
-        minv = np.triu(minv) + np.triu(minv, 1).T
+        tau = self._tau
+        tau[1:] = u
+        ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(
+            self.pin_model, self._data, x[:n], x[n:], tau
+        )
+        state = self._state_jacobian_template.copy()
+        state[n:, :n] = ddq_dq
+        state[n:, n:] = ddq_dv
         control = np.zeros((2 * n, self.n_inputs))
-        control[n:] = minv[:, 1:]
+        control[n:] = ddq_dtau[:, 1:]
         return DynamicsDerivatives(state=state, input=control)
 
     def com(self, q: np.ndarray) -> np.ndarray:
         """Centre of mass in plane coordinates (horizontal, vertical) relative to the foot."""
-        return pin.centerOfMass(self.pin_model, self._data, q)[PLANE_ROWS]
+        return pin.centerOfMass(self.pin_model, self._data, q)[PLANE]
 
     def grf(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Ground reaction force (F_T, F_N) = m (c̈ − g) (eq. 26), from the momentum rate."""
         n = self.n_links
         q, v = x[:n], x[n:]
-        a = pin.aba(self.pin_model, self._data, q, v, self.joint_torques(u))
+        tau = self._tau
+        tau[1:] = u
+        a = pin.aba(self.pin_model, self._data, q, v, tau)
         pin.centerOfMass(self.pin_model, self._data, q, v, a)
-        return self.total_mass * (self._data.acom[0][PLANE_ROWS] - self._gravity_vector)
+        return self.total_mass * (self._data.acom[0][PLANE] - self._gravity_vector)
 
     def grf_affine(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(A, b)`` with (F_T, F_N) = A u + b at state x (notes §3).
@@ -170,14 +177,12 @@ class StandingModel:
         """
         n = self.n_links
         q, v = x[:n], x[n:]
-        self._tau[:] = 0.0
-        a = pin.aba(self.pin_model, self._data, q, v, self._tau)
+        a = pin.aba(self.pin_model, self._data, q, v, self._zero_torque)
         pin.centerOfMass(self.pin_model, self._data, q, v, a)
-        b = self.total_mass * (self._data.acom[0][PLANE_ROWS] - self._gravity_vector)
-        jacobian = pin.jacobianCenterOfMass(self.pin_model, self._data, q)[PLANE_ROWS]
-        minv = pin.computeMinverse(self.pin_model, self._data, q)
-        minv = np.triu(minv) + np.triu(minv, 1).T
-        return self.total_mass * jacobian @ minv[:, 1:], b
+        b = self.total_mass * (self._data.acom[0][PLANE] - self._gravity_vector)
+        jacobian = pin.jacobianCenterOfMass(self.pin_model, self._data, q)[PLANE]
+        inverse = pin.computeMinverse(self.pin_model, self._data, q)
+        return self.total_mass * (jacobian @ inverse[:, 1:]), b
 
     def energy(self, x: np.ndarray) -> float:
         """Kinetic plus potential energy, J."""
