@@ -62,7 +62,11 @@ def cases(model, x, u):
         ),
         ("grf_affine", lambda: model.grf_affine(x), bare_grf_affine),
         ("admissible_set", lambda: admissible_set(model, x), bare_grf_affine),
-        ("twin acceleration", lambda: acceleration(q, v, u), lambda: pin.aba(pin_model, data, q, v, tau)),
+        (
+            "twin acceleration",
+            lambda: acceleration(q, v, u),
+            lambda: pin.aba(pin_model, data, q, v, tau),
+        ),
     ]
 
 
@@ -75,8 +79,12 @@ def main() -> None:
     rows = []
     for n_links, name in ROBOTS.items():
         model = gaitstop.load_biped(name)
-        x = np.concatenate([model.equilibrium[:n_links] + 0.2 * rng.standard_normal(n_links),
-                            rng.standard_normal(n_links)])
+        x = np.concatenate(
+            [
+                model.equilibrium[:n_links] + 0.2 * rng.standard_normal(n_links),
+                rng.standard_normal(n_links),
+            ]
+        )
         u = 10.0 * rng.standard_normal(model.n_inputs)
         for label, wrapper, bare in cases(model, x, u):
             wrapper_times, bare_times = [], []
@@ -84,14 +92,17 @@ def main() -> None:
                 wrapper_times += median_microseconds(wrapper, 1, arguments.calls)
                 bare_times += median_microseconds(bare, 1, arguments.calls)
             w, b = float(np.median(wrapper_times)), float(np.median(bare_times))
-            rows.append({"n": n_links, "call": label, "gaitstop_us": w, "bare_us": b, "ratio": w / b})
+            rows.append(
+                {"n": n_links, "call": label, "gaitstop_us": w, "bare_us": b, "ratio": w / b}
+            )
             print(f"N={n_links} {label:22s} {w:8.2f} us  bare {b:8.2f} us  ratio {w / b:5.2f}")
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "bench_model.json").write_text(json.dumps(rows, indent=2))
     lines = [
         "# bench_model: standing-model call times",
         "",
-        f"Command: `python scripts/bench_model.py --blocks {arguments.blocks} --calls {arguments.calls}`",
+        "Command: `python scripts/bench_model.py "
+        f"--blocks {arguments.blocks} --calls {arguments.calls}`",
         f"Machine: {platform.machine()}, {platform.python_implementation()} "
         f"{platform.python_version()}, pinocchio {pin.__version__}; medians of "
         f"{arguments.blocks} interleaved blocks of {arguments.calls} calls.",
@@ -104,7 +115,8 @@ def main() -> None:
         "|---|---|---:|---:|---:|",
     ]
     lines += [
-        f"| {r['n']} | {r['call']} | {r['gaitstop_us']:.2f} | {r['bare_us']:.2f} | {r['ratio']:.2f} |"
+        f"| {r['n']} | {r['call']} | {r['gaitstop_us']:.2f} | {r['bare_us']:.2f} "
+        f"| {r['ratio']:.2f} |"
         for r in rows
     ]
     (RESULTS / "bench_model.md").write_text("\n".join(lines) + "\n")
