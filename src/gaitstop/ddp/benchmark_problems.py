@@ -1,0 +1,289 @@
+"""The thesis's §4.4 benchmark problems, exactly as specified (eq. 58-67).
+
+- :func:`inverted_pendulum`: eq. 58-61, ω < 1 through eq. 57 with α = 0.1.
+- :func:`car_one_obstacle`: eq. 62-65.
+- :func:`car_three_obstacles`: eq. 62, 66-67.
+
+The car's costs are written in the thesis on x, y, θ, v; with a nonzero
+target (three obstacles) they are read as deviations from the target. The
+dynamics take a math namespace so that the same formulas serve numpy (DDP)
+and CasADi (the IPOPT reference).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+
+from gaitstop.ddp.constraints import ControlBounds, StateConstraint
+from gaitstop.ddp.problem import CostDerivatives, ShootingProblem
+
+NUMPY = SimpleNamespace(sin=np.sin, cos=np.cos, sqrt=np.sqrt, arcsin=np.arcsin, stack=np.array)
+"""The math namespace of the formulas below; a CasADi one gives their symbolic twins."""
+
+
+# --- pendulum ------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PendulumDynamics:
+    """Eq. 58: ``φ⁺ = φ + hω``, ``ω⁺ = ω + h sin φ + h u``."""
+
+    time_step: float = 0.05
+    state_dimension: int = 2
+    control_dimension: int = 1
+
+    def step(self, x, u, ops=NUMPY):
+        """Next state (works on numpy arrays or CasADi symbols through ``ops``)."""
+        h = self.time_step
+        return ops.stack([x[0] + h * x[1], x[1] + h * ops.sin(x[0]) + h * u[0]])
+
+    def derivatives(self, xs, us):
+        """``F_x``, ``F_u`` at every node."""
+        n = xs.shape[0]
+        h = self.time_step
+        fx = np.zeros((n, 2, 2))
+        fx[:, 0, 0] = fx[:, 1, 1] = 1.0
+        fx[:, 0, 1] = h
+        fx[:, 1, 0] = h * np.cos(xs[:, 0])
+        fu = np.zeros((n, 2, 1))
+        fu[:, 1, 0] = h
+        return fx, fu
+
+
+@dataclass(frozen=True)
+class QuadraticCost:
+    """``L = ½ (x−x̄)ᵀ Q (x−x̄) + ½ uᵀ R u`` (diagonal Q, R)."""
+
+    state_weights: np.ndarray
+    control_weights: np.ndarray
+    target: np.ndarray
+
+    def value(self, x, u=None, ops=NUMPY):
+        """L(x, u), or Φ(x) when ``u`` is None (numpy or CasADi through ``ops``)."""
+        total = 0.0
+        for j, weight in enumerate(self.state_weights):
+            total = total + 0.5 * weight * (x[j] - self.target[j]) ** 2
+        if u is not None:
+            for j, weight in enumerate(self.control_weights):
+                total = total + 0.5 * weight * u[j] ** 2
+        return total
+
+    def derivatives(self, xs, us=None):
+        """Running derivatives for a trajectory, or terminal ``(Φ_x, Φ_xx)`` when ``us`` is None."""
+        if us is None:
+            return self.state_weights * (xs - self.target), np.diag(self.state_weights)
+        n = xs.shape[0]
+        nu = us.shape[1]
+        return CostDerivatives(
+            lx=self.state_weights * (xs - self.target),
+            lu=self.control_weights * us,
+            lxx=np.broadcast_to(np.diag(self.state_weights), (n, xs.shape[1], xs.shape[1])),
+            luu=np.broadcast_to(np.diag(self.control_weights), (n, nu, nu)),
+            lux=np.zeros((n, nu, xs.shape[1])),
+        )
+
+
+def inverted_pendulum(horizon: int = 500) -> ShootingProblem:
+    """§4.4.1: from (−π, 0) to (0, 0), N = 500, h = 0.05, ω < 1 with α = 0.1.
+
+    ``L = 0.025 (φ² + ω² + u²)`` (eq. 60), ``Φ = 5 (φ² + ω²)`` (eq. 61).
+    """
+    target = np.zeros(2)
+    omega_limit = StateConstraint(
+        function=lambda x, ops=NUMPY: ops.stack([1.0 - x[1]]),
+        state_jacobian=lambda x: np.array([[0.0, -1.0]]),
+        alpha=0.1,
+        name="omega < 1",
+    )
+    return ShootingProblem(
+        dynamics=PendulumDynamics(),
+        running_cost=QuadraticCost(np.full(2, 0.05), np.full(1, 0.05), target),
+        terminal_cost=QuadraticCost(np.full(2, 10.0), np.zeros(1), target),
+        x0=np.array([-np.pi, 0.0]),
+        horizon=horizon,
+        constraints=(omega_limit,),
+        name="inverted pendulum",
+    )
+
+
+# --- car -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CarDynamics:
+    """Eq. 62, the car of Tassa et al.: X = (x, y, θ, v), u = (steering ω, acceleration a)."""
+
+    time_step: float = 0.03
+    axle: float = 2.0
+    state_dimension: int = 4
+    control_dimension: int = 2
+
+    def step(self, x, u, ops=NUMPY):
+        """Next state (numpy arrays or CasADi symbols through ``ops``)."""
+        h, d = self.time_step, self.axle
+        v, steer = x[3], u[0]
+        b = d + h * v * ops.cos(steer) - ops.sqrt(d**2 - (h * v * ops.sin(steer)) ** 2)
+        return ops.stack(
+            [
+                x[0] + b * ops.cos(x[2]),
+                x[1] + b * ops.sin(x[2]),
+                x[2] + ops.arcsin(h * v * ops.sin(steer) / d),
+                v + h * u[1],
+            ]
+        )
+
+    def derivatives(self, xs, us):
+        """``F_x``, ``F_u`` at every node (analytic)."""
+        h, d = self.time_step, self.axle
+        theta, v, steer = xs[:, 2], xs[:, 3], us[:, 0]
+        sin_s, cos_s = np.sin(steer), np.cos(steer)
+        root = np.sqrt(d**2 - (h * v * sin_s) ** 2)
+        b = d + h * v * cos_s - root
+        db_dv = h * cos_s + h**2 * v * sin_s**2 / root
+        db_ds = -h * v * sin_s + h**2 * v**2 * sin_s * cos_s / root
+        z = h * v * sin_s / d
+        dasin = 1.0 / np.sqrt(1.0 - z**2)
+        n = xs.shape[0]
+        fx = np.zeros((n, 4, 4))
+        fx[:, 0, 0] = fx[:, 1, 1] = fx[:, 2, 2] = fx[:, 3, 3] = 1.0
+        fx[:, 0, 2] = -b * np.sin(theta)
+        fx[:, 0, 3] = db_dv * np.cos(theta)
+        fx[:, 1, 2] = b * np.cos(theta)
+        fx[:, 1, 3] = db_dv * np.sin(theta)
+        fx[:, 2, 3] = dasin * h * sin_s / d
+        fu = np.zeros((n, 4, 2))
+        fu[:, 0, 0] = db_ds * np.cos(theta)
+        fu[:, 1, 0] = db_ds * np.sin(theta)
+        fu[:, 2, 0] = dasin * h * v * cos_s / d
+        fu[:, 3, 1] = h
+        return fx, fu
+
+
+def smooth_abs(z, p, ops=NUMPY):
+    """Huber-type ``r(z, p) = sqrt(z² + p²) − p`` (thesis §4.4.2)."""
+    return ops.sqrt(z**2 + p**2) - p
+
+
+@dataclass(frozen=True)
+class SmoothAbsCost:
+    """``L = s (Σ_j w_j r(x_j − x̄_j, p_j) + Σ_j c_j u_j²)``."""
+
+    weights: np.ndarray
+    smoothing: np.ndarray
+    target: np.ndarray
+    control_weights: np.ndarray
+    scale: float = 1.0
+
+    def value(self, x, u=None, ops=NUMPY):
+        """L(x, u), or Φ(x) when ``u`` is None (numpy or CasADi through ``ops``)."""
+        total = 0.0
+        for j in range(len(self.weights)):
+            total = total + self.weights[j] * smooth_abs(x[j] - self.target[j], self.smoothing[j], ops)
+        if u is not None:
+            for j in range(len(self.control_weights)):
+                total = total + self.control_weights[j] * u[j] ** 2
+        return self.scale * total
+
+    def derivatives(self, xs, us=None):
+        """Running derivatives for a trajectory, or terminal ``(Φ_x, Φ_xx)`` when ``us`` is None."""
+        e = xs - self.target
+        norm = np.sqrt(e**2 + self.smoothing**2)
+        gradient = self.scale * self.weights * e / norm
+        curvature = self.scale * self.weights * self.smoothing**2 / norm**3
+        if us is None:
+            return gradient, np.diag(curvature)
+        n, nu = us.shape
+        nx = xs.shape[1]
+        lxx = np.zeros((n, nx, nx))
+        lxx[:, np.arange(nx), np.arange(nx)] = curvature
+        luu = np.zeros((n, nu, nu))
+        luu[:, np.arange(nu), np.arange(nu)] = 2.0 * self.scale * self.control_weights
+        return CostDerivatives(
+            lx=gradient,
+            lu=2.0 * self.scale * self.control_weights * us,
+            lxx=lxx,
+            luu=luu,
+            lux=np.zeros((n, nu, nx)),
+        )
+
+
+def obstacle(centre: tuple[float, float], radius: float, alpha: float) -> StateConstraint:
+    """``(x − c_x)² + (y − c_y)² − r² ≥ 0`` through eq. 57 with rate ``alpha``."""
+    cx, cy = centre
+
+    def function(x, ops=NUMPY):
+        return ops.stack([(x[0] - cx) ** 2 + (x[1] - cy) ** 2 - radius**2])
+
+    def jacobian(x):
+        return np.array([[2.0 * (x[0] - cx), 2.0 * (x[1] - cy), 0.0, 0.0]])
+
+    def hessian(x):
+        return np.diag([2.0, 2.0, 0.0, 0.0])[None]
+
+    return StateConstraint(function, jacobian, alpha, hessian, name=f"obstacle at {centre}")
+
+
+def car_one_obstacle(horizon: int = 500) -> ShootingProblem:
+    """§4.4.2: x0 = (1, 1, 3π/2, 0) to 0, obstacle eq. 63, |ω| ≤ π/2, |a| ≤ 8, eq. 64-65."""
+    target = np.zeros(4)
+    return ShootingProblem(
+        dynamics=CarDynamics(),
+        running_cost=SmoothAbsCost(
+            weights=np.array([1e-3, 1e-3, 0.0, 0.0]),
+            smoothing=np.array([0.1, 0.1, 1.0, 1.0]),
+            target=target,
+            control_weights=1e-2 * np.array([1.0, 0.01]),
+        ),
+        terminal_cost=SmoothAbsCost(
+            weights=np.array([0.1, 0.1, 1.0, 0.3]),
+            smoothing=np.array([0.01, 0.01, 0.01, 1.0]),
+            target=target,
+            control_weights=np.zeros(2),
+        ),
+        x0=np.array([1.0, 1.0, 3.0 * np.pi / 2.0, 0.0]),
+        horizon=horizon,
+        constraints=(
+            obstacle((-2.0, -3.0), 1.0, alpha=0.1),
+            ControlBounds(np.array([-np.pi / 2, -8.0]), np.array([np.pi / 2, 8.0])),
+        ),
+        name="car, one obstacle",
+    )
+
+
+def car_three_obstacles(horizon: int = 200) -> ShootingProblem:
+    """§4.4.2.2: x0 = 0 to (3, 3, π/2, 0), three obstacles, |ω| ≤ π/2, eq. 66-67."""
+    target = np.array([3.0, 3.0, np.pi / 2.0, 0.0])
+    return ShootingProblem(
+        dynamics=CarDynamics(),
+        running_cost=SmoothAbsCost(
+            weights=np.array([1e-4, 1e-3, 0.0, 0.0]),
+            smoothing=np.array([0.1, 0.1, 1.0, 1.0]),
+            target=target,
+            control_weights=1e-4 * np.array([1.0, 0.01]),
+        ),
+        terminal_cost=SmoothAbsCost(
+            weights=np.array([0.1, 0.1, 1.0, 0.3]),
+            smoothing=np.array([0.01, 0.01, 0.01, 1.0]),
+            target=target,
+            control_weights=np.zeros(2),
+            scale=0.06,
+        ),
+        x0=np.zeros(4),
+        horizon=horizon,
+        constraints=(
+            obstacle((1.0, 1.0), 0.5, alpha=0.2),
+            obstacle((2.5, 2.5), 0.5, alpha=0.01),
+            obstacle((1.0, 2.5), 0.5, alpha=0.02),
+            ControlBounds(np.array([-np.pi / 2, -np.inf]), np.array([np.pi / 2, np.inf])),
+        ),
+        name="car, three obstacles",
+    )
+
+
+def initial_controls(problem: ShootingProblem, seed: int = 0, scale: float = 0.01) -> np.ndarray:
+    """Small seeded random controls, the thesis's start (§4.4): ``scale · N(0, 1)``."""
+    rng = np.random.default_rng(seed)
+    return scale * rng.standard_normal((problem.horizon, problem.dynamics.control_dimension))

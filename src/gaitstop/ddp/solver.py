@@ -1,0 +1,362 @@
+"""Constrained DDP: iLQR with state-dependent control constraints (thesis Ch. 4).
+
+The core is iLQR (eq. 39-47 with the Gauss-Newton approximation of eq. 45:
+the second derivatives of the dynamics are dropped), with Levenberg-Marquardt
+regularisation of Q_uu and a backtracking line search. The backward pass
+solves, at each node, a QP on the control step:
+
+- ``variant="box"``: Tassa-Mansard-Todorov control-limited DDP, with the box
+  recomputed at every nominal state from the constraint rows
+  (:mod:`gaitstop.ddp.inner_box`, the thesis's extension 1);
+- ``variant="polytope"``: the exact polytope of linearised rows, solved with
+  proxsuite (:mod:`gaitstop.ddp.polytope_qp`).
+
+State constraints enter as eq. 57 rows (extension 2). The forward pass keeps
+every node feasible: controls are clipped to the static box, and a node whose
+rows are violated (nonlinearity) is restored by Gauss-Newton steps on the
+violated rows; a step that cannot be restored is rejected by the line search.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitstop.ddp.box_qp import solve_box_qp
+from gaitstop.ddp.constraints import (
+    StateConstraint,
+    control_box,
+    general_constraints,
+    node_jacobians,
+    node_values,
+)
+from gaitstop.ddp.feedback import active_set_feedback
+from gaitstop.ddp.inner_box import inner_box
+from gaitstop.ddp.polytope_qp import PolytopeQP
+from gaitstop.ddp.problem import ShootingProblem
+from gaitstop.ddp.result import DDPResult, Status
+
+VARIANTS = ("box", "polytope")
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Settings of :class:`ConstrainedDDP` (Tassa's defaults where he gives one).
+
+    Attributes
+    ----------
+    variant : str
+        "box" (the thesis's method) or "polytope".
+    max_iterations : int
+    cost_tolerance : float
+        Stop when an accepted step lowers J by less than this.
+    gradient_tolerance : float
+        Stop when the mean relative feedforward ``|k| / (|u| + 1)`` is below this.
+    feasibility_tolerance : float
+        Allowed violation of a constraint row in the forward pass.
+    regularisation_initial, regularisation_factor, regularisation_min, regularisation_max : float
+        Levenberg-Marquardt schedule for ``Q_uu + μ I``.
+    line_search_steps : tuple of float
+        Step lengths tried in order.
+    acceptance_ratio : float
+        Accept a step when actual/expected reduction exceeds this.
+    restoration_steps : int
+        Gauss-Newton steps allowed to restore a violated node.
+    bound_feedback : bool
+        Give active state-dependent rows their first-order state dependence in
+        the feedback gain (:mod:`gaitstop.ddp.feedback`). False is Tassa's rule,
+        no feedback along any clamped direction, as in the thesis.
+    """
+
+    variant: str = "box"
+    max_iterations: int = 200
+    cost_tolerance: float = 1e-7
+    gradient_tolerance: float = 1e-4
+    feasibility_tolerance: float = 1e-9
+    regularisation_initial: float = 1.0
+    regularisation_factor: float = 1.6
+    regularisation_min: float = 1e-6
+    regularisation_max: float = 1e10
+    line_search_steps: tuple = tuple(10.0 ** np.linspace(0.0, -3.0, 11))
+    acceptance_ratio: float = 1e-4
+    restoration_steps: int = 5
+    bound_feedback: bool = True
+
+    def __post_init__(self):
+        if self.variant not in VARIANTS:
+            raise ValueError(f"unknown DDP variant {self.variant!r}; choose from {VARIANTS}")
+
+
+@dataclass
+class _BackwardPass:
+    feedforward: np.ndarray
+    feedback: np.ndarray
+    expected: tuple[float, float]
+
+
+class ConstrainedDDP:
+    """Solve a :class:`~gaitstop.ddp.problem.ShootingProblem` with constrained DDP.
+
+    Parameters
+    ----------
+    problem : ShootingProblem
+    options : SolverOptions, optional
+    """
+
+    def __init__(self, problem: ShootingProblem, options: SolverOptions | None = None):
+        self.problem = problem
+        self.options = options or SolverOptions()
+        dynamics = problem.dynamics
+        self.nx, self.nu = dynamics.state_dimension, dynamics.control_dimension
+        self.lower, self.upper = control_box(problem.constraints, self.nu)
+        self.rows = general_constraints(problem.constraints)
+        self._workspaces: dict[int, PolytopeQP] = {}
+
+    # --- feasibility -----------------------------------------------------------------
+
+    def _feasible_step(self, x: np.ndarray, u: np.ndarray):
+        """Clip ``u`` to the box and restore violated rows; ``(u, x_next, ok)``."""
+        u = np.clip(u, self.lower, self.upper)
+        x_next = self.problem.dynamics.step(x, u)
+        if not self.rows:
+            return u, x_next, bool(np.all(np.isfinite(x_next)))
+        tolerance = self.options.feasibility_tolerance
+        for _ in range(self.options.restoration_steps + 1):
+            values = node_values(self.rows, x, u, x_next)
+            if not (np.all(np.isfinite(values)) and np.all(np.isfinite(x_next))):
+                return u, x_next, False
+            violated = values < -tolerance
+            if not violated.any():
+                return u, x_next, True
+            fx, fu = self.problem.dynamics.derivatives(x[None], u[None])
+            _, cu = node_jacobians(self.rows, x, u, x_next, fx[0], fu[0])
+            target = 10.0 * tolerance - values[violated]
+            correction = np.linalg.lstsq(cu[violated], target, rcond=None)[0]
+            u = np.clip(u + correction, self.lower, self.upper)
+            x_next = self.problem.dynamics.step(x, u)
+        return u, x_next, False
+
+    def _rollout(self, xs, us, feedforward, feedback, step):
+        """Closed-loop forward pass; None if a node cannot be kept feasible."""
+        new_xs = np.empty_like(xs)
+        new_us = np.empty_like(us)
+        new_xs[0] = self.problem.x0
+        for i in range(self.problem.horizon):
+            u = us[i] + step * feedforward[i] + feedback[i] @ (new_xs[i] - xs[i])
+            new_us[i], new_xs[i + 1], ok = self._feasible_step(new_xs[i], u)
+            if not ok:
+                return None
+        return new_xs, new_us
+
+    # --- backward pass ---------------------------------------------------------------
+
+    def _workspace(self, rows: int) -> PolytopeQP:
+        if rows not in self._workspaces:
+            self._workspaces[rows] = PolytopeQP(self.nu, rows)
+        return self._workspaces[rows]
+
+    def _node_rows(self, x, u, x_next, fx, fu):
+        """All rows ``C δu ≤ d`` at a node with their state dependence ``C_x``.
+
+        Constraint rows first (``−c_u δu ≤ c``), then the finite static bounds.
+        """
+        lower, upper = self.lower - u, self.upper - u
+        finite_upper, finite_lower = np.isfinite(upper), np.isfinite(lower)
+        eye = np.eye(self.nu)
+        cx, cu = node_jacobians(self.rows, x, u, x_next, fx, fu)
+        values = node_values(self.rows, x, u, x_next)
+        C = np.vstack([-cu, eye[finite_upper], -eye[finite_lower]])
+        d = np.concatenate([np.maximum(values, 0.0), upper[finite_upper], -lower[finite_lower]])
+        C_x = np.vstack([-cx, np.zeros((C.shape[0] - cx.shape[0], self.nx))])
+        return C, d, C_x, values.size
+
+    def _box_step(self, Quu, Qu, C, d, n_rows, lower, upper, warm):
+        """The thesis's variant: the rows reduced to a box at the nominal, then the box QP.
+
+        Returns ``(k, active, unit_rows)``: the constraint rows that bind on a
+        clamped control, and unit rows for the clamped controls no such row explains.
+        """
+        a, b = inner_box(C[:n_rows], d[:n_rows], lower, upper) if n_rows else (lower, upper)
+        solution = solve_box_qp(Quu, Qu, a, b, warm)
+        if not solution.success:
+            return None
+        k = solution.x
+        clamped = ~solution.free
+        tight = np.abs(C[:n_rows] @ k - d[:n_rows]) <= 1e-9 * (1.0 + np.abs(d[:n_rows]))
+        involved = np.zeros(self.nu, dtype=bool)
+        active = np.zeros(C.shape[0], dtype=bool)
+        for r in np.flatnonzero(tight):
+            support = C[r] != 0.0
+            if np.any(clamped & support):
+                active[r] = True
+                involved |= support
+        return k, active, np.eye(self.nu)[clamped & ~involved]
+
+    def _node_step(self, Quu, Qu, Qux, x, u, x_next, fx, fu, warm):
+        """Constrained minimiser k and gain K of the node QP; None if it fails."""
+        C, d, C_x, n_rows = self._node_rows(x, u, x_next, fx, fu)
+        lower, upper = self.lower - u, self.upper - u
+        if self.options.variant == "polytope" and n_rows and self.nu > 1:
+            solution = self._workspace(C.shape[0]).solve(Quu, Qu, C, d)
+            if not solution.success:
+                return None
+            k, A, A_x = solution.x, C[solution.active], C_x[solution.active]
+        else:
+            step = self._box_step(Quu, Qu, C, d, n_rows, lower, upper, warm)
+            if step is None:
+                return None
+            k, active, unit_rows = step
+            A = np.vstack([C[active], unit_rows])
+            A_x = np.vstack([C_x[active], np.zeros((unit_rows.shape[0], self.nx))])
+        if not self.options.bound_feedback:
+            A_x = np.zeros_like(A_x)
+        K = active_set_feedback(Quu, Qux, A, A_x)
+        return None if K is None else (k, K)
+
+    def _backward(self, xs, us, feedforward, regularisation) -> _BackwardPass | None:
+        problem = self.problem
+        fx, fu = problem.dynamics.derivatives(xs[:-1], us)
+        costs = problem.running_cost.derivatives(xs[:-1], us)
+        Vx, Vxx = problem.terminal_cost.derivatives(xs[-1])
+        N = problem.horizon
+        new_k = np.zeros((N, self.nu))
+        new_K = np.zeros((N, self.nu, self.nx))
+        expected_linear = expected_quadratic = 0.0
+        identity = np.eye(self.nu)
+        for i in range(N - 1, -1, -1):
+            A, B = fx[i], fu[i]
+            Vxx_B = Vxx @ B
+            Qx = costs.lx[i] + A.T @ Vx
+            Qu = costs.lu[i] + B.T @ Vx
+            Qxx = costs.lxx[i] + A.T @ Vxx @ A
+            Quu = costs.luu[i] + B.T @ Vxx_B
+            Qux = costs.lux[i] + Vxx_B.T @ A
+            step = self._node_step(
+                Quu + regularisation * identity, Qu, Qux, xs[i], us[i], xs[i + 1], A, B,
+                feedforward[i],
+            )
+            if step is None:
+                return None
+            k, K = step
+            Vx = Qx + K.T @ Quu @ k + K.T @ Qu + Qux.T @ k
+            Vxx = Qxx + K.T @ Quu @ K + K.T @ Qux + Qux.T @ K
+            Vxx = 0.5 * (Vxx + Vxx.T)
+            new_k[i], new_K[i] = k, K
+            expected_linear += k @ Qu
+            expected_quadratic += 0.5 * k @ Quu @ k
+        return _BackwardPass(new_k, new_K, (expected_linear, expected_quadratic))
+
+    # --- solve -----------------------------------------------------------------------
+
+    def violation(self, xs: np.ndarray, us: np.ndarray) -> float:
+        """Largest violation of any constraint (posed rows, bounds, original h) on a trajectory."""
+        worst = 0.0
+        for constraint in self.problem.constraints:
+            worst = max(worst, constraint.violation(xs, us))
+        for i in range(self.problem.horizon):
+            values = node_values(self.rows, xs[i], us[i], xs[i + 1])
+            if values.size:
+                worst = max(worst, float(-np.min(values)))
+        return worst
+
+    def solve(self, initial_controls: np.ndarray) -> DDPResult:
+        """Run DDP from the controls ``initial_controls`` (N, nu), made feasible node by node.
+
+        Returns
+        -------
+        DDPResult
+            Never raises for a numerical failure: the status says what happened.
+        """
+        problem, options = self.problem, self.options
+        N = problem.horizon
+        us = np.array(initial_controls, dtype=float).reshape(N, self.nu)
+        feedforward = np.zeros((N, self.nu))
+        feedback = np.zeros((N, self.nu, self.nx))
+
+        def result(status, xs, us, costs, times, iterations, message):
+            return DDPResult(
+                status=status,
+                iterations=iterations,
+                costs=costs,
+                constraint_violation=self.violation(xs, us) if xs is not None else np.inf,
+                iteration_times=times,
+                xs=xs,
+                us=us,
+                feedforward=feedforward,
+                feedback=feedback,
+                message=message,
+            )
+
+        for constraint in problem.constraints:
+            if isinstance(constraint, StateConstraint) and np.min(constraint.function(problem.x0)) < 0:
+                xs = problem.rollout(us)
+                return result(Status.INFEASIBLE_START, xs, us, [np.inf], [], 0,
+                              f"x0 violates {constraint.name}")
+        start = self._rollout(np.zeros((N + 1, self.nx)), us, feedforward, feedback, 0.0)
+        if start is None:
+            xs = problem.rollout(us)
+            return result(Status.INFEASIBLE_START, xs, us, [np.inf], [], 0,
+                          "no feasible control at some node of the initial rollout")
+        xs, us = start
+        cost = problem.cost(xs, us)
+        if not np.isfinite(cost):
+            return result(Status.DIVERGED, xs, us, [cost], [], 0, "initial rollout diverged")
+
+        costs, times = [cost], []
+        regularisation = options.regularisation_initial
+        factor = 1.0
+        for iteration in range(1, options.max_iterations + 1):
+            started = time.perf_counter()
+            backward = None
+            while backward is None:
+                backward = self._backward(xs, us, feedforward, regularisation)
+                if backward is None:
+                    factor = max(factor * options.regularisation_factor, options.regularisation_factor)
+                    regularisation = max(regularisation * factor, options.regularisation_min)
+                    if regularisation > options.regularisation_max:
+                        times.append(time.perf_counter() - started)
+                        return result(Status.DIVERGED, xs, us, costs, times, iteration,
+                                      "backward pass failed at maximal regularisation")
+            gradient = float(np.mean(np.max(np.abs(backward.feedforward) / (np.abs(us) + 1.0), axis=1)))
+            if gradient < options.gradient_tolerance and regularisation < 1e-5:
+                feedforward, feedback = backward.feedforward, backward.feedback
+                times.append(time.perf_counter() - started)
+                return result(Status.CONVERGED, xs, us, costs, times, iteration,
+                              f"gradient {gradient:.2e} below tolerance")
+            accepted = None
+            linear, quadratic = backward.expected
+            for step in options.line_search_steps:
+                candidate = self._rollout(xs, us, backward.feedforward, backward.feedback, step)
+                if candidate is None:
+                    continue
+                new_cost = problem.cost(*candidate)
+                expected = -(step * linear + step**2 * quadratic)
+                actual = cost - new_cost
+                if np.isfinite(new_cost) and (actual / expected if expected > 0 else np.sign(actual)) > options.acceptance_ratio:
+                    accepted = (candidate, new_cost)
+                    break
+            times.append(time.perf_counter() - started)
+            if accepted is None:
+                factor = max(factor * options.regularisation_factor, options.regularisation_factor)
+                regularisation = max(regularisation * factor, options.regularisation_min)
+                costs.append(cost)
+                if regularisation > options.regularisation_max:
+                    return result(Status.DIVERGED, xs, us, costs, times, iteration,
+                                  "no descent step at maximal regularisation")
+                continue
+            (xs, us), new_cost = accepted
+            feedforward, feedback = backward.feedforward, backward.feedback
+            improvement = cost - new_cost
+            cost = new_cost
+            costs.append(cost)
+            factor = min(factor / options.regularisation_factor, 1.0 / options.regularisation_factor)
+            regularisation *= factor
+            if regularisation < options.regularisation_min:
+                regularisation = 0.0
+            if improvement < options.cost_tolerance:
+                return result(Status.CONVERGED, xs, us, costs, times, iteration,
+                              f"cost change {improvement:.2e} below tolerance")
+        return result(Status.MAX_ITERATIONS, xs, us, costs, times, options.max_iterations,
+                      "iteration limit reached")
