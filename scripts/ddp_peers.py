@@ -18,9 +18,11 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
-from gaitstop.ddp.constraints import ControlBounds, StateConstraint, control_box
+from gaitstop.ddp.constraints import StateConstraint, control_box
 
-CASADI = SimpleNamespace(sin=ca.sin, cos=ca.cos, sqrt=ca.sqrt, arcsin=ca.asin, stack=lambda items: ca.vertcat(*items))
+CASADI = SimpleNamespace(
+    sin=ca.sin, cos=ca.cos, sqrt=ca.sqrt, arcsin=ca.asin, stack=lambda items: ca.vertcat(*items)
+)
 
 
 def solve_ipopt(problem, initial_controls, tolerance=1e-10, max_iterations=3000):
@@ -39,9 +41,11 @@ def solve_ipopt(problem, initial_controls, tolerance=1e-10, max_iterations=3000)
         if isinstance(constraint, StateConstraint):
             h = constraint.function(symbol, ops=CASADI)
             barriers.append(
-                (ca.Function("h", [symbol], [h]),
-                 ca.Function("dh", [symbol], [ca.jacobian(h, symbol)]),
-                 constraint.alpha)
+                (
+                    ca.Function("h", [symbol], [h]),
+                    ca.Function("dh", [symbol], [ca.jacobian(h, symbol)]),
+                    constraint.alpha,
+                )
             )
     for i in range(N):
         x, u, x_next = X[:, i], U[:, i], X[:, i + 1]
@@ -73,3 +77,103 @@ def solve_ipopt(problem, initial_controls, tolerance=1e-10, max_iterations=3000)
     us = np.array(solution.value(U)).reshape(nu, N).T
     iterations = int(solution.stats()["iter_count"])
     return us, iterations, converged
+
+
+LARGE = 1e10
+"""Stand-in for a non-finite value at a peer's trial point (a NaN kills CSQP's process)."""
+
+
+def _finite(values):
+    values = np.asarray(values, dtype=float)
+    return np.where(np.isfinite(values), values, LARGE)
+
+
+def _action_models(problem, with_constraints):
+    """Crocoddyl action models (running, terminal) wrapping gaitstop's problem objects."""
+    import crocoddyl
+
+    dynamics = problem.dynamics
+    nx, nu = dynamics.state_dimension, dynamics.control_dimension
+    rows = [c for c in problem.constraints if isinstance(c, StateConstraint)]
+    lower, upper = control_box(problem.constraints, nu)
+    bounded = np.flatnonzero(np.isfinite(lower) | np.isfinite(upper))
+    n_rows = len(rows) + bounded.size if with_constraints else 0
+
+    class Running(crocoddyl.ActionModelAbstract):
+        def __init__(self):
+            crocoddyl.ActionModelAbstract.__init__(self, crocoddyl.StateVector(nx), nu, 1, n_rows)
+            if n_rows:
+                self.g_lb = np.concatenate([np.zeros(len(rows)), lower[bounded]])
+                self.g_ub = np.concatenate([np.full(len(rows), 1e20), upper[bounded]])
+            elif bounded.size:
+                self.u_lb = np.where(np.isfinite(lower), lower, -1e20)
+                self.u_ub = np.where(np.isfinite(upper), upper, 1e20)
+
+        def calc(self, data, x, u=None):
+            x_next = _finite(dynamics.step(x, u))
+            data.xnext = x_next
+            data.cost = float(_finite(problem.running_cost.value(x, u)))
+            if n_rows:
+                values = [float(c.value(x, u, x_next)[0]) for c in rows]
+                data.g = _finite(np.concatenate([values, u[bounded]]))
+
+        def calcDiff(self, data, x, u=None):  # noqa: N802 (crocoddyl's name)
+            fx, fu = dynamics.derivatives(x[None], u[None])
+            data.Fx, data.Fu = _finite(fx[0]), _finite(fu[0])
+            d = problem.running_cost.derivatives(x[None], u[None])
+            data.Lx, data.Lu = d.lx[0], d.lu[0]
+            data.Lxx, data.Luu, data.Lxu = d.lxx[0], d.luu[0], d.lux[0].T
+            if n_rows:
+                x_next = dynamics.step(x, u)
+                pairs = [c.jacobians(x, u, x_next, fx[0], fu[0]) for c in rows]
+                unit = np.eye(nu)[bounded]
+                data.Gx = _finite(np.vstack([p[0] for p in pairs] + [np.zeros((bounded.size, nx))]))
+                data.Gu = _finite(np.vstack([p[1] for p in pairs] + [unit]))
+
+    class Terminal(crocoddyl.ActionModelAbstract):
+        def __init__(self):
+            crocoddyl.ActionModelAbstract.__init__(self, crocoddyl.StateVector(nx), nu, 1)
+
+        def calc(self, data, x, u=None):
+            data.xnext = x
+            data.cost = float(_finite(problem.terminal_cost.value(x)))
+
+        def calcDiff(self, data, x, u=None):  # noqa: N802 (crocoddyl's name)
+            gradient, hessian = problem.terminal_cost.derivatives(x)
+            data.Lx, data.Lxx = gradient, hessian
+
+    return Running(), Terminal()
+
+
+def _shooting_problem(problem, with_constraints):
+    import crocoddyl
+
+    running, terminal = _action_models(problem, with_constraints)
+    return crocoddyl.ShootingProblem(problem.x0, [running] * problem.horizon, terminal)
+
+
+def solve_crocoddyl_box_fddp(problem, initial_controls, max_iterations=500):
+    """crocoddyl's box-FDDP with the control bounds only (state constraints ignored)."""
+    import crocoddyl
+
+    solver = crocoddyl.SolverBoxFDDP(_shooting_problem(problem, with_constraints=False))
+    solver.th_stop = 1e-9
+    xs = list(problem.rollout(initial_controls))
+    converged = solver.solve(xs, list(initial_controls), max_iterations, True, 1.0)
+    return np.array(solver.us), int(solver.iter), bool(converged)
+
+
+def solve_csqp(problem, initial_controls, max_iterations=500):
+    """mim-solvers' CSQP (merit line search) with the same eq. 57 rows and bounds."""
+    import crocoddyl  # noqa: F401  (must be imported before mim_solvers)
+    import mim_solvers
+
+    solver = mim_solvers.SolverCSQP(_shooting_problem(problem, with_constraints=True))
+    solver.use_filter_line_search = False
+    solver.termination_tolerance = 1e-6 * max(
+        1.0, abs(problem.cost(problem.rollout(initial_controls), initial_controls))
+    )
+    solver.max_qp_iters = 1000
+    xs = list(problem.rollout(initial_controls))
+    converged = solver.solve(xs, list(initial_controls), max_iterations, False)
+    return np.array(solver.us), int(solver.iter), bool(converged)

@@ -12,9 +12,11 @@ and CasADi (the IPOPT reference).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from types import SimpleNamespace
 
+import casadi as ca
 import numpy as np
 
 from gaitstop.ddp.constraints import ControlBounds, StateConstraint
@@ -51,6 +53,13 @@ class PendulumDynamics:
         fu = np.zeros((n, 2, 1))
         fu[:, 1, 0] = h
         return fx, fu
+
+    def second_derivatives(self, xs, us):
+        """``F_xx``, ``F_ux``, ``F_uu`` at every node (only ω⁺ is curved, in φ)."""
+        n = xs.shape[0]
+        fxx = np.zeros((n, 2, 2, 2))
+        fxx[:, 1, 0, 0] = -self.time_step * np.sin(xs[:, 0])
+        return fxx, np.zeros((n, 2, 1, 2)), np.zeros((n, 2, 1, 1))
 
 
 @dataclass(frozen=True)
@@ -161,6 +170,26 @@ class CarDynamics:
         fu[:, 3, 1] = h
         return fx, fu
 
+    def second_derivatives(self, xs, us):
+        """``F_xx``, ``F_ux``, ``F_uu`` at every node, from CasADi's exact Hessians."""
+        hessians = _car_hessians(self.time_step, self.axle)
+        n = xs.shape[0]
+        blocks = np.array(hessians.map(n)(xs.T, us.T)).T.reshape(n, 4, 6, 6)
+        return blocks[:, :, :4, :4], blocks[:, :, 4:, :4], blocks[:, :, 4:, 4:]
+
+
+@functools.lru_cache(maxsize=4)
+def _car_hessians(time_step: float, axle: float) -> ca.Function:
+    """CasADi function (x, u) -> the four Hessians of F over (x, u), stacked (24, 6)."""
+    x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
+    ops = SimpleNamespace(
+        sin=ca.sin, cos=ca.cos, sqrt=ca.sqrt, arcsin=ca.asin, stack=lambda items: ca.vertcat(*items)
+    )
+    z = ca.vertcat(x, u)
+    step = CarDynamics(time_step, axle).step(x, u, ops)
+    rows = [ca.hessian(step[k], z)[0] for k in range(4)]
+    return ca.Function("car_hessians", [x, u], [ca.vertcat(*rows).T])
+
 
 def smooth_abs(z, p, ops=NUMPY):
     """Huber-type ``r(z, p) = sqrt(z² + p²) − p`` (thesis §4.4.2)."""
@@ -181,7 +210,9 @@ class SmoothAbsCost:
         """L(x, u), or Φ(x) when ``u`` is None (numpy or CasADi through ``ops``)."""
         total = 0.0
         for j in range(len(self.weights)):
-            total = total + self.weights[j] * smooth_abs(x[j] - self.target[j], self.smoothing[j], ops)
+            total = total + self.weights[j] * smooth_abs(
+                x[j] - self.target[j], self.smoothing[j], ops
+            )
         if u is not None:
             for j in range(len(self.control_weights)):
                 total = total + self.control_weights[j] * u[j] ** 2

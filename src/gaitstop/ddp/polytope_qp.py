@@ -52,7 +52,9 @@ class PolytopeQP:
         self.initialised = False
         self._lower = -INFINITY * np.ones(p)
 
-    def solve(self, H: np.ndarray, g: np.ndarray, C: np.ndarray, d: np.ndarray) -> PolytopeQPSolution:
+    def solve(
+        self, H: np.ndarray, g: np.ndarray, C: np.ndarray, d: np.ndarray
+    ) -> PolytopeQPSolution:
         """Minimise ``½ xᵀHx + gᵀx`` subject to ``C x ≤ d``."""
         bound = np.minimum(d, INFINITY)
         if self.initialised:
@@ -65,7 +67,7 @@ class PolytopeQP:
         x = self.solver.results.x.copy()
         if status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
             return PolytopeQPSolution(x, np.zeros(self.p, bool), np.eye(self.n), False)
-        active = (self.solver.results.z > ACTIVE_TOLERANCE) & (C @ x >= bound - 1e-6)
+        active = self.solver.results.z > ACTIVE_TOLERANCE
         polished = polish(H, g, C, d, active)
         if polished.success and np.all(C @ polished.x <= d + 1e-9):
             return polished

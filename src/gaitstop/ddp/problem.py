@@ -26,7 +26,13 @@ class Dynamics(Protocol):
         """The next state."""
 
     def derivatives(self, xs: np.ndarray, us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``F_x`` (N, nx, nx) and ``F_u`` (N, nx, nu) at every node of a trajectory."""
+        """``F_x`` (N, nx, nx) and ``F_u`` (N, nx, nu) at every node of a trajectory.
+
+        A model may also define ``second_derivatives(xs, us)`` returning
+        ``F_xx`` (N, nx, nx, nx), ``F_ux`` (N, nx, nu, nx) and ``F_uu``
+        (N, nx, nu, nu), first index the state component; the solver then
+        runs full DDP.
+        """
 
 
 @dataclass(frozen=True)

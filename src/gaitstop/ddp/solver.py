@@ -1,8 +1,8 @@
 """Constrained DDP: iLQR with state-dependent control constraints (thesis Ch. 4).
 
-The core is iLQR (eq. 39-47 with the Gauss-Newton approximation of eq. 45:
-the second derivatives of the dynamics are dropped), with Levenberg-Marquardt
-regularisation of Q_uu and a backtracking line search. The backward pass
+The core is DDP (eq. 39-47; the second derivatives of the dynamics enter eq.
+45 when the dynamics provide them, else it is iLQR), with Levenberg-Marquardt
+regularisation and a backtracking line search. The backward pass
 solves, at each node, a QP on the control step:
 
 - ``variant="box"``: Tassa-Mansard-Todorov control-limited DDP, with the box
@@ -23,6 +23,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
 from gaitstop.ddp.box_qp import solve_box_qp
 from gaitstop.ddp.constraints import (
@@ -39,6 +40,9 @@ from gaitstop.ddp.problem import ShootingProblem
 from gaitstop.ddp.result import DDPResult, Status
 
 VARIANTS = ("box", "polytope")
+NON_FINITE = "non-finite"
+INFEASIBLE = "infeasible"
+REGULARISATIONS = ("state", "control")
 
 
 @dataclass(frozen=True)
@@ -49,6 +53,9 @@ class SolverOptions:
     ----------
     variant : str
         "box" (the thesis's method) or "polytope".
+    second_order : bool
+        Full DDP (eq. 45 with the ``V'_x · F_xx`` terms) when the dynamics
+        provide ``second_derivatives``; otherwise (default) iLQR.
     max_iterations : int
     cost_tolerance : float
         Stop when an accepted step lowers J by less than this.
@@ -56,8 +63,12 @@ class SolverOptions:
         Stop when the mean relative feedforward ``|k| / (|u| + 1)`` is below this.
     feasibility_tolerance : float
         Allowed violation of a constraint row in the forward pass.
+    regularisation : str
+        "control": ``Q_uu + μ I``; "state": μ added to V'_xx, i.e.
+        ``Q_uu + μ F_uᵀF_u``, ``Q_ux + μ F_uᵀF_x`` (Tassa's default; fewer
+        iterations on the pendulum, more on the car, see the benchmark).
     regularisation_initial, regularisation_factor, regularisation_min, regularisation_max : float
-        Levenberg-Marquardt schedule for ``Q_uu + μ I``.
+        Levenberg-Marquardt schedule for μ.
     line_search_steps : tuple of float
         Step lengths tried in order.
     acceptance_ratio : float
@@ -71,10 +82,12 @@ class SolverOptions:
     """
 
     variant: str = "box"
+    second_order: bool = False
     max_iterations: int = 200
     cost_tolerance: float = 1e-7
     gradient_tolerance: float = 1e-4
     feasibility_tolerance: float = 1e-9
+    regularisation: str = "control"
     regularisation_initial: float = 1.0
     regularisation_factor: float = 1.6
     regularisation_min: float = 1e-6
@@ -87,6 +100,34 @@ class SolverOptions:
     def __post_init__(self):
         if self.variant not in VARIANTS:
             raise ValueError(f"unknown DDP variant {self.variant!r}; choose from {VARIANTS}")
+        if self.regularisation not in REGULARISATIONS:
+            raise ValueError(
+                f"unknown regularisation {self.regularisation!r}; choose from {REGULARISATIONS}"
+            )
+
+
+class _RegularisationSchedule:
+    """Tassa's Levenberg-Marquardt schedule for μ: grow fast on failure, shrink on success."""
+
+    def __init__(self, options: SolverOptions):
+        self.options = options
+        self.value = options.regularisation_initial
+        self.factor = 1.0
+
+    def increase(self) -> bool:
+        """Grow μ; False once it exceeds the maximum."""
+        growth = self.options.regularisation_factor
+        self.factor = max(self.factor * growth, growth)
+        self.value = max(self.value * self.factor, self.options.regularisation_min)
+        return self.value <= self.options.regularisation_max
+
+    def decrease(self) -> None:
+        """Shrink μ (to zero below the minimum)."""
+        growth = self.options.regularisation_factor
+        self.factor = min(self.factor / growth, 1.0 / growth)
+        self.value *= self.factor
+        if self.value < self.options.regularisation_min:
+            self.value = 0.0
 
 
 @dataclass
@@ -113,41 +154,48 @@ class ConstrainedDDP:
         self.lower, self.upper = control_box(problem.constraints, self.nu)
         self.rows = general_constraints(problem.constraints)
         self._workspaces: dict[int, PolytopeQP] = {}
+        self._second_order = self.options.second_order and hasattr(dynamics, "second_derivatives")
 
     # --- feasibility -----------------------------------------------------------------
 
     def _feasible_step(self, x: np.ndarray, u: np.ndarray):
-        """Clip ``u`` to the box and restore violated rows; ``(u, x_next, ok)``."""
+        """Clip ``u`` to the box and restore violated rows.
+
+        Returns ``(u, x_next, failure)`` with ``failure`` None, "non-finite" or
+        "infeasible".
+        """
         u = np.clip(u, self.lower, self.upper)
         x_next = self.problem.dynamics.step(x, u)
-        if not self.rows:
-            return u, x_next, bool(np.all(np.isfinite(x_next)))
         tolerance = self.options.feasibility_tolerance
         for _ in range(self.options.restoration_steps + 1):
+            if not np.all(np.isfinite(x_next)):
+                return u, x_next, NON_FINITE
+            if not self.rows:
+                return u, x_next, None
             values = node_values(self.rows, x, u, x_next)
-            if not (np.all(np.isfinite(values)) and np.all(np.isfinite(x_next))):
-                return u, x_next, False
+            if not np.all(np.isfinite(values)):
+                return u, x_next, NON_FINITE
             violated = values < -tolerance
             if not violated.any():
-                return u, x_next, True
+                return u, x_next, None
             fx, fu = self.problem.dynamics.derivatives(x[None], u[None])
             _, cu = node_jacobians(self.rows, x, u, x_next, fx[0], fu[0])
             target = 10.0 * tolerance - values[violated]
             correction = np.linalg.lstsq(cu[violated], target, rcond=None)[0]
             u = np.clip(u + correction, self.lower, self.upper)
             x_next = self.problem.dynamics.step(x, u)
-        return u, x_next, False
+        return u, x_next, INFEASIBLE
 
     def _rollout(self, xs, us, feedforward, feedback, step):
-        """Closed-loop forward pass; None if a node cannot be kept feasible."""
+        """Closed-loop forward pass: ``(xs, us)``, or the failure at the first bad node."""
         new_xs = np.empty_like(xs)
         new_us = np.empty_like(us)
         new_xs[0] = self.problem.x0
         for i in range(self.problem.horizon):
             u = us[i] + step * feedforward[i] + feedback[i] @ (new_xs[i] - xs[i])
-            new_us[i], new_xs[i + 1], ok = self._feasible_step(new_xs[i], u)
-            if not ok:
-                return None
+            new_us[i], new_xs[i + 1], failure = self._feasible_step(new_xs[i], u)
+            if failure:
+                return failure
         return new_xs, new_us
 
     # --- backward pass ---------------------------------------------------------------
@@ -195,9 +243,24 @@ class ConstrainedDDP:
         return k, active, np.eye(self.nu)[clamped & ~involved]
 
     def _node_step(self, Quu, Qu, Qux, x, u, x_next, fx, fu, warm):
-        """Constrained minimiser k and gain K of the node QP; None if it fails."""
+        """Constrained minimiser k and gain K of the node QP; None if it fails.
+
+        When the unconstrained minimiser is admissible it is the answer of either
+        variant, and the gain is the plain ``−Q_uu⁻¹ Q_ux``.
+        """
+        try:
+            factor = cho_factor(Quu)
+        except LinAlgError:
+            return None
+        k = -cho_solve(factor, Qu)
         C, d, C_x, n_rows = self._node_rows(x, u, x_next, fx, fu)
         lower, upper = self.lower - u, self.upper - u
+        admissible = np.all(C @ k <= d)
+        if admissible and n_rows and self.options.variant == "box" and self.nu > 1:
+            a, b = inner_box(C[:n_rows], d[:n_rows], lower, upper)
+            admissible = np.all(k >= a) and np.all(k <= b)
+        if admissible:
+            return k, -cho_solve(factor, Qux)
         if self.options.variant == "polytope" and n_rows and self.nu > 1:
             solution = self._workspace(C.shape[0]).solve(Quu, Qu, C, d)
             if not solution.success:
@@ -218,6 +281,7 @@ class ConstrainedDDP:
     def _backward(self, xs, us, feedforward, regularisation) -> _BackwardPass | None:
         problem = self.problem
         fx, fu = problem.dynamics.derivatives(xs[:-1], us)
+        second = self._second_order and problem.dynamics.second_derivatives(xs[:-1], us)
         costs = problem.running_cost.derivatives(xs[:-1], us)
         Vx, Vxx = problem.terminal_cost.derivatives(xs[-1])
         N = problem.horizon
@@ -225,6 +289,7 @@ class ConstrainedDDP:
         new_K = np.zeros((N, self.nu, self.nx))
         expected_linear = expected_quadratic = 0.0
         identity = np.eye(self.nu)
+        state_regularisation = self.options.regularisation == "state"
         for i in range(N - 1, -1, -1):
             A, B = fx[i], fu[i]
             Vxx_B = Vxx @ B
@@ -233,8 +298,26 @@ class ConstrainedDDP:
             Qxx = costs.lxx[i] + A.T @ Vxx @ A
             Quu = costs.luu[i] + B.T @ Vxx_B
             Qux = costs.lux[i] + Vxx_B.T @ A
+            if second:
+                fxx, fux, fuu = second[0][i], second[1][i], second[2][i]
+                Qxx = Qxx + np.tensordot(Vx, fxx, axes=1)
+                Qux = Qux + np.tensordot(Vx, fux, axes=1)
+                Quu = Quu + np.tensordot(Vx, fuu, axes=1)
+            if state_regularisation:
+                Quu_regularised = Quu + regularisation * (B.T @ B)
+                Qux_regularised = Qux + regularisation * (B.T @ A)
+            else:
+                Quu_regularised = Quu + regularisation * identity
+                Qux_regularised = Qux
             step = self._node_step(
-                Quu + regularisation * identity, Qu, Qux, xs[i], us[i], xs[i + 1], A, B,
+                Quu_regularised,
+                Qu,
+                Qux_regularised,
+                xs[i],
+                us[i],
+                xs[i + 1],
+                A,
+                B,
                 feedforward[i],
             )
             if step is None:
@@ -249,6 +332,23 @@ class ConstrainedDDP:
         return _BackwardPass(new_k, new_K, (expected_linear, expected_quadratic))
 
     # --- solve -----------------------------------------------------------------------
+
+    def _line_search(self, xs, us, cost, backward):
+        """First step length whose actual/expected reduction passes: ``(xs, us, cost)`` or None."""
+        linear, quadratic = backward.expected
+        for step in self.options.line_search_steps:
+            candidate = self._rollout(xs, us, backward.feedforward, backward.feedback, step)
+            if isinstance(candidate, str):
+                continue
+            new_cost = self.problem.cost(*candidate)
+            if not np.isfinite(new_cost):
+                continue
+            expected = -(step * linear + step**2 * quadratic)
+            actual = cost - new_cost
+            ratio = actual / expected if expected > 0.0 else np.sign(actual)
+            if ratio > self.options.acceptance_ratio:
+                return (*candidate, new_cost)
+        return None
 
     def violation(self, xs: np.ndarray, us: np.ndarray) -> float:
         """Largest violation of any constraint (posed rows, bounds, original h) on a trajectory."""
@@ -269,6 +369,10 @@ class ConstrainedDDP:
         DDPResult
             Never raises for a numerical failure: the status says what happened.
         """
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            return self._solve(initial_controls)
+
+    def _solve(self, initial_controls: np.ndarray) -> DDPResult:
         problem, options = self.problem, self.options
         N = problem.horizon
         us = np.array(initial_controls, dtype=float).reshape(N, self.nu)
@@ -290,73 +394,113 @@ class ConstrainedDDP:
             )
 
         for constraint in problem.constraints:
-            if isinstance(constraint, StateConstraint) and np.min(constraint.function(problem.x0)) < 0:
+            if (
+                isinstance(constraint, StateConstraint)
+                and np.min(constraint.function(problem.x0)) < 0
+            ):
                 xs = problem.rollout(us)
-                return result(Status.INFEASIBLE_START, xs, us, [np.inf], [], 0,
-                              f"x0 violates {constraint.name}")
+                return result(
+                    Status.INFEASIBLE_START,
+                    xs,
+                    us,
+                    [np.inf],
+                    [],
+                    0,
+                    f"x0 violates {constraint.name}",
+                )
         start = self._rollout(np.zeros((N + 1, self.nx)), us, feedforward, feedback, 0.0)
-        if start is None:
-            xs = problem.rollout(us)
-            return result(Status.INFEASIBLE_START, xs, us, [np.inf], [], 0,
-                          "no feasible control at some node of the initial rollout")
+        if start == NON_FINITE:
+            return result(
+                Status.DIVERGED,
+                problem.rollout(us),
+                us,
+                [np.inf],
+                [],
+                0,
+                "initial rollout is not finite",
+            )
+        if start == INFEASIBLE:
+            return result(
+                Status.INFEASIBLE_START,
+                problem.rollout(us),
+                us,
+                [np.inf],
+                [],
+                0,
+                "no feasible control at some node of the initial rollout",
+            )
         xs, us = start
         cost = problem.cost(xs, us)
         if not np.isfinite(cost):
             return result(Status.DIVERGED, xs, us, [cost], [], 0, "initial rollout diverged")
 
         costs, times = [cost], []
-        regularisation = options.regularisation_initial
-        factor = 1.0
+        schedule = _RegularisationSchedule(options)
         for iteration in range(1, options.max_iterations + 1):
             started = time.perf_counter()
-            backward = None
+            backward = self._backward(xs, us, feedforward, schedule.value)
             while backward is None:
-                backward = self._backward(xs, us, feedforward, regularisation)
-                if backward is None:
-                    factor = max(factor * options.regularisation_factor, options.regularisation_factor)
-                    regularisation = max(regularisation * factor, options.regularisation_min)
-                    if regularisation > options.regularisation_max:
-                        times.append(time.perf_counter() - started)
-                        return result(Status.DIVERGED, xs, us, costs, times, iteration,
-                                      "backward pass failed at maximal regularisation")
-            gradient = float(np.mean(np.max(np.abs(backward.feedforward) / (np.abs(us) + 1.0), axis=1)))
-            if gradient < options.gradient_tolerance and regularisation < 1e-5:
+                if not schedule.increase():
+                    times.append(time.perf_counter() - started)
+                    return result(
+                        Status.DIVERGED,
+                        xs,
+                        us,
+                        costs,
+                        times,
+                        iteration,
+                        "backward pass failed at maximal regularisation",
+                    )
+                backward = self._backward(xs, us, feedforward, schedule.value)
+            gradient = np.mean(np.max(np.abs(backward.feedforward) / (np.abs(us) + 1.0), axis=1))
+            if gradient < options.gradient_tolerance and schedule.value < 1e-5:
                 feedforward, feedback = backward.feedforward, backward.feedback
                 times.append(time.perf_counter() - started)
-                return result(Status.CONVERGED, xs, us, costs, times, iteration,
-                              f"gradient {gradient:.2e} below tolerance")
-            accepted = None
-            linear, quadratic = backward.expected
-            for step in options.line_search_steps:
-                candidate = self._rollout(xs, us, backward.feedforward, backward.feedback, step)
-                if candidate is None:
-                    continue
-                new_cost = problem.cost(*candidate)
-                expected = -(step * linear + step**2 * quadratic)
-                actual = cost - new_cost
-                if np.isfinite(new_cost) and (actual / expected if expected > 0 else np.sign(actual)) > options.acceptance_ratio:
-                    accepted = (candidate, new_cost)
-                    break
+                return result(
+                    Status.CONVERGED,
+                    xs,
+                    us,
+                    costs,
+                    times,
+                    iteration,
+                    f"gradient {gradient:.2e} below tolerance",
+                )
+            accepted = self._line_search(xs, us, cost, backward)
             times.append(time.perf_counter() - started)
             if accepted is None:
-                factor = max(factor * options.regularisation_factor, options.regularisation_factor)
-                regularisation = max(regularisation * factor, options.regularisation_min)
                 costs.append(cost)
-                if regularisation > options.regularisation_max:
-                    return result(Status.DIVERGED, xs, us, costs, times, iteration,
-                                  "no descent step at maximal regularisation")
+                if not schedule.increase():
+                    return result(
+                        Status.DIVERGED,
+                        xs,
+                        us,
+                        costs,
+                        times,
+                        iteration,
+                        "no descent step at maximal regularisation",
+                    )
                 continue
-            (xs, us), new_cost = accepted
+            xs, us, new_cost = accepted
             feedforward, feedback = backward.feedforward, backward.feedback
-            improvement = cost - new_cost
-            cost = new_cost
+            improvement, cost = cost - new_cost, new_cost
             costs.append(cost)
-            factor = min(factor / options.regularisation_factor, 1.0 / options.regularisation_factor)
-            regularisation *= factor
-            if regularisation < options.regularisation_min:
-                regularisation = 0.0
+            schedule.decrease()
             if improvement < options.cost_tolerance:
-                return result(Status.CONVERGED, xs, us, costs, times, iteration,
-                              f"cost change {improvement:.2e} below tolerance")
-        return result(Status.MAX_ITERATIONS, xs, us, costs, times, options.max_iterations,
-                      "iteration limit reached")
+                return result(
+                    Status.CONVERGED,
+                    xs,
+                    us,
+                    costs,
+                    times,
+                    iteration,
+                    f"cost change {improvement:.2e} below tolerance",
+                )
+        return result(
+            Status.MAX_ITERATIONS,
+            xs,
+            us,
+            costs,
+            times,
+            options.max_iterations,
+            "iteration limit reached",
+        )
