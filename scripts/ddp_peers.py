@@ -163,17 +163,19 @@ def solve_crocoddyl_box_fddp(problem, initial_controls, max_iterations=500):
     return np.array(solver.us), int(solver.iter), bool(converged)
 
 
-def solve_csqp(problem, initial_controls, max_iterations=500):
-    """mim-solvers' CSQP (merit line search) with the same eq. 57 rows and bounds."""
+def solve_csqp(problem, initial_controls, max_iterations=500, tolerance=1e-8):
+    """mim-solvers' CSQP (merit line search) with the same eq. 57 rows and bounds.
+
+    The tolerance is absolute on CSQP's KKT value; looser ones (1e-4, 1e-6)
+    leave shooting gaps that the pendulum's unstable rollout amplifies.
+    """
     import crocoddyl  # noqa: F401  (must be imported before mim_solvers)
     import mim_solvers
 
     solver = mim_solvers.SolverCSQP(_shooting_problem(problem, with_constraints=True))
     solver.use_filter_line_search = False
-    solver.termination_tolerance = 1e-6 * max(
-        1.0, abs(problem.cost(problem.rollout(initial_controls), initial_controls))
-    )
+    solver.termination_tolerance = tolerance
     solver.max_qp_iters = 1000
     xs = list(problem.rollout(initial_controls))
-    converged = solver.solve(xs, list(initial_controls), max_iterations, False)
+    converged = solver.solve(xs, list(initial_controls), max_iterations, True)
     return np.array(solver.us), int(solver.iter), bool(converged)

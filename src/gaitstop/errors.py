@@ -116,3 +116,18 @@ class StateError(GaitstopError):
     def __init__(self, name: str, detail: str):
         self.name = name
         super().__init__(f"{name}: {detail}")
+
+
+class InfeasibleStateError(GaitstopError):
+    """The initial state cannot be held on the foot: blocked, or its GRF is outside the cone.
+
+    Attributes
+    ----------
+    state : tuple of float
+    grf : tuple of float or None
+    """
+
+    def __init__(self, state, detail: str, grf=None):
+        self.state = tuple(float(s) for s in state)
+        self.grf = None if grf is None else tuple(float(f) for f in grf)
+        super().__init__(f"infeasible initial state {list(self.state)}: {detail}")

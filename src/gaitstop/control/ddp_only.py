@@ -1,0 +1,114 @@
+"""K_D alone: one constrained DDP from x0 to the equilibrium, then K_B (thesis §5.4's comparison)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from gaitstop.control.balancing import BalancingController
+from gaitstop.control.robot_ddp import ConeRows, fallback_problem
+from gaitstop.control.supervisor import (
+    BALANCING,
+    DDP,
+    ControllerMemory,
+    DDPActivation,
+    SupervisorLog,
+    Switch,
+)
+from gaitstop.ddp import ConstrainedDDP, SolverOptions
+from gaitstop.model.standing_model import StandingModel
+from gaitstop.sim.actuator import ActuatorModel
+
+
+class DDPOnly:
+    """Plan once with DDP to x* over ``horizon`` periods, follow its policy, then K_B.
+
+    Parameters
+    ----------
+    model : StandingModel
+    actuators : ActuatorModel
+    period : float
+    balancing : BalancingController
+    horizon : int
+        DDP horizon (the thesis needed N = 800).
+    alpha, max_iterations, control_weight
+        As in :class:`~gaitstop.control.supervisor.SwitchingSettings`.
+    """
+
+    def __init__(
+        self,
+        model: StandingModel,
+        actuators: ActuatorModel,
+        period: float,
+        balancing: BalancingController,
+        horizon: int = 800,
+        alpha: float = 0.2,
+        max_iterations: int = 100,
+        control_weight: float = 1e-6,
+    ):
+        self.model, self.actuators, self.period = model, actuators, period
+        self.balancing = balancing
+        self.horizon, self.alpha = horizon, alpha
+        self.options = SolverOptions(max_iterations=max_iterations)
+        self.control_weight = control_weight
+        self.cone_rows = ConeRows(model)
+        self.memory = ControllerMemory(balancing.n_extension, actuators, period)
+
+    def reset(self, torque: np.ndarray) -> None:
+        """Forget the plan; the next command solves the DDP."""
+        self.memory.reset(torque)
+        self.log = SupervisorLog()
+        self.mode = DDP
+        self.plan = None
+        self.step_index = 0
+
+    def _plan(self, t: float, x: np.ndarray) -> None:
+        z0 = x if self.actuators.ideal else np.concatenate([x, self.memory.torque])
+        problem = fallback_problem(
+            self.model,
+            self.actuators,
+            self.period,
+            z0,
+            self.model.equilibrium,
+            self.horizon,
+            self.cone_rows,
+            self.alpha,
+            self.control_weight,
+        )
+        started = time.perf_counter()
+        result = ConstrainedDDP(problem, self.options).solve(
+            np.tile(self.memory.torque, (self.horizon, 1))
+        )
+        self.log.ddp_activations.append(
+            DDPActivation(
+                t,
+                result.iterations,
+                time.perf_counter() - started,
+                result.status.value,
+                result.cost,
+            )
+        )
+        self.log.activations[DDP] += 1
+        self.plan = result
+
+    def command(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Follow the DDP policy while it lasts, then K_B."""
+        step = self.balancing.step(x, self.memory.xi)
+        self.last_lyapunov = step.lyapunov
+        if self.plan is None:
+            self._plan(t, x)
+        if self.mode == DDP and self.step_index >= self.horizon:
+            self.log.switches.append(Switch(t, DDP, BALANCING, "DDP horizon over"))
+            self.log.balancing_starts.append((t, step.lyapunov))
+            self.log.activations[BALANCING] += 1
+            self.mode = BALANCING
+        if self.mode == DDP:
+            z = x if self.actuators.ideal else np.concatenate([x, self.memory.torque])
+            command = self.plan.control(self.step_index, z)
+            self.step_index += 1
+        else:
+            command = step.torque
+        command = self.actuators.saturate(command)
+        self.memory.advance(command, step.extension_rate)
+        return command

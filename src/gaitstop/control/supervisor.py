@@ -1,0 +1,281 @@
+"""Algorithm 1: the switching supervisor over K_B, K_G and K_D (thesis §5.3).
+
+The supervisor owns the switching logic and its log, nothing else:
+
+- K_B while its command keeps the predicted GRF inside the tightened cone;
+- otherwise K_G (a GRF phase), whose QP keeps the GRF inside and bounds V's
+  growth by the budget the preceding K_B phase earned,
+  ``β = ln(V(t_2i)/V(t_2i+1)) / ΔT``, so that ``V(t_2i+2) ≤ V(t_2i)``
+  (Theorem 4, eq. 88); a GRF phase lasts at most ΔT (eq. 86);
+- K_D when the QP is infeasible or the phase outlasts ΔT: DDP to
+  ``x_f = x + (f + g K_B) Δt`` (eq. 112), applied until ``V < V(t_D)``
+  (eq. 116) and K_B's command is admissible again.
+
+Every command the robot receives passes the cone check; a K_D command that
+fails it (model mismatch) is projected by the cone-only QP.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gaitstop.control.balancing import BalancingController
+from gaitstop.control.grf_qp import GRFController, predict_grf, tightened_cone
+from gaitstop.control.robot_ddp import ConeRows, fallback_problem
+from gaitstop.ddp import ConstrainedDDP, SolverOptions
+from gaitstop.model.standing_model import StandingModel
+from gaitstop.sim.actuator import ActuatorModel
+
+BALANCING, GRF, DDP = "K_B", "K_G", "K_D"
+MODES = (BALANCING, GRF, DDP)
+
+
+@dataclass(frozen=True)
+class SwitchingSettings:
+    """Tuning of Algorithm 1.
+
+    Attributes
+    ----------
+    margin : float
+        N by which a predicted GRF must stay inside each face of the cone.
+    exit_margin : float
+        Larger margin K_B's command must meet to end a GRF phase (hysteresis).
+    max_grf_duration : float
+        ΔT of eq. 86, s.
+    ddp_horizon : int
+        N of K_D (thesis: 30).
+    ddp_alpha : float
+        Per-step rate of eq. 57 for the cone rows in K_D.
+    ddp_max_iterations : int
+    ddp_variant : str
+        "box" (the thesis's) or "polytope".
+    ddp_control_weight : float
+        ε of a tiny ``ε‖u‖²`` in K_D's running cost (the thesis has none; it
+        keeps Q_uu definite where the cone rows are inactive).
+    """
+
+    margin: float = 5.0
+    exit_margin: float = 10.0
+    max_grf_duration: float = 0.02
+    ddp_horizon: int = 30
+    ddp_alpha: float = 0.2
+    ddp_max_iterations: int = 30
+    ddp_variant: str = "box"
+    ddp_control_weight: float = 1e-6
+
+
+@dataclass
+class Switch:
+    """A change of controller."""
+
+    time: float
+    source: str
+    target: str
+    reason: str
+
+
+@dataclass
+class DDPActivation:
+    """One K_D solve."""
+
+    time: float
+    iterations: int
+    solve_time: float
+    status: str
+    cost: float
+
+
+@dataclass
+class SupervisorLog:
+    """What Theorem 4 and the user need to see of a run."""
+
+    switches: list = field(default_factory=list)
+    balancing_starts: list = field(default_factory=list)
+    ddp_activations: list = field(default_factory=list)
+    activations: dict = field(default_factory=lambda: {mode: 0 for mode in MODES})
+
+    def lyapunov_at_balancing_starts(self) -> np.ndarray:
+        """V(t_2i), i = 0, 1, …"""
+        return np.array([v for _, v in self.balancing_starts])
+
+    def theorem4_holds(self) -> bool:
+        """Whether V(t_2i+2) < V(t_2i) at every balancing-phase start (eq. 88)."""
+        values = self.lyapunov_at_balancing_starts()
+        return bool(np.all(np.diff(values) < 0.0)) if values.size > 1 else True
+
+
+class ControllerMemory:
+    """The controller's own states: K_B's extension ξ and its estimate τ̂ of the actual torque."""
+
+    def __init__(self, n_extension: int, actuators: ActuatorModel, period: float):
+        self.actuators, self.period = actuators, period
+        self.xi = np.zeros(n_extension)
+        self.torque = np.zeros(actuators.torque_limits.size)
+
+    def reset(self, torque: np.ndarray) -> None:
+        """Start a run with ξ = 0 and τ̂ = the known initial torque."""
+        self.xi[:] = 0.0
+        self.torque = torque.copy()
+
+    def advance(self, command: np.ndarray, extension_rate: np.ndarray) -> None:
+        """After a command: ξ ← ξ + T w, τ̂ ← the filter's exact response."""
+        self.xi = self.xi + self.period * extension_rate
+        self.torque = self.actuators.advance(self.torque, command, self.period)
+
+
+class SwitchingController:
+    """K_B / K_G / K_D under Algorithm 1.
+
+    Parameters
+    ----------
+    model : StandingModel
+    actuators : ActuatorModel
+    period : float
+        Control period, s.
+    settings : SwitchingSettings, optional
+    balancing : BalancingController, optional
+        Reuse an already built K_B.
+    """
+
+    def __init__(
+        self,
+        model: StandingModel,
+        actuators: ActuatorModel,
+        period: float,
+        settings: SwitchingSettings | None = None,
+        balancing: BalancingController | None = None,
+    ):
+        self.model, self.actuators, self.period = model, actuators, period
+        self.settings = settings or SwitchingSettings()
+        self.balancing = balancing or BalancingController(model)
+        self.grf = GRFController(model, actuators, period, self.settings.margin)
+        self.safety = GRFController(model, actuators, period, 0.0)
+        self.cone_rows = ConeRows(model)
+        self.memory = ControllerMemory(self.balancing.n_extension, actuators, period)
+        self.ddp_options = SolverOptions(
+            variant=self.settings.ddp_variant, max_iterations=self.settings.ddp_max_iterations
+        )
+        self._enter = tightened_cone(model.friction_cone, self.settings.margin)
+        self._exit = tightened_cone(model.friction_cone, self.settings.exit_margin)
+        self._cone = tightened_cone(model.friction_cone, 0.0)
+        self.reset(np.zeros(model.n_inputs))
+
+    def reset(self, torque: np.ndarray) -> None:
+        """Start a run: K_B active, empty log."""
+        self.memory.reset(torque)
+        self.mode = BALANCING
+        self.log = SupervisorLog()
+        self._phase_start = 0.0
+        self._budget = 0.0
+        self._ddp = None
+        self._started = False
+
+    def _switch(self, t: float, target: str, reason: str, lyapunov: float) -> None:
+        self.log.switches.append(Switch(t, self.mode, target, reason))
+        if target == BALANCING:
+            self.log.balancing_starts.append((t, lyapunov))
+        if target == GRF:
+            start_value = self.log.balancing_starts[-1][1]
+            earned = np.log(start_value / lyapunov) if lyapunov < start_value else 0.0
+            self._budget = earned / self.settings.max_grf_duration
+        self.log.activations[target] += 1
+        self.mode = target
+        self._phase_start = t
+
+    def _solve_ddp(self, t: float, x: np.ndarray, balancing_torque: np.ndarray) -> None:
+        settings = self.settings
+        horizon_time = settings.ddp_horizon * self.period
+        target = x + horizon_time * self.model.dynamics(x, balancing_torque)
+        z0 = x if self.actuators.ideal else np.concatenate([x, self.memory.torque])
+        problem = fallback_problem(
+            self.model,
+            self.actuators,
+            self.period,
+            z0,
+            target,
+            settings.ddp_horizon,
+            self.cone_rows,
+            settings.ddp_alpha,
+            settings.ddp_control_weight,
+        )
+        started = time.perf_counter()
+        result = ConstrainedDDP(problem, self.ddp_options).solve(
+            np.tile(self.memory.torque, (settings.ddp_horizon, 1))
+        )
+        elapsed = time.perf_counter() - started
+        self.log.ddp_activations.append(
+            DDPActivation(t, result.iterations, elapsed, result.status.value, result.cost)
+        )
+        usable = result.status.value in ("converged", "max iterations")
+        self._ddp = {"result": result if usable else None, "step": 0, "entry": None}
+
+    def _ddp_plan_over(self) -> bool:
+        return self._ddp["step"] >= self.settings.ddp_horizon
+
+    def _ddp_command(self, x: np.ndarray) -> np.ndarray | None:
+        """The plan's feedback command, or None if its solve failed (then K_B, projected)."""
+        plan = self._ddp
+        step, plan["step"] = plan["step"], plan["step"] + 1
+        if plan["result"] is None:
+            return None
+        z = x if self.actuators.ideal else np.concatenate([x, self.memory.torque])
+        return plan["result"].control(step, z)
+
+    def command(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The torque command at time t for the measured state x."""
+        step = self.balancing.step(x, self.memory.xi)
+        u_b, lyapunov = step.torque, step.lyapunov
+        self.last_lyapunov = lyapunov
+        if not self._started:
+            self._started = True
+            self.log.balancing_starts.append((t, lyapunov))
+            self.log.activations[BALANCING] += 1
+        prediction = predict_grf(self.model, self.actuators, x, self.memory.torque, self.period)
+        command = self._select(t, x, u_b, lyapunov, prediction)
+        if not prediction.satisfies(command, *self._cone):
+            rate = self.balancing.lyapunov_rate(x, self.memory.xi)
+            safe = self.safety.solve(
+                prediction, self.memory.torque, command, rate, lyapunov, np.inf
+            )
+            if safe.torque is not None:
+                command = safe.torque
+        command = self.actuators.saturate(command)
+        self.memory.advance(command, step.extension_rate)
+        return command
+
+    def _select(self, t, x, u_b, lyapunov, prediction) -> np.ndarray:
+        settings = self.settings
+        if self.mode == BALANCING:
+            if prediction.satisfies(u_b, *self._enter):
+                return u_b
+            self._switch(t, GRF, "K_B's command would leave the cone", lyapunov)
+        if self.mode == GRF:
+            if prediction.satisfies(u_b, *self._exit):
+                self._switch(t, BALANCING, "K_B's command admissible again", lyapunov)
+                return u_b
+            if t - self._phase_start <= settings.max_grf_duration:
+                rate = self.balancing.lyapunov_rate(x, self.memory.xi)
+                solution = self.grf.solve(
+                    prediction, self.memory.torque, u_b, rate, lyapunov, self._budget
+                )
+                if solution.torque is not None:
+                    return solution.torque
+                reason = "no admissible torque keeps V within its budget (QP infeasible)"
+            else:
+                reason = "GRF phase longer than ΔT"
+            self._switch(t, DDP, reason, lyapunov)
+            self._solve_ddp(t, x, u_b)
+            self._ddp["entry"] = lyapunov
+        if lyapunov < self._ddp["entry"] and prediction.satisfies(u_b, *self._exit):
+            self._switch(t, BALANCING, "V below V(t_D) (eq. 116)", lyapunov)
+            return u_b
+        if self._ddp_plan_over():
+            entry = self._ddp["entry"]
+            self.log.activations[DDP] += 1
+            self._solve_ddp(t, x, u_b)
+            self._ddp["entry"] = entry
+        command = self._ddp_command(x)
+        return u_b if command is None else command

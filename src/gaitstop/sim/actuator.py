@@ -1,0 +1,46 @@
+"""First-order actuators: ``τ̇ = a (u − τ)``, i.e. ``τ = a/(s + a) u`` (eq. 117)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ActuatorModel:
+    """Low-pass actuators with bandwidth ``a`` (rad/s) and symmetric torque limits.
+
+    Attributes
+    ----------
+    bandwidth : float
+        a in ``a/(s + a)``; the thesis's 30 (eq. 117). ``inf`` means ideal actuators.
+    torque_limits : numpy.ndarray
+        Bounds applied to the command before the filter, N m.
+    """
+
+    bandwidth: float
+    torque_limits: np.ndarray
+
+    def saturate(self, command: np.ndarray) -> np.ndarray:
+        """The command clipped to the torque limits."""
+        return np.clip(command, -self.torque_limits, self.torque_limits)
+
+    def rate(self, torque: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """τ̇ for a (saturated) command (finite bandwidth only)."""
+        return self.bandwidth * (command - torque)
+
+    @property
+    def ideal(self) -> bool:
+        """Whether τ equals the (saturated) command at once."""
+        return bool(np.isinf(self.bandwidth))
+
+    def blend(self, period: float) -> float:
+        """Fraction ``1 − e^{−a T}`` of the way τ moves to a constant command in ``T`` s."""
+        if np.isinf(self.bandwidth):
+            return 1.0
+        return float(1.0 - np.exp(-self.bandwidth * period))
+
+    def advance(self, torque: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
+        """Exact τ after ``period`` s of a constant command (zero-order hold)."""
+        return torque + self.blend(period) * (self.saturate(command) - torque)
