@@ -220,7 +220,8 @@ def test_state_constraint_row_jacobians_match_finite_differences():
     x = np.array([-0.5, -1.0, 0.3, 1.5])
     u = np.array([0.2, 1.0])
     fx, fu = dynamics.derivatives(x[None], u[None])
-    cx, cu = constraint.jacobians(x, u, dynamics.step(x, u), fx[0], fu[0])
+    value, cx, cu = constraint.evaluate(x, u, dynamics.step(x, u), fx[0], fu[0])
+    assert value == pytest.approx(constraint.value(x, u, dynamics.step(x, u)))
 
     def row(y, w):
         return constraint.value(y, w, dynamics.step(y, w))

@@ -43,7 +43,7 @@ class DDPOnly:
         period: float,
         balancing: BalancingController,
         horizon: int = 800,
-        alpha: float = 0.2,
+        alpha: float = 0.5,
         max_iterations: int = 100,
         control_weight: float = 1e-6,
     ):

@@ -13,14 +13,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 import pinocchio as pin
 
 from gaitstop.ddp import ControlBounds, ControlConstraint, ShootingProblem, StateConstraint
 from gaitstop.ddp.problem import CostDerivatives
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.model.symbolic_twin import SymbolicTwin
 from gaitstop.sim.actuator import ActuatorModel
 
 THESIS_TERMINAL_WEIGHTS = np.array([0.5, 1.0, 1.25, 1.5, 0.75, 2.5])
@@ -49,36 +47,39 @@ class RobotStep:
         self.state_dimension = 2 * self.n + (self.m if self.filtered else 0)
         self.control_dimension = self.m
         self._data = model.pin_model.createData()
+        self._tau = np.zeros(self.n)
+        nz, n, m = self.state_dimension, self.n, self.m
+        self._fz_template = np.zeros((nz, nz))
+        self._fz_template[:n, n : 2 * n] = np.eye(n)
+        self._fu_template = np.zeros((nz, m))
+        if self.filtered:
+            self._fz_template[2 * n :, 2 * n :] = -actuators.bandwidth * np.eye(m)
+            self._fu_template[2 * n :] = actuators.bandwidth * np.eye(m)
 
     def _field(self, z, u, with_jacobian):
-        n, m = self.n, self.m
+        n = self.n
         q, v = z[:n], z[n : 2 * n]
         torque = z[2 * n :] if self.filtered else u
-        tau = np.concatenate([[0.0], torque])
+        tau = self._tau
+        tau[1:] = torque
         pin_model = self.model.pin_model
         if not with_jacobian:
             a = pin.aba(pin_model, self._data, q, v, tau)
-            rate = [v, a]
             if self.filtered:
-                rate.append(self.actuators.bandwidth * (u - torque))
-            return np.concatenate(rate), None, None
+                return np.concatenate((v, a, self.actuators.bandwidth * (u - torque))), None, None
+            return np.concatenate((v, a)), None, None
         ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(pin_model, self._data, q, v, tau)
-        a = self._data.ddq.copy()
-        nz = self.state_dimension
-        fz = np.zeros((nz, nz))
-        fz[:n, n : 2 * n] = np.eye(n)
+        fz = self._fz_template.copy()
         fz[n : 2 * n, :n] = ddq_dq
         fz[n : 2 * n, n : 2 * n] = ddq_dv
-        fu = np.zeros((nz, m))
-        rate = [v, a]
+        fu = self._fu_template.copy()
         if self.filtered:
             fz[n : 2 * n, 2 * n :] = ddq_dtau[:, 1:]
-            fz[2 * n :, 2 * n :] = -self.actuators.bandwidth * np.eye(m)
-            fu[2 * n :] = self.actuators.bandwidth * np.eye(m)
-            rate.append(self.actuators.bandwidth * (u - torque))
+            rate = np.concatenate((v, self._data.ddq, self.actuators.bandwidth * (u - torque)))
         else:
             fu[n : 2 * n] = ddq_dtau[:, 1:]
-        return np.concatenate(rate), fz, fu
+            rate = np.concatenate((v, self._data.ddq))
+        return rate, fz, fu
 
     def step(self, z: np.ndarray, u: np.ndarray) -> np.ndarray:
         """z after one period under command u."""
@@ -157,22 +158,19 @@ class HuberCost:
 
 
 class ConeRows:
-    """The friction pyramid as rows ``h = h_F − G_F F(q, q̇, τ) ≥ 0`` and their Jacobians."""
+    """The friction pyramid as rows ``h = h_F − G_F F(q, q̇, τ) ≥ 0`` and their Jacobians.
+
+    ``F = ḣ_lin(q, q̇, q̈) − m g`` with ``q̈ = ABA(q, q̇, τ)``; the Jacobians chain
+    Pinocchio's analytic centroidal-dynamics and ABA derivatives.
+    """
 
     def __init__(self, model: StandingModel, margin: float = 0.0):
-        twin = SymbolicTwin(model.pin_model)
         G, h = model.friction_cone.inequalities()
         self.G = G
         self.h = h - margin * np.linalg.norm(G, axis=1)
-        F = twin.grf
-        self._jacobians = ca.Function(
-            "grf_jacobians",
-            [twin.q, twin.v, twin.u],
-            [F, ca.jacobian(F, twin.q), ca.jacobian(F, twin.v), ca.jacobian(F, twin.u)],
-            {"cse": True},
-        )
         self.model = model
-        self.n = model.n_links
+        self._data = model.pin_model.createData()
+        self._tau = np.zeros(model.n_links)
 
     def values(self, q, v, torque) -> np.ndarray:
         """h at (q, q̇, τ)."""
@@ -180,8 +178,19 @@ class ConeRows:
 
     def jacobians(self, q, v, torque) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(∂h/∂q, ∂h/∂q̇, ∂h/∂τ)``."""
-        _, dq, dv, dtau = (np.array(a) for a in self._jacobians(q, v, torque))
-        return -self.G @ dq, -self.G @ dv, -self.G @ dtau
+        pin_model, data = self.model.pin_model, self._data
+        self._tau[1:] = torque
+        ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(pin_model, data, q, v, self._tau)
+        a = data.ddq.copy()
+        _, dhdot_dq, dhdot_dv, dhdot_da = pin.computeCentroidalDynamicsDerivatives(
+            pin_model, data, q, v, a
+        )
+        plane = slice(0, 3, 2)
+        da = dhdot_da[plane]
+        dF_dq = dhdot_dq[plane] + da @ ddq_dq
+        dF_dv = dhdot_dv[plane] + da @ ddq_dv
+        dF_dtau = da @ ddq_dtau[:, 1:]
+        return -self.G @ dF_dq, -self.G @ dF_dv, -self.G @ dF_dtau
 
 
 def fallback_problem(

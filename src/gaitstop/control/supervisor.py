@@ -11,6 +11,11 @@ The supervisor owns the switching logic and its log, nothing else:
   ``x_f = x + (f + g K_B) Δt`` (eq. 112), applied until ``V < V(t_D)``
   (eq. 116) and K_B's command is admissible again.
 
+A K_B phase resumes only once V is below V(t_2i), its value at the start of
+the previous K_B phase: with first-order actuators V can grow inside a K_B
+phase (the torque lags K_B's command), which Theorem 4 assumes away; this
+rule keeps the sequence V(t_2i) decreasing regardless.
+
 Every command the robot receives passes the cone check; a K_D command that
 fails it (model mismatch) is projected by the cone-only QP.
 """
@@ -43,6 +48,10 @@ class SwitchingSettings:
         N by which a predicted GRF must stay inside each face of the cone.
     exit_margin : float
         Larger margin K_B's command must meet to end a GRF phase (hysteresis).
+    safety_margin : float
+        Margin of the last check every command passes (absorbs numerical error).
+    ddp_margin : float
+        Margin of the cone rows in K_D's problem.
     max_grf_duration : float
         ΔT of eq. 86, s.
     ddp_horizon : int
@@ -59,9 +68,11 @@ class SwitchingSettings:
 
     margin: float = 5.0
     exit_margin: float = 10.0
+    safety_margin: float = 0.5
+    ddp_margin: float = 2.5
     max_grf_duration: float = 0.02
     ddp_horizon: int = 30
-    ddp_alpha: float = 0.2
+    ddp_alpha: float = 0.5
     ddp_max_iterations: int = 30
     ddp_variant: str = "box"
     ddp_control_weight: float = 1e-6
@@ -152,15 +163,15 @@ class SwitchingController:
         self.settings = settings or SwitchingSettings()
         self.balancing = balancing or BalancingController(model)
         self.grf = GRFController(model, actuators, period, self.settings.margin)
-        self.safety = GRFController(model, actuators, period, 0.0)
-        self.cone_rows = ConeRows(model)
+        self.safety = GRFController(model, actuators, period, self.settings.safety_margin)
+        self.cone_rows = ConeRows(model, self.settings.ddp_margin)
         self.memory = ControllerMemory(self.balancing.n_extension, actuators, period)
         self.ddp_options = SolverOptions(
             variant=self.settings.ddp_variant, max_iterations=self.settings.ddp_max_iterations
         )
         self._enter = tightened_cone(model.friction_cone, self.settings.margin)
         self._exit = tightened_cone(model.friction_cone, self.settings.exit_margin)
-        self._cone = tightened_cone(model.friction_cone, 0.0)
+        self._cone = tightened_cone(model.friction_cone, self.settings.safety_margin)
         self.reset(np.zeros(model.n_inputs))
 
     def reset(self, torque: np.ndarray) -> None:
@@ -172,6 +183,11 @@ class SwitchingController:
         self._budget = 0.0
         self._ddp = None
         self._started = False
+
+    @property
+    def _phase_reference(self) -> float:
+        """V(t_2i): V at the start of the last K_B phase; K_B resumes only below it (eq. 88)."""
+        return self.log.balancing_starts[-1][1]
 
     def _switch(self, t: float, target: str, reason: str, lyapunov: float) -> None:
         self.log.switches.append(Switch(t, self.mode, target, reason))
@@ -253,7 +269,7 @@ class SwitchingController:
                 return u_b
             self._switch(t, GRF, "K_B's command would leave the cone", lyapunov)
         if self.mode == GRF:
-            if prediction.satisfies(u_b, *self._exit):
+            if prediction.satisfies(u_b, *self._exit) and lyapunov < self._phase_reference:
                 self._switch(t, BALANCING, "K_B's command admissible again", lyapunov)
                 return u_b
             if t - self._phase_start <= settings.max_grf_duration:
@@ -269,8 +285,10 @@ class SwitchingController:
             self._switch(t, DDP, reason, lyapunov)
             self._solve_ddp(t, x, u_b)
             self._ddp["entry"] = lyapunov
-        if lyapunov < self._ddp["entry"] and prediction.satisfies(u_b, *self._exit):
-            self._switch(t, BALANCING, "V below V(t_D) (eq. 116)", lyapunov)
+        if lyapunov < min(self._ddp["entry"], self._phase_reference) and prediction.satisfies(
+            u_b, *self._exit
+        ):
+            self._switch(t, BALANCING, "V below V(t_D) (eq. 116) and below V(t_2i)", lyapunov)
             return u_b
         if self._ddp_plan_over():
             entry = self._ddp["entry"]

@@ -60,12 +60,14 @@ class ControlConstraint:
         """c = h(x, u)."""
         return self.function(x, u)
 
-    def jacobians(self, x, u, x_next, fx, fu):
-        """``(c_x, c_u)``."""
+    def evaluate(self, x, u, x_next, fx, fu):
+        """``(c, c_x, c_u)`` at a node."""
         cu = np.atleast_2d(self.control_jacobian(x, u))
         if self.state_jacobian is None:
-            return np.zeros((cu.shape[0], x.size)), cu
-        return np.atleast_2d(self.state_jacobian(x, u)), cu
+            cx = np.zeros((cu.shape[0], x.size))
+        else:
+            cx = np.atleast_2d(self.state_jacobian(x, u))
+        return np.atleast_1d(self.function(x, u)), cx, cu
 
     def violation(self, xs: np.ndarray, us: np.ndarray) -> float:
         """Largest ``−h`` over the nodes (0 if all hold)."""
@@ -99,13 +101,16 @@ class StateConstraint:
         """c = ∂h/∂x (f(x, u) − x) + α h(x) (eq. 57)."""
         return self.state_jacobian(x) @ (x_next - x) + self.alpha * self.function(x)
 
-    def jacobians(self, x, u, x_next, fx, fu):
-        """``(c_x, c_u)`` of eq. 57."""
+    def evaluate(self, x, u, x_next, fx, fu):
+        """``(c, c_x, c_u)`` of eq. 57 at a node (one evaluation of ∂h/∂x)."""
         gradient = np.atleast_2d(self.state_jacobian(x))
-        cx = gradient @ (fx - np.eye(x.size)) + np.atleast_1d(self.alpha)[:, None] * gradient
+        h = np.atleast_1d(self.function(x))
+        alpha = np.atleast_1d(self.alpha)
+        value = gradient @ (x_next - x) + alpha * h
+        cx = gradient @ fx - gradient + alpha[:, None] * gradient
         if self.state_hessian is not None:
             cx = cx + np.einsum("pij,i->pj", self.state_hessian(x), x_next - x)
-        return cx, gradient @ fu
+        return value, cx, gradient @ fu
 
     def violation(self, xs: np.ndarray, us: np.ndarray) -> float:
         """Largest ``−h(x_i)`` over the states (0 if all hold)."""
@@ -124,12 +129,16 @@ def node_values(constraints, x, u, x_next) -> np.ndarray:
     return np.concatenate([np.atleast_1d(c.value(x, u, x_next)) for c in constraints])
 
 
-def node_jacobians(constraints, x, u, x_next, fx, fu) -> tuple[np.ndarray, np.ndarray]:
-    """Stacked ``(c_x, c_u)`` of the given (non-box) constraints at one node."""
+def node_rows(constraints, x, u, x_next, fx, fu) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stacked ``(c, c_x, c_u)`` of the given (non-box) constraints at one node."""
     if not constraints:
-        return np.zeros((0, x.size)), np.zeros((0, u.size))
-    pairs = [c.jacobians(x, u, x_next, fx, fu) for c in constraints]
-    return np.vstack([p[0] for p in pairs]), np.vstack([p[1] for p in pairs])
+        return np.zeros(0), np.zeros((0, x.size)), np.zeros((0, u.size))
+    triples = [c.evaluate(x, u, x_next, fx, fu) for c in constraints]
+    return (
+        np.concatenate([t[0] for t in triples]),
+        np.vstack([t[1] for t in triples]),
+        np.vstack([t[2] for t in triples]),
+    )
 
 
 def control_box(constraints, control_dimension: int) -> tuple[np.ndarray, np.ndarray]:

@@ -30,7 +30,7 @@ from gaitstop.ddp.constraints import (
     StateConstraint,
     control_box,
     general_constraints,
-    node_jacobians,
+    node_rows,
     node_values,
 )
 from gaitstop.ddp.feedback import active_set_feedback
@@ -179,7 +179,7 @@ class ConstrainedDDP:
             if not violated.any():
                 return u, x_next, None
             fx, fu = self.problem.dynamics.derivatives(x[None], u[None])
-            _, cu = node_jacobians(self.rows, x, u, x_next, fx[0], fu[0])
+            _, _, cu = node_rows(self.rows, x, u, x_next, fx[0], fu[0])
             target = 10.0 * tolerance - values[violated]
             correction = np.linalg.lstsq(cu[violated], target, rcond=None)[0]
             u = np.clip(u + correction, self.lower, self.upper)
@@ -213,8 +213,7 @@ class ConstrainedDDP:
         lower, upper = self.lower - u, self.upper - u
         finite_upper, finite_lower = np.isfinite(upper), np.isfinite(lower)
         eye = np.eye(self.nu)
-        cx, cu = node_jacobians(self.rows, x, u, x_next, fx, fu)
-        values = node_values(self.rows, x, u, x_next)
+        values, cx, cu = node_rows(self.rows, x, u, x_next, fx, fu)
         C = np.vstack([-cu, eye[finite_upper], -eye[finite_lower]])
         d = np.concatenate([np.maximum(values, 0.0), upper[finite_upper], -lower[finite_lower]])
         C_x = np.vstack([-cx, np.zeros((C.shape[0] - cx.shape[0], self.nx))])
