@@ -290,9 +290,8 @@ def _simulate(
         inside = cone.contains(state.grf, tolerance=1e-9)
         if in_contact and not inside:
             kind = "lift-off" if state.grf[1] < 0 else "slip"
-            events.append(
-                f"t = {state.time:.3f} s: contact lost ({kind}), GRF {np.round(state.grf, 2).tolist()}"
-            )
+            force = np.round(state.grf, 2).tolist()
+            events.append(f"t = {state.time:.3f} s: contact lost ({kind}), GRF {force}")
             if stop_on_contact_loss:
                 outcome = "fell"
                 break

@@ -146,7 +146,7 @@ class BalancingController:
         torque = ca.mtimes(Dss - ca.mtimes(Ds0, D0s) / d00, accelerations) + (
             nonlinear[1:] - Ds0 * nonlinear[0] / d00
         )
-        extension_rate = new_input[1:]
+        extension_rate = new_input[1:] if self.n_extension else ca.SX.zeros(0, 1)
         eta = ca.vertcat(y, y1, y2)
 
         # V̇ = 2 ηᵀP η̇ with η̇ = ∂η/∂X · Ẋ, Ẋ = (q̇, D⁻¹(Bτ − n), w): affine in τ.

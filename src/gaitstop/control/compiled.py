@@ -68,7 +68,8 @@ def compile_function(function: ca.Function) -> ca.Function:
             )
             if completed.returncode != 0:
                 warnings.warn(
-                    f"compiling {name} failed; using CasADi's VM: {completed.stderr[:200]}"
+                    f"compiling {name} failed; using CasADi's VM: {completed.stderr[:200]}",
+                    stacklevel=2,
                 )
                 return function
             os.replace(partial, library)

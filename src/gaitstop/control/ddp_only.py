@@ -1,4 +1,4 @@
-"""K_D alone: one constrained DDP from x0 to the equilibrium, then K_B (thesis §5.4's comparison)."""
+"""K_D alone: one constrained DDP from x0 to the equilibrium, then K_B (thesis §5.4)."""
 
 from __future__ import annotations
 

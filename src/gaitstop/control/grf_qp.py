@@ -34,14 +34,14 @@ class ConePrediction:
 
     M: np.ndarray
     c: np.ndarray
-    now_M: np.ndarray | None
-    now_c: np.ndarray | None
+    now_matrix: np.ndarray | None
+    now_offset: np.ndarray | None
 
     def satisfies(self, command: np.ndarray, G: np.ndarray, h: np.ndarray) -> bool:
         """Whether the predicted GRF(s) under ``command`` satisfy ``G F ≤ h``."""
         inside = bool(np.all(G @ (self.M @ command + self.c) <= h))
-        if self.now_M is not None:
-            inside = inside and bool(np.all(G @ (self.now_M @ command + self.now_c) <= h))
+        if self.now_matrix is not None:
+            inside = inside and bool(np.all(G @ (self.now_matrix @ command + self.now_offset) <= h))
         return inside
 
 
@@ -110,9 +110,9 @@ class GRFController:
         offset, gain = lyapunov_rate
         rows = [self.G @ prediction.M]
         upper = [self.h - self.G @ prediction.c]
-        if prediction.now_M is not None:
-            rows.append(self.G @ prediction.now_M)
-            upper.append(self.h - self.G @ prediction.now_c)
+        if prediction.now_matrix is not None:
+            rows.append(self.G @ prediction.now_matrix)
+            upper.append(self.h - self.G @ prediction.now_offset)
         rows.append((blend * gain)[None])
         upper.append([growth * lyapunov - offset - gain @ ((1.0 - blend) * torque)])
         return np.vstack(rows), np.concatenate(upper)

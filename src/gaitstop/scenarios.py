@@ -1,0 +1,48 @@
+"""Named initial states for :func:`gaitstop.stabilize` (the CLI's ``--scenario``).
+
+- ``thesis``: §5.4's RABBIT state, q = (1.39, 0.52, −0.69), q̇ = (0.5, −0.8, −1.2).
+  With gaitstop's RABBIT parameters K_B alone keeps |F_T/F_N| ≤ 0.15 there (the
+  thesis's unpublished inertias differ, and its K_B left the cone).
+- ``hard``: the same configuration with q̇ = (−0.97, 1.17, 1.04), found by a seeded
+  sweep of post-impact velocities: K_B alone leaves the cone for 55 ms (it slips)
+  yet converges when the foot is held, so the switching controller has
+  something to do. The notes' "twice the thesis velocities" does not leave the
+  cone with these parameters (|F_T/F_N| peaks at 0.275 < μ).
+- ``mild``: a small push from the equilibrium, for any robot.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitstop.model.standing_model import StandingModel
+
+THESIS_STATE = np.array([1.39, 0.52, -0.69, 0.5, -0.8, -1.2])
+HARD_STATE = np.array([1.39, 0.52, -0.69, -0.97, 1.17, 1.04])
+SCENARIOS = ("thesis", "hard", "mild")
+
+
+def scenario_state(name: str, model: StandingModel) -> np.ndarray:
+    """The initial state of scenario ``name`` for ``model``.
+
+    ``thesis`` and ``hard`` are RABBIT's (3 links); ``mild`` adds 0.3 rad/s on
+    every joint velocity and −0.05 rad on q0 to the model's equilibrium.
+
+    Raises
+    ------
+    ValueError
+        Unknown name, or a RABBIT scenario asked of a chain with another link count.
+    """
+    if name not in SCENARIOS:
+        raise ValueError(f"unknown scenario {name!r}; choose from {SCENARIOS}")
+    if name == "mild":
+        n = model.n_links
+        offset = np.zeros(2 * n)
+        offset[0] = -0.05
+        offset[n:] = 0.3 * (-1.0) ** np.arange(n)
+        return model.equilibrium + offset
+    if model.n_links != 3:
+        raise ValueError(
+            f"scenario {name!r} is a 3-link RABBIT state; {model.name} has {model.n_links}"
+        )
+    return (THESIS_STATE if name == "thesis" else HARD_STATE).copy()
