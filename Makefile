@@ -13,7 +13,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/gaitstop model --robot rabbit
+	$(BIN)/gaitstop stabilize --robot rabbit --scenario hard --duration 10 --out out
+	@echo "figures, time series and summary are in out/"
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests scripts
@@ -23,4 +24,7 @@ urdf: $(STAMP)
 	$(BIN)/python scripts/build_urdf.py
 
 bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[bench]"
 	$(BIN)/python scripts/bench_model.py
+	$(BIN)/python scripts/bench_ddp.py
+	$(BIN)/python scripts/bench_stabilize.py

@@ -1,0 +1,1 @@
+"""Figures of a recovery (PNG files; headless)."""

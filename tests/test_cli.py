@@ -1,0 +1,56 @@
+"""The command line: help, a short run writing every file, and one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from gaitstop.cli import main
+
+
+def test_help_lists_the_commands(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    output = capsys.readouterr().out
+    assert "stabilize" in output and "model" in output
+
+
+def test_short_stabilize_run_writes_every_file(tmp_path, capsys):
+    assert (
+        main(["stabilize", "--scenario", "hard", "--duration", "0.2", "--out", str(tmp_path)]) == 0
+    )
+    names = {path.name for path in tmp_path.iterdir()}
+    assert names == {
+        "summary.json",
+        "time_series.csv",
+        "joints.png",
+        "grf.png",
+        "torques.png",
+        "lyapunov.png",
+    }
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["robot"] == "rabbit" and summary["activations"]["K_G"] >= 1
+    rows = (tmp_path / "time_series.csv").read_text().splitlines()
+    assert rows[0].startswith("t,q0,q1,q2") and len(rows) == 202
+    for png in ("joints.png", "grf.png", "torques.png", "lyapunov.png"):
+        assert (tmp_path / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "outcome" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["stabilize", "--robot", "/no/such/robot.urdf"], "neither a built-in robot"),
+        (["stabilize", "--x0", "1,2,3"], "--x0 needs 6 numbers"),
+        (["stabilize", "--x0", "0.3,0,0,0,0,0"], "infeasible initial state"),
+    ],
+)
+def test_errors_are_one_line_with_nonzero_exit(arguments, message):
+    completed = subprocess.run(
+        [sys.executable, "-m", "gaitstop.cli", *arguments], capture_output=True, text=True
+    )
+    assert completed.returncode == 2
+    lines = completed.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in completed.stderr
