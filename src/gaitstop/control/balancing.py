@@ -183,6 +183,9 @@ class BalancingController:
             "drift": drift,
             "input_field": input_field,
             "integral": integral,
+            "joint_accelerations": ca.vertcat(
+                -(ca.mtimes(D0s, accelerations) + nonlinear[0]) / d00, accelerations
+            ),
         }
         self._step = ca.Function("balancing", [X], [torque, extension_rate, eta], {"cse": True})
         self._rate = ca.Function("lyapunov_rate", [X], [V_rate_offset, V_rate_gain], {"cse": True})
