@@ -1,10 +1,12 @@
 """The command line: help, a short run writing every file, and one-line errors."""
 
+import base64
 import json
 import subprocess
 import sys
 
 import pytest
+import umsgpack
 
 from gaitstop.cli import main
 
@@ -29,7 +31,18 @@ def test_short_stabilize_run_writes_every_file(tmp_path, capsys):
         "grf.png",
         "torques.png",
         "lyapunov.png",
+        "animation.html",
     }
+    page = (tmp_path / "animation.html").read_text()
+    assert "MeshCat.Viewer" in page and "gaitstopCommands" in page
+    assert page.count("gaitstopCommands") >= 2 and "<script src=" not in page
+    encoded = page.split("var gaitstopCommands = [")[1].split("];")[0]
+    types = {
+        umsgpack.unpackb(base64.b64decode(item.strip().strip('"')))["type"]
+        for item in encoded.split(",")
+        if item.strip()
+    }
+    assert {"set_object", "set_transform", "set_animation"} <= types
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["robot"] == "rabbit" and summary["activations"]["K_G"] >= 1
     rows = (tmp_path / "time_series.csv").read_text().splitlines()

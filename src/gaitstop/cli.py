@@ -1,9 +1,10 @@
-"""The ``gaitstop`` command line."""
+"""The ``gaitstop`` command line: ``model``, ``stabilize``, ``view``, ``reproduce``."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -17,8 +18,7 @@ from gaitstop.stabilize import CONTROLLERS, stabilize
 
 
 def _model_command(arguments: argparse.Namespace) -> int:
-    model = load_biped(arguments.robot)
-    print(model.summary())
+    print(load_biped(arguments.robot).summary())
     return 0
 
 
@@ -36,7 +36,8 @@ def _initial_state(arguments: argparse.Namespace, model) -> np.ndarray:
     return values
 
 
-def _stabilize_command(arguments: argparse.Namespace) -> int:
+def _run(arguments: argparse.Namespace):
+    """Load the robot, simulate, print the summary: ``(model, result)``."""
     model = load_biped(arguments.robot)
     x0 = _initial_state(arguments, model)
     print(f"{model.name}: {model.n_links} links; x0 = {np.round(x0, 4).tolist()}", flush=True)
@@ -52,9 +53,57 @@ def _stabilize_command(arguments: argparse.Namespace) -> int:
         stop_on_convergence=arguments.stop_on_convergence,
     )
     print(result.summary())
+    return model, result
+
+
+def _stabilize_command(arguments: argparse.Namespace) -> int:
+    model, result = _run(arguments)
     paths = write_report(result, model, Path(arguments.out))
     print(f"wrote {len(paths)} files to {arguments.out}/: " + ", ".join(p.name for p in paths))
     return 0
+
+
+def _view_command(arguments: argparse.Namespace) -> int:
+    import meshcat
+
+    from gaitstop.viz.scene import FRAMES_PER_SECOND, RecoveryScene
+
+    model, result = _run(arguments)
+    visualizer = meshcat.Visualizer()
+    print(f"meshcat viewer: {visualizer.url()}  (open it in a browser)", flush=True)
+    scene = RecoveryScene(visualizer, model)
+    n = model.n_links
+    stride = max(1, int(round(1.0 / (FRAMES_PER_SECOND * (result.t[1] - result.t[0])))))
+    for k in range(0, result.t.size, stride):
+        scene.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), visualizer)
+        time.sleep(1.0 / FRAMES_PER_SECOND)
+    scene.animate(result)
+    print("streamed; replay it with the viewer's animation controls (Ctrl-C to quit)")
+    if not arguments.no_wait:
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def _reproduce_command(arguments: argparse.Namespace) -> int:
+    from gaitstop.reproduce import reproduce
+
+    print(f"report: {reproduce(Path(arguments.out), quick=arguments.quick)}")
+    return 0
+
+
+def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--robot", default="rabbit", help="built-in name or a URDF path")
+    parser.add_argument("--scenario", default="hard", choices=SCENARIOS)
+    parser.add_argument("--x0", help="initial state q…,q̇… (overrides --scenario)")
+    parser.add_argument("--controller", default="switching", choices=CONTROLLERS)
+    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
+    parser.add_argument(
+        "--stop-on-convergence", action="store_true", help="end once ||x - x*|| < 1e-2"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -64,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     commands = parser.add_subparsers(dest="command", required=True)
+
     model = commands.add_parser("model", help="print a robot's standing model summary")
     model.add_argument(
         "--robot",
@@ -72,17 +122,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     model.set_defaults(run=_model_command)
 
-    run = commands.add_parser("stabilize", help="run one recovery and write its figures")
-    run.add_argument("--robot", default="rabbit", help="built-in name or a URDF path")
-    run.add_argument("--scenario", default="hard", choices=SCENARIOS)
-    run.add_argument("--x0", help="initial state q…,q̇… (overrides --scenario)")
-    run.add_argument("--controller", default="switching", choices=CONTROLLERS)
-    run.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
-    run.add_argument(
-        "--stop-on-convergence", action="store_true", help="end once ||x - x*|| < 1e-2"
-    )
+    run = commands.add_parser("stabilize", help="run one recovery and write its files")
+    _add_run_arguments(run)
     run.add_argument("--out", default="out", help="output directory")
     run.set_defaults(run=_stabilize_command)
+
+    view = commands.add_parser("view", help="run one recovery and stream it to meshcat")
+    _add_run_arguments(view)
+    view.add_argument("--no-wait", action="store_true", help="exit after streaming")
+    view.set_defaults(run=_view_command)
+
+    experiments = commands.add_parser(
+        "reproduce", help="run every scripted experiment into one Markdown report"
+    )
+    experiments.add_argument("--out", default="out/reproduce", help="report directory")
+    experiments.add_argument(
+        "--quick", action="store_true", help="short versions (fewer repeats, shorter runs)"
+    )
+    experiments.set_defaults(run=_reproduce_command)
     return parser
 
 

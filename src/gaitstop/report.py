@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitstop.viz.figures import plot_grf_path, plot_joints, plot_lyapunov, plot_torques
+from gaitstop.viz.scene import write_animation_html
 
 
 def summary_dict(result, model) -> dict:
@@ -89,4 +90,5 @@ def write_report(result, model, directory: Path) -> list[Path]:
         plot_grf_path({model.name: result}, model.friction_cone, directory / "grf.png"),
         plot_torques(result, directory / "torques.png"),
         plot_lyapunov(result, directory / "lyapunov.png"),
+        write_animation_html(result, model, directory / "animation.html"),
     ]

@@ -1,0 +1,92 @@
+"""``gaitstop reproduce``: run every scripted experiment and collect one report.
+
+The experiments are the scripts in the checkout's ``scripts/`` (one per
+thesis figure or table); each writes its Markdown and figures under
+``scripts/results/``. This runs them in turn, showing progress, and joins
+their Markdown into ``report.md`` with the figures copied beside it.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from gaitstop.errors import GaitstopError
+from gaitstop.robots import REPOSITORY
+
+SCRIPTS = REPOSITORY / "scripts"
+RESULTS = SCRIPTS / "results"
+EXPERIMENTS = (
+    ("Thesis Fig. 3.3: blocked regions", "fig3_3_blocked_regions.py", [], "fig3_3.md"),
+    ("Thesis §3.5: LARC", "larc_rank.py", [], "larc.md"),
+    ("Thesis Lemma 4: ψ", "lemma4_psi.py", [], "lemma4.md"),
+    (
+        "Thesis Fig. 5.8: GRF with and without switching",
+        "fig5_8_grf_with_and_without_switching.py",
+        [],
+        "fig5_8.md",
+    ),
+    (
+        "Thesis §5.4 and Table 5.1: compute cost",
+        "bench_stabilize.py",
+        ["--repeats", "1", "--ddp-horizon", "200"],
+        "bench_stabilize.md",
+    ),
+    (
+        "Thesis §4.4, Figs. 4.3-4.5: constrained DDP",
+        "bench_ddp.py",
+        ["--repeats", "1"],
+        "bench_ddp.md",
+    ),
+    (
+        "Standing-model call times",
+        "bench_model.py",
+        ["--blocks", "10", "--calls", "100"],
+        "bench_model.md",
+    ),
+)
+QUICK_ARGUMENTS = {
+    "bench_stabilize.py": ["--duration", "2", "--repeats", "1", "--ddp-horizon", "100"],
+    "bench_ddp.py": ["--repeats", "1", "--problems", "pendulum"],
+    "fig5_8_grf_with_and_without_switching.py": ["--duration", "1"],
+    "fig3_3_blocked_regions.py": ["--points", "21"],
+    "larc_rank.py": ["--states", "20"],
+}
+
+
+def reproduce(directory: Path, quick: bool = False) -> Path:
+    """Run the experiments and write ``directory/report.md``; returns its path.
+
+    Raises
+    ------
+    GaitstopError
+        The scripts are not there (an installed package without its checkout),
+        or one of them failed.
+    """
+    if not SCRIPTS.is_dir():
+        raise GaitstopError(f"the experiment scripts are not in {SCRIPTS}; run from a checkout")
+    directory.mkdir(parents=True, exist_ok=True)
+    sections = ["# gaitstop: the thesis's experiments reproduced", ""]
+    for index, (title, script, arguments, result) in enumerate(EXPERIMENTS, start=1):
+        if quick:
+            arguments = QUICK_ARGUMENTS.get(script, arguments)
+        print(f"[{index}/{len(EXPERIMENTS)}] {title} ({script}) ...", flush=True)
+        started = time.perf_counter()
+        completed = subprocess.run(
+            [sys.executable, str(SCRIPTS / script), *arguments], capture_output=True, text=True
+        )
+        elapsed = time.perf_counter() - started
+        if completed.returncode != 0:
+            raise GaitstopError(f"{script} failed: {completed.stderr.strip().splitlines()[-1:]}")
+        print(f"      done in {elapsed:.0f} s", flush=True)
+        sections += [f"## {title}", "", (RESULTS / result).read_text(), ""]
+    figures = directory / "figures"
+    if figures.exists():
+        shutil.rmtree(figures)
+    shutil.copytree(RESULTS / "figures", figures)
+    report = directory / "report.md"
+    report.write_text("\n".join(sections))
+    return report

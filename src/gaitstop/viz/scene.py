@@ -1,0 +1,214 @@
+"""The recovery in meshcat: a live browser view, or one self-contained HTML file.
+
+The scene: the chain's links as cylinders, the ground, the friction cone at
+the foot, the GRF as an arrow at the foot (its length proportional to the
+force), and a marker above the robot coloured by the active controller
+(K_B blue, K_G orange, K_D red). The run is a meshcat animation, with the
+viewer's own play controls and time slider.
+
+:class:`RecordingWindow` stands in for meshcat's server connection: it keeps
+the packed commands, and :meth:`RecordingWindow.html` writes them into a page
+with meshcat's viewer script inlined, so the file opens from disk with no
+server and no network.
+"""
+
+from __future__ import annotations
+
+import base64
+from pathlib import Path
+
+import meshcat
+import meshcat.animation as animation
+import meshcat.geometry as geometry
+import numpy as np
+import umsgpack
+
+from gaitstop.viz.figures import MODE_COLOURS
+
+FRAMES_PER_SECOND = 30
+NEWTONS_PER_METRE = 400.0
+"""Length scale of the GRF arrow."""
+
+
+class RecordingWindow:
+    """A meshcat window that records commands instead of sending them to a server."""
+
+    def __init__(self):
+        self.commands: list[bytes] = []
+
+    def send(self, command) -> None:
+        """Keep the command, packed as meshcat's viewer expects it."""
+        self.commands.append(umsgpack.packb(command.lower()))
+
+    def html(self) -> str:
+        """A self-contained page: meshcat's viewer script and every recorded command."""
+        script = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
+        payload = ",\n".join(f'"{base64.b64encode(c).decode()}"' for c in self.commands)
+        return f"""<!DOCTYPE html>
+<html>
+<head><meta charset="utf-8"><title>gaitstop: standing recovery</title>
+<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; }}</style></head>
+<body>
+<div id="meshcat-pane"></div>
+<script>{script}</script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+var gaitstopCommands = [
+{payload}
+];
+for (const encoded of gaitstopCommands) {{
+  const bytes = Uint8Array.from(atob(encoded), c => c.charCodeAt(0));
+  viewer.handle_command_bytearray(bytes);
+}}
+</script>
+</body>
+</html>
+"""
+
+
+def _rotation_y(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array(
+        [[c, 0.0, s, 0.0], [0.0, 1.0, 0.0, 0.0], [-s, 0.0, c, 0.0], [0.0, 0.0, 0.0, 1.0]]
+    )
+
+
+Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+"""Rotation taking a meshcat cylinder's axis (y) to the vertical (z)."""
+
+
+def segment_transform(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Pose of a y-axis cylinder spanning the plane points ``start → end`` (x-z plane)."""
+    direction = end - start
+    transform = _rotation_y(np.arctan2(direction[0], direction[1])) @ Y_TO_Z
+    centre = 0.5 * (start + end)
+    transform[:3, 3] = [centre[0], 0.0, centre[1]]
+    return transform
+
+
+def chain_points(model, q: np.ndarray) -> np.ndarray:
+    """Plane positions of the foot, every joint and the chain's tip, shape (n + 1, 2)."""
+    chain = model.chain
+    points = [np.zeros(2)]
+    angle = 0.0
+    for i in range(chain.n_links):
+        angle += q[i]
+        c, s = np.cos(angle), np.sin(angle)
+        if i + 1 < chain.n_links:
+            offset = chain.joint_positions[i + 1]
+        else:
+            offset = 2.0 * chain.coms[i]
+            if np.linalg.norm(offset) < 1e-6:
+                offset = np.array([0.3, 0.0])
+        rotated = np.array([c * offset[0] - s * offset[1], s * offset[0] + c * offset[1]])
+        points.append(points[-1] + rotated)
+    return np.array(points)
+
+
+class RecoveryScene:
+    """Builds the scene of a standing model on a meshcat visualizer and animates a run."""
+
+    def __init__(self, visualizer: meshcat.Visualizer, model):
+        self.vis, self.model = visualizer, model
+        rest = chain_points(model, model.equilibrium[: model.n_links])
+        longest = float(np.max(np.linalg.norm(np.diff(rest, axis=0), axis=1)))
+        self.radius = 0.08 * max(longest, 0.05)
+        self._build()
+
+    def _build(self) -> None:
+        vis, model = self.vis, self.model
+        rest = chain_points(model, model.equilibrium[: model.n_links])
+        height = float(rest[-1, 1])
+        vis["ground"].set_object(
+            geometry.Box([4.0 * height, 2.0 * height, 0.01 * height]),
+            geometry.MeshLambertMaterial(color=0xB0B0B0),
+        )
+        vis["ground"].set_transform(_translation([0.0, 0.0, -0.005 * height]))
+        cone_height = 0.6 * height
+        mu = model.friction_cone.mu
+        vis["cone"].set_object(
+            geometry.Cylinder(cone_height, radiusTop=mu * cone_height, radiusBottom=0.0),
+            geometry.MeshLambertMaterial(color=0x55A868, opacity=0.25, transparent=True),
+        )
+        cone_pose = Y_TO_Z.copy()
+        cone_pose[:3, 3] = [0.0, 0.0, 0.5 * cone_height]
+        vis["cone"].set_transform(cone_pose)
+        for i in range(model.n_links):
+            length = float(np.linalg.norm(rest[i + 1] - rest[i]))
+            vis[f"robot/link{i}"].set_object(
+                geometry.Cylinder(length, radius=self.radius),
+                geometry.MeshLambertMaterial(color=0x303A4A),
+            )
+        vis["grf"].set_object(
+            geometry.Cylinder(1.0, radius=0.4 * self.radius),
+            geometry.MeshLambertMaterial(color=0xC44E52),
+        )
+        for mode, colour in MODE_COLOURS.items():
+            vis[f"mode/{mode}"].set_object(
+                geometry.Sphere(2.0 * self.radius),
+                geometry.MeshLambertMaterial(color=int(colour[1:], 16)),
+            )
+        vis["/Grid"].set_property("visible", False)
+        vis["/Cameras/default"].set_transform(_translation([0.0, 0.0, 0.5 * height]))
+        vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [0.0, 0.2 * height, 2.6 * height]
+        )
+        weight = np.array([0.0, model.total_mass * model.gravity])
+        self.pose(model.equilibrium[: model.n_links], weight, "K_B", vis)
+
+    def pose(self, q, grf, mode, target) -> None:
+        """Pose links, GRF arrow and mode marker on ``target`` (a visualizer or a frame)."""
+        points = chain_points(self.model, q)
+        for i in range(self.model.n_links):
+            target[f"robot/link{i}"].set_transform(segment_transform(points[i], points[i + 1]))
+        length = max(float(np.linalg.norm(grf)) / NEWTONS_PER_METRE, 1e-3)
+        target["grf"].set_transform(
+            segment_transform(np.zeros(2), np.asarray(grf) / NEWTONS_PER_METRE)
+        )
+        _set_scale(target["grf"], [1.0, length, 1.0])
+        marker = _translation([points[-1, 0], 0.0, points[-1, 1] + 4.0 * self.radius])
+        for name in MODE_COLOURS:
+            target[f"mode/{name}"].set_transform(marker)
+            _set_visible(target[f"mode/{name}"], name == mode)
+
+    def animate(self, result, frames_per_second: int = FRAMES_PER_SECOND) -> None:
+        """Send the whole run as a meshcat animation (play controls and time slider)."""
+        clip = animation.Animation(default_framerate=frames_per_second)
+        n = self.model.n_links
+        self.pose(result.x[0, :n], result.grf[0], str(result.mode[0]), self.vis)
+        times = np.arange(0.0, result.t[-1], 1.0 / frames_per_second)
+        indices = np.searchsorted(result.t, times).clip(0, result.t.size - 1)
+        for frame, k in enumerate(indices):
+            with clip.at_frame(self.vis, frame) as target:
+                self.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), target)
+        self.vis.set_animation(clip, play=False)
+
+
+def _translation(position) -> np.ndarray:
+    transform = np.eye(4)
+    transform[:3, 3] = position
+    return transform
+
+
+def _set_scale(target, scale) -> None:
+    if isinstance(target, animation.AnimationFrameVisualizer):
+        target.set_property("scale", "vector3", list(scale))
+    else:
+        target.set_property("scale", list(scale))
+
+
+def _set_visible(target, visible: bool) -> None:
+    if isinstance(target, animation.AnimationFrameVisualizer):
+        target.set_property("visible", "boolean", bool(visible))
+    else:
+        target.set_property("visible", bool(visible))
+
+
+def write_animation_html(result, model, path: Path) -> Path:
+    """The run as a self-contained HTML animation (no server, no network)."""
+    window = RecordingWindow()
+    scene = RecoveryScene(meshcat.Visualizer(window=window), model)
+    scene.animate(result)
+    path = Path(path)
+    path.write_text(window.html())
+    return path
