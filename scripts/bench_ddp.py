@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -48,7 +49,8 @@ from gaitstop.ddp.benchmark_problems import (  # noqa: E402
     inverted_pendulum,
 )
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
 FIGURES = RESULTS / "figures"
 PROBLEMS = {
     "pendulum": (inverted_pendulum, "fig4_3_pendulum.png", "Fig. 4.3"),
@@ -199,6 +201,42 @@ def goals(key, rows):
     ]
 
 
+def notes() -> list[str]:
+    """Why goals are missed, computed where a number can say it."""
+    problem = car_three_obstacles()
+    barrier = problem.constraints[1]
+    h0 = float(barrier.function(problem.x0)[0])
+    bound = (1.0 - barrier.alpha) ** problem.horizon * h0
+    distance = float(np.sqrt(bound + 0.25))
+    target_distance = float(np.hypot(3.0 - 2.5, 3.0 - 2.5))
+    return [
+        "## Notes: where the goals are missed, and why",
+        "",
+        "- **Iterations on the car problems.** The car's cost landscape is flat for the",
+        "  first iterations from near-zero controls (the car is at rest and steering has no",
+        "  effect at v = 0), and Tassa's stopping rule (ΔJ < 1e-7) lets the tail run long:",
+        "  the box variant is within 0.2% of its final cost on the one-obstacle car by",
+        "  iteration ~45. The thesis's 25 and 22 were not reached from these starts.",
+        "- **The three-obstacle car's cost.** Every solver here (IPOPT included) ends far",
+        "  from the thesis's 0.0761, except crocoddyl without the obstacles (0.071, through",
+        "  them). Under eq. 57 with the thesis's α = 0.01 for the obstacle at (2.5, 2.5),",
+        "  h can shrink by at most a factor (1 − α) per step: from h(x0) = "
+        f"{h0:.2f} the bound after N = {problem.horizon} steps is h ≥ {bound:.2f}, i.e. a distance",
+        f"  of at least {distance:.2f} m from that obstacle's centre, while the target lies "
+        f"{target_distance:.2f} m from it.",
+        "  The target is unreachable as posed; the thesis's number cannot be reproduced.",
+        "  IPOPT started from gaitstop's solution lowers it by 2.7%: gaitstop's box variant",
+        "  stopped on its cost-change rule before reaching that local optimum.",
+        "- **Time on the pendulum.** gaitstop is pure Python; CSQP's backward pass is C++",
+        "  (both call the same Python models). On the car problems CSQP did not converge in",
+        "  500 iterations, so gaitstop is faster per solve there.",
+        "- **Tassa's feedback rule** (no feedback along clamped controls, as the thesis):",
+        "  with a state-dependent bound the model of the forward pass is wrong to first",
+        "  order and DDP stalls (pendulum: J = 49.9, diverged status).",
+        "",
+    ]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
@@ -236,6 +274,7 @@ def main():
             )
         lines += ["", "Goals (gaitstop box): " + "; ".join(goals(key, rows)) + ".", ""]
         lines += [f"![{PROBLEMS[key][2]}](figures/{PROBLEMS[key][1]})", ""]
+    lines += notes()
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "bench_ddp.json").write_text(json.dumps(summary, indent=2))
     (RESULTS / "bench_ddp.md").write_text("\n".join(lines) + "\n")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from pathlib import Path
@@ -23,7 +24,8 @@ import gaitstop
 from gaitstop.contact import admissible_set
 from gaitstop.model.symbolic_twin import SymbolicTwin
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
 ROBOTS = {2: "acrobot", 3: "rabbit", 4: "chain4"}
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -40,7 +41,8 @@ from gaitstop.ddp import ConstrainedDDP, SolverOptions  # noqa: E402
 from gaitstop.sim.actuator import ActuatorModel  # noqa: E402
 from gaitstop.stabilize import _simulate  # noqa: E402
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
 PERIOD = 1e-3
 THESIS_TABLE_5_1 = "iterations 14, 15, 18, 10, 9; times 0.65, 0.32, 0.59, 0.31, 0.25 s"
 

@@ -125,10 +125,12 @@ def _action_models(problem, with_constraints):
             data.Lxx, data.Luu, data.Lxu = d.lxx[0], d.luu[0], d.lux[0].T
             if n_rows:
                 x_next = dynamics.step(x, u)
-                pairs = [c.jacobians(x, u, x_next, fx[0], fu[0]) for c in rows]
+                triples = [c.evaluate(x, u, x_next, fx[0], fu[0]) for c in rows]
                 unit = np.eye(nu)[bounded]
-                data.Gx = _finite(np.vstack([p[0] for p in pairs] + [np.zeros((bounded.size, nx))]))
-                data.Gu = _finite(np.vstack([p[1] for p in pairs] + [unit]))
+                data.Gx = _finite(
+                    np.vstack([t[1] for t in triples] + [np.zeros((bounded.size, nx))])
+                )
+                data.Gu = _finite(np.vstack([t[2] for t in triples] + [unit]))
 
     class Terminal(crocoddyl.ActionModelAbstract):
         def __init__(self):

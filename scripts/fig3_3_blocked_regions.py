@@ -14,6 +14,7 @@ Usage: python scripts/fig3_3_blocked_regions.py [--points 41] [--speed 8]
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 
@@ -26,7 +27,8 @@ import numpy as np  # noqa: E402
 import gaitstop  # noqa: E402
 from gaitstop.analysis import blocked_regions  # noqa: E402
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
 
 
 def grid(points: int, speed: float, dimension: int) -> tuple[np.ndarray, np.ndarray]:

@@ -13,6 +13,7 @@ Usage: python scripts/fig5_8_grf_with_and_without_switching.py [--duration 3]
 from __future__ import annotations
 
 import argparse
+import os
 import warnings
 from pathlib import Path
 
@@ -22,7 +23,8 @@ import gaitstop
 from gaitstop.control.balancing import BalancingController
 from gaitstop.viz.figures import plot_grf_path
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
 
 
 def main():

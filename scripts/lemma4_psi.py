@@ -9,6 +9,7 @@ Writes scripts/results/lemma4.md. Usage: python scripts/lemma4_psi.py
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,8 @@ from gaitstop.analysis import lemma4
 from gaitstop.control.balancing import BalancingController
 from gaitstop.control.lyapunov import output_dynamics_matrix, thesis_lyapunov_matrix
 
-RESULTS = Path(__file__).resolve().parent / "results"
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
 RADIUS = 84.67
 
 

@@ -1,14 +1,15 @@
 """``gaitstop reproduce``: run every scripted experiment and collect one report.
 
 The experiments are the scripts in the checkout's ``scripts/`` (one per
-thesis figure or table); each writes its Markdown and figures under
-``scripts/results/``. This runs them in turn, showing progress, and joins
-their Markdown into ``report.md`` with the figures copied beside it.
+thesis figure or table). This runs them in turn, showing progress, with
+``$GAITSTOP_RESULTS`` pointing at the report's directory (so the committed
+``scripts/results/`` stay as they are), and joins their Markdown into
+``report.md`` beside their figures.
 """
 
 from __future__ import annotations
 
-import shutil
+import os
 import subprocess
 import sys
 import time
@@ -18,7 +19,6 @@ from gaitstop.errors import GaitstopError
 from gaitstop.robots import REPOSITORY
 
 SCRIPTS = REPOSITORY / "scripts"
-RESULTS = SCRIPTS / "results"
 EXPERIMENTS = (
     ("Thesis Fig. 3.3: blocked regions", "fig3_3_blocked_regions.py", [], "fig3_3.md"),
     ("Thesis §3.5: LARC", "larc_rank.py", [], "larc.md"),
@@ -68,7 +68,9 @@ def reproduce(directory: Path, quick: bool = False) -> Path:
     """
     if not SCRIPTS.is_dir():
         raise GaitstopError(f"the experiment scripts are not in {SCRIPTS}; run from a checkout")
+    directory = directory.resolve()
     directory.mkdir(parents=True, exist_ok=True)
+    environment = {**os.environ, "GAITSTOP_RESULTS": str(directory)}
     sections = ["# gaitstop: the thesis's experiments reproduced", ""]
     for index, (title, script, arguments, result) in enumerate(EXPERIMENTS, start=1):
         if quick:
@@ -76,17 +78,16 @@ def reproduce(directory: Path, quick: bool = False) -> Path:
         print(f"[{index}/{len(EXPERIMENTS)}] {title} ({script}) ...", flush=True)
         started = time.perf_counter()
         completed = subprocess.run(
-            [sys.executable, str(SCRIPTS / script), *arguments], capture_output=True, text=True
+            [sys.executable, str(SCRIPTS / script), *arguments],
+            capture_output=True,
+            text=True,
+            env=environment,
         )
         elapsed = time.perf_counter() - started
         if completed.returncode != 0:
             raise GaitstopError(f"{script} failed: {completed.stderr.strip().splitlines()[-1:]}")
         print(f"      done in {elapsed:.0f} s", flush=True)
-        sections += [f"## {title}", "", (RESULTS / result).read_text(), ""]
-    figures = directory / "figures"
-    if figures.exists():
-        shutil.rmtree(figures)
-    shutil.copytree(RESULTS / "figures", figures)
+        sections += [f"## {title}", "", (directory / result).read_text(), ""]
     report = directory / "report.md"
     report.write_text("\n".join(sections))
     return report
