@@ -24,6 +24,9 @@ from gaitstop.sim.actuator import ActuatorModel
 class DDPOnly:
     """Plan once with DDP to x* over ``horizon`` periods, follow its policy, then K_B.
 
+    The DDP starts from K_B's own closed-loop commands (a feasible start where
+    K_B keeps the GRF in the cone).
+
     Parameters
     ----------
     model : StandingModel
@@ -32,8 +35,8 @@ class DDPOnly:
     balancing : BalancingController
     horizon : int
         DDP horizon (the thesis needed N = 800).
-    alpha, max_iterations, control_weight
-        As in :class:`~gaitstop.control.supervisor.SwitchingSettings`.
+    alpha, max_iterations, control_weight, margin
+        As in :class:`~gaitstop.control.supervisor.SwitchingSettings` (``ddp_*``).
     """
 
     def __init__(
@@ -46,13 +49,14 @@ class DDPOnly:
         alpha: float = 0.5,
         max_iterations: int = 100,
         control_weight: float = 1e-6,
+        margin: float = 2.5,
     ):
         self.model, self.actuators, self.period = model, actuators, period
         self.balancing = balancing
         self.horizon, self.alpha = horizon, alpha
         self.options = SolverOptions(max_iterations=max_iterations)
         self.control_weight = control_weight
-        self.cone_rows = ConeRows(model)
+        self.cone_rows = ConeRows(model, margin)
         self.memory = ControllerMemory(balancing.n_extension, actuators, period)
 
     def reset(self, torque: np.ndarray) -> None:
@@ -77,9 +81,7 @@ class DDPOnly:
             self.control_weight,
         )
         started = time.perf_counter()
-        result = ConstrainedDDP(problem, self.options).solve(
-            np.tile(self.memory.torque, (self.horizon, 1))
-        )
+        result = ConstrainedDDP(problem, self.options).solve(self._balancing_rollout(problem, x))
         self.log.ddp_activations.append(
             DDPActivation(
                 t,
@@ -91,6 +93,18 @@ class DDPOnly:
         )
         self.log.activations[DDP] += 1
         self.plan = result
+
+    def _balancing_rollout(self, problem, x: np.ndarray) -> np.ndarray:
+        """Initial controls: K_B's commands along its own closed loop on the DDP's model."""
+        n = self.model.n_links
+        z, xi = problem.x0.copy(), self.memory.xi.copy()
+        controls = np.empty((self.horizon, self.model.n_inputs))
+        for k in range(self.horizon):
+            step = self.balancing.step(z[: 2 * n], xi)
+            controls[k] = self.actuators.saturate(step.torque)
+            z = problem.dynamics.step(z, controls[k])
+            xi = xi + self.period * step.extension_rate
+        return controls
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """Follow the DDP policy while it lasts, then K_B."""
