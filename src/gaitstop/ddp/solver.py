@@ -375,17 +375,20 @@ class ConstrainedDDP:
         problem, options = self.problem, self.options
         N = problem.horizon
         us = np.array(initial_controls, dtype=float).reshape(N, self.nu)
+        xs = None
         feedforward = np.zeros((N, self.nu))
         feedback = np.zeros((N, self.nu, self.nx))
+        costs, times = [np.inf], []
 
-        def result(status, xs, us, costs, times, iterations, message):
+        def finish(status: Status, iterations: int, message: str) -> DDPResult:
+            trajectory = problem.rollout(us) if xs is None else xs
             return DDPResult(
                 status=status,
                 iterations=iterations,
                 costs=costs,
-                constraint_violation=self.violation(xs, us) if xs is not None else np.inf,
+                constraint_violation=self.violation(trajectory, us),
                 iteration_times=times,
-                xs=xs,
+                xs=trajectory,
                 us=us,
                 feedforward=feedforward,
                 feedback=feedback,
@@ -397,43 +400,22 @@ class ConstrainedDDP:
                 isinstance(constraint, StateConstraint)
                 and np.min(constraint.function(problem.x0)) < 0
             ):
-                xs = problem.rollout(us)
-                return result(
-                    Status.INFEASIBLE_START,
-                    xs,
-                    us,
-                    [np.inf],
-                    [],
-                    0,
-                    f"x0 violates {constraint.name}",
-                )
+                return finish(Status.INFEASIBLE_START, 0, f"x0 violates {constraint.name}")
         start = self._rollout(np.zeros((N + 1, self.nx)), us, feedforward, feedback, 0.0)
         if start == NON_FINITE:
-            return result(
-                Status.DIVERGED,
-                problem.rollout(us),
-                us,
-                [np.inf],
-                [],
-                0,
-                "initial rollout is not finite",
-            )
+            return finish(Status.DIVERGED, 0, "initial rollout is not finite")
         if start == INFEASIBLE:
-            return result(
+            return finish(
                 Status.INFEASIBLE_START,
-                problem.rollout(us),
-                us,
-                [np.inf],
-                [],
                 0,
                 "no feasible control at some node of the initial rollout",
             )
         xs, us = start
         cost = problem.cost(xs, us)
+        costs[0] = cost
         if not np.isfinite(cost):
-            return result(Status.DIVERGED, xs, us, [cost], [], 0, "initial rollout diverged")
+            return finish(Status.DIVERGED, 0, "initial rollout diverged")
 
-        costs, times = [cost], []
         schedule = _RegularisationSchedule(options)
         for iteration in range(1, options.max_iterations + 1):
             started = time.perf_counter()
@@ -441,42 +423,24 @@ class ConstrainedDDP:
             while backward is None:
                 if not schedule.increase():
                     times.append(time.perf_counter() - started)
-                    return result(
-                        Status.DIVERGED,
-                        xs,
-                        us,
-                        costs,
-                        times,
-                        iteration,
-                        "backward pass failed at maximal regularisation",
+                    return finish(
+                        Status.DIVERGED, iteration, "backward pass failed at maximal regularisation"
                     )
                 backward = self._backward(xs, us, feedforward, schedule.value)
             gradient = np.mean(np.max(np.abs(backward.feedforward) / (np.abs(us) + 1.0), axis=1))
             if gradient < options.gradient_tolerance and schedule.value < 1e-5:
                 feedforward, feedback = backward.feedforward, backward.feedback
                 times.append(time.perf_counter() - started)
-                return result(
-                    Status.CONVERGED,
-                    xs,
-                    us,
-                    costs,
-                    times,
-                    iteration,
-                    f"gradient {gradient:.2e} below tolerance",
+                return finish(
+                    Status.CONVERGED, iteration, f"gradient {gradient:.2e} below tolerance"
                 )
             accepted = self._line_search(xs, us, cost, backward)
             times.append(time.perf_counter() - started)
             if accepted is None:
                 costs.append(cost)
                 if not schedule.increase():
-                    return result(
-                        Status.DIVERGED,
-                        xs,
-                        us,
-                        costs,
-                        times,
-                        iteration,
-                        "no descent step at maximal regularisation",
+                    return finish(
+                        Status.DIVERGED, iteration, "no descent step at maximal regularisation"
                     )
                 continue
             xs, us, new_cost = accepted
@@ -485,21 +449,7 @@ class ConstrainedDDP:
             costs.append(cost)
             schedule.decrease()
             if improvement < options.cost_tolerance:
-                return result(
-                    Status.CONVERGED,
-                    xs,
-                    us,
-                    costs,
-                    times,
-                    iteration,
-                    f"cost change {improvement:.2e} below tolerance",
+                return finish(
+                    Status.CONVERGED, iteration, f"cost change {improvement:.2e} below tolerance"
                 )
-        return result(
-            Status.MAX_ITERATIONS,
-            xs,
-            us,
-            costs,
-            times,
-            options.max_iterations,
-            "iteration limit reached",
-        )
+        return finish(Status.MAX_ITERATIONS, options.max_iterations, "iteration limit reached")
