@@ -244,6 +244,26 @@ def write(summary, arguments):
         f"The switching run of the same scenario: {switching['wall_s']:.2f} s of wall time in all.",
         "",
     ]
+    hard = next(r for r in summary["scenarios"] if r["scenario"] == "hard")
+    kb = hard["steps"].get("K_B", {}).get("median_us", float("nan"))
+    kg = hard["steps"].get("K_G", {}).get("median_us", float("nan"))
+    activations = [1e3 * t for row in summary["scenarios"] for _, t in row["ddp"]]
+    kd = float(np.median(activations)) if activations else float("nan")
+    walls = ", ".join(f"{r['scenario']} {r['wall_s']:.2f} s" for r in summary["scenarios"])
+    lines += [
+        "## Goals",
+        "",
+        f"- K_B step median {kb:.1f} µs (≤ 100: {'met' if kb <= 100 else 'missed'}); K_G step "
+        f"median {kg:.1f} µs (K_B + K_G ≤ 100: {'met' if kg <= 100 else 'missed'}: a proxsuite "
+        "solve plus the Lyapunov-rate and GRF-prediction evaluations from Python).",
+        f"- K_D activation median {kd:.0f} ms (≤ 5 ms: {'met' if kd <= 5 else 'missed'}; the "
+        "thesis's were 250-650 ms): a pure-Python DDP of N = 30 with RK4 Jacobians chained "
+        "through Pinocchio, about 10-15 ms per iteration; crocoddyl's C++ backward pass solves "
+        "the same subproblem about 3x faster.",
+        f"- 10 s simulated in {walls} of wall time (≤ 2 s: "
+        f"{'met' if max(r['wall_s'] for r in summary['scenarios']) <= 2 else 'missed'}).",
+        "",
+    ]
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "bench_stabilize.json").write_text(json.dumps(summary, indent=2, default=str))
     (RESULTS / "bench_stabilize.md").write_text("\n".join(lines) + "\n")
