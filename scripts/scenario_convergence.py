@@ -1,0 +1,59 @@
+"""Thesis §5.4 (Figs. 5.6-5.9's run): does each scenario converge, and inside the cone?
+
+Runs, for up to 30 s of simulated time (the zero dynamics' time constant is
+d00/K ≈ 3.4 s on RABBIT), the switching controller and K_B alone on RABBIT's
+``thesis`` and ``hard`` states, and the switching controller on the 2-link,
+4-link and Bolt models from the ``mild`` push. "Converged" means
+‖x − x*‖ < 1e-2; contact losses are counted with the foot kept pinned.
+
+Writes scripts/results/scenarios.md. Usage: python scripts/scenario_convergence.py
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+import gaitstop
+
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RUNS = (
+    ("rabbit", "thesis", "switching"),
+    ("rabbit", "thesis", "balancing"),
+    ("rabbit", "hard", "switching"),
+    ("rabbit", "hard", "balancing"),
+    ("acrobot", "mild", "switching"),
+    ("chain4", "mild", "switching"),
+    ("bolt", "mild", "switching"),
+)
+
+
+def main():
+    warnings.simplefilter("ignore")
+    lines = ["# Scenario convergence (30 s at most)", "",
+             "Command: `python scripts/scenario_convergence.py`", "",
+             "| robot | scenario | controller | outcome | time to ‖x − x*‖ < 1e-2 (s) | "
+             "steps outside the cone | min cone margin (N) | activations | V(t_2i) decreasing |",
+             "|---|---|---|---|---:|---:|---:|---|---|"]
+    for robot, scenario, controller in RUNS:
+        model = gaitstop.load_biped(robot)
+        result = gaitstop.stabilize(
+            model, gaitstop.scenario_state(scenario, model), controller=controller,
+            duration=30.0, stop_on_contact_loss=False, stop_on_convergence=True,
+        )
+        settled = result.t[-1] if result.outcome == "converged" else float("nan")
+        lines.append(
+            f"| {robot} | {scenario} | {controller} | {result.outcome} | {settled:.2f} | "
+            f"{int(np.sum(result.cone_margin < 0))} | {np.min(result.cone_margin):.2f} | "
+            f"{result.log.activations} | {result.log.theorem4_holds()} |"
+        )
+        print(lines[-1], flush=True)
+    (RESULTS / "scenarios.md").write_text("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
