@@ -23,6 +23,7 @@ EXPERIMENTS = (
     ("Thesis Fig. 3.3: blocked regions", "fig3_3_blocked_regions.py", [], "fig3_3.md"),
     ("Thesis §3.5: LARC", "larc_rank.py", [], "larc.md"),
     ("Thesis Lemma 4: ψ", "lemma4_psi.py", [], "lemma4.md"),
+    ("Thesis §5.4: scenario convergence", "scenario_convergence.py", [], "scenarios.md"),
     (
         "Thesis Fig. 5.8: GRF with and without switching",
         "fig5_8_grf_with_and_without_switching.py",
