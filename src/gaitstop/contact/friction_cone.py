@@ -61,24 +61,23 @@ class FrictionCone:
         Positive inside, negative outside, zero on the boundary. The set is the
         cone truncated at ``F_max`` (a triangle) or the cone itself.
         """
-        force = np.asarray(force, dtype=float)
-        apex = np.zeros(2)
-        directions = [np.array([self.mu, 1.0]), np.array([-self.mu, 1.0])]
+        tangential, normal = float(force[0]), float(force[1])
+        mu = self.mu
+        distance = min(
+            _distance_to_edge(tangential, normal, mu, self.f_max),
+            _distance_to_edge(-tangential, normal, mu, self.f_max),
+        )
         if np.isfinite(self.f_max):
-            corners = [self.f_max * d for d in directions]
-            segments = [(apex, corners[0]), (apex, corners[1]), (corners[0], corners[1])]
-            distance = min(_distance_to_segment(force, a, b) for a, b in segments)
-        else:
-            distance = min(_distance_to_ray(force, apex, d) for d in directions)
+            half_width = mu * self.f_max
+            along = min(max(tangential, -half_width), half_width)
+            distance = min(distance, float(np.hypot(tangential - along, normal - self.f_max)))
         return distance if self.contains(force) else -distance
 
 
-def _distance_to_segment(point: np.ndarray, start: np.ndarray, end: np.ndarray) -> float:
-    direction = end - start
-    t = np.clip((point - start) @ direction / (direction @ direction), 0.0, 1.0)
-    return float(np.linalg.norm(point - start - t * direction))
-
-
-def _distance_to_ray(point: np.ndarray, start: np.ndarray, direction: np.ndarray) -> float:
-    t = max(0.0, (point - start) @ direction / (direction @ direction))
-    return float(np.linalg.norm(point - start - t * direction))
+def _distance_to_edge(tangential: float, normal: float, mu: float, f_max: float) -> float:
+    """Distance from (F_T, F_N) to the edge from the apex along (μ, 1), up to F_max."""
+    norm_squared = mu * mu + 1.0
+    t = max(0.0, (tangential * mu + normal) / norm_squared)
+    if np.isfinite(f_max):
+        t = min(t, f_max)
+    return float(np.hypot(tangential - t * mu, normal - t))

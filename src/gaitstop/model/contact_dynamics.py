@@ -41,13 +41,22 @@ class PointContactChain:
         self.contact_datas.append(contact.createData())
         pin.initConstraintDynamics(self.model, self.data, self.contacts, self.contact_datas)
         self.settings = pin.ProximalSettings(1e-12, 0.0, 1)
+        self._q = pin.neutral(self.model)
+        self._v = np.zeros(self.model.nv)
 
     def floating_state(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The floating model's (q, v) for the standing state x, foot at the origin at rest."""
+        """The floating model's (q, v) for the standing state x, foot at the origin at rest.
+
+        Link 0's orientation is the rotation by q0 about −y: the unit quaternion
+        (x, y, z, w) = (0, −sin(q0/2), 0, cos(q0/2)).
+        """
         n = self.n_links
-        rotation = pin.Quaternion(pin.AngleAxis(float(x[0]), SAGITTAL_AXIS))
-        q = np.concatenate([np.zeros(3), rotation.coeffs(), x[1:n]])
-        v = np.concatenate([np.zeros(3), x[n] * SAGITTAL_AXIS, x[n + 1 :]])
+        q, v = self._q, self._v
+        half = 0.5 * float(x[0])
+        q[4], q[6] = -np.sin(half), np.cos(half)
+        q[7:] = x[1:n]
+        v[4] = -x[n]
+        v[6:] = x[n + 1 :]
         return q, v
 
     def solve(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
