@@ -11,7 +11,9 @@ way to the command, ``τ⁺ = τ̂ + ρ (u − τ̂)``, and ``F⁺ = A(x⁺) τ�
 the predicted state x⁺ (notes §3, 5). Keeping F⁺ inside the tightened cone
 whenever F is near its boundary makes the closed-loop vector field point
 into S there (Nagumo, eq. 79). With ideal actuators the GRF at the current
-instant is constrained too. The workspace is created once and updated.
+instant is constrained too. The workspace is created once and updated every step; an empty feasible set
+is detected exactly beforehand (:func:`gaitstop.contact.admissible_set.polytope`),
+since proxsuite spends its iteration limit on infeasible problems.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import proxsuite
 
+from gaitstop.contact.admissible_set import polytope
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.sim.actuator import ActuatorModel
@@ -148,6 +151,8 @@ class GRFController:
         finite = np.where(np.isfinite(self.limits), self.limits, INFINITY)
         upper = np.minimum(np.concatenate([cone_upper, finite]), INFINITY)
         lower = np.concatenate([-INFINITY * np.ones(cone_rows.shape[0]), -finite])
+        if polytope(np.vstack([C, -self.identity]), np.concatenate([upper, finite])).is_empty:
+            return GRFSolution(None, None, "infeasible")
         H, g = self.identity, -balancing_torque
         if self.initialised:
             self.qp.update(H, g, None, None, C, lower, upper)
