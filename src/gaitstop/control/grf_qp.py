@@ -11,9 +11,10 @@ way to the command, ``τ⁺ = τ̂ + ρ (u − τ̂)``, and ``F⁺ = A(x⁺) τ�
 the predicted state x⁺ (notes §3, 5). Keeping F⁺ inside the tightened cone
 whenever F is near its boundary makes the closed-loop vector field point
 into S there (Nagumo, eq. 79). With ideal actuators the GRF at the current
-instant is constrained too. The workspace is created once and updated every step; an empty feasible set
-is detected exactly beforehand (:func:`gaitstop.contact.admissible_set.polytope`),
-since proxsuite spends its iteration limit on infeasible problems.
+instant is constrained too. The workspace is created once and updated every
+step; an empty feasible set is detected exactly beforehand
+(:func:`gaitstop.contact.admissible_set.polytope`), since proxsuite spends its
+iteration limit on infeasible problems.
 """
 
 from __future__ import annotations
