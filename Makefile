@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/gaitstop stabilize --robot rabbit --scenario hard --duration 10 --out out
+	$(BIN)/gaitstop stabilize --robot rabbit --scenario hard --duration 30 --stop-on-convergence --out out
 	@echo "figures, time series and summary are in out/"
 
 test: $(STAMP)
