@@ -207,10 +207,6 @@ class BalancingController:
             total += 0.5 * q[1] * weight * ca.substitute(ratio, q[1], s)
         return q[0] + total
 
-    def extended_state(self, x: np.ndarray, xi: np.ndarray) -> np.ndarray:
-        """X = (q, q̇, ξ)."""
-        return np.concatenate([x, xi])
-
     def _extend(self, x: np.ndarray, xi: np.ndarray) -> np.ndarray:
         n2 = x.size
         self._extended[:n2] = x

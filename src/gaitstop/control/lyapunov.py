@@ -43,7 +43,7 @@ def thesis_lyapunov_matrix(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class QuadraticLyapunov:
-    """V(η) = ηᵀPη with the decay bound of eq. 96.
+    """V(η) = ηᵀPη.
 
     Attributes
     ----------
@@ -57,8 +57,3 @@ class QuadraticLyapunov:
     def value(self, eta: np.ndarray) -> float:
         """V = ηᵀPη."""
         return float(eta @ self.P @ eta)
-
-    @property
-    def decay_rate(self) -> float:
-        """λ_min(Q)/λ_max(P): under K_B, ``V̇ ≤ −rate · V`` (eq. 96)."""
-        return float(np.linalg.eigvalsh(self.Q)[0] / np.linalg.eigvalsh(self.P)[-1])

@@ -111,11 +111,6 @@ class StandingModel:
             raise StateError(name, "non-finite entries")
         return u
 
-    def joint_torques(self, u: np.ndarray) -> np.ndarray:
-        """``B u``: the generalised torques, zero at the unactuated pivot."""
-        self._tau[1:] = u
-        return self._tau
-
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Inertia matrix D(q) (eq. 4), from Pinocchio's CRBA, symmetric (n × n)."""
         upper = pin.crba(self.pin_model, self._data, q)
@@ -124,10 +119,6 @@ class StandingModel:
     def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Coriolis, centrifugal and gravity terms H(q, q̇) + G(q) (eq. 4)."""
         return pin.nonLinearEffects(self.pin_model, self._data, q, v).copy()
-
-    def acceleration(self, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """q̈ = D⁻¹(B u − H − G), by Pinocchio's ABA."""
-        return pin.aba(self.pin_model, self._data, q, v, self.joint_torques(u)).copy()
 
     def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State derivative ẋ = f(x) + g(x) u (eq. 5)."""

@@ -74,13 +74,6 @@ class KinematicTree:
     link_origins: dict[str, np.ndarray]
     joints: dict[str, TreeJoint]
 
-    def parent_joint(self, link: str) -> TreeJoint | None:
-        """Return the joint whose child is ``link``, or None for the root."""
-        for joint in self.joints.values():
-            if joint.child == link:
-                return joint
-        return None
-
 
 def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """URDF fixed-axis roll-pitch-yaw to a rotation matrix, ``Rz(yaw) Ry(pitch) Rx(roll)``."""
