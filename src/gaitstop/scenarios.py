@@ -8,7 +8,9 @@
   yet converges when the foot is held, so the switching controller has
   something to do. The notes' "twice the thesis velocities" does not leave the
   cone with these parameters (|F_T/F_N| peaks at 0.275 < μ).
-- ``mild``: a small push from the equilibrium, for any robot.
+- ``mild``: a small push from the equilibrium, for any robot (0.3 rad/s).
+- ``push``: the same with 0.6 rad/s; on the 2-link chain K_B alone leaves the
+  cone from there.
 """
 
 from __future__ import annotations
@@ -19,14 +21,16 @@ from gaitstop.model.standing_model import StandingModel
 
 THESIS_STATE = np.array([1.39, 0.52, -0.69, 0.5, -0.8, -1.2])
 HARD_STATE = np.array([1.39, 0.52, -0.69, -0.97, 1.17, 1.04])
-SCENARIOS = ("thesis", "hard", "mild")
+SCENARIOS = ("thesis", "hard", "mild", "push")
+PUSH_SPEEDS = {"mild": 0.3, "push": 0.6}
 
 
 def scenario_state(name: str, model: StandingModel) -> np.ndarray:
     """The initial state of scenario ``name`` for ``model``.
 
-    ``thesis`` and ``hard`` are RABBIT's (3 links); ``mild`` adds 0.3 rad/s on
-    every joint velocity and −0.05 rad on q0 to the model's equilibrium.
+    ``thesis`` and ``hard`` are RABBIT's (3 links); ``mild`` and ``push`` add
+    ±0.3 or ±0.6 rad/s (alternating) to the joint velocities and −0.05 rad to
+    q0 at the model's equilibrium.
 
     Raises
     ------
@@ -35,11 +39,11 @@ def scenario_state(name: str, model: StandingModel) -> np.ndarray:
     """
     if name not in SCENARIOS:
         raise ValueError(f"unknown scenario {name!r}; choose from {SCENARIOS}")
-    if name == "mild":
+    if name in PUSH_SPEEDS:
         n = model.n_links
         offset = np.zeros(2 * n)
         offset[0] = -0.05
-        offset[n:] = 0.3 * (-1.0) ** np.arange(n)
+        offset[n:] = PUSH_SPEEDS[name] * (-1.0) ** np.arange(n)
         return model.equilibrium + offset
     if model.n_links != 3:
         raise ValueError(
