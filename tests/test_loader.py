@@ -215,3 +215,20 @@ def test_errors_are_typed_and_name_the_culprit(source, options, error, names):
 def test_every_error_is_a_gaitstop_error():
     with pytest.raises(errors.GaitstopError):
         gaitstop.load_biped("<robot/>")
+
+
+def test_visuals_follow_the_chain_links(models):
+    """Each URDF visual lands in its chain link's frame: RABBIT's tibia cylinder is centred
+    half-way along link 0, the 5-link RABBIT's two tibias coincide in the plane, and Bolt
+    keeps all nine meshes with resolvable files."""
+    from gaitstop.viz.scene import resolve_mesh
+
+    rabbit, rabbit5, bolt = models["rabbit"], models["rabbit5"], models["bolt"]
+    tibia, pose = rabbit.chain.visuals[0][0]
+    assert tibia.kind == "cylinder"
+    np.testing.assert_allclose(pose[:3, 3], [0.2, 0.0, 0.0], atol=1e-12)
+    for (_, left), (_, right) in [rabbit5.chain.visuals[0]]:
+        np.testing.assert_allclose(left[[0, 2], 3], right[[0, 2], 3], atol=1e-12)
+    meshes = [visual for link in bolt.chain.visuals for visual, _ in link]
+    assert len(meshes) == 9
+    assert all(resolve_mesh(visual.filename) is not None for visual in meshes)

@@ -45,6 +45,10 @@ class PlanarChain:
         link 0 from the horizontal when every joint of the source is at zero.
     joint_names : tuple of str
         Names of the source joints behind joints 1..n−1.
+    visuals : tuple
+        Per link, the source's visual geometry as ``(LinkVisual, pose)`` pairs,
+        the pose (4×4) in the link's frame (both legs of a biped, each at its own
+        lateral offset); empty when the source has none.
     """
 
     name: str
@@ -56,6 +60,7 @@ class PlanarChain:
     torque_limits: np.ndarray
     reference_angle: float
     joint_names: tuple[str, ...]
+    visuals: tuple = ()
 
     @property
     def n_links(self) -> int:

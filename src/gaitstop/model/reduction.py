@@ -359,6 +359,19 @@ def reduce_to_planar_chain(
         inertias.append(inertia)
         names.append(name)
 
+    visuals = _chain_visuals(
+        tree,
+        stance_groups,
+        swing_groups,
+        members_of,
+        path_set,
+        shift,
+        axis,
+        horizontal,
+        pivot,
+        joint_points,
+        reference_angle,
+    )
     joint_positions = np.zeros((n_links, 2))
     for index in range(1, n_links):
         joint_positions[index] = to_link_frame @ (joint_points[index] - joint_points[index - 1])
@@ -378,4 +391,54 @@ def reduce_to_planar_chain(
         torque_limits=torque_limits,
         reference_angle=reference_angle,
         joint_names=tuple(joint.name for joint in chain_joints),
+        visuals=visuals,
     )
+
+
+def _chain_visuals(
+    tree,
+    stance_groups,
+    swing_groups,
+    members_of,
+    path_set,
+    shift,
+    axis,
+    horizontal,
+    pivot,
+    joint_points,
+    reference_angle,
+) -> tuple:
+    """Each chain link's visuals with their poses in the link's frame (at zero configuration).
+
+    The canonical frame has x horizontal, y = −(sagittal axis), z up, origin at the
+    pivot; a chain link's frame is turned by the reference angle about −y. Swing-leg
+    links keep their lateral offset.
+    """
+    basis = np.column_stack([horizontal, -axis, VERTICAL])
+    planar_shift = shift - (shift @ axis) * axis
+    c, s = np.cos(reference_angle), np.sin(reference_angle)
+    frame_rotation = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+    result = []
+    for index, group in enumerate(stance_groups):
+        members = [(link, np.zeros(3)) for link in members_of[group]]
+        members += [(link, planar_shift) for g in swing_groups[index] for link in members_of[g]]
+        if index == len(stance_groups) - 1:
+            members += [
+                (link, np.zeros(3))
+                for g in members_of
+                if g not in path_set
+                for link in members_of[g]
+            ]
+        frame = np.eye(4)
+        frame[:3, :3] = frame_rotation
+        frame[:3, 3] = [joint_points[index][0], 0.0, joint_points[index][1]]
+        inverse = np.linalg.inv(frame)
+        pairs = []
+        for link, offset in members:
+            pose = np.eye(4)
+            pose[:3, :3] = basis.T @ tree.link_rotations[link]
+            pose[:3, 3] = basis.T @ (tree.link_origins[link] + offset - pivot)
+            for visual in tree.visuals[link]:
+                pairs.append((visual, inverse @ pose @ visual.origin))
+        result.append(tuple(pairs))
+    return tuple(result)

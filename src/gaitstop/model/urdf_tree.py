@@ -38,6 +38,30 @@ class LinkInertia:
 
 
 @dataclass(frozen=True)
+class LinkVisual:
+    """One ``<visual>`` of a link: its geometry and its pose in the link's frame.
+
+    Attributes
+    ----------
+    kind : str
+        "box", "cylinder", "sphere" or "mesh".
+    size : tuple of float
+        Box (x, y, z); cylinder (radius, length); sphere (radius,); mesh scale (x, y, z).
+    filename : str
+        Mesh file name as written in the URDF ("" for primitives).
+    origin : numpy.ndarray
+        4×4 pose in the link frame.
+    rgba : tuple of float
+    """
+
+    kind: str
+    size: tuple
+    filename: str
+    origin: np.ndarray
+    rgba: tuple
+
+
+@dataclass(frozen=True)
 class TreeJoint:
     """A joint of the tree, posed at zero configuration in the root frame."""
 
@@ -64,6 +88,10 @@ class KinematicTree:
         Every link (massless links have mass 0).
     link_origins : dict of str to numpy.ndarray
         Each link frame's origin in the root frame.
+    link_rotations : dict of str to numpy.ndarray
+        Each link frame's orientation in the root frame.
+    visuals : dict of str to list of LinkVisual
+        Each link's visual geometry.
     joints : dict of str to TreeJoint
         Every joint by name.
     """
@@ -73,6 +101,8 @@ class KinematicTree:
     links: dict[str, LinkInertia]
     link_origins: dict[str, np.ndarray]
     joints: dict[str, TreeJoint]
+    link_rotations: dict[str, np.ndarray]
+    visuals: dict[str, list[LinkVisual]]
 
 
 def rotation_from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -248,7 +278,41 @@ def parse_urdf(text: str, source: str) -> KinematicTree:
         links=links,
         link_origins={name: pose[0] for name, pose in poses.items()},
         joints=joints,
+        link_rotations={name: pose[1] for name, pose in poses.items()},
+        visuals={name: _read_visuals(element) for name, element in link_elements.items()},
     )
+
+
+def _read_visuals(link: ET.Element) -> list[LinkVisual]:
+    """The link's ``<visual>`` elements (unknown geometry is skipped)."""
+    name = link.get("name", "")
+    visuals = []
+    for visual in link.findall("visual"):
+        geometry = visual.find("geometry")
+        if geometry is None or len(geometry) == 0:
+            continue
+        shape = geometry[0]
+        xyz, rotation = _origin(visual.find("origin"), name)
+        origin = np.eye(4)
+        origin[:3, :3], origin[:3, 3] = rotation, xyz
+        color = visual.find("material/color")
+        rgba = (
+            tuple(_floats(color, "rgba", "0.6 0.6 0.65 1", name))
+            if color is not None
+            else (0.6, 0.6, 0.65, 1.0)
+        )
+        if shape.tag == "box":
+            size = tuple(_floats(shape, "size", "0.1 0.1 0.1", name))
+        elif shape.tag == "cylinder":
+            size = (float(shape.get("radius", 0.05)), float(shape.get("length", 0.1)))
+        elif shape.tag == "sphere":
+            size = (float(shape.get("radius", 0.05)),)
+        elif shape.tag == "mesh":
+            size = tuple(_floats(shape, "scale", "1 1 1", name))
+        else:
+            continue
+        visuals.append(LinkVisual(shape.tag, size, shape.get("filename", ""), origin, rgba))
+    return visuals
 
 
 def check_supported_joint(joint: TreeJoint) -> None:

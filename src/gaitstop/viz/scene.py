@@ -1,6 +1,8 @@
 """The recovery in meshcat: a live browser view, or one self-contained HTML file.
 
-The scene: the chain's links as cylinders, the ground, the friction cone at
+The scene: the robot's links from its URDF visuals (primitives and meshes,
+each fixed in its chain link's frame; cylinders between the joints where the
+URDF has none), the ground, the friction cone at
 the foot, the GRF as an arrow at the foot (its length proportional to the
 force), and a marker above the robot coloured by the active controller
 (K_B blue, K_G orange, K_D red). The run is a meshcat animation, with the
@@ -23,11 +25,12 @@ import meshcat.geometry as geometry
 import numpy as np
 import umsgpack
 
+from gaitstop.robots import example_robot_data_file
 from gaitstop.viz.figures import MODE_COLOURS
 
 FRAMES_PER_SECOND = 30
-NEWTONS_PER_METRE = 400.0
-"""Length scale of the GRF arrow."""
+WEIGHT_ARROW_LENGTH = 0.6
+"""The robot's weight is drawn as an arrow this fraction of its height (in front of it)."""
 
 
 class RecordingWindow:
@@ -133,15 +136,12 @@ class RecoveryScene:
         cone_pose = Y_TO_Z.copy()
         cone_pose[:3, 3] = [0.0, 0.0, 0.5 * cone_height]
         vis["cone"].set_transform(cone_pose)
-        for i in range(model.n_links):
-            length = float(np.linalg.norm(rest[i + 1] - rest[i]))
-            vis[f"robot/link{i}"].set_object(
-                geometry.Cylinder(length, radius=self.radius),
-                geometry.MeshLambertMaterial(color=0x303A4A),
-            )
+        drawn = self._draw_visuals() if any(model.chain.visuals) else False
+        if not drawn:
+            self._draw_segments(rest)
         vis["grf"].set_object(
-            geometry.Cylinder(1.0, radius=0.4 * self.radius),
-            geometry.MeshLambertMaterial(color=0xC44E52),
+            geometry.Cylinder(1.0, radius=0.6 * self.radius),
+            geometry.MeshLambertMaterial(color=0xE0202A),
         )
         for mode, colour in MODE_COLOURS.items():
             vis[f"mode/{mode}"].set_object(
@@ -149,6 +149,9 @@ class RecoveryScene:
                 geometry.MeshLambertMaterial(color=int(colour[1:], 16)),
             )
         vis["/Grid"].set_property("visible", False)
+        vis["/Axes"].set_property("visible", False)
+        self.arrow_offset = -0.15 * height
+        self.newtons_per_metre = model.total_mass * model.gravity / (WEIGHT_ARROW_LENGTH * height)
         vis["/Cameras/default"].set_transform(_translation([0.0, 0.0, 0.5 * height]))
         vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [0.0, 0.2 * height, 2.6 * height]
@@ -156,15 +159,60 @@ class RecoveryScene:
         weight = np.array([0.0, model.total_mass * model.gravity])
         self.pose(model.equilibrium[: model.n_links], weight, "K_B", vis)
 
+    def _draw_visuals(self) -> bool:
+        """The source's visuals, each fixed in its chain link's frame; False if none drew."""
+        count = 0
+        for i, pairs in enumerate(self.model.chain.visuals):
+            for k, (visual, pose) in enumerate(pairs):
+                shape = _visual_geometry(visual)
+                if shape is None:
+                    continue
+                if visual.kind == "cylinder":
+                    pose = pose @ Y_TO_Z
+                elif visual.kind == "mesh":
+                    pose = pose @ np.diag([*visual.size, 1.0])
+                red, green, blue, alpha = visual.rgba
+                colour = (int(255 * red) << 16) + (int(255 * green) << 8) + int(255 * blue)
+                material = geometry.MeshLambertMaterial(
+                    color=colour, opacity=float(alpha), transparent=bool(alpha < 1.0)
+                )
+                node = self.vis[f"robot/link{i}/visual{k}"]
+                node.set_object(shape, material)
+                node.set_transform(pose)
+                count += 1
+        return count > 0
+
+    def _draw_segments(self, rest: np.ndarray) -> None:
+        """Cylinders from each joint to the next (when the source has no visuals)."""
+        for i in range(self.model.n_links):
+            length = float(np.linalg.norm(rest[i + 1] - rest[i]))
+            node = self.vis[f"robot/link{i}/segment"]
+            node.set_object(
+                geometry.Cylinder(length, radius=self.radius),
+                geometry.MeshLambertMaterial(color=0x303A4A),
+            )
+            along = self._link_frame_point(i, rest)
+            node.set_transform(segment_transform(np.zeros(2), along))
+
+    def _link_frame_point(self, i: int, rest: np.ndarray) -> np.ndarray:
+        """The end of link i's segment in link i's own frame."""
+        angle = float(np.sum(self.model.equilibrium[: i + 1]))
+        c, s = np.cos(angle), np.sin(angle)
+        offset = rest[i + 1] - rest[i]
+        return np.array([c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1]])
+
     def pose(self, q, grf, mode, target) -> None:
         """Pose links, GRF arrow and mode marker on ``target`` (a visualizer or a frame)."""
         points = chain_points(self.model, q)
+        angles = np.cumsum(q)
         for i in range(self.model.n_links):
-            target[f"robot/link{i}"].set_transform(segment_transform(points[i], points[i + 1]))
-        length = max(float(np.linalg.norm(grf)) / NEWTONS_PER_METRE, 1e-3)
-        target["grf"].set_transform(
-            segment_transform(np.zeros(2), np.asarray(grf) / NEWTONS_PER_METRE)
-        )
+            frame = _rotation_y(-float(angles[i]))
+            frame[:3, 3] = [points[i, 0], 0.0, points[i, 1]]
+            target[f"robot/link{i}"].set_transform(frame)
+        length = max(float(np.linalg.norm(grf)) / self.newtons_per_metre, 1e-3)
+        arrow = segment_transform(np.zeros(2), np.asarray(grf) / self.newtons_per_metre)
+        arrow[1, 3] = self.arrow_offset
+        target["grf"].set_transform(arrow)
         _set_scale(target["grf"], [1.0, length, 1.0])
         marker = _translation([points[-1, 0], 0.0, points[-1, 1] + 4.0 * self.radius])
         for name in MODE_COLOURS:
@@ -182,6 +230,39 @@ class RecoveryScene:
             with clip.at_frame(self.vis, frame) as target:
                 self.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), target)
         self.vis.set_animation(clip, play=False)
+
+
+def resolve_mesh(filename: str) -> Path | None:
+    """A mesh file on disk: absolute, ``file://`` or example-robot-data's ``package://``."""
+    if filename.startswith("file://"):
+        filename = filename[len("file://") :]
+    if filename.startswith("package://example-robot-data/"):
+        relative = filename[len("package://example-robot-data/") :]
+        path = example_robot_data_file(f"cmeel.prefix/share/example-robot-data/{relative}")
+    else:
+        path = Path(filename)
+    return path if path.is_file() else None
+
+
+def _visual_geometry(visual):
+    """The meshcat geometry of a URDF visual, or None (an unreadable mesh)."""
+    if visual.kind == "box":
+        return geometry.Box(list(visual.size))
+    if visual.kind == "cylinder":
+        radius, length = visual.size
+        return geometry.Cylinder(length, radius=radius)
+    if visual.kind == "sphere":
+        return geometry.Sphere(visual.size[0])
+    path = resolve_mesh(visual.filename)
+    if path is None:
+        return None
+    loaders = {
+        ".stl": geometry.StlMeshGeometry,
+        ".obj": geometry.ObjMeshGeometry,
+        ".dae": geometry.DaeMeshGeometry,
+    }
+    loader = loaders.get(path.suffix.lower())
+    return None if loader is None else loader.from_file(str(path))
 
 
 def _translation(position) -> np.ndarray:
