@@ -329,19 +329,16 @@ def reduce_to_planar_chain(
     for link, group in group_of.items():
         members_of.setdefault(group, []).append(link)
     path_set = set(groups) | ({stance_group} if pinned_on_joint else set())
+    lateral_shift = shift - (shift @ axis) * axis
+    members = [
+        _chain_link_members(index, group, swing_groups, members_of, path_set, lateral_shift)
+        for index, group in enumerate(stance_groups)
+    ]
     masses, coms, inertias, names = [], [], [], []
     for index, group in enumerate(stance_groups):
         parts: list[tuple[LinkInertia, np.ndarray]] = [
-            (tree.links[link], np.zeros(3)) for link in members_of[group]
+            (tree.links[link], offset) for link, offset in members[index]
         ]
-        parts += [(tree.links[link], shift) for g in swing_groups[index] for link in members_of[g]]
-        if index == n_links - 1:
-            parts += [
-                (tree.links[link], np.zeros(3))
-                for g in members_of
-                if g not in path_set
-                for link in members_of[g]
-            ]
         name = max(members_of[group], key=lambda link: tree.links[link].mass)
         mass = sum(part.mass for part, _ in parts)
         if mass <= 0.0:
@@ -359,19 +356,7 @@ def reduce_to_planar_chain(
         inertias.append(inertia)
         names.append(name)
 
-    visuals = _chain_visuals(
-        tree,
-        stance_groups,
-        swing_groups,
-        members_of,
-        path_set,
-        shift,
-        axis,
-        horizontal,
-        pivot,
-        joint_points,
-        reference_angle,
-    )
+    visuals = _chain_visuals(tree, members, axis, horizontal, pivot, joint_points, reference_angle)
     joint_positions = np.zeros((n_links, 2))
     for index in range(1, n_links):
         joint_positions[index] = to_link_frame @ (joint_points[index] - joint_points[index - 1])
@@ -395,46 +380,39 @@ def reduce_to_planar_chain(
     )
 
 
-def _chain_visuals(
-    tree,
-    stance_groups,
-    swing_groups,
-    members_of,
-    path_set,
-    shift,
-    axis,
-    horizontal,
-    pivot,
-    joint_points,
-    reference_angle,
-) -> tuple:
+def _chain_link_members(index, group, swing_groups, members_of, path_set, lateral_shift):
+    """URDF links making up chain link ``index``, each with the offset that places it.
+
+    Stance links stay; merged swing links move onto the stance leg in the
+    sagittal plane (keeping their lateral offset); the top link also carries
+    every rigid group off the stance-swing path.
+    """
+    members = [(link, np.zeros(3)) for link in members_of[group]]
+    members += [(link, lateral_shift) for g in swing_groups[index] for link in members_of[g]]
+    if index == len(swing_groups) - 1:
+        members += [
+            (link, np.zeros(3)) for g in members_of if g not in path_set for link in members_of[g]
+        ]
+    return members
+
+
+def _chain_visuals(tree, members, axis, horizontal, pivot, joint_points, reference_angle) -> tuple:
     """Each chain link's visuals with their poses in the link's frame (at zero configuration).
 
     The canonical frame has x horizontal, y = −(sagittal axis), z up, origin at the
-    pivot; a chain link's frame is turned by the reference angle about −y. Swing-leg
-    links keep their lateral offset.
+    pivot; a chain link's frame is turned by the reference angle about −y.
     """
     basis = np.column_stack([horizontal, -axis, VERTICAL])
-    planar_shift = shift - (shift @ axis) * axis
     c, s = np.cos(reference_angle), np.sin(reference_angle)
     frame_rotation = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
     result = []
-    for index, group in enumerate(stance_groups):
-        members = [(link, np.zeros(3)) for link in members_of[group]]
-        members += [(link, planar_shift) for g in swing_groups[index] for link in members_of[g]]
-        if index == len(stance_groups) - 1:
-            members += [
-                (link, np.zeros(3))
-                for g in members_of
-                if g not in path_set
-                for link in members_of[g]
-            ]
+    for index, link_members in enumerate(members):
         frame = np.eye(4)
         frame[:3, :3] = frame_rotation
         frame[:3, 3] = [joint_points[index][0], 0.0, joint_points[index][1]]
         inverse = np.linalg.inv(frame)
         pairs = []
-        for link, offset in members:
+        for link, offset in link_members:
             pose = np.eye(4)
             pose[:3, :3] = basis.T @ tree.link_rotations[link]
             pose[:3, 3] = basis.T @ (tree.link_origins[link] + offset - pivot)
