@@ -68,7 +68,7 @@ class DDPOnly:
         self.step_index = 0
 
     def _plan(self, t: float, x: np.ndarray) -> None:
-        z0 = x if self.actuators.ideal else np.concatenate([x, self.memory.torque])
+        z0 = self.memory.ddp_state(x)
         problem = fallback_problem(
             self.model,
             self.actuators,
@@ -118,7 +118,7 @@ class DDPOnly:
             self.log.activations[BALANCING] += 1
             self.mode = BALANCING
         if self.mode == DDP:
-            z = x if self.actuators.ideal else np.concatenate([x, self.memory.torque])
+            z = self.memory.ddp_state(x)
             command = self.plan.control(self.step_index, z)
             self.step_index += 1
         else:

@@ -131,6 +131,10 @@ class ControllerMemory:
         self.xi[:] = 0.0
         self.torque = torque.copy()
 
+    def ddp_state(self, x: np.ndarray) -> np.ndarray:
+        """K_D's state: z = (x, τ̂), or x itself with ideal actuators."""
+        return x if self.actuators.ideal else np.concatenate([x, self.torque])
+
     def advance(self, command: np.ndarray, extension_rate: np.ndarray) -> None:
         """After a command: ξ ← ξ + T w, τ̂ ← the filter's exact response."""
         self.xi = self.xi + self.period * extension_rate
@@ -205,7 +209,7 @@ class SwitchingController:
         settings = self.settings
         horizon_time = settings.ddp_horizon * self.period
         target = x + horizon_time * self.model.dynamics(x, balancing_torque)
-        z0 = x if self.actuators.ideal else np.concatenate([x, self.memory.torque])
+        z0 = self.memory.ddp_state(x)
         problem = fallback_problem(
             self.model,
             self.actuators,
@@ -237,7 +241,7 @@ class SwitchingController:
         step, plan["step"] = plan["step"], plan["step"] + 1
         if plan["result"] is None:
             return None
-        z = x if self.actuators.ideal else np.concatenate([x, self.memory.torque])
+        z = self.memory.ddp_state(x)
         return plan["result"].control(step, z)
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
