@@ -85,7 +85,7 @@ def solve_box_qp(
             return BoxQPSolution(x, free, None, True)
         if previous_clamped is None or not np.array_equal(clamped, previous_clamped):
             try:
-                factor = cholesky(H[np.ix_(free, free)], lower=False)
+                factor = cholesky(H[np.ix_(free, free)], lower=False, check_finite=False)
             except np.linalg.LinAlgError:
                 return BoxQPSolution(x, free, None, False)
         previous_clamped = clamped
@@ -93,7 +93,9 @@ def solve_box_qp(
             break
         search = np.zeros(n)
         clamped_part = H[np.ix_(free, clamped)] @ x[clamped] if clamped.any() else 0.0
-        search[free] = -cho_solve((factor, False), g[free] + clamped_part) - x[free]
+        search[free] = (
+            -cho_solve((factor, False), g[free] + clamped_part, check_finite=False) - x[free]
+        )
         slope = search @ gradient
         if slope >= 0.0:
             break
@@ -117,7 +119,7 @@ def solve_box_qp(
     free = ~clamped
     if free.any() and (previous_clamped is None or not np.array_equal(clamped, previous_clamped)):
         try:
-            factor = cholesky(H[np.ix_(free, free)], lower=False)
+            factor = cholesky(H[np.ix_(free, free)], lower=False, check_finite=False)
         except np.linalg.LinAlgError:
             return BoxQPSolution(x, free, None, False)
     return BoxQPSolution(x, free, factor if free.any() else None, True)

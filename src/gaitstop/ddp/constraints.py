@@ -133,6 +133,8 @@ def node_rows(constraints, x, u, x_next, fx, fu) -> tuple[np.ndarray, np.ndarray
     """Stacked ``(c, c_x, c_u)`` of the given (non-box) constraints at one node."""
     if not constraints:
         return np.zeros(0), np.zeros((0, x.size)), np.zeros((0, u.size))
+    if len(constraints) == 1:
+        return constraints[0].evaluate(x, u, x_next, fx, fu)
     triples = [c.evaluate(x, u, x_next, fx, fu) for c in constraints]
     return (
         np.concatenate([t[0] for t in triples]),

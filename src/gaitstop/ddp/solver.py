@@ -23,7 +23,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
 from gaitstop.ddp.box_qp import solve_box_qp
 from gaitstop.ddp.constraints import (
@@ -154,6 +153,10 @@ class ConstrainedDDP:
         self.lower, self.upper = control_box(problem.constraints, self.nu)
         self.rows = general_constraints(problem.constraints)
         self._workspaces: dict[int, PolytopeQP] = {}
+        self._finite_upper, self._finite_lower = np.isfinite(self.upper), np.isfinite(self.lower)
+        eye = np.eye(self.nu)
+        self._bound_rows = np.vstack([eye[self._finite_upper], -eye[self._finite_lower]])
+        self._bound_state_rows = np.zeros((self._bound_rows.shape[0], self.nx))
         self._second_order = self.options.second_order and hasattr(dynamics, "second_derivatives")
 
     # --- feasibility -----------------------------------------------------------------
@@ -210,13 +213,16 @@ class ConstrainedDDP:
 
         Constraint rows first (``−c_u δu ≤ c``), then the finite static bounds.
         """
-        lower, upper = self.lower - u, self.upper - u
-        finite_upper, finite_lower = np.isfinite(upper), np.isfinite(lower)
-        eye = np.eye(self.nu)
         values, cx, cu = node_rows(self.rows, x, u, x_next, fx, fu)
-        C = np.vstack([-cu, eye[finite_upper], -eye[finite_lower]])
-        d = np.concatenate([np.maximum(values, 0.0), upper[finite_upper], -lower[finite_lower]])
-        C_x = np.vstack([-cx, np.zeros((C.shape[0] - cx.shape[0], self.nx))])
+        C = np.concatenate((-cu, self._bound_rows))
+        d = np.concatenate(
+            (
+                np.maximum(values, 0.0),
+                (self.upper - u)[self._finite_upper],
+                (u - self.lower)[self._finite_lower],
+            )
+        )
+        C_x = np.concatenate((-cx, self._bound_state_rows))
         return C, d, C_x, values.size
 
     def _box_step(self, Quu, Qu, C, d, n_rows, lower, upper, warm):
@@ -248,10 +254,11 @@ class ConstrainedDDP:
         variant, and the gain is the plain ``−Q_uu⁻¹ Q_ux``.
         """
         try:
-            factor = cho_factor(Quu)
-        except LinAlgError:
+            np.linalg.cholesky(Quu)
+        except np.linalg.LinAlgError:
             return None
-        k = -cho_solve(factor, Qu)
+        solved = np.linalg.solve(Quu, np.column_stack([Qu, Qux]))
+        k = -solved[:, 0]
         C, d, C_x, n_rows = self._node_rows(x, u, x_next, fx, fu)
         lower, upper = self.lower - u, self.upper - u
         admissible = np.all(C @ k <= d)
@@ -259,7 +266,7 @@ class ConstrainedDDP:
             a, b = inner_box(C[:n_rows], d[:n_rows], lower, upper)
             admissible = np.all(k >= a) and np.all(k <= b)
         if admissible:
-            return k, -cho_solve(factor, Qux)
+            return k, -solved[:, 1:]
         if self.options.variant == "polytope" and n_rows and self.nu > 1:
             solution = self._workspace(C.shape[0]).solve(Quu, Qu, C, d)
             if not solution.success:
