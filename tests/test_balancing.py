@@ -131,3 +131,23 @@ def test_compiled_and_interpreted_controllers_agree(models):
         a, b = compiled.step(x, xi), interpreted.step(x, xi)
         np.testing.assert_allclose(a.torque, b.torque, rtol=1e-10, atol=1e-10)
         assert a.lyapunov == pytest.approx(b.lyapunov, rel=1e-10)
+
+
+def test_compiled_functions_are_cached_by_content_and_fall_back_without_a_compiler(
+    tmp_path, monkeypatch
+):
+    from gaitstop.control import compiled
+
+    x = ca.SX.sym("x", 2)
+    function = ca.Function("square_sum", [x], [ca.sumsqr(x) + ca.sin(x[0])])
+    monkeypatch.setenv("GAITSTOP_CACHE", str(tmp_path))
+    loaded = compiled.compile_function(function)
+    assert len(list(tmp_path.glob("square_sum_*.so"))) == 1
+    point = np.array([0.3, -1.2])
+    assert float(loaded(point)) == pytest.approx(float(function(point)), rel=1e-14)
+    compiled.compile_function(function)
+    assert len(list(tmp_path.glob("square_sum_*.so"))) == 1
+    monkeypatch.setattr(compiled, "compiler", lambda: None)
+    assert compiled.compile_function(function) is function
+    buffered = compiled.BufferedFunction(function)
+    assert buffered(point)[0][0] == pytest.approx(float(function(point)))
