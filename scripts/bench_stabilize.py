@@ -253,6 +253,9 @@ def write(summary, arguments):
     lines += [
         "## Goals",
         "",
+        "(The K_G row has only the run's 20 K_G steps; its median moved between 250 and 530 µs",
+        "across reruns on this shared machine.)",
+        "",
         f"- K_B step median {kb:.1f} µs (≤ 100: {'met' if kb <= 100 else 'missed'}); K_G step "
         f"median {kg:.1f} µs (K_B + K_G ≤ 100: {'met' if kg <= 100 else 'missed'}: a proxsuite "
         "solve plus the Lyapunov-rate and GRF-prediction evaluations from Python).",
