@@ -257,23 +257,31 @@ def obstacle(centre: tuple[float, float], radius: float, alpha: float) -> StateC
     return StateConstraint(function, jacobian, alpha, hessian, name=f"obstacle at {centre}")
 
 
+def _car_costs(target, position_weights, control_scale, terminal_scale):
+    """Running and terminal costs of eq. 64-67 (deviations from ``target``)."""
+    running = SmoothAbsCost(
+        weights=np.array([*position_weights, 0.0, 0.0]),
+        smoothing=np.array([0.1, 0.1, 1.0, 1.0]),
+        target=target,
+        control_weights=control_scale * np.array([1.0, 0.01]),
+    )
+    terminal = SmoothAbsCost(
+        weights=np.array([0.1, 0.1, 1.0, 0.3]),
+        smoothing=np.array([0.01, 0.01, 0.01, 1.0]),
+        target=target,
+        control_weights=np.zeros(2),
+        scale=terminal_scale,
+    )
+    return running, terminal
+
+
 def car_one_obstacle(horizon: int = 500) -> ShootingProblem:
     """§4.4.2: x0 = (1, 1, 3π/2, 0) to 0, obstacle eq. 63, |ω| ≤ π/2, |a| ≤ 8, eq. 64-65."""
-    target = np.zeros(4)
+    running, terminal = _car_costs(np.zeros(4), (1e-3, 1e-3), 1e-2, 1.0)
     return ShootingProblem(
         dynamics=CarDynamics(),
-        running_cost=SmoothAbsCost(
-            weights=np.array([1e-3, 1e-3, 0.0, 0.0]),
-            smoothing=np.array([0.1, 0.1, 1.0, 1.0]),
-            target=target,
-            control_weights=1e-2 * np.array([1.0, 0.01]),
-        ),
-        terminal_cost=SmoothAbsCost(
-            weights=np.array([0.1, 0.1, 1.0, 0.3]),
-            smoothing=np.array([0.01, 0.01, 0.01, 1.0]),
-            target=target,
-            control_weights=np.zeros(2),
-        ),
+        running_cost=running,
+        terminal_cost=terminal,
         x0=np.array([1.0, 1.0, 3.0 * np.pi / 2.0, 0.0]),
         horizon=horizon,
         constraints=(
@@ -286,22 +294,11 @@ def car_one_obstacle(horizon: int = 500) -> ShootingProblem:
 
 def car_three_obstacles(horizon: int = 200) -> ShootingProblem:
     """§4.4.2.2: x0 = 0 to (3, 3, π/2, 0), three obstacles, |ω| ≤ π/2, eq. 66-67."""
-    target = np.array([3.0, 3.0, np.pi / 2.0, 0.0])
+    running, terminal = _car_costs(np.array([3.0, 3.0, np.pi / 2.0, 0.0]), (1e-4, 1e-3), 1e-4, 0.06)
     return ShootingProblem(
         dynamics=CarDynamics(),
-        running_cost=SmoothAbsCost(
-            weights=np.array([1e-4, 1e-3, 0.0, 0.0]),
-            smoothing=np.array([0.1, 0.1, 1.0, 1.0]),
-            target=target,
-            control_weights=1e-4 * np.array([1.0, 0.01]),
-        ),
-        terminal_cost=SmoothAbsCost(
-            weights=np.array([0.1, 0.1, 1.0, 0.3]),
-            smoothing=np.array([0.01, 0.01, 0.01, 1.0]),
-            target=target,
-            control_weights=np.zeros(2),
-            scale=0.06,
-        ),
+        running_cost=running,
+        terminal_cost=terminal,
         x0=np.zeros(4),
         horizon=horizon,
         constraints=(
