@@ -39,7 +39,7 @@ from gaitstop.control.robot_ddp import ConeRows, fallback_problem  # noqa: E402
 from gaitstop.control.supervisor import SwitchingSettings  # noqa: E402
 from gaitstop.ddp import ConstrainedDDP, SolverOptions  # noqa: E402
 from gaitstop.sim.actuator import ActuatorModel  # noqa: E402
-from gaitstop.stabilize import _simulate  # noqa: E402
+from gaitstop.stabilize import RunSettings, simulate  # noqa: E402
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
@@ -141,9 +141,7 @@ def ddp_alone(model, balancing, duration, horizon):
     agent = DDPOnly(model, actuators, PERIOD, balancing, horizon=horizon)
     agent.reset(np.zeros(model.n_inputs))
     x0 = gaitstop.scenario_state("thesis", model)
-    result = _simulate(
-        model, agent, actuators, x0, np.zeros(2), duration, PERIOD, 1, True, 1e-2, False
-    )
+    result = simulate(model, agent, actuators, x0, np.zeros(2), RunSettings(duration, PERIOD))
     activation = result.log.ddp_activations[0]
     return {
         "horizon": horizon,

@@ -230,34 +230,29 @@ def stabilize(
     else:
         agent = DDPOnly(biped, actuators, period, balancing)
     agent.reset(torque0)
-    return _simulate(
-        biped,
-        agent,
-        actuators,
-        x0,
-        torque0,
-        duration,
-        period,
-        substeps,
-        stop_on_contact_loss,
-        convergence_tolerance,
-        stop_on_convergence,
+    run = RunSettings(
+        duration, period, substeps, stop_on_contact_loss, convergence_tolerance, stop_on_convergence
     )
+    return simulate(biped, agent, actuators, x0, torque0, run)
 
 
-def _simulate(
-    biped,
-    agent,
-    actuators,
-    x0,
-    torque0,
-    duration,
-    period,
-    substeps,
-    stop_on_contact_loss,
-    tolerance,
-    stop_on_convergence,
-) -> StabilizeResult:
+@dataclass(frozen=True)
+class RunSettings:
+    """How long and how a closed-loop run goes (see :func:`stabilize` for each field)."""
+
+    duration: float = 10.0
+    period: float = 1e-3
+    substeps: int = 1
+    stop_on_contact_loss: bool = True
+    convergence_tolerance: float = 1e-2
+    stop_on_convergence: bool = False
+
+
+def simulate(biped, agent, actuators, x0, torque0, run: RunSettings) -> StabilizeResult:
+    """Run ``agent`` (any controller with ``reset``/``command``/``log``) on the plant."""
+    duration, period, substeps = run.duration, run.period, run.substeps
+    stop_on_contact_loss, tolerance = run.stop_on_contact_loss, run.convergence_tolerance
+    stop_on_convergence = run.stop_on_convergence
     plant = PinnedFootPlant(biped, actuators, substeps)
     state = plant.reset(x0, torque0)
     cone = biped.friction_cone
