@@ -38,7 +38,7 @@ from gaitstop.control.ddp_only import DDPOnly  # noqa: E402
 from gaitstop.control.robot_ddp import ConeRows, fallback_problem  # noqa: E402
 from gaitstop.control.supervisor import SwitchingSettings  # noqa: E402
 from gaitstop.ddp import ConstrainedDDP, SolverOptions  # noqa: E402
-from gaitstop.sim.actuator import ActuatorModel  # noqa: E402
+from gaitstop.model.actuator import ActuatorModel  # noqa: E402
 from gaitstop.stabilize import RunSettings, simulate  # noqa: E402
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))

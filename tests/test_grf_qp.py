@@ -5,7 +5,7 @@ import pytest
 
 from gaitstop.control.balancing import BalancingController
 from gaitstop.control.grf_qp import GRFController, predict_grf, tightened_cone
-from gaitstop.sim.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel
 from gaitstop.sim.plant import PinnedFootPlant, PlantState
 
 PERIOD = 1e-3

@@ -131,3 +131,39 @@ class InfeasibleStateError(GaitstopError):
         self.state = tuple(float(s) for s in state)
         self.grf = None if grf is None else tuple(float(f) for f in grf)
         super().__init__(f"infeasible initial state {list(self.state)}: {detail}")
+
+
+class OptionalDependencyError(GaitstopError, ImportError):
+    """A feature needs a package that is not installed.
+
+    Attributes
+    ----------
+    package : str
+        The missing import.
+    extra : str
+        The gaitstop extra that installs it.
+    """
+
+    def __init__(self, package: str, extra: str, feature: str):
+        self.package = package
+        self.extra = extra
+        super().__init__(
+            f"{feature} needs the {package!r} package: pip install 'gaitstop[{extra}]'"
+        )
+
+
+class SettingError(GaitstopError, ValueError):
+    """A run, perturbation or sweep setting is outside its allowed range.
+
+    Attributes
+    ----------
+    name : str
+        The setting.
+    value : object
+        What was given.
+    """
+
+    def __init__(self, name: str, value, allowed: str):
+        self.name = name
+        self.value = value
+        super().__init__(f"{name} = {value!r}: {allowed}")

@@ -19,7 +19,7 @@ from gaitstop.control.supervisor import (
 )
 from gaitstop.errors import InfeasibleStateError
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.sim.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel
 from gaitstop.sim.plant import PinnedFootPlant
 
 CONTROLLERS = ("switching", "balancing", "ddp")

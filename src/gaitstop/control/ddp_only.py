@@ -18,7 +18,7 @@ from gaitstop.control.supervisor import (
 )
 from gaitstop.ddp import ConstrainedDDP, SolverOptions
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.sim.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel
 
 
 class DDPOnly:

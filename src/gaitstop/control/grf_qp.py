@@ -27,7 +27,7 @@ import proxsuite
 from gaitstop.contact.admissible_set import polytope
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.sim.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel
 
 INFINITY = 1e20
 

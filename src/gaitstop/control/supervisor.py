@@ -32,7 +32,7 @@ from gaitstop.control.grf_qp import GRFController, predict_grf, tightened_cone
 from gaitstop.control.robot_ddp import ConeRows, fallback_problem
 from gaitstop.ddp import ConstrainedDDP, SolverOptions
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.sim.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel
 
 BALANCING, GRF, DDP = "K_B", "K_G", "K_D"
 MODES = (BALANCING, GRF, DDP)

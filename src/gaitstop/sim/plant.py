@@ -1,31 +1,98 @@
-"""The simulated robot: contact dynamics with the foot pinned, and its actuators.
+"""The plant protocol and the pinned-foot plant.
 
-The plant integrates ``(q, q̇, τ)``: Pinocchio's ``constraintDynamics`` on the
-floating-base chain with the foot held by a point contact gives ``q̈`` and
-the GRF; the actuators filter the commanded torque (eq. 117). The moment the
-GRF leaves the friction cone the foot would slip or lift: the plant reports
-it, and keeps the foot pinned (the caller decides whether that ends the run).
+A plant is the simulated robot the controller acts on. It has
+
+- ``biped``: the :class:`~gaitstop.model.standing_model.StandingModel` it
+  simulates (possibly a perturbed copy of the controller's);
+- ``reset(x0, torque0) -> PlantMeasurement``: start at x0 with actual
+  torques torque0;
+- ``step(command, duration) -> PlantMeasurement``: hold ``command`` for
+  ``duration`` s (a multiple of :data:`TIME_RESOLUTION`) and report the
+  state reached.
+
+:class:`PinnedFootPlant` integrates ``(q, q̇, τ)`` with the foot held by a
+point contact: Pinocchio's ``constraintDynamics`` on the floating-base chain
+gives ``q̈`` and the GRF; the actuators filter the commanded torque
+(eq. 117). The moment the GRF leaves the plant's friction cone the foot would
+slip or lift: the plant reports it and keeps the foot pinned (the caller
+decides whether that ends the run).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from gaitstop.contact.friction_cone import FrictionCone
+from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.contact_dynamics import PointContactChain
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.sim.actuator import ActuatorModel
+
+TIME_RESOLUTION = 1e-4
+"""s: every plant honours step durations that are multiples of this."""
+
+HELD, SLIP, LIFT_OFF, OVERLOAD = "held", "slip", "lift-off", "overload"
+CONTACT_STATES = (HELD, SLIP, LIFT_OFF, OVERLOAD)
 
 
 @dataclass
-class PlantState:
-    """Time, robot state x = (q, q̇), actual joint torques τ, and the GRF at that instant."""
+class PlantMeasurement:
+    """What a plant reports at one instant.
+
+    Attributes
+    ----------
+    time : float
+        s since the reset.
+    x : numpy.ndarray
+        Standing state (q, q̇), 2n; q0 the absolute angle of link 0.
+    torque : numpy.ndarray
+        Actual joint torques τ (n − 1,), N m.
+    grf : numpy.ndarray
+        Ground reaction force (F_T, F_N), N.
+    contact : str
+        ``"held"`` (foot still, GRF in the cone), ``"slip"``, ``"lift-off"``
+        or ``"overload"`` (F_N above F_max).
+    slip : float
+        Horizontal drift of the contact point since the reset, m (rolling
+        removed; 0 for a pinned foot).
+    """
 
     time: float
     x: np.ndarray
     torque: np.ndarray
     grf: np.ndarray
+    contact: str = HELD
+    slip: float = 0.0
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """A simulated standing biped (see the module docstring)."""
+
+    biped: StandingModel
+
+    def reset(self, x0: np.ndarray, torque0: np.ndarray) -> PlantMeasurement:
+        """Start at x0 with actual torques torque0."""
+
+    def step(self, command: np.ndarray, duration: float) -> PlantMeasurement:
+        """Hold ``command`` for ``duration`` s and report the state reached."""
+
+
+def cone_contact_state(cone: FrictionCone, grf: np.ndarray, tolerance: float = 1e-9) -> str:
+    """The contact state a pinned foot would be in under ``grf``: which face of the cone fails.
+
+    Lift-off (F_N < 0) takes precedence over overload and slip.
+    """
+    tangential, normal = float(grf[0]), float(grf[1])
+    if normal < -tolerance:
+        return LIFT_OFF
+    if normal > cone.f_max + tolerance:
+        return OVERLOAD
+    if abs(tangential) > cone.mu * normal + tolerance:
+        return SLIP
+    return HELD
 
 
 class PinnedFootPlant:
@@ -33,18 +100,23 @@ class PinnedFootPlant:
 
     Parameters
     ----------
-    model : StandingModel
-    actuators : ActuatorModel
-    substeps : int
-        RK4 steps per control period.
+    biped : StandingModel
+        The simulated robot; its friction cone decides the contact state.
+    actuators : ActuatorModel, optional
+        Default: bandwidth 30 rad/s (eq. 117) and the biped's torque limits.
+    max_step : float
+        Longest RK4 step, s.
     """
 
-    def __init__(self, model: StandingModel, actuators: ActuatorModel, substeps: int = 1):
-        self.model = model
-        self.actuators = actuators
-        self.substeps = substeps
-        self.contact = PointContactChain(model.chain, model.gravity)
-        self.n = model.n_links
+    def __init__(
+        self, biped: StandingModel, actuators: ActuatorModel | None = None, max_step: float = 1e-3
+    ):
+        self.biped = biped
+        self.actuators = actuators or ActuatorModel(30.0, biped.torque_limits)
+        self.max_step = max_step
+        self.contact = PointContactChain(biped.chain, biped.gravity)
+        self.n = biped.n_links
+        self._state: PlantMeasurement | None = None
 
     def _derivative(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         n = self.n
@@ -59,16 +131,26 @@ class PinnedFootPlant:
         """GRF (F_T, F_N) from the contact solve at x with actual torques τ."""
         return self.contact.solve(x, torque)[1]
 
-    def reset(self, x0: np.ndarray, torque0: np.ndarray) -> PlantState:
-        """The plant's state at t = 0."""
-        return PlantState(0.0, x0.copy(), torque0.copy(), self.grf(x0, torque0))
+    def _measure(self, time: float, x: np.ndarray, torque: np.ndarray) -> PlantMeasurement:
+        grf = self.grf(x, torque)
+        contact = cone_contact_state(self.biped.friction_cone, grf)
+        self._state = PlantMeasurement(time, x, torque, grf, contact)
+        return self._state
 
-    def step(self, state: PlantState, command: np.ndarray, period: float) -> PlantState:
-        """Advance one control period under the (saturated, held) command."""
+    def reset(self, x0: np.ndarray, torque0: np.ndarray) -> PlantMeasurement:
+        """The plant's state at t = 0."""
+        return self._measure(0.0, np.array(x0, dtype=float), np.array(torque0, dtype=float))
+
+    def step(self, command: np.ndarray, duration: float) -> PlantMeasurement:
+        """Advance ``duration`` s under the (saturated, held) command."""
+        if self._state is None:
+            raise RuntimeError("PinnedFootPlant.step() before reset()")
+        state = self._state
         command = self.actuators.saturate(command)
         y = np.concatenate([state.x, state.torque])
-        h = period / self.substeps
-        for _ in range(self.substeps):
+        substeps = max(1, int(np.ceil(duration / self.max_step - 1e-9)))
+        h = duration / substeps
+        for _ in range(substeps):
             k1 = self._derivative(y, command)
             k2 = self._derivative(y + 0.5 * h * k1, command)
             k3 = self._derivative(y + 0.5 * h * k2, command)
@@ -76,4 +158,4 @@ class PinnedFootPlant:
             y = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         x = y[: 2 * self.n]
         torque = command.copy() if self.actuators.ideal else y[2 * self.n :]
-        return PlantState(state.time + period, x, torque, self.grf(x, torque))
+        return self._measure(state.time + duration, x, torque)
