@@ -34,12 +34,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import gaitstop  # noqa: E402
 from gaitstop.control.balancing import BalancingController  # noqa: E402
-from gaitstop.control.ddp_only import DDPOnly  # noqa: E402
 from gaitstop.control.robot_ddp import ConeRows, fallback_problem  # noqa: E402
 from gaitstop.control.supervisor import SwitchingSettings  # noqa: E402
 from gaitstop.ddp import ConstrainedDDP, SolverOptions  # noqa: E402
 from gaitstop.model.actuator import ActuatorModel  # noqa: E402
-from gaitstop.stabilize import RunSettings, simulate  # noqa: E402
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
@@ -51,7 +49,7 @@ def step_statistics(result):
     """Median and p99 compute time (µs) per control step, by active controller."""
     rows = {}
     for mode in ("K_B", "K_G", "K_D"):
-        times = result.step_times[result.mode[:-1] == mode]
+        times = result.step_times[result.mode[: result.step_times.size] == mode]
         if times.size:
             rows[mode] = {
                 "steps": int(times.size),
@@ -137,11 +135,9 @@ def compare_ddp(problem, torque, repeats):
 
 
 def ddp_alone(model, balancing, duration, horizon):
-    actuators = ActuatorModel(30.0, model.torque_limits)
-    agent = DDPOnly(model, actuators, PERIOD, balancing, horizon=horizon)
-    agent.reset(np.zeros(model.n_inputs))
+    agent = gaitstop.make_controller(model, "ddp", balancing=balancing, horizon=horizon)
     x0 = gaitstop.scenario_state("thesis", model)
-    result = simulate(model, agent, actuators, x0, np.zeros(2), RunSettings(duration, PERIOD))
+    result = gaitstop.simulate(model, agent, x0, duration=duration, period=PERIOD)
     activation = result.log.ddp_activations[0]
     return {
         "horizon": horizon,

@@ -6,7 +6,7 @@ import pytest
 from gaitstop.control.balancing import BalancingController
 from gaitstop.control.grf_qp import GRFController, predict_grf, tightened_cone
 from gaitstop.model.actuator import ActuatorModel
-from gaitstop.sim.plant import PinnedFootPlant, PlantState
+from gaitstop.sim.plant import PinnedFootPlant
 
 PERIOD = 1e-3
 
@@ -43,7 +43,8 @@ def test_kg_keeps_the_next_grf_inside_and_points_inwards(models, bandwidth):
         feasible += 1
         assert np.all(G @ solution.predicted_grf <= h + 1e-6)
         assert np.all(np.abs(solution.torque) <= model.torque_limits + 1e-9)
-        state = plant.step(PlantState(0.0, x, torque, grf), solution.torque, PERIOD)
+        plant.reset(x, torque)
+        state = plant.step(solution.torque, PERIOD)
         assert model.friction_cone.margin(state.grf) > 0.5 * margin
         np.testing.assert_allclose(state.grf, solution.predicted_grf, atol=2.0)
     assert feasible >= 5

@@ -1,18 +1,33 @@
 """gaitstop: bring a walking point-feet biped to a safe standstill."""
 
 from gaitstop.contact import FrictionCone, admissible_set, is_blocked
+from gaitstop.control.factory import make_controller
+from gaitstop.control.protocol import Controller
 from gaitstop.model import StandingModel, load_biped
+from gaitstop.model.actuator import ActuatorModel
 from gaitstop.scenarios import scenario_state
-from gaitstop.stabilize import StabilizeResult, stabilize
+from gaitstop.sim.perturbation import Perturbation
+from gaitstop.sim.plant import PinnedFootPlant, Plant, PlantMeasurement
+from gaitstop.sim.result import StabilizeResult
+from gaitstop.sim.simulate import simulate
+from gaitstop.stabilize import stabilize
 
 __all__ = [
+    "ActuatorModel",
+    "Controller",
     "FrictionCone",
+    "Perturbation",
+    "PinnedFootPlant",
+    "Plant",
+    "PlantMeasurement",
     "StabilizeResult",
     "StandingModel",
     "admissible_set",
     "is_blocked",
     "load_biped",
+    "make_controller",
     "scenario_state",
+    "simulate",
     "stabilize",
 ]
 __version__ = "0.1.0"

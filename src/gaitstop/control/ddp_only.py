@@ -17,8 +17,8 @@ from gaitstop.control.supervisor import (
     Switch,
 )
 from gaitstop.ddp import ConstrainedDDP, SolverOptions
-from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.standing_model import StandingModel
 
 
 class DDPOnly:
@@ -58,10 +58,12 @@ class DDPOnly:
         self.control_weight = control_weight
         self.cone_rows = ConeRows(model, margin)
         self.memory = ControllerMemory(balancing.n_extension, actuators, period)
+        self.reset(model.equilibrium, np.zeros(model.n_inputs))
 
-    def reset(self, torque: np.ndarray) -> None:
-        """Forget the plan; the next command solves the DDP."""
-        self.memory.reset(torque)
+    def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
+        """Start a run at x0 with actual torques torque0; the first command solves the DDP."""
+        self.memory.reset(torque0)
+        self.lyapunov = np.nan
         self.log = SupervisorLog()
         self.mode = DDP
         self.plan = None
@@ -109,7 +111,7 @@ class DDPOnly:
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """Follow the DDP policy while it lasts, then K_B."""
         step = self.balancing.step(x, self.memory.xi)
-        self.last_lyapunov = step.lyapunov
+        self.lyapunov = step.lyapunov
         if self.plan is None:
             self._plan(t, x)
         if self.mode == DDP and self.step_index >= self.horizon:

@@ -26,8 +26,8 @@ import proxsuite
 
 from gaitstop.contact.admissible_set import polytope
 from gaitstop.contact.friction_cone import FrictionCone
-from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.standing_model import StandingModel
 
 INFINITY = 1e20
 

@@ -18,8 +18,8 @@ import pinocchio as pin
 
 from gaitstop.ddp import ControlBounds, ControlConstraint, ShootingProblem, StateConstraint
 from gaitstop.ddp.problem import CostDerivatives
-from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.standing_model import StandingModel
 
 THESIS_TERMINAL_WEIGHTS = np.array([0.5, 1.0, 1.25, 1.5, 0.75, 2.5])
 THESIS_RUNNING_WEIGHTS = 0.1 * np.array([0.5, 0.1, 0.2, 0.3, 0.1, 0.4])

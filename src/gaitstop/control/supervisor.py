@@ -31,8 +31,8 @@ from gaitstop.control.balancing import BalancingController
 from gaitstop.control.grf_qp import GRFController, predict_grf, tightened_cone
 from gaitstop.control.robot_ddp import ConeRows, fallback_problem
 from gaitstop.ddp import ConstrainedDDP, SolverOptions
-from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.standing_model import StandingModel
 
 BALANCING, GRF, DDP = "K_B", "K_G", "K_D"
 MODES = (BALANCING, GRF, DDP)
@@ -176,12 +176,13 @@ class SwitchingController:
         self._enter = tightened_cone(model.friction_cone, self.settings.margin)
         self._exit = tightened_cone(model.friction_cone, self.settings.exit_margin)
         self._cone = tightened_cone(model.friction_cone, self.settings.safety_margin)
-        self.reset(np.zeros(model.n_inputs))
+        self.reset(model.equilibrium, np.zeros(model.n_inputs))
 
-    def reset(self, torque: np.ndarray) -> None:
-        """Start a run: K_B active, empty log."""
-        self.memory.reset(torque)
+    def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
+        """Start a run at x0 with actual torques torque0: K_B active, empty log."""
+        self.memory.reset(torque0)
         self.mode = BALANCING
+        self.lyapunov = np.nan
         self.log = SupervisorLog()
         self._phase_start = 0.0
         self._budget = 0.0
@@ -248,7 +249,7 @@ class SwitchingController:
         """The torque command at time t for the measured state x."""
         step = self.balancing.step(x, self.memory.xi)
         u_b, lyapunov = step.torque, step.lyapunov
-        self.last_lyapunov = lyapunov
+        self.lyapunov = lyapunov
         if not self._started:
             self._started = True
             self.log.balancing_starts.append((t, lyapunov))

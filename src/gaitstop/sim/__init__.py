@@ -1,1 +1,1 @@
-"""Simulation: integrators and (later) the closed-loop plant."""
+"""Simulation: the plant protocol and plants, perturbations, and the closed loop."""

@@ -1,0 +1,112 @@
+"""``make_controller``: every controller of gaitstop by name, behind the Controller protocol."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from gaitstop.control.balancing import BalancingController
+from gaitstop.control.balancing_only import BalancingOnly
+from gaitstop.control.ddp_only import DDPOnly
+from gaitstop.control.supervisor import SwitchingController, SwitchingSettings
+from gaitstop.errors import SettingError
+from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.standing_model import StandingModel
+
+CONTROLLERS = ("switching", "balancing", "ddp")
+"""Names accepted by :func:`make_controller`."""
+
+_DDP_ONLY_SETTINGS = ("horizon", "alpha", "max_iterations", "control_weight", "margin")
+
+
+def check_period(period: float) -> float:
+    """``period`` as a float, or :class:`SettingError` unless it is finite and positive."""
+    value = float(period)
+    if not (np.isfinite(value) and value > 0.0):
+        raise SettingError("period", period, "the control period must be finite and > 0 s")
+    return value
+
+
+def default_actuators(biped: StandingModel, bandwidth: float = 30.0) -> ActuatorModel:
+    """The thesis's actuators (eq. 117) with the biped's torque limits.
+
+    Raises
+    ------
+    SettingError
+        ``bandwidth`` is not positive (``inf`` means ideal actuators).
+    """
+    value = float(bandwidth)
+    if not value > 0.0:
+        raise SettingError(
+            "actuator_bandwidth", bandwidth, "must be > 0 rad/s (inf for ideal actuators)"
+        )
+    return ActuatorModel(value, biped.torque_limits)
+
+
+def _unknown(name: str, given: dict, allowed) -> None:
+    unknown = sorted(set(given) - set(allowed))
+    if unknown:
+        raise SettingError(
+            f"{name} settings", unknown, f"unknown; the {name} controller takes {sorted(allowed)}"
+        )
+
+
+def make_controller(
+    biped: StandingModel,
+    name: str,
+    *,
+    period: float = 1e-3,
+    actuators: ActuatorModel | None = None,
+    balancing: BalancingController | None = None,
+    **settings,
+):
+    """A controller of ``biped`` by name, ready for :func:`gaitstop.simulate`.
+
+    Parameters
+    ----------
+    biped : StandingModel
+        The controller's model (a plant may simulate another).
+    name : str
+        ``"switching"`` (the thesis's Algorithm 1 over K_B, K_G, K_D),
+        ``"balancing"`` (K_B alone) or ``"ddp"`` (one DDP to x*, then K_B).
+    period : float
+        Control period, s.
+    actuators : ActuatorModel, optional
+        The controller's actuator model; default 30/(s + 30) with the biped's limits.
+    balancing : BalancingController, optional
+        Reuse a built K_B (its construction compiles the symbolic twin).
+    **settings
+        Fields of :class:`~gaitstop.control.supervisor.SwitchingSettings` for
+        ``"switching"``; ``horizon``, ``alpha``, ``max_iterations``,
+        ``control_weight``, ``margin`` for ``"ddp"``; none for ``"balancing"``.
+
+    Returns
+    -------
+    Controller
+        An object honouring :class:`gaitstop.control.protocol.Controller`.
+
+    Raises
+    ------
+    SettingError
+        An unknown name or setting, or a period that is not positive.
+    """
+    if name not in CONTROLLERS:
+        raise SettingError("controller", name, f"choose from {CONTROLLERS}")
+    period = check_period(period)
+    actuators = actuators or default_actuators(biped)
+    if balancing is not None and balancing.model is not biped:
+        raise SettingError(
+            "balancing", balancing.model.name, f"K_B was built for another model than {biped.name}"
+        )
+    balancing = balancing or BalancingController(biped)
+    if name == "balancing":
+        _unknown(name, settings, ())
+        return BalancingOnly(balancing, actuators, period)
+    if name == "switching":
+        _unknown(name, settings, [f.name for f in dataclasses.fields(SwitchingSettings)])
+        return SwitchingController(
+            biped, actuators, period, SwitchingSettings(**settings), balancing
+        )
+    _unknown(name, settings, _DDP_ONLY_SETTINGS)
+    return DDPOnly(biped, actuators, period, balancing, **settings)

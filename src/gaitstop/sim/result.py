@@ -1,0 +1,143 @@
+"""The record of one closed-loop run: :class:`StabilizeResult`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitstop.control.supervisor import SupervisorLog
+
+OUTCOMES = ("converged", "fell", "diverged", "stalled", "timeout")
+FALL_CAUSES = ("slip", "lift-off", "overload", "toppled")
+SLIP_TOLERANCE = 1e-3
+"""m: a run whose foot slipped more than this is not a success (a free foot only)."""
+
+
+@dataclass
+class StabilizeResult:
+    """The record of one run of :func:`gaitstop.simulate` or :func:`gaitstop.stabilize`.
+
+    Attributes
+    ----------
+    outcome : str
+        "converged" (‖x − x*‖ below the tolerance), "fell" (see ``fall_cause``),
+        "diverged", "stalled" (at rest away from x*) or "timeout".
+    fall_cause : str or None
+        First cause of a fall: "slip", "lift-off", "overload" (F_N above
+        F_max) or "toppled" (link 0 more than π/2 from upright).
+    t, x, command, torque, grf, mode, lyapunov : numpy.ndarray
+        Time series at the control instants: time (s), the plant's true state,
+        commanded and actual torque, GRF (F_T, F_N), active controller, V.
+    events : list of str
+        Contact losses and other notable moments, in order.
+    log : SupervisorLog
+        Switches, V(t_2i), activation counts and DDP activations.
+    step_times : numpy.ndarray
+        Compute time of each controller call, s (one per instant with a
+        computed command: all but the last instant of a run that fell).
+    equilibrium : numpy.ndarray
+    cone_margin : numpy.ndarray
+        Signed distance of the GRF to the boundary of the plant's cone, N.
+    slip : numpy.ndarray
+        Horizontal drift of the foot's contact point, m (0 on a pinned foot).
+    contact : numpy.ndarray
+        The plant's contact state at each instant ("held", "slip", …).
+    foot_pinned : bool
+        Whether the plant holds the foot (then any contact state other than
+        "held" is where the foot would have slipped or lifted).
+    wall_time : float
+        s of wall time for the run.
+    """
+
+    outcome: str
+    t: np.ndarray
+    x: np.ndarray
+    command: np.ndarray
+    torque: np.ndarray
+    grf: np.ndarray
+    mode: np.ndarray
+    lyapunov: np.ndarray
+    events: list
+    log: SupervisorLog
+    step_times: np.ndarray
+    equilibrium: np.ndarray
+    cone_margin: np.ndarray
+    slip: np.ndarray
+    contact: np.ndarray
+    foot_pinned: bool = True
+    fall_cause: str | None = None
+    wall_time: float = 0.0
+
+    @property
+    def contact_lost(self) -> bool:
+        """Whether the foot slipped or lifted (pinned: the GRF left the cone at some instant)."""
+        if self.foot_pinned:
+            return bool(np.any(self.contact != "held"))
+        return bool(np.any(np.isin(self.contact, ("lift-off", "overload"))))
+
+    @property
+    def max_slip(self) -> float:
+        """Largest |slip| of the run, m."""
+        return float(np.max(np.abs(self.slip)))
+
+    @property
+    def success(self) -> bool:
+        """Converged, the foot never lost contact, and slipped less than 1 mm."""
+        return (
+            self.outcome == "converged" and not self.contact_lost and self.max_slip < SLIP_TOLERANCE
+        )
+
+    @property
+    def final_error(self) -> float:
+        """‖x − x*‖ at the end."""
+        return float(np.linalg.norm(self.x[-1] - self.equilibrium))
+
+    def first_contact_loss_time(self) -> float | None:
+        """Time of the first instant the contact was not held (None if never)."""
+        lost = np.flatnonzero(self.contact != "held")
+        return None if lost.size == 0 else float(self.t[lost[0]])
+
+    def settling_time(self, tolerance: float = 1e-2) -> float | None:
+        """First time after which ‖x − x*‖ stays below ``tolerance`` (None if never)."""
+        error = np.linalg.norm(self.x - self.equilibrium, axis=1)
+        outside = np.flatnonzero(error >= tolerance)
+        if outside.size == 0:
+            return float(self.t[0])
+        if outside[-1] + 1 >= self.t.size:
+            return None
+        return float(self.t[outside[-1] + 1])
+
+    def summary(self) -> str:
+        """A short human-readable table of the run."""
+        activations = ", ".join(f"{mode} {count}" for mode, count in self.log.activations.items())
+        ddp = self.log.ddp_activations
+        settle = self.settling_time()
+        outcome = self.outcome + (f" ({self.fall_cause})" if self.fall_cause else "")
+        lines = [
+            f"outcome: {outcome} ({'success' if self.success else 'no success'})",
+            f"simulated {self.t[-1]:.3f} s in {self.wall_time:.2f} s of wall time",
+            f"final error ||x - x*||: {self.final_error:.3e}",
+            "time to settle (||x - x*|| < 1e-2): "
+            + ("not reached" if settle is None else f"{settle:.3f} s"),
+            f"minimum cone margin: {np.min(self.cone_margin):.3f} N",
+        ]
+        if not self.foot_pinned:
+            lines.append(f"largest foot slip: {1e3 * self.max_slip:.3f} mm")
+        lines += [
+            f"activations: {activations}",
+            f"switches: {len(self.log.switches)}; V(t_2i) decreasing (Theorem 4): "
+            f"{self.log.theorem4_holds()}",
+        ]
+        if ddp:
+            lines.append(
+                "DDP activations (iterations / time ms): "
+                + ", ".join(f"{a.iterations}/{1e3 * a.solve_time:.1f}" for a in ddp)
+            )
+        lines.append(
+            f"compute per step: median {1e6 * np.median(self.step_times):.1f} us, "
+            f"p99 {1e6 * np.percentile(self.step_times, 99):.1f} us"
+        )
+        if self.events:
+            lines.append("events: " + "; ".join(self.events[:5]))
+        return "\n".join(lines)
