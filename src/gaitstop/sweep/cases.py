@@ -1,0 +1,96 @@
+"""What one sweep case is: a robot, a controller, a post-impact state, a perturbation, a plant.
+
+A case is plain data (picklable, hashable) so that Dask can ship it to any
+worker and a results table can be keyed by it. :data:`PERTURBATIONS` names
+the perturbations the CLI and the committed studies use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from gaitstop.errors import SettingError
+from gaitstop.sim.perturbation import Perturbation
+
+PERTURBATIONS: dict[str, tuple[Perturbation, float | str]] = {
+    "nominal": (Perturbation(), 0.0),
+    "mass-5": (Perturbation(mass_scale=0.95, inertia_scale=0.95), 0.0),
+    "mass+5": (Perturbation(mass_scale=1.05, inertia_scale=1.05), 0.0),
+    "mass-10": (Perturbation(mass_scale=0.9, inertia_scale=0.9), 0.0),
+    "mass+10": (Perturbation(mass_scale=1.1, inertia_scale=1.1), 0.0),
+    "mass-20": (Perturbation(mass_scale=0.8, inertia_scale=0.8), 0.0),
+    "mass+20": (Perturbation(mass_scale=1.2, inertia_scale=1.2), 0.0),
+    "noise-1e-3": (Perturbation(sensor_noise=1e-3), 0.0),
+    "noise-1e-2": (Perturbation(sensor_noise=1e-2), 0.0),
+    "delay-1": (Perturbation(measurement_delay=1), 0.0),
+    "delay-5": (Perturbation(measurement_delay=5), 0.0),
+    "mu-0.25": (Perturbation(friction_coefficient=0.25), 0.0),
+    "bandwidth-20": (Perturbation(actuator_bandwidth=20.0), 0.0),
+    "latency-measured": (Perturbation(), "measured"),
+}
+"""Named perturbations: (what the plant and sensors do, compute latency).
+
+``mass±p`` scales every link's mass and inertia by 1 ± p %; ``noise-σ`` adds
+Gaussian noise of σ (rad, rad/s) to the measured state; ``delay-k`` delays
+the measurement by k periods; ``mu-0.25`` is a ground of μ = 0.25 under a
+controller that assumes the model's; ``bandwidth-20`` actuators of 20 rad/s
+under a controller that assumes 30; ``latency-measured`` applies each
+command after the controller's own compute time.
+"""
+
+INITIAL_TORQUES = ("zero", "balancing")
+"""The actuators' torque at t = 0: zero (the thesis) or K_B's first command."""
+
+
+@dataclass(frozen=True, order=True)
+class SweepCase:
+    """One closed-loop run of a sweep (or, with ``controller="oracle-verdict"``, one oracle query).
+
+    Attributes
+    ----------
+    robot : str
+        Built-in robot name.
+    controller : str
+        A name of :func:`gaitstop.make_controller`, or ``"oracle-verdict"``.
+    level : float
+        Velocity level of the post-impact state, rad/s.
+    index : int
+        Index of the state in its family.
+    family : str
+        ``"box"`` or ``"slice"`` (see :mod:`gaitstop.sweep.states`).
+    perturbation : str
+        A key of :data:`PERTURBATIONS`.
+    plant : str
+        ``"pinned"`` or ``"mujoco"``.
+    initial_torque : str
+        One of :data:`INITIAL_TORQUES`.
+    """
+
+    robot: str
+    controller: str
+    level: float
+    index: int
+    family: str = "box"
+    perturbation: str = "nominal"
+    plant: str = "pinned"
+    initial_torque: str = "zero"
+
+    def __post_init__(self):
+        if self.perturbation not in PERTURBATIONS:
+            raise SettingError(
+                "perturbation", self.perturbation, f"choose from {list(PERTURBATIONS)}"
+            )
+        if self.initial_torque not in INITIAL_TORQUES:
+            raise SettingError(
+                "initial_torque", self.initial_torque, f"choose from {INITIAL_TORQUES}"
+            )
+
+    @property
+    def key(self) -> str:
+        """A unique text key of the case (the results table's first column)."""
+        return "|".join(str(value) for value in asdict(self).values())
+
+    @property
+    def state_key(self) -> tuple:
+        """The post-impact state this case starts from (shared by every controller)."""
+        return (self.robot, self.family, self.level, self.index, self.initial_torque)

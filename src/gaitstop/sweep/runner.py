@@ -1,0 +1,298 @@
+"""Running sweep cases: one case in any process, many on Dask, into a resumable table.
+
+``run_case`` is a pure function of its case (seeded states, seeded noise):
+the same case gives the same row in any process, bar wall times. Each
+process builds a robot's model and K_B once (:func:`functools.lru_cache`).
+
+``run_sweep`` skips the cases already in the table (resumable), runs the
+rest serially or on Dask (a ``distributed.LocalCluster`` with one worker per
+core by default, or an existing cluster by its scheduler address), and
+appends each row to the CSV the moment it arrives.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from gaitstop.errors import OptionalDependencyError, SettingError
+from gaitstop.sweep.cases import PERTURBATIONS, SweepCase
+from gaitstop.sweep.states import initial_feasibility, post_impact_state
+
+ORACLE = "oracle-verdict"
+"""The pseudo-controller of a case that asks the recoverability oracle about its state."""
+RUN_DURATION = 30.0
+"""s of simulated time per run (K_B's zero dynamics settles RABBIT in ~21 s)."""
+CASE_COLUMNS = tuple(SweepCase.__dataclass_fields__)
+RESULT_COLUMNS = (
+    "feasibility",
+    "outcome",
+    "fall_cause",
+    "success",
+    "settling_s",
+    "end_s",
+    "first_loss_s",
+    "max_slip_mm",
+    "min_margin_N",
+    "switches",
+    "ddp_solves",
+    "median_step_us",
+    "max_step_ms",
+    "wall_s",
+    "note",
+)
+COLUMNS = ("key", *CASE_COLUMNS, *RESULT_COLUMNS)
+VOLATILE_COLUMNS = ("wall_s", "median_step_us", "max_step_ms")
+"""Columns that measure the machine, not the controller (they differ between reruns)."""
+
+
+@lru_cache(maxsize=8)
+def _biped(robot: str):
+    from gaitstop.model.loader import load_biped
+
+    return load_biped(robot)
+
+
+@lru_cache(maxsize=8)
+def _balancing(robot: str):
+    from gaitstop.control.balancing import BalancingController
+
+    return BalancingController(_biped(robot))
+
+
+def case_state(case: SweepCase) -> tuple[np.ndarray, np.ndarray]:
+    """The initial state and actual torques of a case."""
+    biped = _biped(case.robot)
+    x0 = post_impact_state(biped, case.level, case.index, family=case.family)
+    torque0 = np.zeros(biped.n_inputs)
+    if case.initial_torque == "balancing":
+        step = _balancing(case.robot).step(x0, np.zeros(_balancing(case.robot).n_extension))
+        torque0 = np.clip(step.torque, -biped.torque_limits, biped.torque_limits)
+    return x0, torque0
+
+
+def _empty_row(case: SweepCase, feasibility: str) -> dict:
+    row = {"key": case.key, **asdict(case)}
+    row.update({column: "" for column in RESULT_COLUMNS})
+    row["feasibility"] = feasibility
+    row["success"] = False
+    return row
+
+
+def _oracle_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict) -> dict:
+    from gaitstop.oracle import recoverability
+
+    verdict = recoverability(_biped(case.robot), x0, torque0)
+    row["outcome"] = "recoverable" if verdict.recoverable else "not found"
+    row["success"] = verdict.recoverable
+    row["note"] = verdict.reason
+    row["wall_s"] = round(verdict.solve_time, 3)
+    return row
+
+
+def _run_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict, duration) -> dict:
+    from gaitstop.control.factory import make_controller
+    from gaitstop.sim.simulate import simulate
+
+    biped = _biped(case.robot)
+    controller = make_controller(biped, case.controller, balancing=_balancing(case.robot))
+    perturbation, latency = PERTURBATIONS[case.perturbation]
+    result = simulate(
+        biped,
+        controller,
+        x0,
+        plant=case.plant,
+        duration=duration,
+        perturbation=perturbation,
+        latency=latency,
+        initial_torque=torque0,
+        stop_on_convergence=True,
+    )
+    settle = result.settling_time()
+    first_loss = result.first_contact_loss_time()
+    row.update(
+        outcome=result.outcome,
+        fall_cause=result.fall_cause or "",
+        success=result.success,
+        settling_s="" if settle is None else round(settle, 4),
+        end_s=round(float(result.t[-1]), 4),
+        first_loss_s="" if first_loss is None else round(first_loss, 4),
+        max_slip_mm=round(1e3 * result.max_slip, 4),
+        min_margin_N=round(float(np.min(result.cone_margin)), 3),
+        switches=len(result.log.switches),
+        ddp_solves=len(result.log.ddp_activations),
+        median_step_us=round(1e6 * float(np.median(result.step_times)), 1),
+        max_step_ms=round(1e3 * float(np.max(result.step_times)), 2),
+        wall_s=round(result.wall_time, 3),
+    )
+    return row
+
+
+def run_case(case: SweepCase, duration: float = RUN_DURATION) -> dict:
+    """Run one case and return its row of the results table (see :data:`COLUMNS`).
+
+    A state that no controller can hold (blocked, or the GRF already outside
+    the cone) is not simulated: its row says so in ``feasibility``. An
+    exception inside the run gives ``outcome = "error"`` and the traceback's
+    last line in ``note`` (such rows are retried by the next run).
+    """
+    x0, torque0 = case_state(case)
+    feasibility = initial_feasibility(_biped(case.robot), x0, torque0)
+    row = _empty_row(case, feasibility)
+    if feasibility != "feasible":
+        row["outcome"] = "infeasible"
+        return row
+    try:
+        if case.controller == ORACLE:
+            return _oracle_row(case, x0, torque0, row)
+        return _run_row(case, x0, torque0, row, duration)
+    except Exception as error:  # noqa: BLE001 - a sweep records a failed case and goes on
+        row["outcome"] = "error"
+        row["note"] = f"{type(error).__name__}: {error}".splitlines()[0][:200]
+        return row
+
+
+def read_table(path: Path) -> list[dict]:
+    """The rows of a results table (strings as written), or [] if there is none."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    with open(path, newline="") as stream:
+        return list(csv.DictReader(stream))
+
+
+def _open_table(path: Path):
+    """The CSV opened for appending, and its writer (the header written if it is new)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    new = not path.is_file() or path.stat().st_size == 0
+    stream = open(path, "a", newline="")  # noqa: SIM115 - closed by run_sweep's with-block
+    writer = csv.DictWriter(stream, fieldnames=COLUMNS)
+    if new:
+        writer.writeheader()
+    return stream, writer
+
+
+def _client(scheduler: str | None, workers: int | None):
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as error:
+        raise OptionalDependencyError("distributed", "sweep", "gaitstop sweep on Dask") from error
+    if scheduler:
+        return Client(scheduler), None
+    workers = workers or os.cpu_count() or 1
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    return Client(cluster), cluster
+
+
+def _progress(total: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="case", smoothing=0.05, disable=not enabled)
+
+
+def run_sweep(
+    cases: Iterable[SweepCase],
+    table: Path,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    serial: bool = False,
+    duration: float = RUN_DURATION,
+    progress: bool = True,
+) -> list[dict]:
+    """Run every case not yet in ``table`` and append its row; return all rows of the cases.
+
+    Parameters
+    ----------
+    cases : iterable of SweepCase
+    table : pathlib.Path
+        CSV results table; finished cases found in it are skipped.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); default a
+        new LocalCluster.
+    workers : int, optional
+        Workers of the LocalCluster (default one per core).
+    serial : bool
+        Run in this process, without Dask.
+    duration : float
+        Simulated seconds per run.
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    list of dict
+        The rows of ``cases``, in the order of ``cases``.
+    """
+    cases = list(dict.fromkeys(cases))
+    if workers is not None and workers < 1:
+        raise SettingError("workers", workers, "at least 1")
+    table = Path(table)
+    done = {row["key"]: row for row in read_table(table) if row["outcome"] != "error"}
+    todo = [case for case in cases if case.key not in done]
+    if todo:
+        stream, writer = _open_table(table)
+        with stream, _progress(len(todo), progress) as bar:
+            for row in _results(todo, duration, serial, scheduler, workers):
+                writer.writerow(row)
+                stream.flush()
+                done[row["key"]] = _as_written(row)
+                bar.update(1)
+    return [done[case.key] for case in cases]
+
+
+def _results(todo: list, duration: float, serial: bool, scheduler, workers):
+    """Rows of ``todo`` as they finish: in this process, or on Dask."""
+    if serial:
+        for case in todo:
+            yield run_case(case, duration)
+        return
+    from distributed import as_completed
+
+    client, cluster = _client(scheduler, workers)
+    try:
+        futures = client.map(run_case, todo, duration=duration, pure=False)
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _as_written(row: dict) -> dict:
+    """A fresh row as it reads back from the CSV (every value a string)."""
+    return {column: str(row[column]) for column in COLUMNS}
+
+
+def sweep_cases(
+    robot: str,
+    controllers: Sequence[str],
+    levels: Sequence[float],
+    states: int,
+    *,
+    family: str = "box",
+    perturbations: Sequence[str] = ("nominal",),
+    plants: Sequence[str] = ("pinned",),
+    initial_torques: Sequence[str] = ("zero",),
+) -> list[SweepCase]:
+    """The product controllers × levels × states × perturbations × plants × initial torques."""
+    if states < 1:
+        raise SettingError("states", states, "at least 1 state per level")
+    return [
+        SweepCase(robot, controller, float(level), index, family, perturbation, plant, torque)
+        for level in levels
+        for index in range(states)
+        for torque in initial_torques
+        for controller in controllers
+        for perturbation in perturbations
+        for plant in plants
+    ]

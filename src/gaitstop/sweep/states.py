@@ -1,0 +1,122 @@
+"""Seeded post-impact states: where a walker's stopping step leaves the standing chain.
+
+After the swing foot lands next to the stance foot the chain is near its
+double-support posture and still moving. Per robot, a configuration box
+around that posture and a velocity level L give the distribution:
+
+- ``"box"`` states: q uniform in the box; every velocity component ±L, its
+  sign uniform (so ‖q̇‖ = L √n);
+- ``"slice"`` states: a grid over the 2-D slice (q̇0, q̇1) ∈ [−L, L]² at the
+  box's centre, the other velocities zero (for success maps).
+
+State ``index`` of a level is drawn from its own generator seeded by
+``(seed, level in mrad/s, index)``: adding states never changes earlier ones,
+so every figure can be regenerated and a sweep resumed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitstop.errors import InfeasibleStateError, SettingError
+from gaitstop.model.standing_model import StandingModel
+
+FAMILIES = ("box", "slice")
+SLICE_SIDE = 9
+"""Grid points per side of a velocity slice (index < SLICE_SIDE²)."""
+
+
+@dataclass(frozen=True)
+class PostImpactBox:
+    """Configurations after the stopping step's impact: ``lower ≤ q ≤ upper`` (rad)."""
+
+    lower: tuple
+    upper: tuple
+
+    @property
+    def centre(self) -> np.ndarray:
+        """The box's centre (rad)."""
+        return 0.5 * (np.asarray(self.lower) + np.asarray(self.upper))
+
+
+RABBIT_BOX = PostImpactBox(lower=(1.3, -0.2, -0.8), upper=(1.7, 0.6, 0.3))
+"""RABBIT's legs-together chain (notes §8): the box of the outside measurements."""
+
+
+def post_impact_box(biped: StandingModel) -> PostImpactBox:
+    """The configuration box of ``biped``.
+
+    RABBIT's (``rabbit``, ``rabbit5``) is :data:`RABBIT_BOX`; any other robot
+    gets q* ± (0.15 rad on the pivot, 0.3 rad on each joint).
+    """
+    if biped.name in ("rabbit", "rabbit5") and biped.n_links == 3:
+        return RABBIT_BOX
+    q_star = biped.equilibrium[: biped.n_links]
+    spread = np.full(biped.n_links, 0.3)
+    spread[0] = 0.15
+    return PostImpactBox(tuple(q_star - spread), tuple(q_star + spread))
+
+
+def post_impact_state(
+    biped: StandingModel, level: float, index: int, *, family: str = "box", seed: int = 0
+) -> np.ndarray:
+    """State ``index`` of the post-impact distribution of ``biped`` at velocity level ``level``.
+
+    Parameters
+    ----------
+    biped : StandingModel
+    level : float
+        Velocity level L, rad/s (> 0).
+    index : int
+        Which state (≥ 0; < SLICE_SIDE² for a slice).
+    family : str
+        ``"box"`` or ``"slice"`` (see the module docstring).
+    seed : int
+        Seed of the whole distribution.
+
+    Returns
+    -------
+    numpy.ndarray
+        x0 = (q, q̇), shape (2n,).
+
+    Raises
+    ------
+    SettingError
+        A non-positive level, a negative index, an unknown family.
+    """
+    if not (np.isfinite(level) and level > 0.0):
+        raise SettingError("level", level, "velocity level must be finite and > 0 rad/s")
+    if family not in FAMILIES:
+        raise SettingError("family", family, f"choose from {FAMILIES}")
+    if int(index) != index or index < 0:
+        raise SettingError("index", index, "a whole number >= 0")
+    n = biped.n_links
+    box = post_impact_box(biped)
+    if family == "slice":
+        if index >= SLICE_SIDE**2:
+            raise SettingError("index", index, f"a slice has {SLICE_SIDE**2} states")
+        grid = np.linspace(-level, level, SLICE_SIDE)
+        velocity = np.zeros(n)
+        velocity[0], velocity[1] = grid[index % SLICE_SIDE], grid[index // SLICE_SIDE]
+        return np.concatenate([box.centre, velocity])
+    rng = np.random.default_rng((seed, int(round(1e3 * level)), int(index)))
+    q = rng.uniform(box.lower, box.upper)
+    signs = rng.choice((-1.0, 1.0), size=n)
+    return np.concatenate([q, level * signs])
+
+
+def initial_feasibility(biped: StandingModel, x0: np.ndarray, torque0: np.ndarray) -> str:
+    """``"feasible"``, or why no controller can hold the foot at x0.
+
+    Returns ``"blocked"`` (no torque keeps the GRF in the cone) or ``"outside
+    the cone"`` (the GRF with the initial torques is already outside).
+    """
+    from gaitstop.stabilize import check_initial_state
+
+    try:
+        check_initial_state(biped, x0, torque0)
+    except InfeasibleStateError as error:
+        return "blocked" if "blocked" in str(error) else "outside the cone"
+    return "feasible"
