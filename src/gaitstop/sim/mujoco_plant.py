@@ -1,0 +1,391 @@
+"""A MuJoCo plant: the standing chain on a sphere foot with Coulomb friction.
+
+An independent check of the pinned-foot plant: the same
+:class:`~gaitstop.model.planar_chain.PlanarChain` is written to MJCF in code
+(no URDF or YAML) as a free planar chain — slides along x and z, a hinge about
+−y at the foot for link 0 and hinges about −y at ``chain.joint_positions`` for
+joints 1..n−1 — whose foot is a small sphere centred on the pivot, resting on
+a plane with friction μ. Nothing holds the foot: it slips when the friction
+cone cannot supply the tangential force, and lifts when the normal force would
+pull. Contact is MuJoCo's soft contact made as hard as the 0.1 ms step allows:
+elliptic cone, ``impratio`` 10, 30 no-slip iterations, ``solref`` 0.001 1,
+``solimp`` 0.99 0.999 0.0005. Links do not collide with each other; only the
+foot touches the ground.
+
+The actuators are MuJoCo's ``filterexact`` dynamics (exact per-step update of
+τ̇ = a(u − τ), eq. 117) or plain motors when the bandwidth is infinite.
+
+Measured with mujoco 4.0.1 (``tests/test_mujoco_plant.py``):
+
+- MuJoCo's mass matrix and bias forces, restricted to the standing
+  coordinates, equal the standing model's D(q) and H(q, q̇) + G(q) to
+  2e-14 (rabbit, acrobot, chain4, seeded random states at 2 rad/s);
+- under K_B from the thesis's RABBIT state the trajectory stays within
+  FIXME rad (rad/s) of the pinned plant's over 0.5 s, the GRF within FIXME N,
+  the foot slips FIXME mm; the gap is the rolling of the 5 mm sphere, which
+  the pinned point does not have (it scales with the foot radius);
+- the settled penetration under RABBIT's weight is 1.0e-7 m; :meth:`reset`
+  starts the sphere at the penetration where its centre has no vertical
+  acceleration, so there is no settling transient.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from gaitstop.errors import OptionalDependencyError, SettingError
+from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.standing_model import StandingModel
+from gaitstop.sim.plant import HELD, LIFT_OFF, OVERLOAD, SLIP, TIME_RESOLUTION, PlantMeasurement
+
+SLIP_SPEED = 1e-3
+"""m/s: tangential speed of the foot's contact point above which it slides.
+
+Holding contacts creep at about 1e-6 m/s under the soft contact; a foot that
+slides because the cone is too small moves at 1e-2 m/s or more.
+"""
+LIFT_CLEARANCE = 1e-4
+"""m: height of the sphere above the ground beyond which the foot has lifted off.
+
+While the foot slides, MuJoCo's convex contact model pushes the sphere off the
+ground at up to μ times the sliding speed: the contact drops out for single
+physics steps at heights of 0.1-17 µm (measured on rabbit, acrobot and chain4
+sliding at up to 0.4 m/s), and the foot has not left the ground. Below this
+height a foot without contact force is "held" or "slip" by its sliding speed.
+"""
+CONTACT_SOLREF = "0.001 1"
+CONTACT_SOLIMP = "0.99 0.999 0.0005"
+SLIDE_X, SLIDE_Z = 0, 1
+"""Indices of the foot's horizontal and vertical slides in qpos and qvel."""
+HINGES = slice(2, None)
+"""qpos and qvel entries of the standing coordinates q0..q_{n−1}."""
+
+
+def _import_mujoco():
+    try:
+        import mujoco
+    except ImportError as error:
+        raise OptionalDependencyError("mujoco", "mujoco", "MujocoPlant") from error
+    return mujoco
+
+
+def _numbers(*values: float) -> str:
+    return " ".join(repr(float(value)) for value in values)
+
+
+def _plane_point(point: np.ndarray) -> str:
+    return _numbers(point[0], 0.0, point[1])
+
+
+def chain_mjcf(
+    biped: StandingModel,
+    actuators: ActuatorModel,
+    friction_coefficient: float,
+    foot_radius: float,
+    physics_step: float,
+) -> str:
+    """MJCF text of the standing chain on a sphere foot resting on the ground plane.
+
+    Parameters
+    ----------
+    biped : StandingModel
+        Its ``chain`` gives the links' masses, centres of mass, inertias about
+        the sagittal axis and joint positions; its ``gravity`` the gravity.
+    actuators : ActuatorModel
+        ``filterexact`` actuators with time constant 1/a, or plain motors when ideal.
+    friction_coefficient : float
+        Coulomb μ of the foot on the ground.
+    foot_radius : float
+        Radius of the foot sphere, m; its centre is the pivot.
+    physics_step : float
+        MuJoCo's time step, s.
+
+    Returns
+    -------
+    str
+        The model; qpos is (foot x, foot z, q0, …, q_{n−1}).
+    """
+    chain = biped.chain
+    root = ET.Element("mujoco", model=chain.name)
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false")
+    ET.SubElement(
+        root,
+        "option",
+        timestep=repr(float(physics_step)),
+        gravity=_numbers(0.0, 0.0, -biped.gravity),
+        cone="elliptic",
+        impratio="10",
+        noslip_iterations="30",
+    )
+    contact = {
+        "friction": _numbers(friction_coefficient, 0.0, 0.0),
+        "condim": "3",
+        "solref": CONTACT_SOLREF,
+        "solimp": CONTACT_SOLIMP,
+    }
+    world = ET.SubElement(root, "worldbody")
+    ET.SubElement(world, "geom", name="ground", type="plane", size="0 0 1", **contact)
+    parent = world
+    for index in range(chain.n_links):
+        body = ET.SubElement(
+            parent,
+            "body",
+            name=f"link{index}",
+            pos=_plane_point(chain.joint_positions[index]) if index else "0 0 0",
+        )
+        if index == 0:
+            ET.SubElement(body, "joint", name="foot_x", type="slide", axis="1 0 0")
+            ET.SubElement(body, "joint", name="foot_z", type="slide", axis="0 0 1")
+        ET.SubElement(body, "joint", name=f"q{index}", type="hinge", axis="0 -1 0")
+        inertia = float(chain.inertias[index])
+        ET.SubElement(
+            body,
+            "inertial",
+            pos=_plane_point(chain.coms[index]),
+            mass=repr(float(chain.masses[index])),
+            diaginertia=_numbers(inertia, inertia, inertia),
+        )
+        if index == 0:
+            ET.SubElement(
+                body, "geom", name="foot", type="sphere", size=repr(float(foot_radius)), **contact
+            )
+        parent = body
+    actuator = ET.SubElement(root, "actuator")
+    dynamics = (
+        {}
+        if actuators.ideal
+        else {"dyntype": "filterexact", "dynprm": repr(1.0 / float(actuators.bandwidth))}
+    )
+    for index in range(1, chain.n_links):
+        ET.SubElement(actuator, "general", name=f"u{index}", joint=f"q{index}", **dynamics)
+    return ET.tostring(root, encoding="unicode")
+
+
+class MujocoPlant:
+    """The standing robot simulated by MuJoCo on a sphere foot that can slip or lift.
+
+    Parameters
+    ----------
+    biped : StandingModel
+        The simulated robot; its friction cone's ``f_max`` decides overload.
+    actuators : ActuatorModel, optional
+        Default: bandwidth 30 rad/s (eq. 117) and the biped's torque limits.
+    friction_coefficient : float, optional
+        μ of the foot on the ground; default the biped's cone's μ.
+    foot_radius : float
+        Radius of the foot sphere, m.
+    physics_step : float
+        MuJoCo's time step, s; a divisor of
+        :data:`~gaitstop.sim.plant.TIME_RESOLUTION`.
+    slip_speed : float
+        Tangential speed of the contact point (m/s) above which the foot slides.
+
+    Attributes
+    ----------
+    biped : StandingModel
+    actuators : ActuatorModel
+    pinned : bool
+        False: the foot is free to slip or lift (read by :func:`gaitstop.simulate`).
+    model, data
+        MuJoCo's ``MjModel`` and ``MjData`` of the run.
+
+    Raises
+    ------
+    OptionalDependencyError
+        mujoco is not installed.
+    SettingError
+        ``physics_step`` does not divide 0.1 ms, or the radius or μ is not positive.
+    """
+
+    pinned = False
+
+    def __init__(
+        self,
+        biped: StandingModel,
+        actuators: ActuatorModel | None = None,
+        *,
+        friction_coefficient: float | None = None,
+        foot_radius: float = 0.005,
+        physics_step: float = TIME_RESOLUTION,
+        slip_speed: float = SLIP_SPEED,
+    ):
+        mujoco = _import_mujoco()
+        substeps = TIME_RESOLUTION / physics_step
+        if not (physics_step > 0.0 and abs(substeps - round(substeps)) < 1e-6):
+            raise SettingError("physics_step", physics_step, f"must divide {TIME_RESOLUTION} s")
+        mu = biped.friction_cone.mu if friction_coefficient is None else friction_coefficient
+        if not (mu > 0.0 and foot_radius > 0.0):
+            raise SettingError(
+                "friction_coefficient, foot_radius", (mu, foot_radius), "must be positive"
+            )
+        self.biped = biped
+        self.actuators = actuators or ActuatorModel(30.0, biped.torque_limits)
+        self.friction_coefficient = float(mu)
+        self.foot_radius = float(foot_radius)
+        self.physics_step = float(physics_step)
+        self.slip_speed = float(slip_speed)
+        self.mjcf = chain_mjcf(
+            biped, self.actuators, self.friction_coefficient, self.foot_radius, self.physics_step
+        )
+        self._mujoco = mujoco
+        self.model = mujoco.MjModel.from_xml_string(self.mjcf)
+        self.data = mujoco.MjData(self.model)
+        self._query = mujoco.MjData(self.model)
+        self._foot_geom = self.model.geom("foot").id
+        self._foot_body = int(self.model.geom_bodyid[self._foot_geom])
+        self._point_jacobian = np.zeros((3, self.model.nv))
+        self._steps = 0
+        self._start: tuple[float, float] | None = None
+
+    def reset(self, x0: np.ndarray, torque0: np.ndarray) -> PlantMeasurement:
+        """Start at x0 with actual torques torque0, the foot on the ground at the origin.
+
+        The sphere's contact point starts at rest (its centre moves at −r q̇0,
+        rolling), sunk to the penetration at which the soft contact carries the
+        demanded normal force with no vertical acceleration of the centre.
+
+        Raises
+        ------
+        StateError
+            x0 or torque0 has the wrong shape or non-finite entries.
+        """
+        mujoco, data = self._mujoco, self.data
+        x0 = self.biped.check_state(x0, "x0")
+        torque0 = self.biped.check_input(torque0, "torque0")
+        n = self.biped.n_links
+        mujoco.mj_resetData(self.model, data)
+        data.qpos[HINGES] = x0[:n]
+        data.qvel[HINGES] = x0[n:]
+        data.qvel[SLIDE_X] = -self.foot_radius * x0[n]
+        data.ctrl[:] = torque0
+        if not self.actuators.ideal:
+            data.act[:] = torque0
+        data.qpos[SLIDE_Z] = self._resting_height()
+        mujoco.mj_forward(self.model, data)
+        self._steps = 0
+        self._start = (float(data.qpos[SLIDE_X]), float(data.qpos[HINGES][0]))
+        return self._measure()
+
+    def _vertical_acceleration(self, height: float) -> float:
+        self.data.qpos[SLIDE_Z] = height
+        self._mujoco.mj_forward(self.model, self.data)
+        return float(self.data.qacc[SLIDE_Z])
+
+    def _resting_height(self) -> float:
+        """Foot height (m) at which the sphere's centre has no vertical acceleration.
+
+        Secant iterations on the penetration, which the soft contact makes
+        nearly linear in the normal force; the sphere just touches (height r)
+        when the state would lift the foot whatever the penetration.
+        """
+        touching = self.foot_radius
+        low, high = touching - 1e-6, touching - 1e-8
+        acceleration_low = self._vertical_acceleration(low)
+        acceleration_high = self._vertical_acceleration(high)
+        for _ in range(8):
+            if acceleration_high == acceleration_low or abs(acceleration_high) < 1e-12:
+                break
+            slope = (acceleration_high - acceleration_low) / (high - low)
+            low, acceleration_low = high, acceleration_high
+            high = min(high - acceleration_high / slope, touching)
+            acceleration_high = self._vertical_acceleration(high)
+        return high
+
+    def step(self, command: np.ndarray, duration: float) -> PlantMeasurement:
+        """Hold the saturated ``command`` for ``duration`` s and report the state reached.
+
+        Raises
+        ------
+        ValueError
+            ``duration`` is not a positive multiple of the physics step.
+        RuntimeError
+            Called before :meth:`reset`.
+        """
+        if self._start is None:
+            raise RuntimeError("MujocoPlant.step() before reset()")
+        steps = duration / self.physics_step
+        if not (steps > 0.5 and abs(steps - round(steps)) < 1e-6):
+            raise ValueError(
+                f"duration {duration} s is not a positive multiple of the physics step "
+                f"{self.physics_step} s"
+            )
+        command = self.actuators.saturate(self.biped.check_input(command, "command"))
+        self.data.ctrl[:] = command
+        self._mujoco.mj_step(self.model, self.data, int(round(steps)))
+        self._mujoco.mj_forward(self.model, self.data)
+        self._steps += int(round(steps))
+        return self._measure()
+
+    def _foot_contacts(self) -> list[int]:
+        """Indices of the active contacts that involve the foot."""
+        data = self.data
+        return [
+            index
+            for index in range(data.ncon)
+            if data.contact[index].efc_address >= 0
+            and self._foot_geom in (data.contact[index].geom1, data.contact[index].geom2)
+        ]
+
+    def _ground_force(self, index: int) -> np.ndarray:
+        """World force (3,) the ground exerts on the foot through contact ``index``, N."""
+        contact = self.data.contact[index]
+        wrench = np.zeros(6)
+        self._mujoco.mj_contactForce(self.model, self.data, index, wrench)
+        force = contact.frame.reshape(3, 3).T @ wrench[:3]
+        return force if contact.geom2 == self._foot_geom else -force
+
+    def _sliding_speed(self) -> float:
+        """Horizontal speed (m/s) of the foot's material point touching the ground.
+
+        The sphere touches the plane directly below its centre.
+        """
+        data = self.data
+        lowest = data.geom_xpos[self._foot_geom] - np.array([0.0, 0.0, self.foot_radius])
+        self._mujoco.mj_jac(self.model, data, self._point_jacobian, None, lowest, self._foot_body)
+        return float(abs(self._point_jacobian[0] @ data.qvel))
+
+    def _measure(self) -> PlantMeasurement:
+        data = self.data
+        x = np.concatenate([data.qpos[HINGES], data.qvel[HINGES]])
+        torque = data.ctrl.copy() if self.actuators.ideal else data.act.copy()
+        contacts = self._foot_contacts()
+        force = sum((self._ground_force(index) for index in contacts), np.zeros(3))
+        grf = force[[0, 2]]
+        if not contacts and data.qpos[SLIDE_Z] - self.foot_radius > LIFT_CLEARANCE:
+            state = LIFT_OFF
+        elif self._sliding_speed() > self.slip_speed:
+            state = SLIP
+        elif grf[1] > self.biped.friction_cone.f_max:
+            state = OVERLOAD
+        else:
+            state = HELD
+        start_x, start_q0 = self._start
+        slip = float(data.qpos[SLIDE_X] - start_x + self.foot_radius * (x[0] - start_q0))
+        return PlantMeasurement(self._steps * self.physics_step, x, torque, grf, state, slip)
+
+    def mass_matrix_and_bias(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """MuJoCo's mass matrix and bias forces on the standing coordinates at state x.
+
+        The foot's slides are at rest; the run's state is not touched.
+
+        Returns
+        -------
+        D : numpy.ndarray
+            (n × n) rows and columns of the hinges, kg m².
+        bias : numpy.ndarray
+            (n,) Coriolis, centrifugal and gravity torques, N m.
+        """
+        x = self.biped.check_state(x)
+        n = self.biped.n_links
+        query = self._query
+        query.qpos[:] = 0.0
+        query.qvel[:] = 0.0
+        query.qpos[SLIDE_Z] = self.foot_radius
+        query.qpos[HINGES] = x[:n]
+        query.qvel[HINGES] = x[n:]
+        self._mujoco.mj_forward(self.model, query)
+        full = np.zeros((self.model.nv, self.model.nv))
+        self._mujoco.mj_fullM(self.model, query, full)
+        return full[HINGES, HINGES].copy(), query.qfrc_bias[HINGES].copy()
