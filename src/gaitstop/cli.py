@@ -1,4 +1,4 @@
-"""The ``gaitstop`` command line: ``model``, ``stabilize``, ``view``, ``reproduce``."""
+"""The ``gaitstop`` command line: ``model``, ``stabilize``, ``view``, ``sweep``, ``reproduce``."""
 
 from __future__ import annotations
 
@@ -95,6 +95,67 @@ def _reproduce_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _csv_list(text: str, kind=str) -> list:
+    try:
+        return [kind(item) for item in text.split(",") if item.strip()]
+    except ValueError as error:
+        raise ValueError(f"expected a comma-separated list, got {text!r}") from error
+
+
+def _sweep_command(arguments: argparse.Namespace) -> int:
+    from gaitstop.sweep import ORACLE, run_sweep, sweep_cases
+    from gaitstop.sweep.report import write_report as write_sweep_report
+
+    controllers = _csv_list(arguments.controllers)
+    cases = sweep_cases(
+        arguments.robot,
+        controllers,
+        _csv_list(arguments.levels, float),
+        arguments.states,
+        family=arguments.family,
+        perturbations=_csv_list(arguments.perturbations),
+        plants=_csv_list(arguments.plants),
+        initial_torques=_csv_list(arguments.initial_torques),
+    )
+    if arguments.oracle:
+        cases += sweep_cases(
+            arguments.robot,
+            [ORACLE],
+            _csv_list(arguments.levels, float),
+            arguments.states,
+            family=arguments.family,
+            initial_torques=_csv_list(arguments.initial_torques),
+        )
+    out = Path(arguments.out)
+    table = out / f"{arguments.name}.csv"
+    print(f"{len(cases)} cases -> {table}", flush=True)
+    started = time.perf_counter()
+    rows = run_sweep(
+        cases,
+        table,
+        scheduler=arguments.scheduler,
+        workers=arguments.workers,
+        serial=arguments.serial,
+        duration=arguments.duration,
+        progress=not arguments.no_progress,
+    )
+    wall = time.perf_counter() - started
+    command = "gaitstop sweep " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["sweep"] else ""
+    report = write_sweep_report(
+        rows,
+        out / f"{arguments.name}.md",
+        title=f"Sweep {arguments.name}: {arguments.robot}",
+        preamble=[
+            f"{len(rows)} cases; this invocation ran the unfinished ones in {wall:.0f} s of wall "
+            f"time. Command: `{command}`."
+            if command
+            else f"{len(rows)} cases.",
+        ],
+    )
+    print(f"table: {table}\nreport: {report}")
+    return 0
+
+
 def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", default="rabbit", help="built-in name or a URDF path")
     parser.add_argument("--scenario", default="hard", choices=SCENARIOS)
@@ -131,6 +192,27 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_arguments(view)
     view.add_argument("--no-wait", action="store_true", help="exit after streaming")
     view.set_defaults(run=_view_command)
+
+    sweep = commands.add_parser(
+        "sweep", help="controllers x post-impact states x perturbations x plants, on Dask"
+    )
+    sweep.add_argument("--robot", default="rabbit", help="built-in robot name")
+    sweep.add_argument("--controllers", default="balancing,switching", help="comma-separated")
+    sweep.add_argument("--levels", default="0.25,0.5,1,1.5,2", help="velocity levels, rad/s")
+    sweep.add_argument("--states", type=int, default=60, help="states per level")
+    sweep.add_argument("--family", default="box", choices=("box", "slice"))
+    sweep.add_argument("--perturbations", default="nominal", help="names, comma-separated")
+    sweep.add_argument("--plants", default="pinned", help="pinned and/or mujoco")
+    sweep.add_argument("--initial-torques", default="zero", help="zero and/or balancing")
+    sweep.add_argument("--oracle", action="store_true", help="also ask the oracle per state")
+    sweep.add_argument("--duration", type=float, default=30.0, help="simulated s per run")
+    sweep.add_argument("--out", default="out/sweep", help="directory of table and report")
+    sweep.add_argument("--name", default="sweep", help="file stem of table and report")
+    sweep.add_argument("--scheduler", help="address of a running Dask scheduler")
+    sweep.add_argument("--workers", type=int, help="LocalCluster workers (default: cores)")
+    sweep.add_argument("--serial", action="store_true", help="run in this process, no Dask")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.set_defaults(run=_sweep_command)
 
     experiments = commands.add_parser(
         "reproduce", help="run every scripted experiment into one Markdown report"

@@ -1,0 +1,261 @@
+"""The sweep's report: rates per controller and level, robustness, MuJoCo slip, figures.
+
+Everything is computed from the results table alone, so a report can be
+rebuilt from a committed CSV without rerunning anything.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from gaitstop.sweep.runner import ORACLE
+from gaitstop.sweep.states import SLICE_SIDE
+
+FALL_COLUMNS = ("slip", "lift-off", "overload", "toppled")
+
+
+def _true(row: dict) -> bool:
+    return str(row["success"]) == "True"
+
+
+def _select(rows, **conditions) -> list[dict]:
+    return [r for r in rows if all(str(r[k]) == str(v) for k, v in conditions.items())]
+
+
+def _levels(rows) -> list[float]:
+    return sorted({float(r["level"]) for r in rows})
+
+
+def _rate(successes: int, total: int) -> str:
+    return f"{successes}/{total} ({100.0 * successes / total:.0f}%)" if total else "–"
+
+
+def _recoverable_states(rows) -> set:
+    return {
+        (r["level"], r["index"], r["initial_torque"])
+        for r in rows
+        if r["controller"] == ORACLE and _true(r)
+    }
+
+
+def _state(row) -> tuple:
+    return (row["level"], row["index"], row["initial_torque"])
+
+
+def level_table(rows: list[dict]) -> list[str]:
+    """Markdown: per controller and level, infeasible starts, success, success on recoverable."""
+    base = _select(rows, family="box", perturbation="nominal", plant="pinned")
+    recoverable = _recoverable_states(base)
+    has_oracle = any(r["controller"] == ORACLE for r in base)
+    controllers = sorted({r["controller"] for r in base} - {ORACLE})
+    lines = [
+        "| controller | level (rad/s) | states | infeasible at t = 0 | success (of feasible) "
+        + ("| oracle: recoverable | success on recoverable " if has_oracle else "")
+        + "| converged | fell: slip / lift-off / F_max / toppled | diverged | stalled | timeout |",
+        "|---" * (10 + (2 if has_oracle else 0)) + "|",
+    ]
+    for controller in controllers:
+        for level in _levels(base):
+            runs = [r for r in _select(base, controller=controller) if float(r["level"]) == level]
+            feasible = [r for r in runs if r["feasibility"] == "feasible"]
+            outcomes = Counter(r["outcome"] for r in feasible)
+            causes = Counter(r["fall_cause"] for r in feasible if r["outcome"] == "fell")
+            cells = [
+                controller,
+                f"{level:g}",
+                str(len(runs)),
+                str(len(runs) - len(feasible)),
+                _rate(sum(_true(r) for r in feasible), len(feasible)),
+            ]
+            if has_oracle:
+                on = [r for r in feasible if _state(r) in recoverable]
+                oracle_rows = [
+                    r
+                    for r in _select(base, controller=ORACLE)
+                    if float(r["level"]) == level and r["feasibility"] == "feasible"
+                ]
+                cells += [
+                    _rate(sum(_true(r) for r in oracle_rows), len(oracle_rows)),
+                    _rate(sum(_true(r) for r in on), len(on)),
+                ]
+            cells += [
+                str(outcomes["converged"]),
+                " / ".join(str(causes[c]) for c in FALL_COLUMNS),
+                str(outcomes["diverged"]),
+                str(outcomes["stalled"]),
+                str(outcomes["timeout"] + outcomes["error"]),
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def robustness_table(rows: list[dict]) -> list[str]:
+    """Markdown: success per perturbation and controller on the states that carry perturbations."""
+    pinned = _select(rows, family="box", plant="pinned")
+    perturbed = {_state(r) for r in pinned if r["perturbation"] != "nominal"}
+    if not perturbed:
+        return ["(no perturbed runs)"]
+    controllers = sorted({r["controller"] for r in pinned} - {ORACLE})
+    perturbations = list(dict.fromkeys(r["perturbation"] for r in pinned))
+    lines = [
+        "| perturbation | " + " | ".join(controllers) + " |",
+        "|---" * (1 + len(controllers)) + "|",
+    ]
+    for perturbation in perturbations:
+        cells = [perturbation]
+        for controller in controllers:
+            runs = [
+                r
+                for r in _select(pinned, controller=controller, perturbation=perturbation)
+                if _state(r) in perturbed and r["feasibility"] == "feasible"
+            ]
+            cells.append(_rate(sum(_true(r) for r in runs), len(runs)))
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def mujoco_table(rows: list[dict]) -> list[str]:
+    """Markdown: MuJoCo outcome and slip per controller."""
+    runs = [r for r in rows if r["plant"] == "mujoco" and r["feasibility"] == "feasible"]
+    if not runs:
+        return ["(no MuJoCo runs)"]
+    lines = [
+        "| controller | runs | success (slip < 1 mm) | converged | slip median / p95 / max (mm) "
+        "| fell |",
+        "|---|---|---|---|---|---|",
+    ]
+    for controller in sorted({r["controller"] for r in runs}):
+        chosen = _select(runs, controller=controller)
+        slip = np.array([float(r["max_slip_mm"]) for r in chosen if r["max_slip_mm"] != ""])
+        figures = (
+            " / ".join(f"{v:.3g}" for v in np.percentile(slip, [50, 95, 100])) if slip.size else "–"
+        )
+        lines.append(
+            f"| {controller} | {len(chosen)} | {_rate(sum(_true(r) for r in chosen), len(chosen))}"
+            f" | {sum(r['outcome'] == 'converged' for r in chosen)} | {figures}"
+            f" | {sum(r['outcome'] == 'fell' for r in chosen)} |"
+        )
+    return lines
+
+
+def write_figures(rows: list[dict], directory: Path, stem: str) -> list[Path]:
+    """Success against level, outcomes, first-failure times, success maps, MuJoCo slip."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    directory.mkdir(parents=True, exist_ok=True)
+    base = _select(rows, family="box", perturbation="nominal", plant="pinned")
+    paths = []
+    controllers = sorted({r["controller"] for r in base})
+
+    figure, (rate_axes, outcome_axes, time_axes) = plt.subplots(1, 3, figsize=(15, 4.2))
+    levels = _levels(base)
+    for controller in controllers:
+        rates = []
+        for level in levels:
+            runs = [
+                r
+                for r in _select(base, controller=controller)
+                if float(r["level"]) == level and r["feasibility"] == "feasible"
+            ]
+            rates.append(100.0 * np.mean([_true(r) for r in runs]) if runs else np.nan)
+        label = "oracle: recoverable" if controller == ORACLE else controller
+        rate_axes.plot(levels, rates, "o-", label=label)
+    rate_axes.set(xlabel="velocity level (rad/s)", ylabel="% of feasible states", ylim=(0, 100))
+    rate_axes.set_title("success against velocity level")
+    rate_axes.legend(fontsize=8)
+    kinds = ["converged", *FALL_COLUMNS, "diverged", "stalled", "timeout"]
+    runners = [c for c in controllers if c != ORACLE]
+    width = 0.8 / max(len(runners), 1)
+    for k, controller in enumerate(runners):
+        feasible = [
+            r for r in _select(base, controller=controller) if r["feasibility"] == "feasible"
+        ]
+        counts = Counter(
+            r["fall_cause"] if r["outcome"] == "fell" else r["outcome"] for r in feasible
+        )
+        positions = np.arange(len(kinds)) + k * width
+        outcome_axes.bar(positions, [counts[kind] for kind in kinds], width, label=controller)
+        failures = [float(r["first_loss_s"]) for r in feasible if r["first_loss_s"] != ""]
+        if failures:
+            time_axes.hist(failures, bins=30, range=(0, 1.0), alpha=0.6, label=controller)
+    outcome_axes.set_xticks(np.arange(len(kinds)) + 0.4 - width / 2, kinds, rotation=30)
+    outcome_axes.set_title("outcomes (all levels)")
+    outcome_axes.legend(fontsize=8)
+    time_axes.set(xlabel="first contact loss (s)", ylabel="runs")
+    time_axes.set_title("when the foot would slip or lift")
+    time_axes.legend(fontsize=8)
+    figure.tight_layout()
+    paths.append(directory / f"{stem}_rates.png")
+    figure.savefig(paths[-1], dpi=110)
+    plt.close(figure)
+
+    slices = _select(rows, family="slice", perturbation="nominal", plant="pinned")
+    slice_controllers = sorted({r["controller"] for r in slices})
+    if slices:
+        figure, axes = plt.subplots(
+            1, len(slice_controllers), figsize=(4.2 * len(slice_controllers), 4), squeeze=False
+        )
+        for axis, controller in zip(axes[0], slice_controllers):
+            chosen = _select(slices, controller=controller)
+            level = max(float(r["level"]) for r in chosen)
+            grid = np.full((SLICE_SIDE, SLICE_SIDE), np.nan)
+            for r in chosen:
+                index = int(r["index"])
+                value = 0.5 if r["feasibility"] != "feasible" else float(_true(r))
+                grid[index // SLICE_SIDE, index % SLICE_SIDE] = value
+            axis.imshow(
+                grid,
+                origin="lower",
+                extent=(-level, level, -level, level),
+                cmap="RdYlGn",
+                vmin=0,
+                vmax=1,
+            )
+            axis.set(xlabel="q̇0 (rad/s)", ylabel="q̇1 (rad/s)", title=controller)
+        figure.suptitle("success map (green success, red failure, yellow infeasible start)")
+        figure.tight_layout()
+        paths.append(directory / f"{stem}_slice.png")
+        figure.savefig(paths[-1], dpi=110)
+        plt.close(figure)
+
+    mujoco = [r for r in rows if r["plant"] == "mujoco" and r["max_slip_mm"] != ""]
+    if mujoco:
+        figure, axis = plt.subplots(figsize=(5, 3.6))
+        for controller in sorted({r["controller"] for r in mujoco}):
+            slip = [
+                max(float(r["max_slip_mm"]), 1e-4) for r in _select(mujoco, controller=controller)
+            ]
+            axis.hist(slip, bins=np.logspace(-4, 2, 25), alpha=0.6, label=controller)
+        axis.axvline(1.0, color="k", linestyle="--", linewidth=0.8, label="1 mm")
+        axis.set(xscale="log", xlabel="largest foot slip in MuJoCo (mm)", ylabel="runs")
+        axis.legend(fontsize=8)
+        figure.tight_layout()
+        paths.append(directory / f"{stem}_mujoco_slip.png")
+        figure.savefig(paths[-1], dpi=110)
+        plt.close(figure)
+    return paths
+
+
+def write_report(rows: list[dict], path: Path, *, title: str, preamble: list[str]) -> Path:
+    """Write the markdown report of ``rows`` (and its figures beside it) to ``path``."""
+    path = Path(path)
+    figures = write_figures(rows, path.parent / "figures", path.stem)
+    errors = [r for r in rows if r["outcome"] == "error"]
+    lines = [f"# {title}", "", *preamble, ""]
+    lines += ["## Success per controller and velocity level (nominal, pinned foot)", ""]
+    lines += level_table(rows) + [""]
+    lines += ["## Robustness (pinned foot)", ""] + robustness_table(rows) + [""]
+    lines += ["## Independent MuJoCo plant", ""] + mujoco_table(rows) + [""]
+    if errors:
+        lines += [f"## Errors ({len(errors)} runs)", ""]
+        lines += [f"- `{r['key']}`: {r['note']}" for r in errors[:20]] + [""]
+    lines += ["## Figures", ""]
+    lines += [f"![{p.stem}](figures/{p.name})" for p in figures] + [""]
+    path.write_text("\n".join(lines))
+    return path
