@@ -15,18 +15,28 @@ foot touches the ground.
 The actuators are MuJoCo's ``filterexact`` dynamics (exact per-step update of
 τ̇ = a(u − τ), eq. 117) or plain motors when the bandwidth is infinite.
 
-Measured with mujoco 4.0.1 (``tests/test_mujoco_plant.py``):
+Measured with mujoco 4.0.1 (``tests/test_mujoco_plant.py``, scratch runs):
 
 - MuJoCo's mass matrix and bias forces, restricted to the standing
-  coordinates, equal the standing model's D(q) and H(q, q̇) + G(q) to
-  2e-14 (rabbit, acrobot, chain4, seeded random states at 2 rad/s);
-- under K_B from the thesis's RABBIT state the trajectory stays within
-  FIXME rad (rad/s) of the pinned plant's over 0.5 s, the GRF within FIXME N,
-  the foot slips FIXME mm; the gap is the rolling of the 5 mm sphere, which
-  the pinned point does not have (it scales with the foot radius);
-- the settled penetration under RABBIT's weight is 1.0e-7 m; :meth:`reset`
-  starts the sphere at the penetration where its centre has no vertical
-  acceleration, so there is no settling transient.
+  coordinates, equal the standing model's D(q) and H(q, q̇) + G(q) to 6e-14
+  (rabbit, acrobot, chain4; seeded random states at 2 rad/s; Bolt 2e-15).
+- At the same state and torques the GRF differs from the pinned plant's by
+  0.4 N (thesis state). Under K_B from the thesis state, over 0.5 s, the
+  trajectory stays within 0.067 rad and 0.27 rad/s of the pinned plant's, the
+  GRF within (4.0, 12.8) N, and the foot holds (slip 1e-7 m, the soft
+  contact's creep). The gap is the rolling of the sphere: its centre moves
+  by −r Δq0, which feeds the torques into the unactuated channel (a moment
+  of about m r c_z q̈0 about the pivot). It is linear in the radius (0.5 mm:
+  0.0064 rad, 0.027 rad/s, (0.39, 1.1) N) down to a floor of 2e-4 rad,
+  2.5e-3 rad/s, 0.08 N at r = 4 µm (soft contact and the 0.1 ms
+  semi-implicit Euler step; RK4 is no closer).
+- The settled penetration is 1.2e-7 m under RABBIT's weight (7.5e-8 m
+  acrobot, 5.7e-7 m Bolt). :meth:`~MujocoPlant.reset` sinks the sphere to
+  it: F_N equals the weight to 4e-8 N over 0.1 s at x*, where a sphere
+  started barely touching carries 309.9 of 313.6 N and rings by 4 N.
+- A sliding foot is pushed off the ground by MuJoCo's convex contact model
+  (see :data:`LIFT_CLEARANCE`), so while it slides F_N chatters from one
+  0.1 ms step to the next, between zero and above the demanded force.
 """
 
 from __future__ import annotations
@@ -43,8 +53,9 @@ from gaitstop.sim.plant import HELD, LIFT_OFF, OVERLOAD, SLIP, TIME_RESOLUTION, 
 SLIP_SPEED = 1e-3
 """m/s: tangential speed of the foot's contact point above which it slides.
 
-Holding contacts creep at about 1e-6 m/s under the soft contact; a foot that
-slides because the cone is too small moves at 1e-2 m/s or more.
+A holding contact creeps at up to 1e-6 m/s under the soft contact (measured
+under K_B from the thesis and mild states); a foot that slides because the
+cone is too small moves at 1e-2 to 0.4 m/s.
 """
 LIFT_CLEARANCE = 1e-4
 """m: height of the sphere above the ground beyond which the foot has lifted off.
