@@ -1,0 +1,196 @@
+"""simulate(): the controller and plant protocols, perturbations, delays, latency, outcomes."""
+
+import numpy as np
+import pytest
+
+import gaitstop
+from gaitstop.control.balancing import BalancingController
+from gaitstop.control.factory import CONTROLLERS
+from gaitstop.control.supervisor import SupervisorLog
+from gaitstop.errors import SettingError
+from gaitstop.model.actuator import ActuatorModel
+from gaitstop.sim.simulate import build_plant
+
+
+@pytest.fixture(scope="module")
+def rabbit_balancing(models):
+    return BalancingController(models["rabbit"])
+
+
+class RecordingController:
+    """Sends fixed torques and remembers every state it was shown."""
+
+    def __init__(self, torque):
+        self.torque = np.asarray(torque, dtype=float)
+        self.mode, self.lyapunov, self.log = "fixed", np.nan, SupervisorLog()
+        self.seen = []
+
+    def reset(self, x0, torque0):
+        self.seen = []
+
+    def command(self, t, x):
+        self.seen.append(np.array(x))
+        return self.torque + 0.0 * t
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_every_controller_honours_the_protocol(models, rabbit_balancing, name):
+    rabbit = models["rabbit"]
+    controller = gaitstop.make_controller(
+        rabbit, name, balancing=rabbit_balancing, **({"horizon": 20} if name == "ddp" else {})
+    )
+    assert isinstance(controller, gaitstop.Controller)
+    x0 = gaitstop.scenario_state("thesis", rabbit)
+    controller.reset(x0, np.zeros(2))
+    command = controller.command(0.0, x0)
+    assert command.shape == (2,) and np.all(np.isfinite(command))
+    assert np.all(np.abs(command) <= rabbit.torque_limits)
+    assert np.isfinite(controller.lyapunov) and controller.lyapunov > 0.0
+    assert controller.mode in ("K_B", "K_G", "K_D")
+    assert sum(controller.log.activations.values()) >= 1
+
+
+def test_make_controller_rejects_unknown_names_and_settings(models, rabbit_balancing):
+    rabbit = models["rabbit"]
+    with pytest.raises(SettingError, match="controller"):
+        gaitstop.make_controller(rabbit, "mpc")
+    with pytest.raises(SettingError, match="margni"):
+        gaitstop.make_controller(rabbit, "switching", balancing=rabbit_balancing, margni=1.0)
+    with pytest.raises(SettingError, match="another model"):
+        gaitstop.make_controller(models["acrobot"], "balancing", balancing=rabbit_balancing)
+
+
+def test_pinned_plant_honours_the_protocol_and_splits_steps_exactly(models):
+    rabbit = models["rabbit"]
+    plant = gaitstop.PinnedFootPlant(rabbit)
+    assert isinstance(plant, gaitstop.Plant)
+    x0 = gaitstop.scenario_state("thesis", rabbit)
+    command = np.array([30.0, -20.0])
+    plant.reset(x0, np.zeros(2))
+    whole = plant.step(command, 1e-3)
+    plant.reset(x0, np.zeros(2))
+    plant.step(command, 4e-4)
+    split = plant.step(command, 6e-4)
+    assert split.time == pytest.approx(whole.time)
+    np.testing.assert_allclose(split.x, whole.x, atol=1e-9)
+    np.testing.assert_allclose(split.torque, whole.torque, atol=1e-9)
+    assert whole.contact == "held" and whole.slip == 0.0
+    np.testing.assert_allclose(whole.grf, rabbit.grf(whole.x, whole.torque), atol=1e-6)
+
+
+def test_a_perturbation_changes_the_plant_and_not_the_controller(models, rabbit_balancing):
+    rabbit = models["rabbit"]
+    mass = rabbit.total_mass
+    perturbation = gaitstop.Perturbation(mass_scale=0.9, inertia_scale=0.9)
+    plant = build_plant(rabbit, "pinned", ActuatorModel(30.0, rabbit.torque_limits), perturbation)
+    assert plant.biped.total_mass == pytest.approx(0.9 * mass)
+    assert rabbit.total_mass == mass
+    x0 = gaitstop.scenario_state("thesis", rabbit)
+    runs = []
+    for p in (None, perturbation):
+        controller = gaitstop.make_controller(rabbit, "balancing", balancing=rabbit_balancing)
+        runs.append(gaitstop.simulate(rabbit, controller, x0, duration=0.2, perturbation=p))
+        assert controller.balancing.model is rabbit
+    nominal, lighter = runs
+    assert np.max(np.abs(nominal.x - lighter.x)) > 1e-3
+    # the lighter robot's GRF carries its own weight, not the model's
+    assert lighter.grf[-1, 1] < nominal.grf[-1, 1] - 0.05 * mass * rabbit.gravity
+    with pytest.raises(SettingError, match="plant object"):
+        gaitstop.simulate(rabbit, controller, x0, plant=plant, perturbation=perturbation)
+
+
+def test_lower_ground_friction_makes_the_foot_slip(models, rabbit_balancing):
+    rabbit = models["rabbit"]
+    x0 = gaitstop.scenario_state("thesis", rabbit)
+    slippery = gaitstop.Perturbation(friction_coefficient=0.05)
+    controller = gaitstop.make_controller(rabbit, "balancing", balancing=rabbit_balancing)
+    result = gaitstop.simulate(rabbit, controller, x0, duration=0.5, perturbation=slippery)
+    assert result.outcome == "fell" and result.fall_cause == "slip"
+    nominal = gaitstop.simulate(rabbit, controller, x0, duration=0.5)
+    assert nominal.outcome == "timeout" and not nominal.contact_lost
+
+
+def test_measurement_delay_and_noise_reach_the_controller_only(models):
+    rabbit = models["rabbit"]
+    x0 = rabbit.equilibrium + np.r_[0.0, 0.0, 0.0, 0.05, -0.05, 0.05]
+    holding = rabbit.equilibrium_input
+    controller = RecordingController(holding)
+    clean = gaitstop.simulate(rabbit, controller, x0, duration=0.02)
+    delay = gaitstop.Perturbation(measurement_delay=3)
+    delayed = gaitstop.simulate(rabbit, controller, x0, duration=0.02, perturbation=delay)
+    seen = np.array(controller.seen)
+    np.testing.assert_allclose(delayed.x, clean.x)
+    np.testing.assert_allclose(seen[3:], delayed.x[:-3])
+    np.testing.assert_allclose(seen[:3], np.tile(x0, (3, 1)))
+    noisy = gaitstop.Perturbation(sensor_noise=1e-2, seed=4)
+    result = gaitstop.simulate(rabbit, controller, x0, duration=0.2, perturbation=noisy)
+    error = np.array(controller.seen) - result.x
+    np.testing.assert_allclose(result.x, gaitstop.simulate(rabbit, controller, x0, duration=0.2).x)
+    assert np.std(error) == pytest.approx(1e-2, rel=0.1)
+
+
+def test_latency_holds_the_previous_command(models):
+    rabbit = models["rabbit"]
+    x0 = gaitstop.scenario_state("thesis", rabbit)
+    ideal = ActuatorModel(np.inf, rabbit.torque_limits)
+
+    class Ramp(RecordingController):
+        def command(self, t, x):
+            return np.array([100.0 * t, -50.0 * t])
+
+    controller = Ramp(np.zeros(2))
+    kwargs = {"duration": 0.01, "actuators": ideal}
+    prompt = gaitstop.simulate(rabbit, controller, x0, **kwargs)
+    np.testing.assert_allclose(prompt.torque[1:], prompt.command[:-1])
+    late = gaitstop.simulate(rabbit, controller, x0, latency=2e-3, **kwargs)
+    np.testing.assert_allclose(late.torque[3:], late.command[:-3])
+    np.testing.assert_allclose(late.torque[:3], 0.0)
+    measured = gaitstop.simulate(rabbit, controller, x0, latency="measured", **kwargs)
+    assert np.all(np.isfinite(measured.x))
+    for bad in (-1e-3, np.nan, "soon"):
+        with pytest.raises((SettingError, ValueError)):
+            gaitstop.simulate(rabbit, controller, x0, latency=bad, **kwargs)
+
+
+def test_a_robot_held_at_rest_away_from_upright_has_stalled(models):
+    rabbit = models["rabbit"]
+    q = np.array([0.0, 0.3, -0.3])
+    com = rabbit.com(q)
+    q[0] = np.pi / 2 - np.arctan2(com[1], com[0])
+    holding = rabbit.nonlinear_effects(q, np.zeros(3))
+    assert abs(holding[0]) < 1e-9
+    x0 = np.concatenate([q, np.zeros(3)])
+    ideal = ActuatorModel(np.inf, rabbit.torque_limits)
+    result = gaitstop.simulate(
+        rabbit,
+        RecordingController(holding[1:]),
+        x0,
+        duration=0.2,
+        actuators=ideal,
+        initial_torque=holding[1:],
+    )
+    assert result.outcome == "stalled"
+    assert not result.success
+
+
+def test_run_settings_are_checked(models, rabbit_balancing):
+    rabbit = models["rabbit"]
+    controller = gaitstop.make_controller(rabbit, "balancing", balancing=rabbit_balancing)
+    x0 = gaitstop.scenario_state("thesis", rabbit)
+    for settings, name in (
+        ({"duration": 0.0}, "duration"),
+        ({"duration": np.inf}, "duration"),
+        ({"period": 0.0}, "period"),
+        ({"period": -1e-3}, "period"),
+        ({"period": 1.5e-4}, "period"),
+        ({"convergence_tolerance": -1.0}, "convergence_tolerance"),
+        ({"plant": "bullet"}, "plant"),
+    ):
+        with pytest.raises(SettingError, match=name):
+            gaitstop.simulate(rabbit, controller, x0, **settings)
+    with pytest.raises(SettingError, match="StandingModel"):
+        gaitstop.stabilize("rabbit", x0)
+    with pytest.raises(SettingError, match="measurement_delay"):
+        gaitstop.Perturbation(measurement_delay=-1)
+    with pytest.raises(SettingError, match="mass_scale"):
+        gaitstop.Perturbation(mass_scale=-1.0).plant_model(rabbit)
