@@ -6,6 +6,7 @@ from gaitstop.control.protocol import Controller
 from gaitstop.model import StandingModel, load_biped
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.scenarios import scenario_state
+from gaitstop.sim.mujoco_plant import MujocoPlant
 from gaitstop.sim.perturbation import Perturbation
 from gaitstop.sim.plant import PinnedFootPlant, Plant, PlantMeasurement
 from gaitstop.sim.result import StabilizeResult
@@ -16,6 +17,7 @@ __all__ = [
     "ActuatorModel",
     "Controller",
     "FrictionCone",
+    "MujocoPlant",
     "Perturbation",
     "PinnedFootPlant",
     "Plant",

@@ -1,0 +1,121 @@
+"""Recovery sweeps of a built-in robot: success per velocity level, oracle, robustness, MuJoCo.
+
+Stages, all into one resumable table ``scripts/results/sweep_<robot>.csv``:
+
+1. nominal: every controller on ``--states`` seeded post-impact states per
+   velocity level (pinned foot, zero initial torque), and the recoverability
+   oracle's verdict on each state;
+2. robustness: every perturbation of the issue (mass/inertia ±5/10/20 %,
+   noise 1e-3/1e-2, delay 1/5 periods, μ 0.25, measured latency, a 20 rad/s
+   actuator) on the first ``--robust-states`` oracle-recoverable states of
+   each of the two lowest levels;
+3. MuJoCo: every nominal success rerun on the independent MuJoCo plant.
+
+Then ``sweep_<robot>.md`` and its figures. A rerun skips finished cases.
+
+Usage: python scripts/sweep_study.py --robot rabbit [--states 60] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+from gaitstop.sweep import ORACLE, PERTURBATIONS, SweepCase, run_sweep, sweep_cases
+from gaitstop.sweep.report import write_report
+
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+LEVELS = (0.25, 0.5, 1.0, 1.5, 2.0)
+CONTROLLERS = ("balancing", "switching")
+ROBUSTNESS = tuple(name for name in PERTURBATIONS if name != "nominal")
+
+
+def _recoverable(rows, level: float, count: int) -> list[int]:
+    indices = [
+        int(r["index"])
+        for r in rows
+        if r["controller"] == ORACLE and float(r["level"]) == level and r["success"] == "True"
+    ]
+    return sorted(indices)[:count]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="rabbit")
+    parser.add_argument("--states", type=int, default=60)
+    parser.add_argument("--robust-states", type=int, default=12)
+    parser.add_argument("--levels", default=",".join(f"{v:g}" for v in LEVELS))
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--stages", default="nominal,oracle,robustness,mujoco")
+    arguments = parser.parse_args()
+    levels = [float(v) for v in arguments.levels.split(",")]
+    stages = arguments.stages.split(",")
+    table = RESULTS / f"sweep_{arguments.robot}.csv"
+    options = {"workers": arguments.workers}
+    walls = {}
+
+    def stage(name, cases):
+        started = time.perf_counter()
+        print(f"{name}: {len(cases)} cases", flush=True)
+        rows = run_sweep(cases, table, **options)
+        walls[name] = (len(cases), time.perf_counter() - started)
+        return rows
+
+    nominal = sweep_cases(arguments.robot, CONTROLLERS, levels, arguments.states)
+    rows = stage("nominal", nominal) if "nominal" in stages else []
+    if "oracle" in stages:
+        rows += stage("oracle", sweep_cases(arguments.robot, [ORACLE], levels, arguments.states))
+    if "robustness" in stages:
+        robust = [
+            SweepCase(arguments.robot, controller, level, index, perturbation=perturbation)
+            for level in sorted(levels)[:2]
+            for index in _recoverable(rows, level, arguments.robust_states)
+            for controller in CONTROLLERS
+            for perturbation in ("nominal", *ROBUSTNESS)
+        ]
+        rows += stage("robustness", robust)
+    if "mujoco" in stages:
+        successes = [r for r in rows if r["success"] == "True" and r["controller"] != ORACLE]
+        mujoco = [
+            SweepCase(
+                arguments.robot,
+                r["controller"],
+                float(r["level"]),
+                int(r["index"]),
+                perturbation=r["perturbation"],
+                plant="mujoco",
+            )
+            for r in successes
+            if r["plant"] == "pinned" and r["perturbation"] == "nominal"
+        ]
+        rows += stage("mujoco", mujoco)
+    unique = list({r["key"]: r for r in rows}.values())
+    wall_lines = [
+        f"- stage {name}: {count} cases, {wall:.0f} s of wall time in this invocation"
+        for name, (count, wall) in walls.items()
+    ]
+    report = write_report(
+        unique,
+        RESULTS / f"sweep_{arguments.robot}.md",
+        title=f"Recovery sweep: {arguments.robot}",
+        preamble=[
+            f"Produced by `python scripts/sweep_study.py --robot {arguments.robot} "
+            f"--states {arguments.states} --robust-states {arguments.robust_states}` on a "
+            f"Dask LocalCluster ({arguments.workers or os.cpu_count()} workers) of this 2-core "
+            "shared machine; each run simulates up to 30 s (ending once ‖x − x*‖ < 1e-2).",
+            "Success: converged (‖x − x*‖ < 1e-2), the GRF inside the cone at every control "
+            "instant (pinned foot) and, in MuJoCo, slip under 1 mm. Post-impact states: "
+            "`gaitstop.sweep.states` (seeded, zero initial torque). A state whose GRF is "
+            "already outside the cone at t = 0, or that is blocked, is counted apart.",
+            "",
+            *wall_lines,
+        ],
+    )
+    print(f"report: {report}")
+
+
+if __name__ == "__main__":
+    main()
