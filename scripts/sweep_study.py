@@ -9,7 +9,9 @@ Stages, all into one resumable table ``scripts/results/sweep_<robot>.csv``:
    noise 1e-3/1e-2, delay 1/5 periods, μ 0.25, measured latency, a 20 rad/s
    actuator) on the first ``--robust-states`` oracle-recoverable states of
    each of the two lowest levels;
-3. MuJoCo: every nominal success rerun on the independent MuJoCo plant.
+3. MuJoCo: every nominal success rerun on the independent MuJoCo plant;
+4. slice: both controllers on the 9 × 9 grid of (q̇0, q̇1) ∈ [−L, L]² at the
+   box's centre, L = ``--slice-level`` (the success map).
 
 Then ``sweep_<robot>.md`` and its figures. A rerun skips finished cases.
 
@@ -23,8 +25,16 @@ import os
 import time
 from pathlib import Path
 
-from gaitstop.sweep import ORACLE, PERTURBATIONS, SweepCase, run_sweep, sweep_cases
+from gaitstop.sweep import (
+    ORACLE,
+    PERTURBATIONS,
+    SweepCase,
+    read_table,
+    run_sweep,
+    sweep_cases,
+)
 from gaitstop.sweep.report import write_report
+from gaitstop.sweep.states import SLICE_SIDE
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
@@ -49,7 +59,8 @@ def main() -> None:
     parser.add_argument("--robust-states", type=int, default=12)
     parser.add_argument("--levels", default=",".join(f"{v:g}" for v in LEVELS))
     parser.add_argument("--workers", type=int, default=None)
-    parser.add_argument("--stages", default="nominal,oracle,robustness,mujoco")
+    parser.add_argument("--slice-level", type=float, default=1.0)
+    parser.add_argument("--stages", default="nominal,oracle,robustness,mujoco,slice")
     arguments = parser.parse_args()
     levels = [float(v) for v in arguments.levels.split(",")]
     stages = arguments.stages.split(",")
@@ -60,14 +71,21 @@ def main() -> None:
     def stage(name, cases):
         started = time.perf_counter()
         print(f"{name}: {len(cases)} cases", flush=True)
-        rows = run_sweep(cases, table, **options)
+        run_sweep(cases, table, **options)
         walls[name] = (len(cases), time.perf_counter() - started)
-        return rows
 
-    nominal = sweep_cases(arguments.robot, CONTROLLERS, levels, arguments.states)
-    rows = stage("nominal", nominal) if "nominal" in stages else []
+    def finished() -> list[dict]:
+        rows = {}
+        for row in read_table(table):
+            if row["outcome"] != "error" or row["key"] not in rows:
+                rows[row["key"]] = row
+        return list(rows.values())
+
+    if "nominal" in stages:
+        stage("nominal", sweep_cases(arguments.robot, CONTROLLERS, levels, arguments.states))
     if "oracle" in stages:
-        rows += stage("oracle", sweep_cases(arguments.robot, [ORACLE], levels, arguments.states))
+        stage("oracle", sweep_cases(arguments.robot, [ORACLE], levels, arguments.states))
+    rows = finished()
     if "robustness" in stages:
         robust = [
             SweepCase(arguments.robot, controller, level, index, perturbation=perturbation)
@@ -76,7 +94,7 @@ def main() -> None:
             for controller in CONTROLLERS
             for perturbation in ("nominal", *ROBUSTNESS)
         ]
-        rows += stage("robustness", robust)
+        stage("robustness", robust)
     if "mujoco" in stages:
         successes = [r for r in rows if r["success"] == "True" and r["controller"] != ORACLE]
         mujoco = [
@@ -89,16 +107,27 @@ def main() -> None:
                 plant="mujoco",
             )
             for r in successes
-            if r["plant"] == "pinned" and r["perturbation"] == "nominal"
+            if r["plant"] == "pinned" and r["perturbation"] == "nominal" and r["family"] == "box"
         ]
-        rows += stage("mujoco", mujoco)
-    unique = list({r["key"]: r for r in rows}.values())
+        stage("mujoco", mujoco)
+    if "slice" in stages:
+        side = SLICE_SIDE**2
+        grid = sweep_cases(
+            arguments.robot, CONTROLLERS, [arguments.slice_level], side, family="slice"
+        )
+        stage("slice", grid)
     wall_lines = [
         f"- stage {name}: {count} cases, {wall:.0f} s of wall time in this invocation"
         for name, (count, wall) in walls.items()
     ]
+    rows = finished()
+    busy = sum(float(r["wall_s"]) for r in rows if r["wall_s"])
+    wall_lines.append(
+        f"- the table's {len(rows)} cases took {busy:.0f} s of worker time in all "
+        "(sum of per-case wall times, over every invocation)"
+    )
     report = write_report(
-        unique,
+        rows,
         RESULTS / f"sweep_{arguments.robot}.md",
         title=f"Recovery sweep: {arguments.robot}",
         preamble=[
