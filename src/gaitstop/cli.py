@@ -14,6 +14,7 @@ from gaitstop.errors import GaitstopError
 from gaitstop.model.loader import load_biped
 from gaitstop.report import write_report
 from gaitstop.scenarios import SCENARIOS, scenario_state
+from gaitstop.sim.simulate import PLANTS
 from gaitstop.stabilize import CONTROLLERS, stabilize
 
 
@@ -49,6 +50,7 @@ def _run(arguments: argparse.Namespace):
         model,
         x0,
         controller=arguments.controller,
+        plant=arguments.plant,
         duration=arguments.duration,
         stop_on_convergence=arguments.stop_on_convergence,
     )
@@ -161,6 +163,9 @@ def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default="hard", choices=SCENARIOS)
     parser.add_argument("--x0", help="initial state q…,q̇… (overrides --scenario)")
     parser.add_argument("--controller", default="switching", choices=CONTROLLERS)
+    parser.add_argument(
+        "--plant", default="pinned", choices=PLANTS, help="pinned foot, or MuJoCo's sphere foot"
+    )
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds")
     parser.add_argument(
         "--stop-on-convergence", action="store_true", help="end once ||x - x*|| < 1e-2"

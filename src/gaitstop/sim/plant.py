@@ -4,6 +4,8 @@ A plant is the simulated robot the controller acts on. It has
 
 - ``biped``: the :class:`~gaitstop.model.standing_model.StandingModel` it
   simulates (possibly a perturbed copy of the controller's);
+- ``pinned``: whether the foot is held whatever the force (then a contact
+  state other than "held" says where the foot would have slipped or lifted);
 - ``reset(x0, torque0) -> PlantMeasurement``: start at x0 with actual
   torques torque0;
 - ``step(command, duration) -> PlantMeasurement``: hold ``command`` for
@@ -72,6 +74,7 @@ class Plant(Protocol):
     """A simulated standing biped (see the module docstring)."""
 
     biped: StandingModel
+    pinned: bool
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> PlantMeasurement:
         """Start at x0 with actual torques torque0."""
@@ -107,6 +110,8 @@ class PinnedFootPlant:
     max_step : float
         Longest RK4 step, s.
     """
+
+    pinned = True
 
     def __init__(
         self, biped: StandingModel, actuators: ActuatorModel | None = None, max_step: float = 1e-3

@@ -193,7 +193,7 @@ def simulate(
     rng = np.random.default_rng(perturbation.seed)
     cone = plant.biped.friction_cone
     x_star = biped.equilibrium
-    pinned = getattr(plant, "pinned", True)
+    pinned = plant.pinned
 
     measurement = plant.reset(x0, torque0)
     controller.reset(x0, torque0)
