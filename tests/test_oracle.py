@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import assert_jacobian_matches
 
 import gaitstop
 from gaitstop.control.balancing import BalancingController
@@ -13,6 +12,7 @@ from gaitstop.errors import SettingError, StateError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.oracle import OracleController, OracleSettings, PlanTracker, recoverability
 from gaitstop.oracle.tracking import augmented_jacobian, discrete_linearisation
+from helpers import assert_jacobian_matches
 
 # Draw 1 of np.random.default_rng(2026) from the post-impact box (q0 ∈ [1.3, 1.7],
 # q1 ∈ [−0.2, 0.6], q2 ∈ [−0.8, 0.3], then a level ∈ [0.5, 1] rad/s, then each
