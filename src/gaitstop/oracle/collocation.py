@@ -16,12 +16,14 @@ twin answers it for one initial state and initial actuator torque:
   cost more, so the plan settles early).
 
 Hermite–Simpson rather than trapezoidal: the actuator pole (a = 30 rad/s)
-is faster than any useful grid (a h = 1.5 at h = 50 ms), and the trapezoidal
-rule's error on it is ``(a h)³/12 ≈ 28 %`` per interval against HS's
-``(a h)⁵/2880 ≈ 0.3 %``.
+is as fast as the grid (a h ≈ 1.1 at the mean h = 37.5 ms), where the
+trapezoidal rule's error on it is ``(a h)³/12 ≈ 11 %`` per interval against
+HS's ``(a h)⁵/2880 ≈ 0.06 %``. Commands are linear over an interval (a free
+midpoint command let IPOPT chatter between ±200 N m inside an interval,
+which the quadrature does not see; the re-simulation missed by 4 N m).
 
-The NLP is built once per (biped, settings), with x0, τ0 and T as parameters,
-and reused for every state and start. A plan is verified independently
+The NLP is built once per (biped, settings, horizon), with z0 = (x0, τ0) as
+its parameter, and reused for every state. A plan is verified independently
 before it counts as found: each interval is re-simulated from its node on the
 Pinocchio model (``biped.dynamics``, RK4 at the control period with the
 command held, the torque through the exact actuator response) and the GRF
@@ -29,9 +31,20 @@ is checked against the model's own cone with ``biped.grf`` at every step.
 The re-simulation restarts at each node because the upright chain is
 unstable: an open-loop replay over seconds diverges whatever the plan.
 
-Measured on this machine (2 shared cores, RABBIT, N = 60, IPOPT with MUMPS;
-see ``/tmp/oracle_helper/measurements.md`` of the session that built it):
-MEASUREMENTS
+Measured (2 shared cores, RABBIT, default settings, IPOPT with MUMPS, NLP
+already built; the first 12 states of a seeded draw from the post-impact box,
+velocities ±0.5-1 rad/s, that the switching controller drops within 3 s):
+
+- 4 of 12 got a verified plan, each at its first start; every plan, tracked
+  by :class:`~gaitstop.oracle.tracking.PlanTracker` in the pinned plant,
+  converged (‖x − x*‖ < 1e-2 at 2.97-2.98 s: the plans settle at the
+  horizon's end, not early) with the GRF inside the cone (least margin
+  0.29-4.8 N).
+- Solve time per state: median 0.97 s when found (one start, 0.85-1.8 s);
+  median 9.5 s when not found (three starts, ~3.2 s a start, most hitting
+  the 150-iteration limit rather than proving infeasibility).
+- Building the NLP: ~2 s per horizon for RABBIT; the 4-link chain took 30 s
+  to build and solve a mild state, the acrobot 1.6 s.
 """
 
 from __future__ import annotations
@@ -66,7 +79,10 @@ class OracleSettings:
     horizon_time : float
         T of the first start, s.
     intervals : int
-        N collocation intervals (see ``grading``). MEASURED_INTERVALS
+        N collocation intervals (see ``grading``). 80: with 60 the seeded
+        plans' re-simulated intervals missed their nodes by up to 0.06 rad/s;
+        100 cost ~30 % more per iteration and still missed by 0.06 on one
+        of two states tried (the miss is where the plan is fastest).
     grading : float
         Ratio of the last interval's length to the first's: the intervals
         grow geometrically (each a whole number of periods), fine where the
