@@ -46,7 +46,7 @@ def test_every_controller_honours_the_protocol(models, rabbit_balancing, name):
     assert command.shape == (2,) and np.all(np.isfinite(command))
     assert np.all(np.abs(command) <= rabbit.torque_limits)
     assert np.isfinite(controller.lyapunov) and controller.lyapunov > 0.0
-    assert controller.mode in ("K_B", "K_G", "K_D")
+    assert controller.mode in ("K_B", "K_G", "K_D", "plan")
     assert sum(controller.log.activations.values()) >= 1
 
 

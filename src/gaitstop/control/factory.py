@@ -14,7 +14,7 @@ from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
 
-CONTROLLERS = ("switching", "balancing", "ddp")
+CONTROLLERS = ("switching", "balancing", "ddp", "oracle")
 """Names accepted by :func:`make_controller`."""
 
 _DDP_ONLY_SETTINGS = ("horizon", "alpha", "max_iterations", "control_weight", "margin")
@@ -69,7 +69,9 @@ def make_controller(
         The controller's model (a plant may simulate another).
     name : str
         ``"switching"`` (the thesis's Algorithm 1 over K_B, K_G, K_D),
-        ``"balancing"`` (K_B alone) or ``"ddp"`` (one DDP to x*, then K_B).
+        ``"balancing"`` (K_B alone), ``"ddp"`` (one DDP to x*, then K_B) or
+        ``"oracle"`` (at reset, the recoverability oracle's plan to x*,
+        tracked by a time-varying LQR, then K_B; K_B alone without a plan).
     period : float
         Control period, s.
     actuators : ActuatorModel, optional
@@ -79,7 +81,9 @@ def make_controller(
     **settings
         Fields of :class:`~gaitstop.control.supervisor.SwitchingSettings` for
         ``"switching"``; ``horizon``, ``alpha``, ``max_iterations``,
-        ``control_weight``, ``margin`` for ``"ddp"``; none for ``"balancing"``.
+        ``control_weight``, ``margin`` for ``"ddp"``; fields of
+        :class:`~gaitstop.oracle.collocation.OracleSettings` for ``"oracle"``;
+        none for ``"balancing"``.
 
     Returns
     -------
@@ -108,5 +112,10 @@ def make_controller(
         return SwitchingController(
             biped, actuators, period, SwitchingSettings(**settings), balancing
         )
+    if name == "oracle":
+        from gaitstop.oracle import OracleController, OracleSettings
+
+        _unknown(name, settings, [f.name for f in dataclasses.fields(OracleSettings)])
+        return OracleController(biped, OracleSettings(**settings), actuators, period, balancing)
     _unknown(name, settings, _DDP_ONLY_SETTINGS)
     return DDPOnly(biped, actuators, period, balancing, **settings)
