@@ -6,11 +6,12 @@ import dataclasses
 
 import numpy as np
 
-from gaitstop.contact.admissible_set import is_blocked
+from gaitstop.contact.admissible_set import BLOCKED, OUTSIDE_THE_CONE, initial_feasibility
 from gaitstop.control.balancing import BalancingController
-from gaitstop.control.factory import CONTROLLERS, default_actuators, make_controller
+from gaitstop.control.factory import CONTROLLERS, make_controller
 from gaitstop.control.supervisor import SwitchingSettings
 from gaitstop.errors import InfeasibleStateError, SettingError
+from gaitstop.model.actuator import default_actuators
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.sim.perturbation import Perturbation
 from gaitstop.sim.result import StabilizeResult
@@ -25,12 +26,14 @@ def check_initial_state(model: StandingModel, x0: np.ndarray, torque0: np.ndarra
     x0 is infeasible when it is blocked (no torque keeps the GRF in the cone)
     or when the GRF under the actuators' initial torques is already outside.
     """
-    if is_blocked(model, x0):
+    feasibility = initial_feasibility(model, x0, torque0)
+    if feasibility == BLOCKED:
         raise InfeasibleStateError(x0, "blocked: no torque keeps the GRF in the friction cone")
-    grf = model.grf(x0, torque0)
-    if not model.friction_cone.contains(grf):
+    if feasibility == OUTSIDE_THE_CONE:
         raise InfeasibleStateError(
-            x0, "the GRF with the initial actuator torques is outside the friction cone", grf
+            x0,
+            "the GRF with the initial actuator torques is outside the friction cone",
+            model.grf(x0, torque0),
         )
 
 

@@ -177,3 +177,20 @@ def admissible_set(model, x: np.ndarray, cone: FrictionCone | None = None) -> Ad
 def is_blocked(model, x: np.ndarray, cone: FrictionCone | None = None) -> bool:
     """Whether U(x) = ∅: no admissible torque keeps the foot from slipping or lifting."""
     return admissible_set(model, x, cone).is_empty
+
+
+FEASIBLE, BLOCKED, OUTSIDE_THE_CONE = "feasible", "blocked", "outside the cone"
+
+
+def initial_feasibility(model, x0: np.ndarray, torque0: np.ndarray) -> str:
+    """Whether the foot can be held from x0 with actual torques torque0.
+
+    Returns
+    -------
+    str
+        ``"feasible"``; ``"blocked"`` (U(x0) = ∅: no torque keeps the GRF in
+        the cone); or ``"outside the cone"`` (the GRF under torque0 already is).
+    """
+    if is_blocked(model, x0):
+        return BLOCKED
+    return FEASIBLE if model.friction_cone.contains(model.grf(x0, torque0)) else OUTSIDE_THE_CONE

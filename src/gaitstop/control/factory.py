@@ -11,7 +11,7 @@ from gaitstop.control.balancing_only import BalancingOnly
 from gaitstop.control.ddp_only import DDPOnly
 from gaitstop.control.supervisor import SwitchingController, SwitchingSettings
 from gaitstop.errors import SettingError
-from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.standing_model import StandingModel
 
 CONTROLLERS = ("switching", "balancing", "ddp", "oracle")
@@ -26,22 +26,6 @@ def check_period(period: float) -> float:
     if not (np.isfinite(value) and value > 0.0):
         raise SettingError("period", period, "the control period must be finite and > 0 s")
     return value
-
-
-def default_actuators(biped: StandingModel, bandwidth: float = 30.0) -> ActuatorModel:
-    """The thesis's actuators (eq. 117) with the biped's torque limits.
-
-    Raises
-    ------
-    SettingError
-        ``bandwidth`` is not positive (``inf`` means ideal actuators).
-    """
-    value = float(bandwidth)
-    if not value > 0.0:
-        raise SettingError(
-            "actuator_bandwidth", bandwidth, "must be > 0 rad/s (inf for ideal actuators)"
-        )
-    return ActuatorModel(value, biped.torque_limits)
 
 
 def _unknown(name: str, given: dict, allowed) -> None:

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitstop.errors import SettingError
+
 
 @dataclass(frozen=True)
 class ActuatorModel:
@@ -44,3 +46,19 @@ class ActuatorModel:
     def advance(self, torque: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
         """Exact τ after ``period`` s of a constant command (zero-order hold)."""
         return torque + self.blend(period) * (self.saturate(command) - torque)
+
+
+def default_actuators(biped, bandwidth: float = 30.0) -> ActuatorModel:
+    """The thesis's actuators (eq. 117) with the torque limits of ``biped`` (a StandingModel).
+
+    Raises
+    ------
+    SettingError
+        ``bandwidth`` is not positive (``inf`` means ideal actuators).
+    """
+    value = float(bandwidth)
+    if not value > 0.0:
+        raise SettingError(
+            "actuator_bandwidth", bandwidth, "must be > 0 rad/s (inf for ideal actuators)"
+        )
+    return ActuatorModel(value, biped.torque_limits)

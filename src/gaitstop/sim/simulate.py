@@ -14,7 +14,7 @@ from collections import deque
 import numpy as np
 
 from gaitstop.errors import SettingError
-from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.sim.perturbation import Perturbation
 from gaitstop.sim.plant import HELD, SLIP, TIME_RESOLUTION, PinnedFootPlant, Plant
@@ -177,8 +177,6 @@ def simulate(
     SettingError
         A run setting outside its range.
     """
-    from gaitstop.control.factory import default_actuators
-
     steps = _check_run(duration, period, convergence_tolerance)
     x0 = biped.check_state(x0, "x0")
     torque0 = (

@@ -1,8 +1,9 @@
 """Recovery sweeps: controllers × post-impact states × perturbations × plants, on Dask."""
 
+from gaitstop.contact.admissible_set import initial_feasibility
 from gaitstop.sweep.cases import PERTURBATIONS, SweepCase
 from gaitstop.sweep.runner import ORACLE, read_table, run_case, run_sweep, sweep_cases
-from gaitstop.sweep.states import initial_feasibility, post_impact_box, post_impact_state
+from gaitstop.sweep.states import post_impact_box, post_impact_state
 
 __all__ = [
     "ORACLE",

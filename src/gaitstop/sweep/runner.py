@@ -21,9 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitstop.contact.admissible_set import initial_feasibility
 from gaitstop.errors import OptionalDependencyError, SettingError
 from gaitstop.sweep.cases import PERTURBATIONS, SweepCase
-from gaitstop.sweep.states import initial_feasibility, post_impact_state
+from gaitstop.sweep.states import post_impact_state
 
 ORACLE = "oracle-verdict"
 """The pseudo-controller of a case that asks the recoverability oracle about its state."""

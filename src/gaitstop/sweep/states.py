@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitstop.errors import InfeasibleStateError, SettingError
+from gaitstop.errors import SettingError
 from gaitstop.model.standing_model import StandingModel
 
 FAMILIES = ("box", "slice")
@@ -105,18 +105,3 @@ def post_impact_state(
     q = rng.uniform(box.lower, box.upper)
     signs = rng.choice((-1.0, 1.0), size=n)
     return np.concatenate([q, level * signs])
-
-
-def initial_feasibility(biped: StandingModel, x0: np.ndarray, torque0: np.ndarray) -> str:
-    """``"feasible"``, or why no controller can hold the foot at x0.
-
-    Returns ``"blocked"`` (no torque keeps the GRF in the cone) or ``"outside
-    the cone"`` (the GRF with the initial torques is already outside).
-    """
-    from gaitstop.stabilize import check_initial_state
-
-    try:
-        check_initial_state(biped, x0, torque0)
-    except InfeasibleStateError as error:
-        return "blocked" if "blocked" in str(error) else "outside the cone"
-    return "feasible"
