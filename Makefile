@@ -28,3 +28,4 @@ bench: $(STAMP)
 	$(BIN)/python scripts/bench_model.py
 	$(BIN)/python scripts/bench_ddp.py
 	$(BIN)/python scripts/bench_stabilize.py
+	$(BIN)/python scripts/bench_sweep.py

@@ -43,6 +43,13 @@ EXPERIMENTS = (
         "bench_ddp.md",
     ),
     (
+        "Recovery sweep (RABBIT, 12 states per level; the committed one has 60)",
+        "sweep_study.py",
+        ["--robot", "rabbit", "--states", "12", "--robust-states", "3"],
+        "sweep_rabbit.md",
+    ),
+    ("Sweep throughput on Dask", "bench_sweep.py", ["--repeats", "1"], "bench_sweep.md"),
+    (
         "Standing-model call times",
         "bench_model.py",
         ["--blocks", "10", "--calls", "100"],
@@ -55,6 +62,19 @@ QUICK_ARGUMENTS = {
     "fig5_8_grf_with_and_without_switching.py": ["--duration", "1"],
     "fig3_3_blocked_regions.py": ["--points", "21"],
     "larc_rank.py": ["--states", "20"],
+    "sweep_study.py": [
+        "--robot",
+        "rabbit",
+        "--states",
+        "2",
+        "--levels",
+        "0.25,1",
+        "--robust-states",
+        "1",
+        "--stages",
+        "nominal,oracle,robustness,mujoco",
+    ],
+    "bench_sweep.py": ["--states", "2", "--repeats", "1"],
 }
 
 
