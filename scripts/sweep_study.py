@@ -11,7 +11,10 @@ Stages, all into one resumable table ``scripts/results/sweep_<robot>.csv``:
    each of the two lowest levels;
 3. MuJoCo: every nominal success rerun on the independent MuJoCo plant;
 4. slice: both controllers on the 9 × 9 grid of (q̇0, q̇1) ∈ [−L, L]² at the
-   box's centre, L = ``--slice-level`` (the success map).
+   box's centre, L = ``--slice-level`` (the success map);
+5. torque: both controllers from the first ``--torque-states`` states of
+   each level with the actuators already at K_B's first command (a walking
+   controller hands over whatever torque it had; notes §8).
 
 Then ``sweep_<robot>.md`` and its figures. A rerun skips finished cases.
 
@@ -60,7 +63,8 @@ def main() -> None:
     parser.add_argument("--levels", default=",".join(f"{v:g}" for v in LEVELS))
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--slice-level", type=float, default=1.0)
-    parser.add_argument("--stages", default="nominal,oracle,robustness,mujoco,slice")
+    parser.add_argument("--torque-states", type=int, default=20)
+    parser.add_argument("--stages", default="nominal,oracle,robustness,mujoco,slice,torque")
     arguments = parser.parse_args()
     levels = [float(v) for v in arguments.levels.split(",")]
     stages = arguments.stages.split(",")
@@ -116,6 +120,15 @@ def main() -> None:
             arguments.robot, CONTROLLERS, [arguments.slice_level], side, family="slice"
         )
         stage("slice", grid)
+    if "torque" in stages:
+        torque = sweep_cases(
+            arguments.robot,
+            CONTROLLERS,
+            levels,
+            arguments.torque_states,
+            initial_torques=["balancing"],
+        )
+        stage("torque", torque)
     wall_lines = [
         f"- stage {name}: {count} cases, {wall:.0f} s of wall time in this invocation"
         for name, (count, wall) in walls.items()

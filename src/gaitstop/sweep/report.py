@@ -45,9 +45,13 @@ def _state(row) -> tuple:
     return (row["level"], row["index"], row["initial_torque"])
 
 
-def level_table(rows: list[dict]) -> list[str]:
+def level_table(rows: list[dict], initial_torque: str = "zero") -> list[str]:
     """Markdown: per controller and level, infeasible starts, success, success on recoverable."""
-    base = _select(rows, family="box", perturbation="nominal", plant="pinned")
+    base = _select(
+        rows, family="box", perturbation="nominal", plant="pinned", initial_torque=initial_torque
+    )
+    if not base:
+        return ["(no runs)"]
     recoverable = _recoverable_states(base)
     has_oracle = any(r["controller"] == ORACLE for r in base)
     controllers = sorted({r["controller"] for r in base} - {ORACLE})
@@ -149,7 +153,9 @@ def write_figures(rows: list[dict], directory: Path, stem: str) -> list[Path]:
     import matplotlib.pyplot as plt
 
     directory.mkdir(parents=True, exist_ok=True)
-    base = _select(rows, family="box", perturbation="nominal", plant="pinned")
+    base = _select(
+        rows, family="box", perturbation="nominal", plant="pinned", initial_torque="zero"
+    )
     paths = []
     controllers = sorted({r["controller"] for r in base})
 
@@ -250,6 +256,13 @@ def write_report(rows: list[dict], path: Path, *, title: str, preamble: list[str
     lines = [f"# {title}", "", *preamble, ""]
     lines += ["## Success per controller and velocity level (nominal, pinned foot)", ""]
     lines += level_table(rows) + [""]
+    if any(r["initial_torque"] == "balancing" for r in rows):
+        lines += [
+            "## Actuators already at K_B's first command at t = 0 (nominal, pinned foot)",
+            "",
+            *level_table(rows, "balancing"),
+            "",
+        ]
     lines += ["## Robustness (pinned foot)", ""] + robustness_table(rows) + [""]
     lines += ["## Independent MuJoCo plant", ""] + mujoco_table(rows) + [""]
     if errors:
