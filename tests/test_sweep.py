@@ -130,3 +130,14 @@ def test_report_and_cli(tmp_path):
     write_report(rows, tmp_path / "again.md", title="again", preamble=[])
     assert "Robustness" in (tmp_path / "again.md").read_text()
     assert main(["sweep", "--robot", "acrobot", "--states", "0", "--serial"]) == 2
+
+
+def test_mujoco_and_oracle_cases_fill_their_columns():
+    mujoco = run_case(SweepCase("acrobot", "balancing", 0.25, 0, plant="mujoco"), DURATION)
+    assert mujoco["outcome"] in ("timeout", "fell") and mujoco["max_slip_mm"] != ""
+    pinned = run_case(SweepCase("acrobot", "balancing", 0.25, 0), DURATION)
+    assert float(pinned["max_slip_mm"]) == 0.0
+    verdict = run_case(SweepCase("acrobot", runner.ORACLE, 0.25, 0), DURATION)
+    assert verdict["outcome"] in ("recoverable", "not found")
+    assert (verdict["outcome"] == "recoverable") == verdict["success"]
+    assert verdict["note"]
