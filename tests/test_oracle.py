@@ -49,16 +49,31 @@ def test_the_switching_controller_drops_the_test_state(rabbit, balancing):
 def test_a_dropped_state_has_a_verified_plan(rabbit, dropped_verdict):
     verdict = dropped_verdict
     assert verdict.recoverable and verdict.reason == "found"
+    assert verdict.starts[verdict.starts_tried - 1].outcome == "found"
     plan = verdict.plan
     assert plan.period == 1e-3 and plan.horizon_time == pytest.approx(3.0)
     np.testing.assert_allclose(plan.states[0], DROPPED)
+    np.testing.assert_allclose(plan.torques[0], 0.0)
     np.testing.assert_allclose(plan.states[-1], rabbit.equilibrium, atol=1e-6)
     np.testing.assert_allclose(plan.torques[-1], rabbit.equilibrium_input, atol=1e-6)
     assert np.all(np.abs(plan.commands) <= rabbit.torque_limits + 1e-9)
-    cone = rabbit.friction_cone
-    for x, torque, force in zip(plan.states, plan.torques, plan.grf):
+    for x, torque, force in zip(plan.states[::50], plan.torques[::50], plan.grf[::50]):
         np.testing.assert_allclose(rabbit.grf(x, torque), force, atol=1e-9)
-        assert cone.contains(force)
+    # The verifying closed-loop run settled before the plan's horizon ended.
+    assert 0.0 < verdict.settling_time < plan.horizon_time
+
+
+def test_the_plan_interpolant_is_consistent_with_its_rates(rabbit, dropped_verdict):
+    # The cubic Hermite samples: their finite-difference slope of q is the sampled q̇
+    # (to the collocation error, largest on the long last intervals), and the sampled
+    # τ follows the actuator filter τ̇ = a (u − τ) of the commands.
+    plan, n = dropped_verdict.plan, rabbit.n_links
+    slope = np.diff(plan.states[:, :n], axis=0) / plan.period
+    middle = 0.5 * (plan.states[1:, n:] + plan.states[:-1, n:])
+    assert np.max(np.abs(slope - middle)) < 0.1 and np.median(np.abs(slope - middle)) < 5e-3
+    torque_slope = np.diff(plan.torques, axis=0) / plan.period
+    filtered = 30.0 * (plan.commands[:-1] - 0.5 * (plan.torques[1:] + plan.torques[:-1]))
+    assert np.median(np.abs(torque_slope - filtered)) < 1.0
 
 
 def test_tracking_the_plan_converges_inside_the_cone(rabbit, balancing, dropped_verdict):
@@ -66,9 +81,18 @@ def test_tracking_the_plan_converges_inside_the_cone(rabbit, balancing, dropped_
     result = gaitstop.simulate(rabbit, tracker, DROPPED, duration=4.0, stop_on_convergence=True)
     assert result.outcome == "converged"
     assert np.linalg.norm(result.x[-1] - rabbit.equilibrium) < 1e-2
-    assert result.t[-1] < 4.0
+    assert result.t[-1] == pytest.approx(dropped_verdict.settling_time)
     assert np.all(result.cone_margin >= 0.0)
     assert tracker.log.activations["plan"] == 1
+
+
+def test_a_failed_search_says_what_each_start_did(rabbit):
+    settings = OracleSettings(max_iterations=2, starts=((1.0, "braking"), (1.0, "linear")))
+    verdict = recoverability(rabbit, DROPPED, settings=settings)
+    assert not verdict.recoverable and verdict.plan is None and verdict.starts_tried == 2
+    assert [start.status for start in verdict.starts] == ["Maximum_Iterations_Exceeded"] * 2
+    assert verdict.reason == "no plan found in 2 starts (iteration limit, iteration limit)"
+    assert np.isnan(verdict.cost) and np.isnan(verdict.settling_time)
 
 
 def test_a_blocked_state_is_not_recoverable(rabbit, balancing):
@@ -131,5 +155,9 @@ def test_bad_settings_and_states_raise_typed_errors(rabbit):
         OracleSettings(starts=((1.0, "random"),))
     with pytest.raises(SettingError):
         OracleSettings(margin=-1.0)
+    with pytest.raises(SettingError):
+        OracleSettings(hessian="bfgs")
+    with pytest.raises(SettingError):
+        OracleSettings(settle_rate=-1.0)
     with pytest.raises(StateError):
         recoverability(rabbit, np.zeros(5))

@@ -66,8 +66,21 @@ from gaitstop.model.symbolic_twin import SymbolicTwin
 FOUND = "found"
 BLOCKED = "blocked at start"
 OUTSIDE_CONE = "GRF outside the cone at start"
-GUESSES = ("linear", "exponential")
-"""Initial guesses: x linear in t to x*, or x* + (x0 − x*) e^{−5t/T}."""
+GUESSES = ("braking", "linear", "exponential", "previous")
+"""Initial guesses: ``braking`` (the velocities decay with a 0.2 s time constant,
+q follows them, then the remainder to x* decays exponentially), ``linear``
+(x linear in t to x*), ``exponential`` (x* + (x0 − x*) e^{−5t/T}), ``previous``
+(the last start's final iterate, falling back to ``braking`` at the first start)."""
+HESSIANS = ("exact", "limited-memory")
+STATUS_NAMES = {
+    "Solve_Succeeded": "solved",
+    "Solved_To_Acceptable_Level": "solved",
+    "Maximum_Iterations_Exceeded": "iteration limit",
+    "Infeasible_Problem_Detected": "infeasible",
+    "Restoration_Failed": "restoration failed",
+    "Maximum_CpuTime_Exceeded": "time limit",
+}
+"""Short names of IPOPT's return statuses in a verdict's reason."""
 
 
 @dataclass(frozen=True)
@@ -77,62 +90,67 @@ class OracleSettings:
     Attributes
     ----------
     horizon_time : float
-        T of the first start, s.
+        T of a start of multiple 1, s.
     intervals : int
-        N collocation intervals (see ``grading``). 80: with 60 the seeded
-        plans' re-simulated intervals missed their nodes by up to 0.06 rad/s;
-        100 cost ~30 % more per iteration and still missed by 0.06 on one
-        of two states tried (the miss is where the plan is fastest).
+        N collocation intervals (see ``grading``).
     grading : float
         Ratio of the last interval's length to the first's: the intervals
-        grow geometrically (each a whole number of periods), fine where the
-        actuators move the torque from τ0 and the velocities are largest,
-        coarse near x*. With a uniform grid the first intervals' re-simulation
-        missed the plan by up to 0.04 rad/s and 8 N of F_N.
+        grow geometrically, fine where the actuators move the torque from τ0
+        and the velocities are largest, coarse near x*.
     margin : float
-        N by which the planned GRF stays inside each face of the cone.
+        N by which the planned GRF stays inside each face of the cone (at the
+        nodes and midpoints); the verification checks the true cone.
     actuator_bandwidth : float
         a of ``a/(s + a)``, rad/s (finite).
     period : float
-        Control period the plan is sampled at (and re-simulated with), s.
+        Control period the plan is sampled at (and tracked with), s.
     starts : tuple of (float, str)
         Multi-start list: (horizon as a multiple of ``horizon_time``, initial
         guess from :data:`GUESSES`), tried in order until one plan verifies.
-        Each distinct horizon has its own NLP, built on first use.
+        All horizons share one NLP (T is a parameter).
     effort_weight, smoothness_weight, state_weight : float
         Cost weights (see the module docstring).
+    settle_rate : float
+        λ of the state weight ``e^{λ t/T}`` (normalised to mean 1): late
+        deviations from x* cost more, so the plan settles early.
+    hessian : str
+        ``"exact"`` or ``"limited-memory"`` (IPOPT's L-BFGS).
     max_iterations : int
         IPOPT iteration limit per start.
     tolerance : float
         IPOPT's convergence tolerance.
+    track_infeasibility : float
+        An unconverged IPOPT iterate is still tracked (and counts if its
+        tracking is admissible) when its largest scaled constraint violation
+        is below this.
     print_level : int
         IPOPT's print level (0: silent).
-    verify_tolerance : float
-        Largest accepted ‖x_sim − x_node‖∞ at the end of a re-simulated interval.
     """
 
     horizon_time: float = 3.0
-    intervals: int = 80
-    grading: float = 2.0
+    intervals: int = 60
+    grading: float = 6.0
     margin: float = 5.0
     actuator_bandwidth: float = 30.0
     period: float = 1e-3
-    starts: tuple = ((1.0, "linear"), (1.0, "exponential"), (1.3, "linear"))
+    starts: tuple = ((1.0, "braking"), (1.0, "exponential"), (4.0 / 3.0, "previous"))
     effort_weight: float = 1e-2
     smoothness_weight: float = 1e-2
     state_weight: float = 10.0
+    settle_rate: float = 3.0
+    hessian: str = "exact"
     max_iterations: int = 150
     tolerance: float = 1e-6
+    track_infeasibility: float = 1e-3
     print_level: int = 0
-    verify_tolerance: float = 2e-2
 
     def __post_init__(self):
         positive = {
             "horizon_time": self.horizon_time,
             "actuator_bandwidth": self.actuator_bandwidth,
             "period": self.period,
-            "verify_tolerance": self.verify_tolerance,
             "tolerance": self.tolerance,
+            "track_infeasibility": self.track_infeasibility,
         }
         if not (np.isfinite(self.grading) and self.grading >= 1.0):
             raise SettingError("grading", self.grading, "must be finite and at least 1")
@@ -143,6 +161,10 @@ class OracleSettings:
             raise SettingError("intervals", self.intervals, "an integer of at least 2")
         if not (np.isfinite(self.margin) and self.margin >= 0.0):
             raise SettingError("margin", self.margin, "must be non-negative and finite")
+        if not (np.isfinite(self.settle_rate) and self.settle_rate >= 0.0):
+            raise SettingError("settle_rate", self.settle_rate, "must be non-negative and finite")
+        if self.hessian not in HESSIANS:
+            raise SettingError("hessian", self.hessian, f"one of {HESSIANS}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
             raise SettingError("max_iterations", self.max_iterations, "a positive integer")
         if not self.starts:
@@ -161,25 +183,20 @@ class OracleSettings:
         """The horizon ``factor × horizon_time`` in whole control periods."""
         return int(round(factor * self.horizon_time / self.period))
 
-    def interval_periods(self, factor: float) -> np.ndarray:
-        """Periods in each interval of the graded grid of horizon ``factor × horizon_time``."""
-        total, N = self.horizon_periods(factor), self.intervals
+    def interval_fractions(self) -> np.ndarray:
+        """Each interval's share of the horizon on the graded grid (they sum to 1)."""
+        N = self.intervals
         raw = self.grading ** (np.arange(N) / max(N - 1, 1))
-        raw = (total - N) * raw / raw.sum()
-        periods = np.floor(raw).astype(int)
-        remainder = total - N - periods.sum()
-        periods[np.argsort(periods - raw)[:remainder]] += 1
-        return periods + 1
+        return raw / raw.sum()
 
 
 @dataclass(frozen=True)
 class Plan:
-    """A verified trajectory to x*, sampled at the control period.
+    """A trajectory to x*, sampled at the control period, whose tracking was verified.
 
-    The samples are the re-simulation on the Pinocchio model (each interval
-    from its collocation node), so ``states[k+1]`` follows from ``states[k]``
-    under ``commands[k]`` held for one period except at the nodes, where the
-    samples restart from the plan (jumps below ``verify_tolerance``).
+    The samples interpolate the collocation solution: states and torques by
+    the cubic Hermite interpolant of Hermite–Simpson (node values and rates),
+    commands linear over each interval, taken at the middle of each period.
 
     Attributes
     ----------
@@ -188,7 +205,7 @@ class Plan:
     states : numpy.ndarray
         (K + 1, 2n): x = (q, q̇).
     torques : numpy.ndarray
-        (K + 1, n − 1): actual joint torques τ, N m.
+        (K + 1, n − 1): planned actual joint torques τ, N m.
     commands : numpy.ndarray
         (K + 1, n − 1): commands u, held over each period, N m (the last one
         is the holding torque u*).
@@ -212,6 +229,38 @@ class Plan:
 
 
 @dataclass(frozen=True)
+class StartReport:
+    """What one start of the multi-start did.
+
+    Attributes
+    ----------
+    horizon_time : float
+        T, s.
+    guess : str
+    status : str
+        IPOPT's return status (e.g. ``"Maximum_Iterations_Exceeded"``).
+    iterations : int
+    infeasibility : float
+        Largest scaled constraint violation of the final iterate.
+    outcome : str
+        ``"found"``, or why not: the IPOPT status's short name, or the
+        tracking's failure (``"tracking fell (slip)"``, ``"tracking did not
+        converge"``).
+    solve_time, check_time : float
+        Wall time of IPOPT and of the tracking check, s.
+    """
+
+    horizon_time: float
+    guess: str
+    status: str
+    iterations: int
+    infeasibility: float
+    outcome: str
+    solve_time: float
+    check_time: float
+
+
+@dataclass(frozen=True)
 class OracleVerdict:
     """The oracle's answer for one initial state.
 
@@ -222,12 +271,16 @@ class OracleVerdict:
     plan : Plan or None
     reason : str
         "found", "blocked at start", "GRF outside the cone at start" or
-        "no plan found in k starts".
+        "no plan found in k starts (<outcome of each start>)".
     starts_tried : int
     solve_time : float
         Wall time of the IPOPT solves and verifications, s.
     cost : float
         The plan's cost (``nan`` without one).
+    settling_time : float
+        When the verifying closed-loop run reached ‖x − x*‖ < 1e-2, s
+        (``nan`` without a plan).
+    starts : tuple of StartReport
     """
 
     recoverable: bool
@@ -236,31 +289,39 @@ class OracleVerdict:
     starts_tried: int
     solve_time: float
     cost: float
+    settling_time: float = np.nan
+    starts: tuple = ()
 
 
 @dataclass(frozen=True)
 class _Solution:
-    """The collocation solution of one start, at the nodes and the midpoints."""
+    """The collocation solution of one start at the nodes, with IPOPT's report."""
 
-    interval_periods: np.ndarray
+    horizon_time: float
+    node_times: np.ndarray
     nodes: np.ndarray
-    midpoints: np.ndarray
+    node_rates: np.ndarray
     node_commands: np.ndarray
     cost: float
+    values: np.ndarray
+    status: str
+    iterations: int
+    infeasibility: float
+    success: bool
 
 
 @dataclass(frozen=True)
 class _Problem:
-    """One horizon's NLP: the IPOPT solver, its bounds and its variable blocks."""
+    """The NLP: the IPOPT solver, its bounds and its variable blocks."""
 
     solver: ca.Function
-    interval_periods: np.ndarray
     bounds: dict
     blocks: tuple
+    constraint_count: int
 
 
 class RecoverabilityOracle:
-    """The collocation NLPs of one biped, built once and reused for every state.
+    """The collocation NLP of one biped, built once and reused for every state and horizon.
 
     Parameters
     ----------
@@ -277,8 +338,15 @@ class RecoverabilityOracle:
         self.biped = biped
         self.settings = settings or OracleSettings()
         self.actuators = ActuatorModel(self.settings.actuator_bandwidth, biped.torque_limits)
+        limits = biped.torque_limits
+        self.torque_scale = np.where(np.isfinite(limits), limits, biped.total_mass * biped.gravity)
+        """N m per unit of the scaled torques and commands."""
+        self.dynamics_scale = float(np.max(self.torque_scale))
+        """N m per unit of the scaled dynamics residual rows."""
+        self.fractions = self.settings.interval_fractions()
         self._functions = self._model_functions()
-        self._problems: dict[float, _Problem] = {}
+        self._nlp: _Problem | None = None
+        self._balancing = None
 
     def _model_functions(self) -> tuple[ca.Function, ca.Function]:
         """``implicit(z, q̈)``: D q̈ + n − Bτ; ``cone(z, q̈)``: tightened cone rows / (m g)."""
@@ -305,26 +373,35 @@ class RecoverabilityOracle:
         cone = ca.Function("cone", [z, acceleration], [ca.substitute(rows, joint, z[: 2 * n])])
         return implicit, cone
 
-    def _problem(self, factor: float) -> _Problem:
-        """The NLP of horizon ``factor × horizon_time``, built on first use."""
-        if factor not in self._problems:
-            self._problems[factor] = self._build(factor)
-        return self._problems[factor]
+    def _problem(self) -> _Problem:
+        """The NLP, built on first use."""
+        if self._nlp is None:
+            self._nlp = self._build()
+        return self._nlp
 
-    def _build(self, factor: float) -> _Problem:
+    def _build(self) -> _Problem:
+        """The scaled NLP: torques and commands per unit of their limits, rows O(1).
+
+        Parameters of the NLP: ``(z0, T)`` with z0 in physical units.
+        """
         biped, s = self.biped, self.settings
         n, m = biped.n_links, biped.n_inputs
         nz, N = 2 * n + m, s.intervals
         implicit, cone = self._functions
-        interval_periods = s.interval_periods(factor)
-        steps = interval_periods * s.period
-        node_times = np.cumsum(steps)
+        fractions = self.fractions
+        node_fractions = np.cumsum(fractions)
 
-        Z, Zm = ca.MX.sym("Z", nz, N), ca.MX.sym("Zm", nz, N)
+        # Scaled variables: state (q, q̇) as is, torques and commands / torque_scale.
+        unit = ca.DM(np.r_[np.ones(2 * n), self.torque_scale])
+        torque_unit = ca.DM(self.torque_scale)
+        Zs, Zms = ca.MX.sym("Z", nz, N), ca.MX.sym("Zm", nz, N)
         A, Am = ca.MX.sym("A", n, N + 1), ca.MX.sym("Am", n, N)
-        U = ca.MX.sym("U", m, N + 1)
+        Us = ca.MX.sym("U", m, N + 1)
+        parameters = ca.MX.sym("p", nz + 1)
+        z0, horizon = parameters[:nz], parameters[nz]
+        Z, Zm = Zs * ca.repmat(unit, 1, N), Zms * ca.repmat(unit, 1, N)
+        U = Us * ca.repmat(torque_unit, 1, N + 1)
         Um = 0.5 * (U[:, :N] + U[:, 1:])
-        z0 = ca.MX.sym("z0", nz)
         nodes = ca.horzcat(z0, Z)
 
         def rate(states: ca.MX, accelerations: ca.MX, commands: ca.MX) -> ca.MX:
@@ -334,34 +411,41 @@ class RecoverabilityOracle:
                 s.actuator_bandwidth * (commands - states[2 * n :, :]),
             )
 
-        step = ca.repmat(ca.DM(steps).T, nz, 1)
+        steps = horizon * ca.DM(fractions).T
+        step = ca.repmat(steps, nz, 1)
+        row_unit = ca.repmat(1.0 / unit, 1, N)
         f_nodes, f_mid = rate(nodes, A, U), rate(Zm, Am, Um)
         left, right = nodes[:, :N], nodes[:, 1:]
         f_left, f_right = f_nodes[:, :N], f_nodes[:, 1:]
-        midpoint_defect = Zm - 0.5 * (left + right) - step / 8 * (f_left - f_right)
-        simpson_defect = right - left - step / 6 * (f_left + 4 * f_mid + f_right)
-        dynamics_rows = ca.horzcat(implicit.map(N + 1)(nodes, A), implicit.map(N)(Zm, Am))
+        midpoint_defect = (Zm - 0.5 * (left + right) - step / 8 * (f_left - f_right)) * row_unit
+        simpson_defect = (right - left - step / 6 * (f_left + 4 * f_mid + f_right)) * row_unit
+        dynamics_rows = (
+            ca.horzcat(implicit.map(N + 1)(nodes, A), implicit.map(N)(Zm, Am)) / self.dynamics_scale
+        )
         cone_values = cone.map(2 * N)(ca.horzcat(Z, Zm), ca.horzcat(A[:, 1:], Am))
 
         x_star, u_star = biped.equilibrium, biped.equilibrium_input
-        scale = ca.DM(np.where(np.isfinite(biped.torque_limits), biped.torque_limits, 1.0))
+        u_star_scaled = ca.DM(u_star / self.torque_scale)
         state_error = Z[: 2 * n, :] - ca.repmat(ca.DM(x_star), 1, N)
-        input_error = (U[:, 1:] - ca.repmat(ca.DM(u_star), 1, N)) / ca.repmat(scale, 1, N)
-        change = ca.diff(U, 1, 1) / ca.repmat(scale, 1, N)
-        time_weight = ca.DM(steps * node_times / node_times[-1]).T
+        input_error = Us[:, 1:] - ca.repmat(u_star_scaled, 1, N)
+        change = ca.diff(Us, 1, 1)
+        growth = np.exp(s.settle_rate * node_fractions)
+        time_weight = ca.DM(fractions * growth / np.sum(fractions * growth)).T
         cost = (
             s.state_weight * ca.sum2(time_weight * ca.sum1(state_error**2))
-            + s.effort_weight * ca.sum2(ca.DM(steps).T * ca.sum1(input_error**2))
+            + s.effort_weight * ca.sum2(ca.DM(fractions).T * ca.sum1(input_error**2))
             + s.smoothness_weight * ca.sumsqr(change)
         )
         terminal = ca.vertcat(
-            Z[:, -1] - ca.DM(np.concatenate([x_star, u_star])), U[:, -1] - ca.DM(u_star)
+            Zs[:, -1] - ca.DM(np.concatenate([x_star, u_star / self.torque_scale])),
+            Us[:, -1] - u_star_scaled,
         )
         equalities = ca.vertcat(
             ca.vec(midpoint_defect), ca.vec(simpson_defect), ca.vec(dynamics_rows), terminal
         )
-        variables = ca.vertcat(*(ca.vec(block) for block in (Z, Zm, A, Am, U)))
-        nlp = {"x": variables, "p": z0, "f": cost, "g": ca.vertcat(equalities, ca.vec(cone_values))}
+        variables = ca.vertcat(*(ca.vec(block) for block in (Zs, Zms, A, Am, Us)))
+        constraints = ca.vertcat(equalities, ca.vec(cone_values))
+        nlp = {"x": variables, "p": parameters, "f": cost, "g": constraints}
         options = {
             "expand": True,
             "print_time": False,
@@ -369,9 +453,11 @@ class RecoverabilityOracle:
             "ipopt.sb": "yes",
             "ipopt.max_iter": s.max_iterations,
             "ipopt.tol": s.tolerance,
+            "ipopt.mu_strategy": "adaptive",
+            "ipopt.hessian_approximation": s.hessian,
         }
         solver = ca.nlpsol("recoverability", "ipopt", nlp, options)
-        limits = np.where(np.isfinite(biped.torque_limits), biped.torque_limits, np.inf)
+        limits = np.where(np.isfinite(biped.torque_limits), 1.0, np.inf)
         z_bound = np.concatenate([np.full(2 * n, np.inf), limits])
         upper = np.concatenate(
             [
@@ -388,91 +474,151 @@ class RecoverabilityOracle:
             "ubg": np.zeros(n_equal + n_cone),
         }
         blocks = ((nz, N), (nz, N), (n, N + 1), (n, N), (m, N + 1))
-        return _Problem(solver, interval_periods, bounds, blocks)
+        return _Problem(solver, bounds, blocks, n_equal + n_cone)
 
-    def _guess(self, z0: np.ndarray, node_fractions: np.ndarray, kind: str) -> np.ndarray:
-        """Initial guess: states by ``kind``, zero accelerations, commands linear in time."""
-        biped, N = self.biped, self.settings.intervals
+    def _guess(self, z0: np.ndarray, horizon: float, kind: str) -> np.ndarray:
+        """Initial guess (scaled) of the states, accelerations and commands."""
+        biped, n = self.biped, self.biped.n_links
         z_star = np.concatenate([biped.equilibrium, biped.equilibrium_input])
-        fractions = node_fractions[1:]
+        node_fractions = np.r_[0.0, np.cumsum(self.fractions)]
         mid_fractions = 0.5 * (node_fractions[:-1] + node_fractions[1:])
-        if kind == "linear":
-            nodes = z0 + np.outer(fractions, z_star - z0)
-            mids = z0 + np.outer(mid_fractions, z_star - z0)
-        else:
-            nodes = z_star + np.outer(np.exp(-5.0 * fractions), z0 - z_star)
-            mids = z_star + np.outer(np.exp(-5.0 * mid_fractions), z0 - z_star)
-            nodes[-1] = z_star
-        torque0, torque_star = z0[2 * biped.n_links :], biped.equilibrium_input
-        commands = torque0 + np.outer(node_fractions, torque_star - torque0)
-        accelerations = np.zeros(biped.n_links * (2 * N + 1))
-        return np.concatenate([nodes.ravel(), mids.ravel(), accelerations, commands.ravel()])
 
-    def _solve(self, z0: np.ndarray, factor: float, guess: str) -> _Solution | None:
-        """One IPOPT solve; None unless IPOPT reports success."""
-        problem = self._problem(factor)
-        periods = problem.interval_periods
-        node_fractions = np.r_[0.0, np.cumsum(periods)] / periods.sum()
-        result = problem.solver(x0=self._guess(z0, node_fractions, guess), p=z0, **problem.bounds)
-        if not problem.solver.stats()["success"]:
-            return None
+        def states(fractions: np.ndarray) -> np.ndarray:
+            t = fractions[:, None] * horizon
+            if kind == "linear":
+                return z0 + fractions[:, None] * (z_star - z0)
+            if kind == "exponential":
+                return z_star + np.exp(-5.0 * fractions)[:, None] * (z0 - z_star)
+            # braking: q̇ decays with time constant c; q moves by c q̇0 (1 − e^{−t/c}),
+            # then the rest of the way to q* with time constant 0.15 T.
+            c, slow = 0.2, 0.15 * horizon
+            v0, q0 = z0[n : 2 * n], z0[:n]
+            brake = np.exp(-t / c)
+            settle = np.exp(-t / slow)
+            offset = q0 + c * v0 - z_star[:n]
+            q = z_star[:n] + offset * settle - c * v0 * brake
+            v = -offset * settle / slow + v0 * brake
+            torque = z_star[2 * n :] + (z0[2 * n :] - z_star[2 * n :]) * np.exp(-t / c)
+            return np.hstack([q, v, torque])
+
+        nodes, mids = states(node_fractions), states(mid_fractions)
+        nodes[-1] = z_star
+        dt = np.diff(node_fractions) * horizon
+        velocities = nodes[:, n : 2 * n]
+        accel_nodes = np.gradient(velocities, np.r_[0.0, np.cumsum(dt)], axis=0)
+        accel_mids = 0.5 * (accel_nodes[:-1] + accel_nodes[1:])
+        commands = nodes[:, 2 * n :]
+        scale = np.r_[np.ones(2 * n), self.torque_scale]
+        return np.concatenate(
+            [
+                (nodes[1:] / scale).ravel(),
+                (mids / scale).ravel(),
+                accel_nodes.ravel(),
+                accel_mids.ravel(),
+                (commands / self.torque_scale).ravel(),
+            ]
+        )
+
+    def _solve(self, z0: np.ndarray, horizon: float, guess: np.ndarray) -> _Solution:
+        """One IPOPT solve from ``guess`` (scaled variables)."""
+        problem = self._problem()
+        n = self.biped.n_links
+        result = problem.solver(x0=guess, p=np.r_[z0, horizon], **problem.bounds)
+        stats = problem.solver.stats()
         values = np.asarray(result["x"]).ravel()
+        g = np.asarray(result["g"]).ravel()
+        lbg, ubg = problem.bounds["lbg"], problem.bounds["ubg"]
+        infeasibility = float(np.max(np.r_[np.maximum(g - ubg, 0.0), np.maximum(lbg - g, 0.0)]))
         sizes = np.cumsum([rows * columns for rows, columns in problem.blocks])[:-1]
-        Z, Zm, _, _, U = (
+        Z, _, A, _, U = (
             block.reshape(columns, rows)
             for block, (rows, columns) in zip(np.split(values, sizes), problem.blocks)
         )
-        return _Solution(periods, np.vstack([z0, Z]), Zm, U, float(result["f"]))
-
-    def _verify(self, solution: _Solution) -> Plan | None:
-        """Re-simulate every interval on Pinocchio; None if it drifts or leaves the cone."""
-        biped, s = self.biped, self.settings
-        n, period, cone = biped.n_links, s.period, biped.friction_cone
-        samples: dict[str, list] = {"x": [], "torque": [], "command": [], "grf": []}
-        for k, count in enumerate(solution.interval_periods):
-            x = solution.nodes[k, : 2 * n].copy()
-            torque = solution.nodes[k, 2 * n :].copy()
-            u_left, u_right = solution.node_commands[k], solution.node_commands[k + 1]
-            for j in range(count):
-                command = u_left + (j + 0.5) / count * (u_right - u_left)
-                force = biped.grf(x, torque).copy()
-                if not cone.contains(force):
-                    return None
-                for key, value in zip(samples, (x, torque, command, force)):
-                    samples[key].append(value)
-                x, torque = self._rk4(x, torque, command, period)
-            if np.max(np.abs(x - solution.nodes[k + 1, : 2 * n])) > s.verify_tolerance:
-                return None
-        x_end, torque_end = solution.nodes[-1, : 2 * n], solution.nodes[-1, 2 * n :]
-        end = (x_end, torque_end, solution.node_commands[-1], biped.grf(x_end, torque_end).copy())
-        for key, value in zip(samples, end):
-            samples[key].append(value)
-        return Plan(
-            times=period * np.arange(len(samples["x"])),
-            states=np.array(samples["x"]),
-            torques=np.array(samples["torque"]),
-            commands=np.array(samples["command"]),
-            grf=np.array(samples["grf"]),
-            period=period,
+        scale = np.r_[np.ones(2 * n), self.torque_scale]
+        nodes = np.vstack([z0, Z * scale])
+        commands = U * self.torque_scale
+        rates = np.hstack(
+            [
+                nodes[:, n : 2 * n],
+                A,
+                self.settings.actuator_bandwidth * (commands - nodes[:, 2 * n :]),
+            ]
+        )
+        node_times = horizon * np.r_[0.0, np.cumsum(self.fractions)]
+        return _Solution(
+            horizon_time=horizon,
+            node_times=node_times,
+            nodes=nodes,
+            node_rates=rates,
+            node_commands=commands,
+            cost=float(result["f"]),
+            values=values,
+            status=str(stats["return_status"]),
+            iterations=int(stats["iter_count"]),
+            infeasibility=infeasibility,
+            success=bool(stats["success"]),
         )
 
-    def _rk4(
-        self, x: np.ndarray, torque: np.ndarray, command: np.ndarray, duration: float
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """One RK4 step of (x, τ) on the Pinocchio model with the command held."""
-        biped, a = self.biped, self.settings.actuator_bandwidth
-
-        def rate(state: np.ndarray, actual: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            return biped.dynamics(state, actual), a * (command - actual)
-
-        k1x, k1t = rate(x, torque)
-        k2x, k2t = rate(x + 0.5 * duration * k1x, torque + 0.5 * duration * k1t)
-        k3x, k3t = rate(x + 0.5 * duration * k2x, torque + 0.5 * duration * k2t)
-        k4x, k4t = rate(x + duration * k3x, torque + duration * k3t)
-        return (
-            x + duration / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
-            torque + duration / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t),
+    def _plan(self, solution: _Solution) -> Plan:
+        """The solution sampled at the control period (cubic Hermite states, linear commands)."""
+        biped, period = self.biped, self.settings.period
+        n = biped.n_links
+        count = int(round(solution.horizon_time / period))
+        times = period * np.arange(count + 1)
+        node_times = solution.node_times
+        k = np.clip(np.searchsorted(node_times, times, side="right") - 1, 0, len(node_times) - 2)
+        h = node_times[k + 1] - node_times[k]
+        s = np.clip((times - node_times[k]) / h, 0.0, 1.0)[:, None]
+        z_left, z_right = solution.nodes[k], solution.nodes[k + 1]
+        f_left, f_right = solution.node_rates[k], solution.node_rates[k + 1]
+        hh = h[:, None]
+        z = (
+            (2 * s**3 - 3 * s**2 + 1) * z_left
+            + (s**3 - 2 * s**2 + s) * hh * f_left
+            + (-2 * s**3 + 3 * s**2) * z_right
+            + (s**3 - s**2) * hh * f_right
         )
+        z[-1] = solution.nodes[-1]
+        mid_times = np.minimum(times + 0.5 * period, node_times[-1])
+        commands = np.column_stack(
+            [np.interp(mid_times, node_times, u) for u in solution.node_commands.T]
+        )
+        commands[-1] = solution.node_commands[-1]
+        commands = self.actuators.saturate(commands)
+        states, torques = z[:, : 2 * n], z[:, 2 * n :]
+        grf = np.array([biped.grf(x, torque) for x, torque in zip(states, torques)])
+        return Plan(times, states, torques, commands, grf, period)
+
+    def _track(self, plan: Plan, x0: np.ndarray, torque0: np.ndarray) -> tuple[str, float]:
+        """Track the plan in the pinned plant: ("found", settling time) or the failure."""
+        from gaitstop.control.balancing import BalancingController
+        from gaitstop.oracle.tracking import PlanTracker
+        from gaitstop.sim.simulate import simulate
+
+        if self._balancing is None:
+            self._balancing = BalancingController(self.biped)
+        tracker = PlanTracker(
+            self.biped, plan, self.actuators, self.settings.period, self._balancing
+        )
+        result = simulate(
+            self.biped,
+            tracker,
+            x0,
+            plant="pinned",
+            duration=plan.horizon_time + 1.0,
+            period=self.settings.period,
+            initial_torque=torque0,
+            actuators=self.actuators,
+            stop_on_convergence=True,
+        )
+        inside = bool(np.all(result.cone_margin >= 0.0))
+        if result.outcome == "converged" and inside:
+            return FOUND, float(result.t[-1])
+        if result.outcome == "fell":
+            return f"tracking fell ({result.fall_cause})", np.nan
+        if not inside:
+            return "tracking left the cone", np.nan
+        return "tracking did not converge", np.nan
 
     def verdict(self, x0: np.ndarray, torque0: np.ndarray | None = None) -> OracleVerdict:
         """Whether x0 (with actual torques torque0, default zero) can be brought to x*.
@@ -493,7 +639,7 @@ class RecoverabilityOracle:
         StateError
             x0 or torque0 has the wrong shape or non-finite entries.
         """
-        biped = self.biped
+        biped, s = self.biped, self.settings
         x0 = biped.check_state(x0, "x0")
         torque0 = (
             np.zeros(biped.n_inputs) if torque0 is None else biped.check_input(torque0, "torque0")
@@ -503,17 +649,54 @@ class RecoverabilityOracle:
         if not biped.friction_cone.contains(biped.grf(x0, torque0)):
             return OracleVerdict(False, None, OUTSIDE_CONE, 0, 0.0, np.nan)
         z0 = np.concatenate([x0, torque0])
+        self._problem()
         started = time.perf_counter()
-        for tried, (factor, guess) in enumerate(self.settings.starts, start=1):
-            solution = self._solve(z0, factor, guess)
-            plan = None if solution is None else self._verify(solution)
-            if plan is not None:
+        reports: list[StartReport] = []
+        previous = None
+        for tried, (factor, kind) in enumerate(s.starts, start=1):
+            horizon = s.horizon_periods(factor) * s.period
+            if kind == "previous" and previous is not None:
+                guess = previous
+            else:
+                guess = self._guess(z0, horizon, "braking" if kind == "previous" else kind)
+            tick = time.perf_counter()
+            solution = self._solve(z0, horizon, guess)
+            solved = time.perf_counter()
+            previous = solution.values
+            outcome = STATUS_NAMES.get(solution.status, solution.status)
+            settling, plan = np.nan, None
+            if solution.success or solution.infeasibility < s.track_infeasibility:
+                plan = self._plan(solution)
+                outcome, settling = self._track(plan, x0, torque0)
+            reports.append(
+                StartReport(
+                    horizon,
+                    kind,
+                    solution.status,
+                    solution.iterations,
+                    solution.infeasibility,
+                    outcome,
+                    solved - tick,
+                    time.perf_counter() - solved,
+                )
+            )
+            if outcome == FOUND:
                 elapsed = time.perf_counter() - started
-                return OracleVerdict(True, plan, FOUND, tried, elapsed, solution.cost)
+                return OracleVerdict(
+                    True, plan, FOUND, tried, elapsed, solution.cost, settling, tuple(reports)
+                )
         elapsed = time.perf_counter() - started
-        tried = len(self.settings.starts)
+        tried = len(s.starts)
+        outcomes = ", ".join(report.outcome for report in reports)
         return OracleVerdict(
-            False, None, f"no plan found in {tried} starts", tried, elapsed, np.nan
+            False,
+            None,
+            f"no plan found in {tried} starts ({outcomes})",
+            tried,
+            elapsed,
+            np.nan,
+            np.nan,
+            tuple(reports),
         )
 
 
