@@ -11,40 +11,52 @@ twin answers it for one initial state and initial actuator torque:
 - at every node after the first and at every midpoint the friction pyramid
   on ``grf(q, q̇, τ)`` tightened by a margin (each face moved inwards by it,
   F_N ≤ F_max − margin), and ``|u|, |τ| ≤`` the torque limits;
+- scaled: torques and commands per unit of their limits, dynamics rows per
+  N m of the largest limit, cone rows per m g, cost O(1–100); IPOPT with the
+  exact Hessian and ``mu_strategy=adaptive``;
 - cost: small effort ``‖(u − u*)/u_max‖²``, smoothness of the command
-  ``‖Δu/u_max‖²`` and a distance to x* weighted by ``t/T`` (late deviations
-  cost more, so the plan settles early).
+  ``‖Δu/u_max‖²`` and a distance to x* weighted by ``e^{λ t/T}`` (late
+  deviations cost more).
 
 Hermite–Simpson rather than trapezoidal: the actuator pole (a = 30 rad/s)
-is as fast as the grid (a h ≈ 1.1 at the mean h = 37.5 ms), where the
-trapezoidal rule's error on it is ``(a h)³/12 ≈ 11 %`` per interval against
-HS's ``(a h)⁵/2880 ≈ 0.06 %``. Commands are linear over an interval (a free
-midpoint command let IPOPT chatter between ±200 N m inside an interval,
-which the quadrature does not see; the re-simulation missed by 4 N m).
+is as fast as the first intervals of the grid, where the trapezoidal rule's
+error on it is ``(a h)³/12`` per interval against HS's ``(a h)⁵/2880``.
+Commands are linear over an interval (a free midpoint command let IPOPT
+chatter between ±200 N m inside an interval, which the quadrature does not see).
 
-The NLP is built once per (biped, settings, horizon), with z0 = (x0, τ0) as
-its parameter, and reused for every state. A plan is verified independently
-before it counts as found: each interval is re-simulated from its node on the
-Pinocchio model (``biped.dynamics``, RK4 at the control period with the
-command held, the torque through the exact actuator response) and the GRF
-is checked against the model's own cone with ``biped.grf`` at every step.
-The re-simulation restarts at each node because the upright chain is
-unstable: an open-loop replay over seconds diverges whatever the plan.
+One NLP per (biped, settings), with ``(z0, T)`` as its parameters: every
+horizon of the multi-start shares it (the grid is a fixed graded partition
+of [0, T]). A start's solution counts only once its tracking is verified:
+the plan, sampled at the control period from the Hermite–Simpson cubic
+interpolant, is tracked by :class:`~gaitstop.oracle.tracking.PlanTracker`
+(then K_B) in the pinned plant from (x0, τ0), and must converge to
+‖x − x*‖ < 1e-2 with the GRF inside the true cone at every control instant.
+The old open-loop per-interval re-simulation was dropped: on 4 of its 11
+failures below it rejected solved plans, and 3 of those states now have a
+plan whose tracking is admissible. An IPOPT iterate that stopped unconverged is tracked
+too when its constraint violation is below ``track_infeasibility``.
 
-Measured (2 shared cores, RABBIT, default settings, IPOPT with MUMPS, NLP
-already built; the first 12 states of a seeded draw from the post-impact box,
-velocities ±0.5-1 rad/s, that the switching controller drops within 3 s):
+Measured (2 shared cores with a background sweep, RABBIT, default settings:
+T = 3 s, N = 60 intervals graded 6:1, starts (3 s braking guess, 3 s
+exponential guess, 4 s warm-started from the previous iterate), 150 IPOPT
+iterations; 20 dropped states: the first 12 of a seeded draw from the
+post-impact box (velocities ±0.5-1 rad/s) that the switching controller
+drops within 3 s, and 2 each of ``post_impact_state(rabbit, L, i)`` for
+L = 0.25, 0.5, 1, 1.5 that the sweep's switching controller drops;
+/tmp/oracle_helper2/):
 
-- 4 of 12 got a verified plan, each at its first start; every plan, tracked
-  by :class:`~gaitstop.oracle.tracking.PlanTracker` in the pinned plant,
-  converged (‖x − x*‖ < 1e-2 at 2.97-2.98 s: the plans settle at the
-  horizon's end, not early) with the GRF inside the cone (least margin
-  0.29-4.8 N).
-- Solve time per state: median 0.97 s when found (one start, 0.85-1.8 s);
-  median 9.5 s when not found (three starts, ~3.2 s a start, most hitting
-  the 150-iteration limit rather than proving infeasibility).
-- Building the NLP: ~2 s per horizon for RABBIT; the 4-link chain took 30 s
-  to build and solve a mild state, the acrobot 1.6 s.
+- 12 of 20 found (before: 9 of 20; on the first 12, 6 against 4). Every
+  found plan's tracking converged inside the true cone; settling at
+  2.90-2.92 s for the 3 s plans (3.84 s for the one 4 s plan): the plans
+  still use their whole horizon.
+- The 8 not found: 7 ended every start at the iteration limit with a scaled
+  constraint violation 0.1-2 (IPOPT in restoration: likely infeasible at
+  these horizons, not proved); 1 solved but its tracking slipped (plans ride
+  the 5 N margin between the collocation points).
+- Time per state (solves + tracking checks): median 4.7 s; 2.4 s when found,
+  9.8 s when not (~2-8 s a start under load; a tracking check 0.3-3.6 s).
+- Building the NLP: 2-5 s for RABBIT (once, all horizons); acrobot 1.9 s and
+  chain4 8.9 s including the build for a mild state (chain4 was 30 s).
 """
 
 from __future__ import annotations
