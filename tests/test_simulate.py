@@ -45,8 +45,9 @@ def test_every_controller_honours_the_protocol(models, rabbit_balancing, name):
     command = controller.command(0.0, x0)
     assert command.shape == (2,) and np.all(np.isfinite(command))
     assert np.all(np.abs(command) <= rabbit.torque_limits)
-    assert np.isfinite(controller.lyapunov) and controller.lyapunov > 0.0
     assert controller.mode in ("K_B", "K_G", "K_D", "plan")
+    if controller.mode != "plan":  # V is K_B's; a tracked plan has none (nan)
+        assert np.isfinite(controller.lyapunov) and controller.lyapunov > 0.0
     assert sum(controller.log.activations.values()) >= 1
 
 
