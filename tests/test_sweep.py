@@ -119,6 +119,7 @@ def test_report_and_cli(tmp_path):
             "tiny",
             "--perturbations",
             "nominal,delay-1",
+            "--oracle",
         ]
     )
     assert code == 0
@@ -126,7 +127,8 @@ def test_report_and_cli(tmp_path):
     assert "| balancing | 0.5 | 2 |" in report and "delay-1" in report
     assert (tmp_path / "figures" / "tiny_rates.png").stat().st_size > 1000
     rows = read_table(tmp_path / "tiny.csv")
-    assert len(rows) == 8
+    assert len(rows) == 10
+    assert "| 0.5 | 2 |" in report.split("Recoverability oracle")[1]
     write_report(rows, tmp_path / "again.md", title="again", preamble=[])
     assert "Robustness" in (tmp_path / "again.md").read_text()
     assert main(["sweep", "--robot", "acrobot", "--states", "0", "--serial"]) == 2

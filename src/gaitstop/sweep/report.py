@@ -96,6 +96,35 @@ def level_table(rows: list[dict], initial_torque: str = "zero") -> list[str]:
     return lines
 
 
+def oracle_table(rows: list[dict]) -> list[str]:
+    """Markdown: per level, what the oracle found against what the controllers achieved.
+
+    A state some controller recovered is recoverable whatever the oracle
+    says: those the oracle missed measure its incompleteness.
+    """
+    base = _select(
+        rows, family="box", perturbation="nominal", plant="pinned", initial_torque="zero"
+    )
+    verdicts = {_state(r): _true(r) for r in base if r["controller"] == ORACLE}
+    if not verdicts:
+        return ["(no oracle verdicts)"]
+    recovered = {_state(r) for r in base if r["controller"] != ORACLE and _true(r)}
+    lines = [
+        "| level (rad/s) | states asked | oracle: plan found | recovered by a controller "
+        "| recovered, oracle found none | plan found, no controller recovered |",
+        "|---|---|---|---|---|---|",
+    ]
+    for level in _levels(base):
+        states = [s for s in verdicts if float(s[0]) == level]
+        found = {s for s in states if verdicts[s]}
+        won = {s for s in states if s in recovered}
+        lines.append(
+            f"| {level:g} | {len(states)} | {len(found)} | {len(won)} | {len(won - found)} "
+            f"| {len(found - won)} |"
+        )
+    return lines
+
+
 def robustness_table(rows: list[dict]) -> list[str]:
     """Markdown: success per perturbation and controller on the states that carry perturbations."""
     pinned = _select(rows, family="box", plant="pinned")
@@ -263,6 +292,8 @@ def write_report(rows: list[dict], path: Path, *, title: str, preamble: list[str
             *level_table(rows, "balancing"),
             "",
         ]
+    lines += ["## Recoverability oracle against the controllers", ""]
+    lines += oracle_table(rows) + [""]
     lines += ["## Robustness (pinned foot)", ""] + robustness_table(rows) + [""]
     lines += ["## Independent MuJoCo plant", ""] + mujoco_table(rows) + [""]
     if errors:
