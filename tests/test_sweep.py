@@ -62,16 +62,22 @@ def test_an_infeasible_start_is_counted_apart():
 
 
 def test_dask_with_two_workers_gives_the_serial_table(tmp_path):
+    from distributed import LocalCluster
+
     cases = sweep_cases("acrobot", ["balancing", "switching"], [0.5], 2)
     cases += sweep_cases("acrobot", ["balancing"], [0.5], 1, perturbations=["mass-10"])
-    serial = run_sweep(
-        cases, tmp_path / "serial.csv", serial=True, duration=DURATION, progress=False
-    )
-    parallel = run_sweep(cases, tmp_path / "dask.csv", workers=2, duration=DURATION, progress=False)
+    options = {"duration": DURATION, "progress": False}
+    serial = run_sweep(cases, tmp_path / "serial.csv", serial=True, **options)
+    parallel = run_sweep(cases, tmp_path / "dask.csv", workers=2, **options)
     assert _stable(serial) == _stable(parallel)
     assert sorted(r["key"] for r in read_table(tmp_path / "dask.csv")) == sorted(
         c.key for c in cases
     )
+    with LocalCluster(n_workers=1, processes=True, dashboard_address=":0") as cluster:
+        external = run_sweep(
+            cases, tmp_path / "external.csv", scheduler=cluster.scheduler_address, **options
+        )
+    assert _stable(external) == _stable(serial)
 
 
 def test_a_rerun_skips_finished_cases_and_retries_errors(tmp_path, monkeypatch):

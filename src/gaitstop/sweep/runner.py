@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import os
+import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict
 from functools import lru_cache
@@ -188,7 +189,7 @@ def _client(scheduler: str | None, workers: int | None):
         return Client(scheduler), None
     workers = workers or os.cpu_count() or 1
     cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
     )
     return Client(cluster), cluster
 
@@ -242,7 +243,7 @@ def run_sweep(
     if todo:
         stream, writer = _open_table(table)
         with stream, _progress(len(todo), progress) as bar:
-            for row in _results(todo, duration, serial, scheduler, workers):
+            for row in _results(todo, duration, serial, scheduler, workers, progress):
                 writer.writerow(row)
                 stream.flush()
                 done[row["key"]] = _as_written(row)
@@ -250,7 +251,7 @@ def run_sweep(
     return [done[case.key] for case in cases]
 
 
-def _results(todo: list, duration: float, serial: bool, scheduler, workers):
+def _results(todo: list, duration: float, serial: bool, scheduler, workers, progress: bool):
     """Rows of ``todo`` as they finish: in this process, or on Dask."""
     if serial:
         for case in todo:
@@ -259,6 +260,8 @@ def _results(todo: list, duration: float, serial: bool, scheduler, workers):
     from distributed import as_completed
 
     client, cluster = _client(scheduler, workers)
+    if progress:
+        print(f"Dask dashboard: {client.dashboard_link}", file=sys.stderr, flush=True)
     try:
         futures = client.map(run_case, todo, duration=duration, pure=False)
         for future in as_completed(futures):
