@@ -24,6 +24,7 @@ Usage: python scripts/sweep_study.py --robot rabbit [--states 60] [--workers 2]
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from pathlib import Path
@@ -70,13 +71,19 @@ def main() -> None:
     stages = arguments.stages.split(",")
     table = RESULTS / f"sweep_{arguments.robot}.csv"
     options = {"workers": arguments.workers}
-    walls = {}
+
+    walls_file = table.with_name(f"{table.stem}_walls.json")
+    walls = json.loads(walls_file.read_text()) if walls_file.is_file() else {}
 
     def stage(name, cases):
         started = time.perf_counter()
         print(f"{name}: {len(cases)} cases", flush=True)
+        before = len(read_table(table))
         run_sweep(cases, table, **options)
-        walls[name] = (len(cases), time.perf_counter() - started)
+        ran = len(read_table(table)) - before
+        if ran:
+            walls[name] = {"cases": len(cases), "ran": ran, "wall_s": time.perf_counter() - started}
+            walls_file.write_text(json.dumps(walls, indent=2))
 
     def finished() -> list[dict]:
         rows = {}
@@ -130,8 +137,9 @@ def main() -> None:
         )
         stage("torque", torque)
     wall_lines = [
-        f"- stage {name}: {count} cases, {wall:.0f} s of wall time in this invocation"
-        for name, (count, wall) in walls.items()
+        f"- stage {name}: {entry['cases']} cases ({entry['ran']} run in its last invocation), "
+        f"{entry['wall_s']:.0f} s of wall time"
+        for name, entry in walls.items()
     ]
     rows = finished()
     busy = sum(float(r["wall_s"]) for r in rows if r["wall_s"])
