@@ -174,6 +174,43 @@ def mujoco_table(rows: list[dict]) -> list[str]:
     return lines
 
 
+def findings(rows: list[dict]) -> list[str]:
+    """Sentences computed from the table: the rates a reader asks for first."""
+    base = _select(
+        rows, family="box", perturbation="nominal", plant="pinned", initial_torque="zero"
+    )
+    verdicts = {_state(r): _true(r) for r in base if r["controller"] == ORACLE}
+    recoverable = {state for state, found in verdicts.items() if found}
+    lines = []
+    for controller in sorted({r["controller"] for r in base} - {ORACLE}):
+        runs = [r for r in _select(base, controller=controller) if r["feasibility"] == "feasible"]
+        won = [r for r in runs if _true(r)]
+        line = f"- {controller}: {_rate(len(won), len(runs))} of the feasible states"
+        if verdicts:
+            on = [r for r in runs if _state(r) in recoverable]
+            line += f", {_rate(sum(_true(r) for r in on), len(on))} of the oracle-recoverable ones"
+        settle = [float(r["settling_s"]) for r in won if r["settling_s"] != ""]
+        if settle:
+            line += f"; successes settle in {np.median(settle):.1f} s (median)"
+        mujoco = {
+            _state(r): _true(r)
+            for r in _select(rows, controller=controller, plant="mujoco", perturbation="nominal")
+        }
+        held = [mujoco[_state(r)] for r in won if _state(r) in mujoco]
+        if held:
+            line += f"; in MuJoCo {_rate(sum(held), len(held))} of its pinned-foot successes hold"
+        lines.append(line + ".")
+    if verdicts:
+        recovered = {_state(r) for r in base if r["controller"] != ORACLE and _true(r)}
+        lines.append(
+            f"- oracle: a plan for {len(recoverable)} of {len(verdicts)} states; of the "
+            f"{len(recovered)} states some controller recovered it missed "
+            f"{len(recovered - recoverable)}; {len(recoverable - recovered)} recoverable states "
+            "no controller recovered."
+        )
+    return lines
+
+
 def write_figures(rows: list[dict], directory: Path, stem: str) -> list[Path]:
     """Success against level, outcomes, first-failure times, success maps, MuJoCo slip."""
     import matplotlib
@@ -282,7 +319,7 @@ def write_report(rows: list[dict], path: Path, *, title: str, preamble: list[str
     path = Path(path)
     figures = write_figures(rows, path.parent / "figures", path.stem)
     errors = [r for r in rows if r["outcome"] == "error"]
-    lines = [f"# {title}", "", *preamble, ""]
+    lines = [f"# {title}", "", *preamble, "", "## Findings", "", *findings(rows), ""]
     lines += ["## Success per controller and velocity level (nominal, pinned foot)", ""]
     lines += level_table(rows) + [""]
     if any(r["initial_torque"] == "balancing" for r in rows):
