@@ -82,7 +82,12 @@ def main() -> None:
         run_sweep(cases, table, **options)
         ran = len(read_table(table)) - before
         if ran:
-            walls[name] = {"cases": len(cases), "ran": ran, "wall_s": time.perf_counter() - started}
+            entry = walls.get(name, {"ran": 0, "wall_s": 0.0})
+            walls[name] = {
+                "cases": len(cases),
+                "ran": entry["ran"] + ran,
+                "wall_s": entry["wall_s"] + time.perf_counter() - started,
+            }
             walls_file.write_text(json.dumps(walls, indent=2))
 
     def finished() -> list[dict]:
@@ -137,7 +142,7 @@ def main() -> None:
         )
         stage("torque", torque)
     wall_lines = [
-        f"- stage {name}: {entry['cases']} cases ({entry['ran']} run in its last invocation), "
+        f"- stage {name}: {entry['cases']} cases; {entry['ran']} runs over its invocations took "
         f"{entry['wall_s']:.0f} s of wall time"
         for name, entry in walls.items()
     ]

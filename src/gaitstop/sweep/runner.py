@@ -140,12 +140,14 @@ def run_case(case: SweepCase, duration: float = RUN_DURATION) -> dict:
     """Run one case and return its row of the results table (see :data:`COLUMNS`).
 
     A state that no controller can hold (blocked, or the GRF already outside
-    the cone) is not simulated: its row says so in ``feasibility``. An
+    the cone of the plant's ground, e.g. a lower friction than the
+    controller's) is not simulated: its row says so in ``feasibility``. An
     exception inside the run gives ``outcome = "error"`` and the traceback's
     last line in ``note`` (such rows are retried by the next run).
     """
     x0, torque0 = case_state(case)
-    feasibility = initial_feasibility(_biped(case.robot), x0, torque0)
+    ground = PERTURBATIONS[case.perturbation][0].plant_model(_biped(case.robot))
+    feasibility = initial_feasibility(ground, x0, torque0)
     row = _empty_row(case, feasibility)
     if feasibility != "feasible":
         row["outcome"] = "infeasible"
