@@ -149,3 +149,26 @@ def test_mujoco_and_oracle_cases_fill_their_columns():
     assert verdict["outcome"] in ("recoverable", "not found")
     assert (verdict["outcome"] == "recoverable") == verdict["success"]
     assert verdict["note"]
+
+
+def test_a_start_outside_the_plants_own_cone_is_infeasible(models, monkeypatch):
+    from gaitstop.sim.perturbation import Perturbation
+    from gaitstop.sweep import cases
+
+    rabbit = models["rabbit"]
+    ratios = [
+        abs(np.divide(*rabbit.grf(post_impact_state(rabbit, 0.5, i), np.zeros(2))))
+        for i in range(20)
+    ]
+    index = int(np.argmax(ratios))
+    mu = 0.5 * (ratios[index] + 0.1)
+    assert ratios[index] > mu + 0.01
+    monkeypatch.setitem(
+        cases.PERTURBATIONS, "slippery", (Perturbation(friction_coefficient=mu), 0.0)
+    )
+    nominal = run_case(SweepCase("rabbit", "balancing", 0.5, index), DURATION)
+    slippery = run_case(
+        SweepCase("rabbit", "balancing", 0.5, index, perturbation="slippery"), DURATION
+    )
+    assert nominal["feasibility"] == "feasible"
+    assert slippery["feasibility"] == "outside the cone" and slippery["outcome"] == "infeasible"
