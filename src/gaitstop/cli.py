@@ -142,16 +142,18 @@ def _sweep_command(arguments: argparse.Namespace) -> int:
         progress=not arguments.no_progress,
     )
     wall = time.perf_counter() - started
-    command = "gaitstop sweep " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["sweep"] else ""
+    settings = ", ".join(
+        f"{name} {getattr(arguments, name)}"
+        for name in ("controllers", "levels", "states", "family", "perturbations", "plants")
+    )
     report = write_sweep_report(
         rows,
         out / f"{arguments.name}.md",
         title=f"Sweep {arguments.name}: {arguments.robot}",
         preamble=[
-            f"{len(rows)} cases; this invocation ran the unfinished ones in {wall:.0f} s of wall "
-            f"time. Command: `{command}`."
-            if command
-            else f"{len(rows)} cases.",
+            f"`gaitstop sweep` over {len(rows)} cases ({settings}; oracle {arguments.oracle}; "
+            f"{arguments.duration:g} s simulated per run); this invocation ran the unfinished "
+            f"ones in {wall:.0f} s of wall time."
         ],
     )
     print(f"table: {table}\nreport: {report}")
