@@ -97,6 +97,20 @@ def _reproduce_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _cache_command(arguments: argparse.Namespace) -> int:
+    from gaitstop.control import compiled
+
+    if arguments.action == "clear":
+        print(
+            f"removed {compiled.clear_cache()} compiled libraries from {compiled.cache_directory()}"
+        )
+        return 0
+    entries = compiled.cache_entries()
+    size = sum(entry.stat().st_size for entry in entries)
+    print(f"{compiled.cache_directory()}: {len(entries)} compiled libraries, {size / 1e6:.1f} MB")
+    return 0
+
+
 def _csv_list(text: str, kind=str) -> list:
     try:
         return [kind(item) for item in text.split(",") if item.strip()]
@@ -220,6 +234,10 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--serial", action="store_true", help="run in this process, no Dask")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.set_defaults(run=_sweep_command)
+
+    cache = commands.add_parser("cache", help="the cache of compiled K_B functions")
+    cache.add_argument("action", choices=("info", "clear"))
+    cache.set_defaults(run=_cache_command)
 
     experiments = commands.add_parser(
         "reproduce", help="run every scripted experiment into one Markdown report"

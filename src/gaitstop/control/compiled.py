@@ -4,8 +4,16 @@ The symbolic twin's Lie derivatives evaluate about 2-3 times faster as C than
 in CasADi's virtual machine. Compiling with ``-O0`` takes under a second; the
 shared object is kept under ``$GAITSTOP_CACHE`` (default
 ``~/.cache/gaitstop``), named by a hash of the function, so a model is
-compiled once per machine. Without a C compiler the function is returned as
-it is.
+compiled once per machine.
+
+The cache is never trusted blindly: a library is built in a scratch
+directory inside the cache (so the final rename is atomic, whatever
+filesystem /tmp is on) and recorded with the SHA-256 of its bytes; a library
+whose bytes do not match (truncated, overwritten) is removed and rebuilt
+before it is loaded, and one that still fails to load is dropped. Without a
+C compiler, or when the cache cannot be created or written, the function
+runs in CasADi's VM with a warning. ``gaitstop cache info`` / ``clear``
+inspect and empty it.
 """
 
 from __future__ import annotations
@@ -22,6 +30,8 @@ import casadi as ca
 import numpy as np
 
 COMPILER_FLAGS = ("-O0", "-shared", "-fPIC")
+LIBRARY_SUFFIX = ".so"
+DIGEST_SUFFIX = ".sha256"
 
 
 def cache_directory() -> Path:
@@ -37,8 +47,49 @@ def compiler() -> str | None:
     return shutil.which("gcc") or shutil.which("cc")
 
 
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _is_intact(library: Path) -> bool:
+    """Whether ``library`` exists and its bytes match the digest written beside it."""
+    record = library.with_suffix(DIGEST_SUFFIX)
+    try:
+        return library.is_file() and record.read_text().strip() == _digest(library)
+    except OSError:
+        return False
+
+
+def _remove(library: Path) -> None:
+    for path in (library, library.with_suffix(DIGEST_SUFFIX)):
+        path.unlink(missing_ok=True)
+
+
+def _build(function: ca.Function, command: str, library: Path) -> str | None:
+    """Compile ``function`` into ``library`` atomically; None on success, else why not."""
+    name = function.name()
+    library.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as scratch:
+        source = Path(scratch) / f"{name}.c"
+        generated = function.generate(f"{name}.c", {"with_header": False})
+        shutil.move(generated, source)
+        partial = Path(scratch) / f"{name}{LIBRARY_SUFFIX}"
+        completed = subprocess.run(
+            [command, *COMPILER_FLAGS, str(source), "-o", str(partial)],
+            capture_output=True,
+            text=True,
+        )
+        if completed.returncode != 0:
+            return f"the compiler failed: {completed.stderr[:200]}"
+        record = Path(scratch) / "digest"
+        record.write_text(_digest(partial))
+        os.replace(record, library.with_suffix(DIGEST_SUFFIX))
+        os.replace(partial, library)
+    return None
+
+
 def compile_function(function: ca.Function) -> ca.Function:
-    """A compiled, loaded copy of ``function`` (or ``function`` itself if compiling fails).
+    """A compiled, loaded copy of ``function`` (or ``function`` itself, with a warning, if not).
 
     Parameters
     ----------
@@ -47,33 +98,47 @@ def compile_function(function: ca.Function) -> ca.Function:
     Returns
     -------
     casadi.Function
+        The C library's function, or ``function`` when there is no C compiler,
+        the cache cannot be used, or the library cannot be built or loaded.
     """
     command = compiler()
     if command is None:
         return function
     key = hashlib.sha256(function.serialize().encode()).hexdigest()[:20]
     name = function.name()
-    library = cache_directory() / f"{name}_{key}.so"
-    if not library.exists():
-        library.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory() as scratch:
-            source = Path(scratch) / f"{name}.c"
-            generated = function.generate(f"{name}.c", {"with_header": False})
-            shutil.move(generated, source)
-            partial = Path(scratch) / f"{name}.so"
-            completed = subprocess.run(
-                [command, *COMPILER_FLAGS, str(source), "-o", str(partial)],
-                capture_output=True,
-                text=True,
-            )
-            if completed.returncode != 0:
-                warnings.warn(
-                    f"compiling {name} failed; using CasADi's VM: {completed.stderr[:200]}",
-                    stacklevel=2,
-                )
-                return function
-            os.replace(partial, library)
-    return ca.external(name, str(library))
+    library = cache_directory() / f"{name}_{key}{LIBRARY_SUFFIX}"
+    for attempt in range(2):
+        try:
+            if not _is_intact(library):
+                _remove(library)
+                reason = _build(function, command, library)
+                if reason is not None:
+                    break
+            return ca.external(name, str(library))
+        except OSError as error:
+            reason = f"the cache {library.parent} cannot be used ({error})"
+            break
+        except RuntimeError as error:
+            reason = f"the library {library.name} did not load ({str(error)[:120]})"
+            _remove(library)
+            if attempt == 1:
+                break
+    warnings.warn(f"{name}: {reason}; using CasADi's VM (slower)", stacklevel=2)
+    return function
+
+
+def cache_entries() -> list[Path]:
+    """The compiled libraries in the cache."""
+    directory = cache_directory()
+    return sorted(directory.glob(f"*{LIBRARY_SUFFIX}")) if directory.is_dir() else []
+
+
+def clear_cache() -> int:
+    """Remove every compiled library (and its digest) from the cache; returns how many."""
+    entries = cache_entries()
+    for library in entries:
+        _remove(library)
+    return len(entries)
 
 
 class BufferedFunction:
