@@ -195,3 +195,32 @@ def test_run_settings_are_checked(models, rabbit_balancing):
         gaitstop.Perturbation(measurement_delay=-1)
     with pytest.raises(SettingError, match="mass_scale"):
         gaitstop.Perturbation(mass_scale=-1.0).plant_model(rabbit)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("margin", -1.0),
+        ("max_grf_duration", 0.0),
+        ("max_grf_duration", np.nan),
+        ("ddp_horizon", 0),
+        ("ddp_horizon", 2.5),
+        ("ddp_max_iterations", -3),
+        ("ddp_variant", "tube"),
+        ("exit_margin", 1.0),
+    ],
+)
+def test_switching_settings_name_the_bad_field(field, value):
+    from gaitstop.control.supervisor import SwitchingSettings
+
+    with pytest.raises(SettingError, match=field):
+        SwitchingSettings(**{field: value})
+
+
+def test_bad_run_settings_on_the_command_line_are_one_line_and_exit_2(capsys):
+    from gaitstop.cli import main
+
+    for duration in ("-1", "0", "inf", "nan"):
+        assert main(["stabilize", "--duration", duration, "--out", "/tmp/unused"]) == 2
+        error = capsys.readouterr().err.strip()
+        assert error.count("\n") == 0 and "duration" in error

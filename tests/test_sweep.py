@@ -73,7 +73,9 @@ def test_dask_with_two_workers_gives_the_serial_table(tmp_path):
     assert sorted(r["key"] for r in read_table(tmp_path / "dask.csv")) == sorted(
         c.key for c in cases
     )
-    with LocalCluster(n_workers=1, processes=True, dashboard_address=":0") as cluster:
+    with LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=True, dashboard_address=":0"
+    ) as cluster:
         external = run_sweep(
             cases, tmp_path / "external.csv", scheduler=cluster.scheduler_address, **options
         )

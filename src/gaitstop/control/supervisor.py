@@ -31,6 +31,7 @@ from gaitstop.control.balancing import BalancingController
 from gaitstop.control.grf_qp import GRFController, predict_grf, tightened_cone
 from gaitstop.control.robot_ddp import ConeRows, fallback_problem
 from gaitstop.ddp import ConstrainedDDP, SolverOptions
+from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
 
@@ -76,6 +77,24 @@ class SwitchingSettings:
     ddp_max_iterations: int = 30
     ddp_variant: str = "box"
     ddp_control_weight: float = 1e-6
+
+    def __post_init__(self):
+        for name in ("margin", "exit_margin", "safety_margin", "ddp_margin", "ddp_control_weight"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise SettingError(name, value, "must be finite and >= 0")
+        for name in ("max_grf_duration", "ddp_alpha"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0.0):
+                raise SettingError(name, value, "must be finite and > 0")
+        for name in ("ddp_horizon", "ddp_max_iterations"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, np.integer)) and value >= 1):
+                raise SettingError(name, value, "a whole number >= 1")
+        if self.exit_margin < self.margin:
+            raise SettingError("exit_margin", self.exit_margin, f">= margin ({self.margin})")
+        if self.ddp_variant not in ("box", "polytope"):
+            raise SettingError("ddp_variant", self.ddp_variant, "'box' or 'polytope'")
 
 
 @dataclass

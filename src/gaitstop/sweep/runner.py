@@ -1,8 +1,9 @@
 """Running sweep cases: one case in any process, many on Dask, into a resumable table.
 
 ``run_case`` is a pure function of its case (seeded states, seeded noise):
-the same case gives the same row in any process, bar wall times. Each
-process builds a robot's model and K_B once (:func:`functools.lru_cache`).
+the same case gives the same row in any process or thread, bar wall times.
+Each thread builds a robot's model and K_B once (they hold evaluation
+buffers, so threads do not share them).
 
 ``run_sweep`` skips the cases already in the table (resumable), runs the
 rest serially or on Dask (a ``distributed.LocalCluster`` with one worker per
@@ -15,9 +16,9 @@ from __future__ import annotations
 import csv
 import os
 import sys
+import threading
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -54,18 +55,28 @@ VOLATILE_COLUMNS = ("wall_s", "median_step_us", "max_step_ms")
 """Columns that measure the machine, not the controller (they differ between reruns)."""
 
 
-@lru_cache(maxsize=8)
+_THREAD = threading.local()
+"""Per-thread models: a StandingModel and a K_B keep evaluation buffers, so threads of
+one Dask worker (``threads_per_worker`` > 1) must not share them."""
+
+
+def _models(robot: str) -> dict:
+    cache = _THREAD.__dict__.setdefault("models", {})
+    if robot not in cache:
+        from gaitstop.control.balancing import BalancingController
+        from gaitstop.model.loader import load_biped
+
+        biped = load_biped(robot)
+        cache[robot] = {"biped": biped, "balancing": BalancingController(biped)}
+    return cache[robot]
+
+
 def _biped(robot: str):
-    from gaitstop.model.loader import load_biped
-
-    return load_biped(robot)
+    return _models(robot)["biped"]
 
 
-@lru_cache(maxsize=8)
 def _balancing(robot: str):
-    from gaitstop.control.balancing import BalancingController
-
-    return BalancingController(_biped(robot))
+    return _models(robot)["balancing"]
 
 
 def case_state(case: SweepCase) -> tuple[np.ndarray, np.ndarray]:
