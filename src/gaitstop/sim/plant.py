@@ -36,7 +36,6 @@ TIME_RESOLUTION = 1e-4
 """s: every plant honours step durations that are multiples of this."""
 
 HELD, SLIP, LIFT_OFF, OVERLOAD = "held", "slip", "lift-off", "overload"
-CONTACT_STATES = (HELD, SLIP, LIFT_OFF, OVERLOAD)
 
 
 @dataclass

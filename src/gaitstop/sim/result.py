@@ -8,7 +8,6 @@ import numpy as np
 
 from gaitstop.control.supervisor import SupervisorLog
 
-OUTCOMES = ("converged", "fell", "diverged", "stalled", "timeout")
 FALL_CAUSES = ("slip", "lift-off", "overload", "toppled")
 SLIP_TOLERANCE = 1e-3
 """m: a run whose foot slipped more than this is not a success (a free foot only)."""

@@ -11,10 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitstop.sim.result import FALL_CAUSES
 from gaitstop.sweep.runner import ORACLE
 from gaitstop.sweep.states import SLICE_SIDE
-
-FALL_COLUMNS = ("slip", "lift-off", "overload", "toppled")
 
 
 def _true(row: dict) -> bool:
@@ -87,7 +86,7 @@ def level_table(rows: list[dict], initial_torque: str = "zero") -> list[str]:
                 ]
             cells += [
                 str(outcomes["converged"]),
-                " / ".join(str(causes[c]) for c in FALL_COLUMNS),
+                " / ".join(str(causes[c]) for c in FALL_CAUSES),
                 str(outcomes["diverged"]),
                 str(outcomes["stalled"]),
                 str(outcomes["timeout"] + outcomes["error"]),
@@ -241,7 +240,7 @@ def write_figures(rows: list[dict], directory: Path, stem: str) -> list[Path]:
     rate_axes.set(xlabel="velocity level (rad/s)", ylabel="% of feasible states", ylim=(0, 100))
     rate_axes.set_title("success against velocity level")
     rate_axes.legend(fontsize=8)
-    kinds = ["converged", *FALL_COLUMNS, "diverged", "stalled", "timeout"]
+    kinds = ["converged", *FALL_CAUSES, "diverged", "stalled", "timeout"]
     runners = [c for c in controllers if c != ORACLE]
     width = 0.8 / max(len(runners), 1)
     for k, controller in enumerate(runners):
