@@ -44,7 +44,7 @@ def test_short_stabilize_run_writes_every_file(tmp_path, capsys):
     }
     assert {"set_object", "set_transform", "set_animation"} <= types
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["robot"] == "rabbit" and summary["activations"]["K_G"] >= 1
+    assert summary["robot"] == "rabbit" and summary["activations"]["MPC"] >= 1
     rows = (tmp_path / "time_series.csv").read_text().splitlines()
     assert rows[0].startswith("t,q0,q1,q2") and len(rows) == 202
     for png in ("joints.png", "grf.png", "torques.png", "lyapunov.png"):

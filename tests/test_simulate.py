@@ -45,8 +45,8 @@ def test_every_controller_honours_the_protocol(models, rabbit_balancing, name):
     command = controller.command(0.0, x0)
     assert command.shape == (2,) and np.all(np.isfinite(command))
     assert np.all(np.abs(command) <= rabbit.torque_limits)
-    assert controller.mode in ("K_B", "K_G", "K_D", "plan")
-    if controller.mode != "plan":  # V is K_B's; a tracked plan has none (nan)
+    assert controller.mode in ("K_B", "K_G", "K_D", "plan", "MPC", "filter")
+    if controller.mode in ("K_B", "K_G", "K_D"):  # V is K_B's; a plan or the MPC has none
         assert np.isfinite(controller.lyapunov) and controller.lyapunov > 0.0
     assert sum(controller.log.activations.values()) >= 1
 
@@ -54,7 +54,9 @@ def test_every_controller_honours_the_protocol(models, rabbit_balancing, name):
 def test_make_controller_rejects_unknown_names_and_settings(models, rabbit_balancing):
     rabbit = models["rabbit"]
     with pytest.raises(SettingError, match="controller"):
-        gaitstop.make_controller(rabbit, "mpc")
+        gaitstop.make_controller(rabbit, "nope")
+    with pytest.raises(SettingError, match="horizon"):
+        gaitstop.make_controller(rabbit, "mpc", horizon=3)
     with pytest.raises(SettingError, match="margni"):
         gaitstop.make_controller(rabbit, "switching", balancing=rabbit_balancing, margni=1.0)
     with pytest.raises(SettingError, match="another model"):

@@ -21,7 +21,9 @@ def test_hard_scenario_switching_keeps_the_cone_where_balancing_slips(models, ra
     )
     assert alone.outcome == "fell"
     assert any("slip" in event for event in alone.events)
-    switching = gaitstop.stabilize(rabbit, x0, duration=0.4, balancing=rabbit_balancing)
+    switching = gaitstop.stabilize(
+        rabbit, x0, controller="switching", duration=0.4, balancing=rabbit_balancing
+    )
     assert switching.outcome == "timeout" and not switching.events
     assert np.min(switching.cone_margin) > 0.0
     assert switching.log.activations["K_G"] >= 1
@@ -33,7 +35,11 @@ def test_hard_scenario_switching_keeps_the_cone_where_balancing_slips(models, ra
 def test_thesis_scenario_stays_in_the_cone_and_v_falls(models, rabbit_balancing):
     rabbit = models["rabbit"]
     result = gaitstop.stabilize(
-        rabbit, gaitstop.scenario_state("thesis", rabbit), duration=1.0, balancing=rabbit_balancing
+        rabbit,
+        gaitstop.scenario_state("thesis", rabbit),
+        controller="switching",
+        duration=1.0,
+        balancing=rabbit_balancing,
     )
     assert result.outcome == "timeout" and not result.events
     assert np.min(result.cone_margin) > 0.0
@@ -45,7 +51,7 @@ def test_thesis_scenario_stays_in_the_cone_and_v_falls(models, rabbit_balancing)
 def test_other_robots_recover_from_a_mild_push(models, name):
     model = models[name]
     x0 = gaitstop.scenario_state("mild", model)
-    result = gaitstop.stabilize(model, x0, duration=1.5)
+    result = gaitstop.stabilize(model, x0, controller="switching", duration=1.5)
     assert not result.events, result.events
     assert result.lyapunov[-1] < 0.1 * result.lyapunov[0]
     assert np.linalg.norm(result.x[-1, model.n_links :]) < np.linalg.norm(x0[model.n_links :])
@@ -56,6 +62,7 @@ def test_ideal_actuators_converge_on_the_thesis_scenario(models, rabbit_balancin
     result = gaitstop.stabilize(
         rabbit,
         gaitstop.scenario_state("thesis", rabbit),
+        controller="switching",
         duration=0.5,
         actuator_bandwidth=np.inf,
         balancing=rabbit_balancing,
@@ -73,6 +80,6 @@ def test_invalid_initial_states_raise_before_simulating(models):
     with pytest.raises(InfeasibleStateError, match="blocked|outside"):
         gaitstop.stabilize(rabbit, np.array([0.3, 0.0, 0.0, 0.0, 0.0, 0.0]))
     with pytest.raises(ValueError, match="controller"):
-        gaitstop.stabilize(rabbit, rabbit.equilibrium, controller="mpc")
+        gaitstop.stabilize(rabbit, rabbit.equilibrium, controller="nope")
     with pytest.raises(ValueError, match="scenario"):
         gaitstop.scenario_state("nope", rabbit)

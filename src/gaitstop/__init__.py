@@ -2,7 +2,10 @@
 
 from gaitstop.contact import FrictionCone, admissible_set, is_blocked
 from gaitstop.control.factory import make_controller
+from gaitstop.control.mpc import MPCSettings
+from gaitstop.control.mpc_problem import PlannerWeights
 from gaitstop.control.protocol import Controller
+from gaitstop.control.supervisor import SwitchingSettings
 from gaitstop.model import StandingModel, load_biped
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.scenarios import scenario_state
@@ -17,13 +20,16 @@ __all__ = [
     "ActuatorModel",
     "Controller",
     "FrictionCone",
+    "MPCSettings",
     "MujocoPlant",
     "Perturbation",
     "PinnedFootPlant",
+    "PlannerWeights",
     "Plant",
     "PlantMeasurement",
     "StabilizeResult",
     "StandingModel",
+    "SwitchingSettings",
     "admissible_set",
     "is_blocked",
     "load_biped",

@@ -178,7 +178,7 @@ def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", default="rabbit", help="built-in name or a URDF path")
     parser.add_argument("--scenario", default="hard", choices=SCENARIOS)
     parser.add_argument("--x0", help="initial state q…,q̇… (overrides --scenario)")
-    parser.add_argument("--controller", default="switching", choices=CONTROLLERS)
+    parser.add_argument("--controller", default="mpc", choices=CONTROLLERS)
     parser.add_argument(
         "--plant", default="pinned", choices=PLANTS, help="pinned foot, or MuJoCo's sphere foot"
     )

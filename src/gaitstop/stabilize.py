@@ -9,6 +9,7 @@ import numpy as np
 from gaitstop.contact.admissible_set import BLOCKED, OUTSIDE_THE_CONE, initial_feasibility
 from gaitstop.control.balancing import BalancingController
 from gaitstop.control.factory import CONTROLLERS, make_controller
+from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.supervisor import SwitchingSettings
 from gaitstop.errors import InfeasibleStateError, SettingError
 from gaitstop.model.actuator import default_actuators
@@ -41,7 +42,7 @@ def stabilize(
     biped: StandingModel,
     x0: np.ndarray,
     *,
-    controller: str = "switching",
+    controller: str = "mpc",
     plant: str = "pinned",
     duration: float = 10.0,
     period: float = 1e-3,
@@ -52,7 +53,7 @@ def stabilize(
     stop_on_contact_loss: bool = True,
     convergence_tolerance: float = 1e-2,
     stop_on_convergence: bool = False,
-    settings: SwitchingSettings | None = None,
+    settings: MPCSettings | SwitchingSettings | None = None,
     balancing: BalancingController | None = None,
 ) -> StabilizeResult:
     """Drive a standing biped from x0 to its upright equilibrium, keeping the foot still.
@@ -67,8 +68,10 @@ def stabilize(
     x0 : numpy.ndarray
         Initial state (q, q̇), shape (2n,).
     controller : str
-        "switching" (Algorithm 1), "balancing" (K_B alone) or "ddp" (K_D alone:
-        one DDP to x* over the whole duration, then K_B).
+        "mpc" (default: receding-horizon compiled iLQR with a proxsuite safety
+        filter), "switching" (the thesis's Algorithm 1), "balancing" (K_B
+        alone), "ddp" (K_D alone: one DDP to x* over the whole duration, then
+        K_B) or "oracle" (the recoverability oracle's plan, tracked).
     plant : str
         "pinned" (Pinocchio, foot held by a point contact) or "mujoco" (a
         sphere foot with Coulomb friction; needs ``gaitstop[mujoco]``).
@@ -91,8 +94,8 @@ def stabilize(
         ‖x − x*‖ below which the run counts as converged.
     stop_on_convergence : bool
         End the run once converged.
-    settings : SwitchingSettings, optional
-        Tuning of the switching controller.
+    settings : MPCSettings or SwitchingSettings, optional
+        Tuning of the MPC or of the switching controller.
     balancing : BalancingController, optional
         Reuse a built K_B (its construction compiles the symbolic twin).
 
@@ -121,9 +124,18 @@ def stabilize(
     )
     check_initial_state(biped, x0, torque0)
     actuators = default_actuators(biped, actuator_bandwidth)
-    if settings is not None and controller != "switching":
-        raise SettingError("settings", settings, "SwitchingSettings tune only 'switching'")
-    options = {} if settings is None else dataclasses.asdict(settings)
+    tuned = {"mpc": MPCSettings, "switching": SwitchingSettings}
+    if settings is not None and not isinstance(settings, tuned.get(controller, ())):
+        raise SettingError(
+            "settings",
+            type(settings).__name__,
+            "MPCSettings tune 'mpc', SwitchingSettings 'switching'",
+        )
+    options = (
+        {}
+        if settings is None
+        else {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)}
+    )
     agent = make_controller(
         biped, controller, period=period, actuators=actuators, balancing=balancing, **options
     )

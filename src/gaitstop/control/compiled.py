@@ -65,7 +65,7 @@ def _remove(library: Path) -> None:
         path.unlink(missing_ok=True)
 
 
-def _build(function: ca.Function, command: str, library: Path) -> str | None:
+def _build(function: ca.Function, command: str, library: Path, flags: tuple) -> str | None:
     """Compile ``function`` into ``library`` atomically; None on success, else why not."""
     name = function.name()
     library.parent.mkdir(parents=True, exist_ok=True)
@@ -75,7 +75,7 @@ def _build(function: ca.Function, command: str, library: Path) -> str | None:
         shutil.move(generated, source)
         partial = Path(scratch) / f"{name}{LIBRARY_SUFFIX}"
         completed = subprocess.run(
-            [command, *COMPILER_FLAGS, str(source), "-o", str(partial)],
+            [command, *flags, str(source), "-o", str(partial)],
             capture_output=True,
             text=True,
         )
@@ -88,12 +88,14 @@ def _build(function: ca.Function, command: str, library: Path) -> str | None:
     return None
 
 
-def compile_function(function: ca.Function) -> ca.Function:
+def compile_function(function: ca.Function, flags: tuple = COMPILER_FLAGS) -> ca.Function:
     """A compiled, loaded copy of ``function`` (or ``function`` itself, with a warning, if not).
 
     Parameters
     ----------
     function : casadi.Function
+    flags : tuple of str
+        Compiler flags (part of the cache key).
 
     Returns
     -------
@@ -104,14 +106,14 @@ def compile_function(function: ca.Function) -> ca.Function:
     command = compiler()
     if command is None:
         return function
-    key = hashlib.sha256(function.serialize().encode()).hexdigest()[:20]
+    key = hashlib.sha256((function.serialize() + " ".join(flags)).encode()).hexdigest()[:20]
     name = function.name()
     library = cache_directory() / f"{name}_{key}{LIBRARY_SUFFIX}"
     for attempt in range(2):
         try:
             if not _is_intact(library):
                 _remove(library)
-                reason = _build(function, command, library)
+                reason = _build(function, command, library, flags)
                 if reason is not None:
                     break
             return ca.external(name, str(library))

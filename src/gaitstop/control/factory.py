@@ -14,7 +14,7 @@ from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.standing_model import StandingModel
 
-CONTROLLERS = ("switching", "balancing", "ddp", "oracle")
+CONTROLLERS = ("mpc", "switching", "balancing", "ddp", "oracle")
 """Names accepted by :func:`make_controller`."""
 
 _DDP_ONLY_SETTINGS = ("horizon", "alpha", "max_iterations", "control_weight", "margin")
@@ -52,6 +52,8 @@ def make_controller(
     biped : StandingModel
         The controller's model (a plant may simulate another).
     name : str
+        ``"mpc"`` (receding-horizon compiled iLQR with a proxsuite safety
+        filter, :class:`~gaitstop.control.mpc.MPCController`),
         ``"switching"`` (the thesis's Algorithm 1 over K_B, K_G, K_D),
         ``"balancing"`` (K_B alone), ``"ddp"`` (one DDP to x*, then K_B) or
         ``"oracle"`` (at reset, the recoverability oracle's plan to x*,
@@ -63,7 +65,8 @@ def make_controller(
     balancing : BalancingController, optional
         Reuse a built K_B (its construction compiles the symbolic twin).
     **settings
-        Fields of :class:`~gaitstop.control.supervisor.SwitchingSettings` for
+        Fields of :class:`~gaitstop.control.mpc.MPCSettings` for ``"mpc"``;
+        fields of :class:`~gaitstop.control.supervisor.SwitchingSettings` for
         ``"switching"``; ``horizon``, ``alpha``, ``max_iterations``,
         ``control_weight``, ``margin`` for ``"ddp"``; fields of
         :class:`~gaitstop.oracle.collocation.OracleSettings` for ``"oracle"``;
@@ -83,6 +86,11 @@ def make_controller(
         raise SettingError("controller", name, f"choose from {CONTROLLERS}")
     period = check_period(period)
     actuators = actuators or default_actuators(biped)
+    if name == "mpc":
+        from gaitstop.control.mpc import MPCController, MPCSettings
+
+        _unknown(name, settings, [f.name for f in dataclasses.fields(MPCSettings)])
+        return MPCController(biped, actuators, period, MPCSettings(**settings))
     if balancing is not None and balancing.model is not biped:
         raise SettingError(
             "balancing", balancing.model.name, f"K_B was built for another model than {biped.name}"

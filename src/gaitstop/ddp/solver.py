@@ -105,7 +105,7 @@ class SolverOptions:
             )
 
 
-class _RegularisationSchedule:
+class RegularisationSchedule:
     """Tassa's Levenberg-Marquardt schedule for μ: grow fast on failure, shrink on success."""
 
     def __init__(self, options: SolverOptions):
@@ -423,7 +423,7 @@ class ConstrainedDDP:
         if not np.isfinite(cost):
             return finish(Status.DIVERGED, 0, "initial rollout diverged")
 
-        schedule = _RegularisationSchedule(options)
+        schedule = RegularisationSchedule(options)
         for iteration in range(1, options.max_iterations + 1):
             started = time.perf_counter()
             backward = self._backward(xs, us, feedforward, schedule.value)

@@ -129,9 +129,12 @@ class StabilizeResult:
             f"{self.log.theorem4_holds()}",
         ]
         if ddp:
+            times = 1e3 * np.array([a.solve_time for a in ddp])
+            iterations = np.array([a.iterations for a in ddp])
             lines.append(
-                "DDP activations (iterations / time ms): "
-                + ", ".join(f"{a.iterations}/{1e3 * a.solve_time:.1f}" for a in ddp)
+                f"planner/DDP solves: {len(ddp)}, iterations median {np.median(iterations):.0f}"
+                f" (max {iterations.max()}), time median {np.median(times):.2f} ms"
+                f" (max {times.max():.2f} ms)"
             )
         lines.append(
             f"compute per step: median {1e6 * np.median(self.step_times):.1f} us, "

@@ -21,7 +21,14 @@ import numpy as np  # noqa: E402
 
 from gaitstop.contact.friction_cone import FrictionCone  # noqa: E402
 
-MODE_COLOURS = {"K_B": "#4c72b0", "K_G": "#dd8452", "K_D": "#c44e52"}
+MODE_COLOURS = {
+    "K_B": "#4c72b0",
+    "K_G": "#dd8452",
+    "K_D": "#c44e52",
+    "MPC": "#55a868",
+    "filter": "#8172b3",
+    "plan": "#937860",
+}
 
 
 def _save(figure, path: Path) -> Path:

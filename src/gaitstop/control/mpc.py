@@ -1,0 +1,289 @@
+"""The deployable recovery controller: receding-horizon iLQR with a safety filter (issue 10).
+
+Every replanning period (10 ms by default) the plan is moved to the new
+grid (:func:`planner_grid`, fine first, 0.72 s long) and improved by one
+iteration of the compiled iLQR (:class:`~gaitstop.ddp.compiled_ilqr.CompiledILQR`,
+multiple shooting) from the measured state:
+the real-time-iteration scheme, where the warm start carries the work of
+earlier periods and each period's computation is bounded by one iteration.
+The first command of a run spends ``startup_iterations`` iterations from the
+LQR rollout, and with ``latency="measured"`` that time is paid in the
+simulation like any other.
+
+Between replans each 1 ms command is the plan's feedback policy,
+``u = u_j + K_j (z − z̄(t))`` with ``z = (x, τ̂)`` and z̄ the plan interpolated
+in time, and then passes the proxsuite safety filter
+(:class:`~gaitstop.control.safety_filter.SafetyFilter`), which keeps the GRF
+predicted at the next instant inside the tightened cone. The plan keeps the
+same cone through relaxed barriers; both are sized from the model's
+uncertainty (:func:`~gaitstop.control.margins.uncertainty_margins`).
+τ̂ is the controller's estimate of the actual torques, advanced through the
+actuator model after every command; the controller never reads the plant.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from gaitstop.control.margins import ConeMargins, uncertainty_margins
+from gaitstop.control.mpc_problem import PlannerWeights, standing_problem
+from gaitstop.control.safety_filter import SafetyFilter
+from gaitstop.control.supervisor import DDPActivation, SupervisorLog, Switch
+from gaitstop.ddp.compiled_ilqr import CompiledILQR
+from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions
+from gaitstop.errors import SettingError
+from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.standing_model import StandingModel
+
+PLANNER, FILTER = "MPC", "filter"
+MPC_MODES = (PLANNER, FILTER)
+LINE_SEARCH_STEPS = (1.0, 0.5, 0.25, 0.1, 0.03)
+REGULARISATION_CEILING = 1e4
+"""Past this μ the plan is kept and the schedule starts again (a receding horizon moves on)."""
+
+
+def planner_grid() -> tuple:
+    """The default planner intervals: 4 × 5 ms, 6 × 10 ms, 8 × 20 ms, 12 × 40 ms (0.72 s).
+
+    Fine first: the GRF moves within milliseconds of a torque change (the
+    actuators reach 26 % of a step in 10 ms), and the plan keeps the cone at
+    its nodes only.
+    """
+    return (0.005,) * 4 + (0.01,) * 6 + (0.02,) * 8 + (0.04,) * 12
+
+
+@dataclass(frozen=True)
+class MPCSettings:
+    """Tuning of the MPC.
+
+    Attributes
+    ----------
+    intervals : tuple of float
+        Lengths of the planner's intervals, s (:func:`planner_grid`).
+    replan_period : float
+        s between replans (a whole number of control periods).
+    startup_iterations : int
+        iLQR iterations in the first command of a run.
+    weights : PlannerWeights
+    mass_uncertainty : float
+        Relative mass and inertia error the cone margins allow for.
+    friction_uncertainty : float
+        Error of μ the margins allow for.
+    """
+
+    intervals: tuple = field(default_factory=planner_grid)
+    replan_period: float = 0.01
+    startup_iterations: int = 10
+    weights: PlannerWeights = field(default_factory=PlannerWeights)
+    mass_uncertainty: float = 0.1
+    friction_uncertainty: float = 0.05
+
+    def __post_init__(self):
+        if not (
+            isinstance(self.startup_iterations, (int, np.integer)) and self.startup_iterations >= 1
+        ):
+            raise SettingError("startup_iterations", self.startup_iterations, "a whole number >= 1")
+        intervals = np.asarray(self.intervals, dtype=float)
+        if (
+            intervals.ndim != 1
+            or intervals.size < 1
+            or not np.all(np.isfinite(intervals) & (intervals > 0))
+        ):
+            raise SettingError("intervals", self.intervals, "one or more finite lengths > 0 s")
+        if not (np.isfinite(self.replan_period) and 0.0 < self.replan_period <= intervals.sum()):
+            raise SettingError(
+                "replan_period",
+                self.replan_period,
+                f"must be > 0 s and within the horizon ({intervals.sum():.3g} s)",
+            )
+
+    @property
+    def horizon(self) -> int:
+        """N, the number of intervals."""
+        return len(self.intervals)
+
+
+@dataclass
+class _Plan:
+    times: np.ndarray
+    xs: np.ndarray
+    us: np.ndarray
+    gains: np.ndarray
+
+    def locate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Interval index and fraction of each time in ``t`` (clamped to the plan)."""
+        t = np.clip(t, self.times[0], self.times[-1])
+        j = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, self.us.shape[0] - 1)
+        fraction = (t - self.times[j]) / (self.times[j + 1] - self.times[j])
+        return j, np.clip(fraction, 0.0, 1.0)
+
+
+class MPCController:
+    """Receding-horizon iLQR to x* with a proxsuite safety filter (a Controller).
+
+    Parameters
+    ----------
+    biped : StandingModel
+    actuators : ActuatorModel
+        Finite bandwidth: the plan models the actuators' lag.
+    period : float
+        Control period, s.
+    settings : MPCSettings, optional
+
+    Attributes
+    ----------
+    margins : ConeMargins
+        The tightened cone of the plan and the filter.
+    mode : str
+        ``"MPC"``, or ``"filter"`` when the filter changed the command.
+    log : SupervisorLog
+        Mode switches, and every replan as an activation (iterations, time, cost).
+
+    Raises
+    ------
+    SettingError
+        Ideal actuators, or an interval that is not a whole number of periods.
+    """
+
+    def __init__(
+        self,
+        biped: StandingModel,
+        actuators: ActuatorModel,
+        period: float,
+        settings: MPCSettings | None = None,
+    ):
+        self.biped, self.actuators, self.period = biped, actuators, period
+        self.settings = settings = settings or MPCSettings()
+        if actuators.ideal:
+            raise SettingError(
+                "actuator_bandwidth", actuators.bandwidth, "the MPC models the actuator lag: finite"
+            )
+        ratio = settings.replan_period / period
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise SettingError(
+                "replan_period",
+                settings.replan_period,
+                f"a whole number of control periods ({period} s)",
+            )
+        self.intervals = np.asarray(settings.intervals, dtype=float)
+        self.offsets = np.concatenate([[0.0], np.cumsum(self.intervals)])
+        self.parameters = np.concatenate([self.intervals, self.intervals[-1:]])[:, None]
+        self.margins: ConeMargins = uncertainty_margins(
+            biped, settings.mass_uncertainty, settings.friction_uncertainty
+        )
+        problem = standing_problem(
+            biped, actuators, self.margins, settings.horizon, self.intervals[-1], settings.weights
+        )
+        self.options = SolverOptions(line_search_steps=LINE_SEARCH_STEPS)
+        self.solver = CompiledILQR(problem, self.options)
+        self.filter = SafetyFilter(
+            biped, actuators, period, self.margins.inequalities(biped.friction_cone)
+        )
+        self.z_star = np.concatenate([biped.equilibrium, biped.equilibrium_input])
+        self.lqr_gain = self._lqr_gain(problem)
+        self.reset(biped.equilibrium, biped.equilibrium_input)
+
+    def _lqr_gain(self, problem) -> np.ndarray:
+        """K∞ of the planner's own LQR at (z*, u*), as the policy's ``−K``."""
+        u_star = self.biped.equilibrium_input
+        node = problem.node(self.z_star, u_star, self.intervals[-1:])
+        A, B = np.array(node[1]), np.array(node[2])
+        Q, R = np.array(node[6]), np.array(node[7])
+        P = solve_discrete_are(A, B, Q + 1e-9 * np.eye(A.shape[0]), R)
+        return -np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+
+    def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
+        """Start a run at x0 with actual torques torque0 (no plan yet)."""
+        self.torque = np.asarray(torque0, dtype=float).copy()
+        self.plan: _Plan | None = None
+        self.schedule = RegularisationSchedule(self.options)
+        self.mode = PLANNER
+        self.lyapunov = np.nan
+        self.log = SupervisorLog(activations={mode: 0 for mode in MPC_MODES})
+        self.log.activations[PLANNER] = 1
+
+    def _reference(self, t: float, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The warm start at time t: the last plan at the new nodes, or a straight line.
+
+        Without a plan: states on the straight line from z to z* over the
+        horizon, u* and the LQR gain (the defects are the solver's to close).
+        Beyond the end of the last plan: its final state, u* and the LQR gain.
+        """
+        N, u_star = self.settings.horizon, self.biped.equilibrium_input
+        if self.plan is None:
+            share = (self.offsets / self.offsets[-1])[:, None]
+            return (
+                (1.0 - share) * z + share * self.z_star,
+                np.tile(u_star, (N, 1)),
+                np.tile(self.lqr_gain, (N, 1, 1)),
+            )
+        plan = self.plan
+        times = t + self.offsets
+        j, fraction = plan.locate(times)
+        xs = (1.0 - fraction)[:, None] * plan.xs[j] + fraction[:, None] * plan.xs[j + 1]
+        beyond = times[:N] >= plan.times[-1]
+        us = plan.us[j[:N]].copy()
+        gains = plan.gains[j[:N]].copy()
+        us[beyond] = u_star
+        gains[beyond] = self.lqr_gain
+        return xs, us, gains
+
+    def _increase_regularisation(self) -> None:
+        if not self.schedule.increase() or self.schedule.value > REGULARISATION_CEILING:
+            self.schedule = RegularisationSchedule(self.options)
+
+    def _replan(self, t: float, z: np.ndarray) -> None:
+        started = time.perf_counter()
+        xs, us, gains = self._reference(t, z)
+        iterations = self.settings.startup_iterations if self.plan is None else 1
+        cost = np.nan
+        for _ in range(iterations):
+            result = self.solver.iterate(
+                z, xs, us, gains, self.schedule.value, self.parameters, multiple_shooting=True
+            )
+            cost = result.cost
+            if not result.positive_definite:
+                self._increase_regularisation()
+                xs, us = result.xs, result.us
+                continue
+            accepted = self.solver.accept(result)
+            gains = result.feedback
+            if accepted is None:
+                self._increase_regularisation()
+                xs, us = result.xs, result.us
+            else:
+                self.schedule.decrease()
+                xs, us = result.candidate_xs[accepted], result.candidate_us[accepted]
+                cost = float(result.candidate_costs[accepted])
+        self.plan = _Plan(t + self.offsets, xs, us, gains)
+        self.log.ddp_activations.append(
+            DDPActivation(t, iterations, time.perf_counter() - started, "planned", cost)
+        )
+
+    def command(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The torque command at time t for the measured state x, N m."""
+        z = np.concatenate([x, self.torque])
+        plan = self.plan
+        if plan is None or t - plan.times[0] >= self.settings.replan_period - 0.5 * self.period:
+            self._replan(t, z)
+            plan = self.plan
+        j, fraction = plan.locate(t)
+        nominal = (1.0 - fraction) * plan.xs[j] + fraction * plan.xs[j + 1]
+        planned = plan.us[j] + plan.gains[j] @ (z - nominal)
+        filtered = self.filter.filter(x, self.torque, planned)
+        mode = FILTER if filtered.changed else PLANNER
+        if mode != self.mode:
+            reason = (
+                f"next GRF would leave the cone (slack {filtered.slack:.3g} N)"
+                if mode == FILTER
+                else "plan's command admissible"
+            )
+            self.log.switches.append(Switch(t, self.mode, mode, reason))
+            self.log.activations[mode] += 1
+            self.mode = mode
+        self.torque = self.actuators.advance(self.torque, filtered.command, self.period)
+        return filtered.command

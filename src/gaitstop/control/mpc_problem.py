@@ -1,0 +1,161 @@
+"""The standing recovery as a CasADi optimal control problem (the MPC's planner model).
+
+State ``z = (q, q̇, τ)``: the chain and the actuators' actual torques, with
+``τ̇ = a (u − τ)``; control ``u`` the commanded torque. The step is RK4 over
+one planner interval of the symbolic twin's dynamics, so with filtered
+actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
+
+- running, per second: ``½ (‖q − q*‖²_{w_q} + ‖q̇‖²_{w_v} + ‖u − u*‖²_{w_u})``
+  plus relaxed log barriers (weight ρ) on the tightened cone rows, scaled by
+  the weight ``m g``, and on the torque limits;
+- terminal: the LQR cost-to-go ``½ δzᵀ P δz`` of the planner's own
+  linearisation at ``(z*, u*)`` (discrete Riccati equation), so a finite
+  horizon inherits the infinite-horizon regulator near x*, plus the barriers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from gaitstop.control.margins import ConeMargins
+from gaitstop.ddp.casadi_problem import CasadiProblem, gauss_newton_cost, scaled_cost
+from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.symbolic_twin import SymbolicTwin
+
+
+@dataclass(frozen=True)
+class PlannerWeights:
+    """Weights of the planner's running cost (per second, per unit²).
+
+    Attributes
+    ----------
+    angle : float
+        On ``(q − q*)``, per rad².
+    velocity : float
+        On ``q̇``, per (rad/s)².
+    command : float
+        On ``(u − u*) / u_max``, dimensionless.
+    barrier : float
+        ρ, on the relaxed log barriers of the cone and torque rows.
+    relaxation : float
+        δ of the barriers: below this (a fraction of the weight for cone rows,
+        of the limit for torque rows) the barrier turns quadratic.
+    """
+
+    angle: float = 400.0
+    velocity: float = 4.0
+    command: float = 1.0
+    barrier: float = 5.0
+    relaxation: float = 0.02
+
+
+def _rk4(field, z, u, h):
+    k1 = field(z, u)
+    k2 = field(z + 0.5 * h * k1, u)
+    k3 = field(z + 0.5 * h * k2, u)
+    k4 = field(z + h * k3, u)
+    return z + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def standing_problem(
+    biped: StandingModel,
+    actuators: ActuatorModel,
+    margins: ConeMargins,
+    horizon: int,
+    terminal_interval: float,
+    weights: PlannerWeights,
+    twin: SymbolicTwin | None = None,
+) -> CasadiProblem:
+    """The recovery problem to x* over ``horizon`` intervals.
+
+    The problem's one parameter is the length h of each interval (s), given
+    node by node, so the grid can be fine where the GRF changes fast (the
+    first tens of milliseconds) and coarse further out; costs are per second.
+
+    Parameters
+    ----------
+    biped : StandingModel
+    actuators : ActuatorModel
+        Finite bandwidth.
+    margins : ConeMargins
+        The tightened cone the plan keeps to.
+    horizon : int
+    terminal_interval : float
+        h of the LQR whose cost-to-go is the terminal cost, s.
+    weights : PlannerWeights
+    twin : SymbolicTwin, optional
+        Reuse a built twin.
+    """
+    twin = twin or SymbolicTwin(biped.pin_model)
+    n, m = biped.n_links, biped.n_inputs
+    q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", m)
+    u = ca.SX.sym("u", m)
+    interval = ca.SX.sym("h")
+    acceleration = ca.Function("acceleration", [twin.q, twin.v, twin.u], [twin.acceleration])
+    grf = ca.Function("grf", [twin.q, twin.v, twin.u], [twin.grf])
+    z = ca.vertcat(q, v, tau)
+    bandwidth = actuators.bandwidth
+
+    def field(state, command):
+        qs, vs, ts = state[:n], state[n : 2 * n], state[2 * n :]
+        return ca.vertcat(vs, acceleration(qs, vs, ts), bandwidth * (command - ts))
+
+    next_state = _rk4(field, z, u, interval)
+    x_star, u_star = biped.equilibrium, biped.equilibrium_input
+    z_star = np.concatenate([x_star, u_star])
+    limits = np.where(np.isfinite(actuators.torque_limits), actuators.torque_limits, 1e3)
+    weight = biped.total_mass * biped.gravity
+    G, h = margins.inequalities(biped.friction_cone)
+    cone_rows = (ca.DM(h) - ca.mtimes(ca.DM(G), grf(q, v, tau))) / weight
+    torque_rows = ca.vertcat(1.0 - u / ca.DM(limits), 1.0 + u / ca.DM(limits))
+    residuals = ca.vertcat(q - x_star[:n], v, (u - u_star) / limits)
+    running_weights = np.concatenate(
+        [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, weights.command)]
+    )
+    rows = ca.vertcat(cone_rows, torque_rows)
+    centre = np.array(ca.Function("rows", [z, u], [rows])(z_star, u_star)).ravel()
+    running = scaled_cost(
+        gauss_newton_cost(
+            [z, u], residuals, running_weights, rows, weights.barrier, weights.relaxation, centre
+        ),
+        interval,
+    )
+    jacobians = ca.Function(
+        "AB", [z, u, interval], [ca.jacobian(next_state, z), ca.jacobian(next_state, u)]
+    )
+    A, B = (np.array(J) for J in jacobians(z_star, u_star, terminal_interval))
+    Q = np.diag(
+        terminal_interval
+        * np.concatenate(
+            [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, 1e-6)]
+        )
+    )
+    R = np.diag(terminal_interval * weights.command / limits**2)
+    P = solve_discrete_are(A, B, Q, R)
+    factor = np.linalg.cholesky(0.5 * (P + P.T))
+    terminal = gauss_newton_cost(
+        [z],
+        ca.mtimes(ca.DM(factor.T), z - z_star),
+        np.ones(z_star.size),
+        cone_rows,
+        terminal_interval * weights.barrier,
+        weights.relaxation,
+        centre[: cone_rows.numel()],
+    )
+    return CasadiProblem(
+        z,
+        u,
+        next_state,
+        running,
+        terminal,
+        horizon,
+        -actuators.torque_limits,
+        actuators.torque_limits,
+        parameters=interval,
+        time_step=terminal_interval,
+    )

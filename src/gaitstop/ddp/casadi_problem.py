@@ -1,0 +1,237 @@
+"""An optimal control problem written in CasADi, for the compiled iLQR.
+
+The same problem as :class:`~gaitstop.ddp.problem.ShootingProblem` (discrete
+dynamics, running and terminal costs with their derivatives), given as
+symbolic expressions so that a whole iLQR iteration can be generated as C
+(:mod:`gaitstop.ddp.compiled_ilqr`). :meth:`CasadiProblem.shooting_problem`
+turns it back into the Python solver's form, which is how the compiled solver
+is tested against the reference iterate by iterate.
+
+Costs are given with their gradient and a positive semi-definite Hessian
+model, so Gauss-Newton costs (:func:`gauss_newton_cost`) cost one Jacobian per
+node: least-squares residuals ``½ Σ w_j r_j²`` plus relaxed log barriers
+``ρ Σ β(c_j)`` on rows ``c_j ≥ 0`` (:func:`relaxed_barrier`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from gaitstop.ddp.constraints import ControlBounds
+from gaitstop.ddp.problem import CostDerivatives, ShootingProblem
+
+
+def relaxed_barrier(c: ca.SX, relaxation: float) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """``β(c)``, ``β'(c)``, ``β''(c)`` of the relaxed log barrier (Feller and Ebenbauer).
+
+    ``β(c) = −ln c`` for ``c ≥ δ``; below δ the quadratic that continues it with
+    equal value, slope and curvature, ``½ (((c − 2δ)/δ)² − 1) − ln δ``, so the
+    cost stays finite (and its Hessian positive) where a row is violated.
+    """
+    delta = float(relaxation)
+    inside = c >= delta
+    outside = 0.5 * (((c - 2 * delta) / delta) ** 2 - 1) - np.log(delta)
+    value = ca.if_else(inside, -ca.log(ca.fmax(c, delta)), outside)
+    slope = ca.if_else(inside, -1.0 / ca.fmax(c, delta), (c - 2 * delta) / delta**2)
+    curvature = ca.if_else(inside, 1.0 / ca.fmax(c, delta) ** 2, 1.0 / delta**2)
+    return value, slope, curvature
+
+
+def gauss_newton_cost(
+    variables: list[ca.SX],
+    residuals: ca.SX,
+    weights: np.ndarray,
+    rows: ca.SX | None = None,
+    barrier_weight: float = 0.0,
+    relaxation: float = 1.0,
+    centre: np.ndarray | None = None,
+) -> tuple[ca.SX, list[ca.SX], list[list[ca.SX]]]:
+    """``½ Σ w_j r_j² + ρ Σ β(c_j)`` with its gradient and Gauss-Newton Hessian.
+
+    With ``centre`` (the rows' values at the target) each barrier is
+    recentred, ``β(c) − β'(c°) c``, so that it has no gradient at the target
+    and does not move the optimum away from it (Feller and Ebenbauer's
+    gradient recentring).
+
+    Parameters
+    ----------
+    variables : list of casadi.SX
+        The arguments the derivatives are taken with respect to (``[z, u]`` or ``[z]``).
+    residuals : casadi.SX
+        r, a column.
+    weights : numpy.ndarray
+        w ≥ 0, one per residual.
+    rows : casadi.SX, optional
+        c, the rows that should stay ≥ 0.
+    barrier_weight : float
+        ρ.
+    relaxation : float
+        δ of :func:`relaxed_barrier`.
+    centre : numpy.ndarray, optional
+        c° for recentring.
+
+    Returns
+    -------
+    cost : casadi.SX
+    gradient : list of casadi.SX
+        One column per variable.
+    hessian : list of list of casadi.SX
+        Blocks ``H[a][b] = Σ w_j ∇_a r_j ∇_b r_jᵀ + ρ Σ β''(c_j) ∇_a c_j ∇_b c_jᵀ``.
+    """
+    weights = ca.DM(np.asarray(weights, dtype=float))
+    cost = 0.5 * ca.sum1(weights * residuals**2)
+    jacobians = [ca.jacobian(residuals, v) for v in variables]
+    gradient = [ca.mtimes(J.T, weights * residuals) for J in jacobians]
+    hessian = [
+        [ca.mtimes(Ja.T, ca.mtimes(ca.diag(weights), Jb)) for Jb in jacobians] for Ja in jacobians
+    ]
+    if rows is not None and rows.numel() and barrier_weight > 0.0:
+        value, slope, curvature = relaxed_barrier(rows, relaxation)
+        if centre is not None:
+            _, centre_slope, _ = relaxed_barrier(ca.DM(np.asarray(centre, float)), relaxation)
+            value = value - centre_slope * rows
+            slope = slope - centre_slope
+        cost += barrier_weight * ca.sum1(value)
+        row_jacobians = [ca.jacobian(rows, v) for v in variables]
+        for a, Ja in enumerate(row_jacobians):
+            gradient[a] += barrier_weight * ca.mtimes(Ja.T, slope)
+            for b, Jb in enumerate(row_jacobians):
+                hessian[a][b] += barrier_weight * ca.mtimes(Ja.T, ca.mtimes(ca.diag(curvature), Jb))
+    return cost, gradient, hessian
+
+
+def scaled_cost(cost: tuple, factor: ca.SX | float) -> tuple:
+    """A :func:`gauss_newton_cost` result with cost, gradient and Hessian times ``factor``."""
+    value, gradient, hessian = cost
+    return (
+        factor * value,
+        [factor * g for g in gradient],
+        [[factor * block for block in row] for row in hessian],
+    )
+
+
+@dataclass
+class CasadiProblem:
+    """Discrete dynamics and costs as CasADi functions, N intervals.
+
+    Parameters
+    ----------
+    state, control : casadi.SX
+        Symbols z (nz) and u (nu).
+    next_state : casadi.SX
+        ``F(z, u)``.
+    running : tuple
+        ``(L, [L_z, L_u], [[L_zz, L_zu], [L_uz, L_uu]])`` in z and u, as
+        returned by :func:`gauss_newton_cost` with ``variables=[z, u]``.
+    terminal : tuple
+        ``(Φ, [Φ_z], [[Φ_zz]])`` in z.
+    horizon : int
+        N.
+    lower, upper : numpy.ndarray
+        Bounds on u applied in every rollout (may be infinite).
+    parameters : casadi.SX, optional
+        Symbols every expression may depend on (a target, weights); values are
+        passed with each iteration.
+    time_step : float
+        Interval length, s (for information).
+    """
+
+    state: ca.SX
+    control: ca.SX
+    next_state: ca.SX
+    running: tuple
+    terminal: tuple
+    horizon: int
+    lower: np.ndarray
+    upper: np.ndarray
+    parameters: ca.SX | None = None
+    time_step: float = 1.0
+
+    def __post_init__(self):
+        if self.horizon < 1:
+            raise ValueError(f"the horizon must be at least 1 interval, got {self.horizon}")
+        z, u = self.state, self.control
+        p = self.parameters if self.parameters is not None else ca.SX.sym("p", 0)
+        self.parameters = p
+        self.nz, self.nu, self.np = z.numel(), u.numel(), p.numel()
+        cost, (lz, lu), ((lzz, lzu), (_, luu)) = self.running
+        phi, (phiz,), ((phizz,),) = self.terminal
+        self.step = ca.Function("step", [z, u, p], [self.next_state])
+        self.running_cost = ca.Function("running_cost", [z, u, p], [cost])
+        self.terminal_cost = ca.Function("terminal_cost", [z, p], [phi])
+        self.node = ca.Function(
+            "node",
+            [z, u, p],
+            [
+                self.next_state,
+                ca.jacobian(self.next_state, z),
+                ca.jacobian(self.next_state, u),
+                cost,
+                lz,
+                lu,
+                lzz,
+                luu,
+                lzu.T,
+            ],
+        )
+        self.terminal_node = ca.Function("terminal_node", [z, p], [phi, phiz, phizz])
+
+    def shooting_problem(
+        self, x0: np.ndarray, parameters: np.ndarray | None = None
+    ) -> ShootingProblem:
+        """The same problem for the Python reference :class:`~gaitstop.ddp.ConstrainedDDP`."""
+        p = np.zeros(0) if parameters is None else np.asarray(parameters, dtype=float)
+        problem = self
+        bounds = ()
+        if np.any(np.isfinite(self.lower)) or np.any(np.isfinite(self.upper)):
+            bounds = (ControlBounds(np.asarray(self.lower, float), np.asarray(self.upper, float)),)
+
+        class _Dynamics:
+            state_dimension, control_dimension, time_step = (
+                problem.nz,
+                problem.nu,
+                problem.time_step,
+            )
+
+            def step(self, z, u):
+                return np.array(problem.step(z, u, p)).ravel()
+
+            def derivatives(self, zs, us):
+                nodes = [problem.node(z, u, p) for z, u in zip(zs, us)]
+                return np.array([np.array(n[1]) for n in nodes]), np.array(
+                    [np.array(n[2]) for n in nodes]
+                )
+
+        class _Running:
+            def value(self, z, u):
+                return float(problem.running_cost(z, u, p))
+
+            def derivatives(self, zs, us):
+                nodes = [problem.node(z, u, p) for z, u in zip(zs, us)]
+
+                def stack(k, flat=False):
+                    arrays = [np.array(n[k]) for n in nodes]
+                    return np.array([a.ravel() for a in arrays]) if flat else np.array(arrays)
+
+                return CostDerivatives(stack(4, True), stack(5, True), stack(6), stack(7), stack(8))
+
+        class _Terminal:
+            def value(self, z):
+                return float(problem.terminal_cost(z, p))
+
+            def derivatives(self, z):
+                _, gradient, hessian = problem.terminal_node(z, p)
+                return np.array(gradient).ravel(), np.array(hessian)
+
+        return ShootingProblem(
+            _Dynamics(),
+            _Running(),
+            _Terminal(),
+            np.asarray(x0, float),
+            self.horizon,
+            bounds,
+            "casadi",
+        )
