@@ -10,9 +10,9 @@ Stages, all into one resumable table ``scripts/results/sweep_<robot>.csv``:
    actuator) on the first ``--robust-states`` oracle-recoverable states of
    each of the two lowest levels;
 3. MuJoCo: every nominal success rerun on the independent MuJoCo plant;
-4. slice: both controllers on the 9 × 9 grid of (q̇0, q̇1) ∈ [−L, L]² at the
+4. slice: every controller on the 9 × 9 grid of (q̇0, q̇1) ∈ [−L, L]² at the
    box's centre, L = ``--slice-level`` (the success map);
-5. torque: both controllers from the first ``--torque-states`` states of
+5. torque: every controller from the first ``--torque-states`` states of
    each level with the actuators already at K_B's first command (a walking
    controller hands over whatever torque it had; notes §8).
 
@@ -43,7 +43,7 @@ from gaitstop.sweep.states import SLICE_SIDE
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
 LEVELS = (0.25, 0.5, 1.0, 1.5, 2.0)
-CONTROLLERS = ("balancing", "switching")
+CONTROLLERS = ("mpc", "balancing", "switching")
 ROBUSTNESS = tuple(name for name in PERTURBATIONS if name != "nominal")
 
 

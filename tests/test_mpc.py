@@ -1,0 +1,114 @@
+"""The MPC: cone margins, the safety filter (Nagumo), settings, and recoveries."""
+
+import numpy as np
+import pytest
+
+import gaitstop
+from gaitstop.control.margins import uncertainty_margins
+from gaitstop.control.mpc import MPCController, MPCSettings, planner_grid
+from gaitstop.control.safety_filter import SafetyFilter
+from gaitstop.errors import SettingError
+from gaitstop.model.actuator import ActuatorModel, default_actuators
+from gaitstop.sim.plant import PinnedFootPlant
+from gaitstop.sweep.states import post_impact_state
+
+
+@pytest.fixture(scope="module")
+def rabbit(models):
+    return models["rabbit"]
+
+
+@pytest.fixture(scope="module")
+def mpc(rabbit):
+    return gaitstop.make_controller(rabbit, "mpc")
+
+
+def test_margins_grow_with_the_uncertainty(rabbit):
+    none = uncertainty_margins(rabbit, mass_uncertainty=0.0, friction_uncertainty=0.0)
+    assert none.friction_coefficient == rabbit.friction_cone.mu and none.normal_floor == 0.0
+    small = uncertainty_margins(rabbit, mass_uncertainty=0.05)
+    large = uncertainty_margins(rabbit, mass_uncertainty=0.2)
+    assert 0.0 < large.friction_coefficient < small.friction_coefficient < rabbit.friction_cone.mu
+    assert 0.0 < small.normal_floor < large.normal_floor
+    # A 10 % error moves F_N by about 10 % of the weight.
+    nominal = uncertainty_margins(rabbit)
+    weight = rabbit.total_mass * rabbit.gravity
+    assert 0.05 * weight < nominal.normal_floor < 0.2 * weight
+    with pytest.raises(SettingError, match="friction_uncertainty"):
+        uncertainty_margins(rabbit, friction_uncertainty=rabbit.friction_cone.mu)
+    with pytest.raises(SettingError, match="mass_uncertainty"):
+        uncertainty_margins(rabbit, mass_uncertainty=-0.1)
+
+
+def test_safety_filter_keeps_the_next_grf_inside_whenever_it_can(rabbit):
+    actuators = default_actuators(rabbit)
+    margins = uncertainty_margins(rabbit)
+    G, h = margins.inequalities(rabbit.friction_cone)
+    safety = SafetyFilter(rabbit, actuators, 1e-3, (G, h))
+    plant = PinnedFootPlant(rabbit, actuators)
+    rng = np.random.default_rng(11)
+    solved = 0
+    for index in range(150):
+        x = post_impact_state(rabbit, 0.5, index)
+        torque = rng.uniform(-60.0, 60.0, 2)
+        planned = rng.uniform(-150.0, 150.0, 2)
+        result = safety.filter(x, torque, planned)
+        assert np.all(np.abs(result.command) <= rabbit.torque_limits + 1e-9)
+        if result.status == "inside":
+            np.testing.assert_array_equal(result.command, planned)
+            continue
+        assert result.status == "solved" and result.changed
+        if result.slack > 1e-6:
+            continue
+        solved += 1
+        plant.reset(x, torque)
+        measurement = plant.step(result.command, 1e-3)
+        # Nagumo: the GRF one period later is inside the tightened cone, up to
+        # the one-step prediction's error.
+        assert np.all(G @ measurement.grf <= h + 2.0)
+    assert solved >= 5
+
+
+def test_mpc_recovers_a_state_the_switching_controller_drops(rabbit, mpc):
+    x0 = post_impact_state(rabbit, 0.25, 0)
+    switching = gaitstop.stabilize(rabbit, x0, controller="switching", duration=2.0)
+    assert switching.outcome == "fell"
+    result = gaitstop.simulate(rabbit, mpc, x0, duration=6.0, stop_on_convergence=True)
+    assert result.success, result.summary()
+    assert result.settling_time() < 5.0
+    assert np.min(result.cone_margin) > 0.0
+    assert set(np.unique(result.mode)) <= {"MPC", "filter"}
+    activations = result.log.ddp_activations
+    assert activations[0].iterations == mpc.settings.startup_iterations
+    assert all(a.iterations == 1 for a in activations[1:])
+    # one replan per 10 ms
+    assert len(activations) == pytest.approx(result.t[-1] / 0.01, abs=2)
+
+
+def test_mpc_holds_the_equilibrium_without_moving(rabbit, mpc):
+    result = gaitstop.simulate(rabbit, mpc, rabbit.equilibrium, duration=0.3)
+    assert np.max(np.linalg.norm(result.x - rabbit.equilibrium, axis=1)) < 1e-6
+
+
+@pytest.mark.parametrize("name", ["acrobot", "chain4"])
+def test_mpc_recovers_other_robots_from_a_mild_push(models, name):
+    model = models[name]
+    x0 = gaitstop.scenario_state("mild", model)
+    result = gaitstop.stabilize(model, x0, duration=6.0, stop_on_convergence=True)
+    assert result.success, result.summary()
+
+
+def test_mpc_settings_are_checked(rabbit):
+    with pytest.raises(SettingError, match="intervals"):
+        MPCSettings(intervals=(0.01, -0.01))
+    with pytest.raises(SettingError, match="replan_period"):
+        MPCSettings(replan_period=10.0)
+    with pytest.raises(SettingError, match="startup_iterations"):
+        MPCSettings(startup_iterations=0)
+    with pytest.raises(SettingError, match="replan_period"):
+        MPCController(rabbit, default_actuators(rabbit), 3e-3, MPCSettings())
+    with pytest.raises(SettingError, match="actuator"):
+        MPCController(rabbit, ActuatorModel(np.inf, rabbit.torque_limits), 1e-3)
+    with pytest.raises(SettingError, match="SwitchingSettings"):
+        gaitstop.stabilize(rabbit, rabbit.equilibrium, settings=gaitstop.SwitchingSettings())
+    assert sum(planner_grid()) == pytest.approx(0.72)
