@@ -1,20 +1,33 @@
-"""Benchmark stabilize(): compute time per control step, wall time, and K_D against a peer.
+"""Benchmark the controllers' compute cost per control step, wall time, and K_D against a peer.
 
-Measures, in one process, on the built-in RABBIT (compiled K_B):
+Measures, in one process, on the built-in RABBIT (compiled K_B), from the
+"hard" and "thesis" scenarios, each run ``--duration`` s simulated (10 s):
 
-- the thesis's §5.4 run and the hard scenario for 10 s simulated: wall time,
-  activation counts, and each K_D activation's iterations and time (beside the
-  thesis's Table 5.1);
-- median and 99th-percentile compute time of a control step by active
-  controller (K_B, K_G, K_D);
+- per controller (``"mpc"``, the default of stabilize(); ``"switching"``, the
+  thesis's Algorithm 1; ``"balancing"``, K_B alone), instant latency, and
+  ``"mpc"`` again with ``latency="measured"`` (each command applied after its
+  own compute time): the outcome and the compute time of a control step
+  (median, p99, p99.9, max); for mpc the planner's start-up solve (10 iLQR
+  iterations) and the median and max of the later one-iteration replans; for
+  switching the K_D activation median and the K_B + K_G step median; all
+  against the goals (step median ≤ 200 µs, worst ≤ 1 ms, K_D activation
+  ≤ 5 ms median, K_B + K_G step ≤ 100 µs median);
+- from the switching runs (as before the MPC): wall time, activation counts,
+  each K_D activation's iterations and time (beside the thesis's Table 5.1),
+  and the median and p99 step time by active controller (K_B, K_G, K_D);
 - the first K_D subproblem of the hard scenario solved again by gaitstop's DDP
   and by crocoddyl's box-FDDP (torque bounds only: it cannot take the cone);
 - K_D alone to the equilibrium (N = 800, as in the thesis) against the
   switching run: total compute time.
 
+The machine is shared: the load average and the other Python jobs running
+(a sweep_study.py sweep and its worker count, other scripts) are recorded at
+the start, after the controller runs and at the end, and the markdown says so.
+
 Writes scripts/results/bench_stabilize.md and .json.
-Usage: python scripts/bench_stabilize.py [--duration 10] [--repeats 5]
-Needs the benchmark extras for the crocoddyl peer: pip install -e ".[bench]".
+Usage: python scripts/bench_stabilize.py [--duration 10] [--repeats 5] [--ddp-horizon 800]
+(under a minute on a loaded 2-core machine). Needs the benchmark extras for the
+crocoddyl peer, pip install -e ".[bench]"; without them that row is left out.
 """
 
 from __future__ import annotations
@@ -38,15 +51,69 @@ from gaitstop.control.robot_ddp import ConeRows, fallback_problem  # noqa: E402
 from gaitstop.control.supervisor import SwitchingSettings  # noqa: E402
 from gaitstop.ddp import ConstrainedDDP, SolverOptions  # noqa: E402
 from gaitstop.model.actuator import ActuatorModel  # noqa: E402
+from gaitstop.model.standing_model import StandingModel  # noqa: E402
+from gaitstop.sim.result import StabilizeResult  # noqa: E402
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
 PERIOD = 1e-3
 THESIS_TABLE_5_1 = "iterations 14, 15, 18, 10, 9; times 0.65, 0.32, 0.59, 0.31, 0.25 s"
+SCENARIOS = ("hard", "thesis")
+RUNS = (("mpc", 0.0), ("mpc", "measured"), ("switching", 0.0), ("balancing", 0.0))
+"""(controller, latency) of each run of a scenario: mpc also with its compute time applied."""
+LATENCY_LABELS = {0.0: "instant", "measured": "simulated"}
+GOALS = {
+    "step_median_us": 200.0,
+    "step_worst_us": 1000.0,
+    "kd_median_ms": 5.0,
+    "kbkg_median_us": 100.0,
+}
+"""The compute-time goals: control step median and worst, K_D activation, K_B + K_G step."""
 
 
-def step_statistics(result):
-    """Median and p99 compute time (µs) per control step, by active controller."""
+def concurrent_jobs() -> dict:
+    """Other Python jobs running beside this benchmark, from /proc.
+
+    Returns
+    -------
+    dict
+        ``sweep_workers``: the ``--workers`` of each running
+        ``scripts/sweep_study.py`` (1 when not given); ``others``: the script
+        name of every other Python process (``"worker"`` for a
+        multiprocessing worker). Both empty where /proc cannot be read.
+    """
+    jobs = {"sweep_workers": [], "others": []}
+    for entry in Path("/proc").glob("[0-9]*"):
+        try:
+            arguments = (entry / "cmdline").read_bytes().decode(errors="replace").split("\0")
+        except OSError:
+            continue
+        if entry.name == str(os.getpid()) or not Path(arguments[0]).name.startswith("python"):
+            continue
+        scripts = [Path(a).name for a in arguments[1:] if a.endswith(".py")]
+        if scripts and scripts[0] == "sweep_study.py":
+            value = arguments[arguments.index("--workers") + 1] if "--workers" in arguments else "1"
+            jobs["sweep_workers"].append(int(value) if value.isdigit() else 1)
+        elif scripts:
+            jobs["others"].append(scripts[0])
+        elif any("spawn_main" in a for a in arguments):
+            jobs["others"].append("worker")
+    return jobs
+
+
+def step_statistics(result: StabilizeResult) -> dict:
+    """Median and p99 compute time (µs) per control step, by active controller.
+
+    Parameters
+    ----------
+    result : StabilizeResult
+        A run of the switching controller (modes K_B, K_G, K_D).
+
+    Returns
+    -------
+    dict
+        ``{mode: {"steps", "median_us", "p99_us"}}`` for each mode that was active.
+    """
     rows = {}
     for mode in ("K_B", "K_G", "K_D"):
         times = result.step_times[result.mode[: result.step_times.size] == mode]
@@ -59,9 +126,162 @@ def step_statistics(result):
     return rows
 
 
-def run_scenario(model, balancing, name, duration):
-    x0 = gaitstop.scenario_state(name, model)
-    result = gaitstop.stabilize(model, x0, duration=duration, balancing=balancing)
+def step_distribution(times: np.ndarray) -> dict:
+    """Median, p99, p99.9 and maximum of control-step compute times, µs, and where the maximum is.
+
+    Parameters
+    ----------
+    times : numpy.ndarray
+        Compute time of each control step, s.
+
+    Returns
+    -------
+    dict
+        ``steps``, ``median_us``, ``p99_us``, ``p999_us``, ``max_us``,
+        ``max_step_index``.
+    """
+    us = 1e6 * np.asarray(times, dtype=float)
+    return {
+        "steps": int(us.size),
+        "median_us": float(np.median(us)),
+        "p99_us": float(np.percentile(us, 99)),
+        "p999_us": float(np.percentile(us, 99.9)),
+        "max_us": float(np.max(us)),
+        "max_step_index": int(np.argmax(us)),
+    }
+
+
+def planner_statistics(result: StabilizeResult) -> dict:
+    """The MPC's planner solves: the start-up one apart from the one-iteration replans.
+
+    Parameters
+    ----------
+    result : StabilizeResult
+        A run of the ``"mpc"`` controller.
+
+    Returns
+    -------
+    dict
+        Start-up iterations and time (ms); number, iteration counts, median
+        and max time (ms) of the later replans; median compute time (µs) of
+        the control steps that replanned and of the others, and the worst
+        step after the first.
+    """
+    activations = result.log.ddp_activations
+    first, later = activations[0], activations[1:]
+    times = 1e3 * np.array([a.solve_time for a in later])
+    steps = result.step_times
+    replanned = np.rint(np.array([a.time for a in activations]) / PERIOD).astype(int)
+    replanned = replanned[replanned < steps.size]
+    others = np.setdiff1d(np.arange(steps.size), replanned)
+    return {
+        "startup_iterations": int(first.iterations),
+        "startup_ms": float(1e3 * first.solve_time),
+        "replans": len(later),
+        "replan_iterations": sorted({int(a.iterations) for a in later}),
+        "replan_median_ms": float(np.median(times)) if times.size else None,
+        "replan_max_ms": float(np.max(times)) if times.size else None,
+        "replan_step_median_us": float(1e6 * np.median(steps[replanned])),
+        "other_step_median_us": float(1e6 * np.median(steps[others])) if others.size else None,
+        "max_after_first_step_us": float(1e6 * np.max(steps[1:])) if steps.size > 1 else None,
+    }
+
+
+def switching_statistics(result: StabilizeResult) -> dict:
+    """K_D activation times and the K_B + K_G step median of a switching run.
+
+    Parameters
+    ----------
+    result : StabilizeResult
+        A run of the ``"switching"`` controller.
+
+    Returns
+    -------
+    dict
+        Number, median and max time (ms) of K_D activations (None without
+        one); number and median compute time (µs) of K_B and K_G steps.
+    """
+    kd = 1e3 * np.array([a.solve_time for a in result.log.ddp_activations])
+    modes = result.mode[: result.step_times.size]
+    kbkg = result.step_times[np.isin(modes, ("K_B", "K_G"))]
+    return {
+        "kd_activations": int(kd.size),
+        "kd_iterations": [int(a.iterations) for a in result.log.ddp_activations],
+        "kd_median_ms": float(np.median(kd)) if kd.size else None,
+        "kd_max_ms": float(np.max(kd)) if kd.size else None,
+        "kbkg_steps": int(kbkg.size),
+        "kbkg_median_us": float(1e6 * np.median(kbkg)) if kbkg.size else None,
+    }
+
+
+def run_controller(
+    model: StandingModel,
+    balancing: BalancingController,
+    scenario: str,
+    controller: str,
+    latency: float | str,
+    duration: float,
+) -> tuple[dict, StabilizeResult]:
+    """One run of a named controller from a named scenario, and its compute-time row.
+
+    Parameters
+    ----------
+    model : StandingModel
+    balancing : BalancingController
+        A built K_B, shared by the switching and balancing controllers.
+    scenario : str
+        A name for :func:`gaitstop.scenario_state`.
+    controller : str
+        ``"mpc"``, ``"switching"`` or ``"balancing"``.
+    latency : float or "measured"
+        As :func:`gaitstop.simulate` takes it.
+    duration : float
+        Simulated time, s.
+
+    Returns
+    -------
+    tuple of (dict, StabilizeResult)
+        The row (outcome, wall time, step distribution, and the planner's or
+        the switching controller's statistics) and the run itself.
+    """
+    options = {} if controller == "mpc" else {"balancing": balancing}
+    agent = gaitstop.make_controller(model, controller, period=PERIOD, **options)
+    x0 = gaitstop.scenario_state(scenario, model)
+    result = gaitstop.simulate(model, agent, x0, duration=duration, period=PERIOD, latency=latency)
+    row = {
+        "scenario": scenario,
+        "controller": controller,
+        "latency": LATENCY_LABELS[latency],
+        "outcome": result.outcome,
+        "fall_cause": result.fall_cause,
+        "simulated_s": float(result.t[-1]),
+        "wall_s": result.wall_time,
+        **step_distribution(result.step_times),
+    }
+    row["max_step_mode"] = str(result.mode[row["max_step_index"]])
+    if controller == "mpc":
+        row["planner"] = planner_statistics(result)
+    if controller == "switching":
+        row["switching"] = switching_statistics(result)
+    return row, result
+
+
+def scenario_row(name: str, result: StabilizeResult) -> dict:
+    """The switching run's summary for the sections kept from before the MPC.
+
+    Parameters
+    ----------
+    name : str
+        The scenario.
+    result : StabilizeResult
+        The switching controller's run of it, instant latency.
+
+    Returns
+    -------
+    dict
+        Outcome, wall time, cone margin, activations, K_D iterations and
+        times, and the step statistics by active controller.
+    """
     return {
         "scenario": name,
         "outcome": result.outcome,
@@ -72,11 +292,23 @@ def run_scenario(model, balancing, name, duration):
         "ddp": [(a.iterations, a.solve_time) for a in result.log.ddp_activations],
         "steps": step_statistics(result),
         "final_error": result.final_error,
-    }, result
+    }
 
 
-def ddp_subproblem(model, result):
-    """The first K_D problem of a run, rebuilt from the logged state."""
+def ddp_subproblem(model: StandingModel, result: StabilizeResult) -> tuple:
+    """The first K_D problem of a switching run, rebuilt from the logged state.
+
+    Parameters
+    ----------
+    model : StandingModel
+    result : StabilizeResult
+        A switching run with at least one K_D activation.
+
+    Returns
+    -------
+    tuple of (problem, numpy.ndarray)
+        The DDP problem and the actual torques at its start.
+    """
     first = result.log.ddp_activations[0]
     k = int(np.argmin(np.abs(result.t - first.time)))
     x, torque = result.x[k], result.torque[k]
@@ -98,21 +330,48 @@ def ddp_subproblem(model, result):
     ), torque
 
 
-def compare_ddp(problem, torque, repeats):
+def compare_ddp(problem, torque: np.ndarray, repeats: int) -> list:
+    """Solve one K_D subproblem with gaitstop's DDP and crocoddyl's box-FDDP.
+
+    Parameters
+    ----------
+    problem
+        From :func:`ddp_subproblem`.
+    torque : numpy.ndarray
+        The initial guess, held over the horizon.
+    repeats : int
+        Solves per solver; the median time is reported.
+
+    Returns
+    -------
+    list of dict
+        Per solver: iterations, cost, max cone violation, median time (ms).
+        The crocoddyl row is left out when crocoddyl is not installed.
+    """
     import ddp_peers
 
+    try:
+        import crocoddyl  # noqa: F401
+    except ImportError:
+        crocoddyl_available = False
+    else:
+        crocoddyl_available = True
     initial = np.tile(torque, (problem.horizon, 1))
-    rows = []
-    for name, solve in (
+    solvers = [
         (
             "gaitstop DDP (box, cone rows)",
             lambda: ConstrainedDDP(problem, SolverOptions(max_iterations=30)).solve(initial),
-        ),
-        (
-            "crocoddyl box-FDDP (bounds only)",
-            lambda: ddp_peers.solve_crocoddyl_box_fddp(problem, initial, 30),
-        ),
-    ):
+        )
+    ]
+    if crocoddyl_available:
+        solvers.append(
+            (
+                "crocoddyl box-FDDP (bounds only)",
+                lambda: ddp_peers.solve_crocoddyl_box_fddp(problem, initial, 30),
+            )
+        )
+    rows = []
+    for name, solve in solvers:
         times = []
         for _ in range(repeats):
             started = time.perf_counter()
@@ -134,7 +393,26 @@ def compare_ddp(problem, torque, repeats):
     return rows
 
 
-def ddp_alone(model, balancing, duration, horizon):
+def ddp_alone(
+    model: StandingModel, balancing: BalancingController, duration: float, horizon: int
+) -> dict:
+    """K_D alone: one DDP from the thesis scenario to x* over ``horizon`` steps, then K_B.
+
+    Parameters
+    ----------
+    model : StandingModel
+    balancing : BalancingController
+    duration : float
+        Simulated time, s.
+    horizon : int
+        N of the DDP (the thesis: 800).
+
+    Returns
+    -------
+    dict
+        Iterations, status and solve time of the DDP, and the run's outcome,
+        wall time and minimum cone margin.
+    """
     agent = gaitstop.make_controller(model, "ddp", balancing=balancing, horizon=horizon)
     x0 = gaitstop.scenario_state("thesis", model)
     result = gaitstop.simulate(model, agent, x0, duration=duration, period=PERIOD)
@@ -151,42 +429,279 @@ def ddp_alone(model, balancing, duration, horizon):
     }
 
 
-def main():
+def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--ddp-horizon", type=int, default=800)
     arguments = parser.parse_args()
     warnings.simplefilter("ignore")
+    started = time.perf_counter()
+    load_before = os.getloadavg()
+    jobs = [concurrent_jobs()]
     model = gaitstop.load_biped("rabbit")
     balancing = BalancingController(model)
-    summary = {"scenarios": []}
+    summary = {"controllers": []}
     results = {}
-    for name in ("thesis", "hard"):
-        row, result = run_scenario(model, balancing, name, arguments.duration)
-        summary["scenarios"].append(row)
-        results[name] = result
-        print(name, row["outcome"], f"{row['wall_s']:.2f} s wall", row["activations"], flush=True)
-    problem, torque = ddp_subproblem(model, results["hard"])
-    summary["ddp_subproblem"] = compare_ddp(problem, torque, arguments.repeats)
+    for scenario in SCENARIOS:
+        for controller, latency in RUNS:
+            row, result = run_controller(
+                model, balancing, scenario, controller, latency, arguments.duration
+            )
+            summary["controllers"].append(row)
+            results[scenario, controller, latency] = result
+            print(
+                scenario,
+                controller,
+                row["latency"],
+                row["outcome"],
+                f"median {row['median_us']:.0f} us, max {row['max_us']:.0f} us",
+                flush=True,
+            )
+    jobs.append(concurrent_jobs())
+    summary["scenarios"] = [
+        scenario_row(name, results[name, "switching", 0.0]) for name in ("thesis", "hard")
+    ]
+    hard = results["hard", "switching", 0.0]
+    if hard.log.ddp_activations:
+        problem, torque = ddp_subproblem(model, hard)
+        summary["ddp_subproblem"] = compare_ddp(problem, torque, arguments.repeats)
+    else:
+        summary["ddp_subproblem"] = []
     print(summary["ddp_subproblem"], flush=True)
     summary["ddp_alone"] = ddp_alone(model, balancing, arguments.duration, arguments.ddp_horizon)
     print(summary["ddp_alone"], flush=True)
+    jobs.append(concurrent_jobs())
+    summary["machine"] = {
+        "machine": platform.machine(),
+        "python": platform.python_version(),
+        "cores": os.cpu_count(),
+        "load_average_before": list(load_before),
+        "load_average_after": list(os.getloadavg()),
+        "jobs_seen": jobs,
+        "benchmark_wall_s": time.perf_counter() - started,
+    }
     write(summary, arguments)
 
 
-def write(summary, arguments):
+def number(value: float) -> str:
+    """A time for the tables: no decimals from 100 up, one from 10, two below."""
+    if value >= 100:
+        return f"{value:.0f}"
+    if value >= 10:
+        return f"{value:.1f}"
+    return f"{value:.2f}"
+
+
+def verdict(value: float | None, limit: float, unit: str) -> str:
+    """Met or missed, with the measured value and by how much.
+
+    Parameters
+    ----------
+    value : float or None
+        The measurement (None: not measured).
+    limit : float
+        The goal, an upper bound, in the same unit.
+    unit : str
+        ``"µs"`` (printed without decimals) or ``"ms"``.
+
+    Returns
+    -------
+    str
+        E.g. ``"met: 126 µs, 74 µs under"`` or
+        ``"missed: 1.78 ms, 0.78 ms over (1.8× the goal)"``.
+    """
+    if value is None:
+        return "not measured"
+    show = (lambda v: f"{v:.0f}") if unit == "µs" else number
+    if value <= limit:
+        return f"met: {show(value)} {unit}, {show(limit - value)} {unit} under"
+    return (
+        f"missed: {show(value)} {unit}, {show(value - limit)} {unit} over "
+        f"({number(value / limit)}× the goal)"
+    )
+
+
+def find(rows: list, scenario: str, controller: str, latency: str = "instant") -> dict:
+    """The row of one (scenario, controller, latency)."""
+    return next(
+        r
+        for r in rows
+        if (r["scenario"], r["controller"], r["latency"]) == (scenario, controller, latency)
+    )
+
+
+def controller_section(summary: dict, arguments: argparse.Namespace) -> list:
+    """Markdown of the per-controller runs and the compute-time goals."""
+    rows = summary["controllers"]
+    machine = summary["machine"]
+    before = ", ".join(f"{v:.1f}" for v in machine["load_average_before"])
+    after = ", ".join(f"{v:.1f}" for v in machine["load_average_after"])
+    checks = machine["jobs_seen"]
+    sweep = [w for check in checks for w in check["sweep_workers"]]
+    others = sorted({name for check in checks for name in check["others"]})
+    busiest = max(len(check["others"]) for check in checks)
+    conditions = f"a shared {machine['cores']}-core box"
+    if sweep:
+        seen = sum(1 for check in checks if check["sweep_workers"])
+        conditions += (
+            f" that was also running a {max(sweep)}-worker sweep (scripts/sweep_study.py, seen "
+            f"at {seen} of {len(checks)} checks)"
+        )
+    if others:
+        conditions += (
+            " and" if sweep else " that was also running"
+        ) + f" up to {busiest} other Python processes ({', '.join(others)})"
+    quiet = not sweep and not others
+    if not quiet:
+        conditions += " at the time"
+    else:
+        conditions += " (no other Python process seen at the checks)"
     lines = [
-        "# bench_stabilize: the switching controller's compute cost",
+        f"## Per controller ({arguments.duration:g} s simulated from the hard and thesis "
+        "scenarios)",
         "",
-        f"Command: `python scripts/bench_stabilize.py --duration {arguments.duration} "
-        f"--repeats {arguments.repeats} --ddp-horizon {arguments.ddp_horizon}`",
-        f"Machine: {platform.machine()}, Python {platform.python_version()}; RABBIT, "
-        "1 kHz control,",
-        "30/(s+30) actuators, compiled K_B. Goals: K_B + K_G step ≤ 100 µs median; a K_D",
-        "activation ≤ 5 ms median; 10 s simulated in ≤ 2 s of wall time.",
+        f"Timing conditions: {conditions} (processes checked at the start, after the "
+        f"controller runs and at the end; load average, 1/5/15 min: {before} before, "
+        f"{after} after), so absolute times {'may be' if quiet else 'are'} inflated, the tails "
+        "(p99.9, max) most; "
+        'medians are the figures to read. Latency "instant": each command is applied at its '
+        'measurement instant; "simulated": after the controller\'s own compute time of that '
+        'step (`latency="measured"`).',
         "",
-        "## Runs (10 s simulated)",
+        "| scenario | controller | latency | outcome | steps | median (µs) | p99 (µs) "
+        "| p99.9 (µs) | max (µs) | wall (s) |",
+        "|---|---|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        outcome = r["outcome"] + (f" ({r['fall_cause']})" if r["fall_cause"] else "")
+        lines.append(
+            f"| {r['scenario']} | {r['controller']} | {r['latency']} | {outcome} | {r['steps']} "
+            f"| {number(r['median_us'])} | {number(r['p99_us'])} | {number(r['p999_us'])} "
+            f"| {number(r['max_us'])} | {r['wall_s']:.2f} |"
+        )
+    lines += [
+        "",
+        "The MPC's planner (one solve per 10 ms replan; the first of a run is the start-up):",
+        "",
+        "| scenario | latency | start-up (iterations, ms) | replans (iterations) "
+        "| replan median (ms) | replan max (ms) | replanning step median (µs) "
+        "| other step median (µs) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        if r["controller"] != "mpc":
+            continue
+        p = r["planner"]
+        iterations = "/".join(str(i) for i in p["replan_iterations"])
+        lines.append(
+            f"| {r['scenario']} | {r['latency']} | {p['startup_iterations']}, "
+            f"{number(p['startup_ms'])} | {p['replans']} ({iterations}) "
+            f"| {number(p['replan_median_ms'])} | {number(p['replan_max_ms'])} "
+            f"| {number(p['replan_step_median_us'])} | {number(p['other_step_median_us'])} |"
+        )
+    lines += [
+        "",
+        "The switching controller:",
+        "",
+        "| scenario | K_D activations (iterations) | K_D median (ms) | K_B + K_G steps "
+        "| K_B + K_G step median (µs) |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        if r["controller"] != "switching":
+            continue
+        s = r["switching"]
+        kd = "—" if s["kd_median_ms"] is None else number(s["kd_median_ms"])
+        iterations = ", ".join(str(i) for i in s["kd_iterations"]) or "none"
+        lines.append(
+            f"| {r['scenario']} | {s['kd_activations']} ({iterations}) | {kd} "
+            f"| {s['kbkg_steps']} | {number(s['kbkg_median_us'])} |"
+        )
+    lines += ["", "### Goals", ""]
+    runs = [(c, LATENCY_LABELS[lat]) for c, lat in RUNS]
+
+    def per_run(key: str, limit: float, scale: float, unit: str) -> list:
+        items = []
+        for controller, latency in runs:
+            parts = []
+            for scenario in SCENARIOS:
+                r = find(rows, scenario, controller, latency)
+                parts.append(f"{scenario} {verdict(scale * r[key], limit, unit)}")
+            items.append(f"  - {controller}, {latency} latency: " + "; ".join(parts) + ".")
+        return items
+
+    lines.append(f"- Control step median ≤ {GOALS['step_median_us']:.0f} µs:")
+    lines += per_run("median_us", GOALS["step_median_us"], 1.0, "µs")
+    lines.append(f"- Worst control step ≤ {1e-3 * GOALS['step_worst_us']:g} ms (the maximum):")
+    lines += per_run("max_us", 1e-3 * GOALS["step_worst_us"], 1e-3, "ms")
+    worst = []
+    for controller, latency in runs:
+        parts = []
+        for scenario in SCENARIOS:
+            r = find(rows, scenario, controller, latency)
+            part = f"{scenario} step {r['max_step_index']} (mode {r['max_step_mode']})"
+            if controller == "mpc":
+                p = r["planner"]
+                part += (
+                    f", worst after it {number(1e-3 * p['max_after_first_step_us'])} ms, "
+                    f"p99 {number(1e-3 * r['p99_us'])} ms"
+                )
+            parts.append(part)
+        worst.append(f"    - {controller}, {latency} latency: " + "; ".join(parts) + ".")
+    lines.append(
+        "  - Where the worst step is, and its mode: step 0 of an mpc run is its start-up solve; "
+        "every 10th mpc step then runs one iLQR iteration (the planner table's replanning "
+        "step) and the 9 between only the policy and the safety filter; a switching K_D step "
+        "solves the whole DDP at once."
+    )
+    lines += worst
+    pooled = [1e3 * t for row in summary["scenarios"] for _, t in row["ddp"]]
+    kd_median = float(np.median(pooled)) if pooled else None
+    switching = [r for r in rows if r["controller"] == "switching"]
+    counts = "; ".join(f"{r['scenario']} {r['switching']['kd_activations']}" for r in switching)
+    replans = "; ".join(
+        f"{r['scenario']} {number(r['planner']['replan_median_ms'])} ms "
+        f"(start-up {number(r['planner']['startup_ms'])} ms)"
+        for r in (find(rows, scenario, "mpc") for scenario in SCENARIOS)
+    )
+    lines.append(
+        f"- K_D activation ≤ {GOALS['kd_median_ms']:g} ms median (switching, the activations "
+        f"of both scenarios pooled; {counts}): {verdict(kd_median, GOALS['kd_median_ms'], 'ms')}. "
+        f"The MPC's planner solve, its counterpart, instant latency: median {replans}."
+    )
+    limit = GOALS["kbkg_median_us"]
+    kbkg = "; ".join(
+        f"{r['scenario']} {verdict(r['switching']['kbkg_median_us'], limit, 'µs')}"
+        for r in switching
+    )
+    lines += [
+        f"- K_B + K_G step ≤ {GOALS['kbkg_median_us']:.0f} µs median (switching): {kbkg}.",
+        "",
+    ]
+    return lines
+
+
+def write(summary: dict, arguments: argparse.Namespace) -> None:
+    """Write scripts/results/bench_stabilize.md and .json (or under $GAITSTOP_RESULTS)."""
+    machine = summary["machine"]
+    lines = [
+        "# bench_stabilize: the controllers' compute cost",
+        "",
+        f"Command: `python scripts/bench_stabilize.py --duration {arguments.duration:g} "
+        f"--repeats {arguments.repeats} --ddp-horizon {arguments.ddp_horizon}` "
+        f"({machine['benchmark_wall_s'] / 60:.1f} min)",
+        f"Machine: {machine['machine']}, {machine['cores']} cores (shared), Python "
+        f"{machine['python']}; RABBIT, 1 kHz control, 30/(s+30) actuators, compiled K_B.",
+        "",
+    ]
+    lines += controller_section(summary, arguments)
+    lines += [
+        f"## The switching controller: runs ({arguments.duration:g} s simulated)",
+        "",
+        "The switching runs of the table above (instant latency), in the detail kept from",
+        "before the MPC. Goals: K_B + K_G step ≤ 100 µs median; a K_D activation ≤ 5 ms",
+        "median; 10 s simulated in ≤ 2 s of wall time.",
         "",
         "| scenario | outcome | wall time (s) | min cone margin (N) | activations "
         "| K_D iterations / ms |",
@@ -203,7 +718,7 @@ def write(summary, arguments):
         f"Thesis Table 5.1 (its §5.4 run, MATLAB): {THESIS_TABLE_5_1}; GRF controllers",
         "active 11 times in [0.1, 0.3] s (K_G 6, K_D 5).",
         "",
-        "## Compute time per control step",
+        "## Compute time per control step (switching, by active controller)",
         "",
         "| scenario | controller | steps | median (µs) | p99 (µs) |",
         "|---|---|---:|---:|---:|",
@@ -226,6 +741,9 @@ def write(summary, arguments):
             f"| {row['solver']} | {row['iterations']} | {row['cost']:.4g} | "
             f"{row['violation']:.1e} | {row['median_ms']:.1f} |"
         )
+    solvers = {row["solver"].split()[0]: row["median_ms"] for row in summary["ddp_subproblem"]}
+    if "crocoddyl" not in solvers:
+        lines += ["", 'crocoddyl is not installed (pip install -e ".[bench]"): no peer row.']
     alone = summary["ddp_alone"]
     switching = next(r for r in summary["scenarios"] if r["scenario"] == "thesis")
     lines += [
@@ -244,8 +762,14 @@ def write(summary, arguments):
     activations = [1e3 * t for row in summary["scenarios"] for _, t in row["ddp"]]
     kd = float(np.median(activations)) if activations else float("nan")
     walls = ", ".join(f"{r['scenario']} {r['wall_s']:.2f} s" for r in summary["scenarios"])
+    peer = (
+        f"crocoddyl's C++ backward pass solves the same subproblem about "
+        f"{solvers['gaitstop'] / solvers['crocoddyl']:.1f}x faster."
+        if "crocoddyl" in solvers and "gaitstop" in solvers
+        else "(crocoddyl not installed: no peer timing.)"
+    )
     lines += [
-        "## Goals",
+        "## Goals of the switching controller",
         "",
         "(The K_G row has only the run's 20 K_G steps; its median moved between 250 and 530 µs",
         "across reruns on this shared machine.)",
@@ -255,9 +779,8 @@ def write(summary, arguments):
         "solve plus the Lyapunov-rate and GRF-prediction evaluations from Python).",
         f"- K_D activation median {kd:.0f} ms (≤ 5 ms: {'met' if kd <= 5 else 'missed'}; the "
         "thesis's were 250-650 ms): a pure-Python DDP of N = 30 with RK4 Jacobians chained "
-        "through Pinocchio, about 10-15 ms per iteration; crocoddyl's C++ backward pass solves "
-        "the same subproblem about 3x faster.",
-        f"- 10 s simulated in {walls} of wall time (≤ 2 s: "
+        f"through Pinocchio, about 10-15 ms per iteration; {peer}",
+        f"- {arguments.duration:g} s simulated in {walls} of wall time (≤ 2 s: "
         f"{'met' if max(r['wall_s'] for r in summary['scenarios']) <= 2 else 'missed'}).",
         "",
     ]
