@@ -79,10 +79,12 @@ def test_mpc_recovers_a_state_the_switching_controller_drops(rabbit, mpc):
     assert np.min(result.cone_margin) > 0.0
     assert set(np.unique(result.mode)) <= {"MPC", "filter"}
     activations = result.log.ddp_activations
-    assert activations[0].iterations == mpc.settings.startup_iterations
-    assert all(a.iterations == 1 for a in activations[1:])
-    # one replan per 10 ms
-    assert len(activations) == pytest.approx(result.t[-1] / 0.01, abs=2)
+    assert all(a.iterations == 1 for a in activations)
+    startup = mpc.settings.startup_iterations
+    # a replan every period at the start, then one per 5 ms
+    np.testing.assert_allclose(np.diff([a.time for a in activations[:startup]]), 1e-3)
+    later = len(activations) - startup
+    assert later == pytest.approx((result.t[-1] - startup * 1e-3) / 0.005, abs=2)
 
 
 def test_mpc_holds_the_equilibrium_without_moving(rabbit, mpc):

@@ -1,14 +1,16 @@
 """The deployable recovery controller: receding-horizon iLQR with a safety filter (issue 10).
 
-Every replanning period (10 ms by default) the plan is moved to the new
+Every replanning period (5 ms by default) the plan is moved to the new
 grid (:func:`planner_grid`, fine first, 0.72 s long) and improved by one
 iteration of the compiled iLQR (:class:`~gaitstop.ddp.compiled_ilqr.CompiledILQR`,
 multiple shooting) from the measured state:
 the real-time-iteration scheme, where the warm start carries the work of
 earlier periods and each period's computation is bounded by one iteration.
-The first command of a run spends ``startup_iterations`` iterations from the
-LQR rollout, and with ``latency="measured"`` that time is paid in the
-simulation like any other.
+At the start of a run the plan, from a straight-line guess, is improved at
+every control period for ``startup_iterations`` periods (anytime planning:
+the first commands come from the first, rough plans, none waits for a
+converged one); with ``latency="measured"`` each period's compute time is
+paid in the simulation like any other.
 
 Between replans each 1 ms command is the plan's feedback policy,
 ``u = u_j + K_j (z − z̄(t))`` with ``z = (x, τ̂)`` and z̄ the plan interpolated
@@ -67,7 +69,9 @@ class MPCSettings:
     replan_period : float
         s between replans (a whole number of control periods).
     startup_iterations : int
-        iLQR iterations in the first command of a run.
+        Control periods at the start of a run with a replan (one iteration) each.
+    iterations : int
+        iLQR iterations in every replan.
     weights : PlannerWeights
     mass_uncertainty : float
         Relative mass and inertia error the cone margins allow for.
@@ -76,17 +80,18 @@ class MPCSettings:
     """
 
     intervals: tuple = field(default_factory=planner_grid)
-    replan_period: float = 0.01
+    replan_period: float = 0.005
     startup_iterations: int = 10
+    iterations: int = 1
     weights: PlannerWeights = field(default_factory=PlannerWeights)
     mass_uncertainty: float = 0.1
     friction_uncertainty: float = 0.05
 
     def __post_init__(self):
-        if not (
-            isinstance(self.startup_iterations, (int, np.integer)) and self.startup_iterations >= 1
-        ):
-            raise SettingError("startup_iterations", self.startup_iterations, "a whole number >= 1")
+        for name in ("startup_iterations", "iterations"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, np.integer)) and value >= 1):
+                raise SettingError(name, value, "a whole number >= 1")
         intervals = np.asarray(self.intervals, dtype=float)
         if (
             intervals.ndim != 1
@@ -205,6 +210,7 @@ class MPCController:
         self.lyapunov = np.nan
         self.log = SupervisorLog(activations={mode: 0 for mode in MPC_MODES})
         self.log.activations[PLANNER] = 1
+        self._startup_left = self.settings.startup_iterations
 
     def _reference(self, t: float, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The warm start at time t: the last plan at the new nodes, or a straight line.
@@ -239,7 +245,8 @@ class MPCController:
     def _replan(self, t: float, z: np.ndarray) -> None:
         started = time.perf_counter()
         xs, us, gains = self._reference(t, z)
-        iterations = self.settings.startup_iterations if self.plan is None else 1
+        iterations = self.settings.iterations
+        self._startup_left = max(self._startup_left - 1, 0)
         cost = np.nan
         for _ in range(iterations):
             result = self.solver.iterate(
@@ -268,7 +275,8 @@ class MPCController:
         """The torque command at time t for the measured state x, N m."""
         z = np.concatenate([x, self.torque])
         plan = self.plan
-        if plan is None or t - plan.times[0] >= self.settings.replan_period - 0.5 * self.period:
+        due = plan is None or t - plan.times[0] >= self.settings.replan_period - 0.5 * self.period
+        if due or self._startup_left > 0:
             self._replan(t, z)
             plan = self.plan
         j, fraction = plan.locate(t)

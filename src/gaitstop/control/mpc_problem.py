@@ -50,8 +50,8 @@ class PlannerWeights:
     angle: float = 400.0
     velocity: float = 4.0
     command: float = 1.0
-    barrier: float = 5.0
-    relaxation: float = 0.02
+    barrier: float = 100.0
+    relaxation: float = 0.05
 
 
 def _rk4(field, z, u, h):
