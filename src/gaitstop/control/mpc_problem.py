@@ -62,6 +62,29 @@ def _rk4(field, z, u, h):
     return z + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+def filtered_dynamics(
+    biped: StandingModel,
+    actuators: ActuatorModel,
+    interval: ca.SX | float,
+    twin: SymbolicTwin | None = None,
+) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
+    """``(z, u, z⁺, F)``: symbols, the RK4 step over ``interval`` and the GRF ``F(z)``."""
+    twin = twin or SymbolicTwin(biped.pin_model)
+    n, m = biped.n_links, biped.n_inputs
+    q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", m)
+    u = ca.SX.sym("u", m)
+    acceleration = ca.Function("acceleration", [twin.q, twin.v, twin.u], [twin.acceleration])
+    grf = ca.Function("grf", [twin.q, twin.v, twin.u], [twin.grf])
+    bandwidth = actuators.bandwidth
+
+    def field(state, command):
+        qs, vs, ts = state[:n], state[n : 2 * n], state[2 * n :]
+        return ca.vertcat(vs, acceleration(qs, vs, ts), bandwidth * (command - ts))
+
+    z = ca.vertcat(q, v, tau)
+    return z, u, _rk4(field, z, u, interval), grf(q, v, tau)
+
+
 def standing_problem(
     biped: StandingModel,
     actuators: ActuatorModel,
@@ -91,27 +114,16 @@ def standing_problem(
     twin : SymbolicTwin, optional
         Reuse a built twin.
     """
-    twin = twin or SymbolicTwin(biped.pin_model)
     n, m = biped.n_links, biped.n_inputs
-    q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", m)
-    u = ca.SX.sym("u", m)
     interval = ca.SX.sym("h")
-    acceleration = ca.Function("acceleration", [twin.q, twin.v, twin.u], [twin.acceleration])
-    grf = ca.Function("grf", [twin.q, twin.v, twin.u], [twin.grf])
-    z = ca.vertcat(q, v, tau)
-    bandwidth = actuators.bandwidth
-
-    def field(state, command):
-        qs, vs, ts = state[:n], state[n : 2 * n], state[2 * n :]
-        return ca.vertcat(vs, acceleration(qs, vs, ts), bandwidth * (command - ts))
-
-    next_state = _rk4(field, z, u, interval)
+    z, u, next_state, force = filtered_dynamics(biped, actuators, interval, twin)
+    q, v = z[:n], z[n : 2 * n]
     x_star, u_star = biped.equilibrium, biped.equilibrium_input
     z_star = np.concatenate([x_star, u_star])
     limits = np.where(np.isfinite(actuators.torque_limits), actuators.torque_limits, 1e3)
     weight = biped.total_mass * biped.gravity
     G, h = margins.inequalities(biped.friction_cone)
-    cone_rows = (ca.DM(h) - ca.mtimes(ca.DM(G), grf(q, v, tau))) / weight
+    cone_rows = (ca.DM(h) - ca.mtimes(ca.DM(G), force)) / weight
     torque_rows = ca.vertcat(1.0 - u / ca.DM(limits), 1.0 + u / ca.DM(limits))
     residuals = ca.vertcat(q - x_star[:n], v, (u - u_star) / limits)
     running_weights = np.concatenate(

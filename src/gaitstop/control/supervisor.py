@@ -65,6 +65,12 @@ class SwitchingSettings:
     ddp_control_weight : float
         ε of a tiny ``ε‖u‖²`` in K_D's running cost (the thesis has none; it
         keeps Q_uu definite where the cone rows are inactive).
+    ddp_solver : str
+        "python": the thesis's constrained DDP (:class:`~gaitstop.ddp.ConstrainedDDP`,
+        the cone as hard rows); "compiled": the same problem on the compiled
+        iLQR with the cone as barriers
+        (:class:`~gaitstop.control.compiled_fallback.CompiledFallback`),
+        ~30 times faster per iteration. Filtered actuators only.
     """
 
     margin: float = 5.0
@@ -77,6 +83,7 @@ class SwitchingSettings:
     ddp_max_iterations: int = 30
     ddp_variant: str = "box"
     ddp_control_weight: float = 1e-6
+    ddp_solver: str = "python"
 
     def __post_init__(self):
         for name in ("margin", "exit_margin", "safety_margin", "ddp_margin", "ddp_control_weight"):
@@ -95,6 +102,8 @@ class SwitchingSettings:
             raise SettingError("exit_margin", self.exit_margin, f">= margin ({self.margin})")
         if self.ddp_variant not in ("box", "polytope"):
             raise SettingError("ddp_variant", self.ddp_variant, "'box' or 'polytope'")
+        if self.ddp_solver not in ("python", "compiled"):
+            raise SettingError("ddp_solver", self.ddp_solver, "'python' or 'compiled'")
 
 
 @dataclass
@@ -192,6 +201,23 @@ class SwitchingController:
         self.ddp_options = SolverOptions(
             variant=self.settings.ddp_variant, max_iterations=self.settings.ddp_max_iterations
         )
+        self._compiled = None
+        if self.settings.ddp_solver == "compiled":
+            if actuators.ideal:
+                raise SettingError(
+                    "ddp_solver", "compiled", "the compiled K_D models filtered actuators"
+                )
+            from gaitstop.control.compiled_fallback import CompiledFallback
+
+            self._compiled = CompiledFallback(
+                model,
+                actuators,
+                period,
+                self.settings.ddp_horizon,
+                self.settings.ddp_margin,
+                self.settings.ddp_control_weight,
+                self.settings.ddp_max_iterations,
+            )
         self._enter = tightened_cone(model.friction_cone, self.settings.margin)
         self._exit = tightened_cone(model.friction_cone, self.settings.exit_margin)
         self._cone = tightened_cone(model.friction_cone, self.settings.safety_margin)
@@ -230,21 +256,23 @@ class SwitchingController:
         horizon_time = settings.ddp_horizon * self.period
         target = x + horizon_time * self.model.dynamics(x, balancing_torque)
         z0 = self.memory.ddp_state(x)
-        problem = fallback_problem(
-            self.model,
-            self.actuators,
-            self.period,
-            z0,
-            target,
-            settings.ddp_horizon,
-            self.cone_rows,
-            settings.ddp_alpha,
-            settings.ddp_control_weight,
-        )
+        initial = np.tile(self.memory.torque, (settings.ddp_horizon, 1))
         started = time.perf_counter()
-        result = ConstrainedDDP(problem, self.ddp_options).solve(
-            np.tile(self.memory.torque, (settings.ddp_horizon, 1))
-        )
+        if self._compiled is not None:
+            result = self._compiled.solve(z0, target, initial)
+        else:
+            problem = fallback_problem(
+                self.model,
+                self.actuators,
+                self.period,
+                z0,
+                target,
+                settings.ddp_horizon,
+                self.cone_rows,
+                settings.ddp_alpha,
+                settings.ddp_control_weight,
+            )
+            result = ConstrainedDDP(problem, self.ddp_options).solve(initial)
         elapsed = time.perf_counter() - started
         self.log.ddp_activations.append(
             DDPActivation(t, result.iterations, elapsed, result.status.value, result.cost)
