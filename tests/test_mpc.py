@@ -114,3 +114,24 @@ def test_mpc_settings_are_checked(rabbit):
     with pytest.raises(SettingError, match="SwitchingSettings"):
         gaitstop.stabilize(rabbit, rabbit.equilibrium, settings=gaitstop.SwitchingSettings())
     assert sum(planner_grid()) == pytest.approx(0.72)
+
+
+@pytest.mark.parametrize(
+    "perturbation",
+    [
+        {"mass_scale": 1.1, "inertia_scale": 1.1},
+        {"friction_coefficient": 0.25},
+        {"measurement_delay": 5},
+    ],
+)
+def test_mpc_recovery_survives_the_goal_perturbations(rabbit, mpc, perturbation):
+    x0 = post_impact_state(rabbit, 0.25, 0)
+    result = gaitstop.simulate(
+        rabbit,
+        mpc,
+        x0,
+        duration=6.0,
+        stop_on_convergence=True,
+        perturbation=gaitstop.Perturbation(**perturbation),
+    )
+    assert result.success, result.summary()

@@ -176,6 +176,25 @@ def test_a_robot_held_at_rest_away_from_upright_has_stalled(models):
     assert not result.success
 
 
+def test_a_run_that_pushes_f_n_past_f_max_ends_as_an_overload(models):
+    rabbit = models["rabbit"]
+    weight = rabbit.total_mass * rabbit.gravity
+    # Standing still needs F_N = m g, 20 N above this ground's cap.
+    capped = gaitstop.StandingModel(
+        rabbit.chain, rabbit.gravity, gaitstop.FrictionCone(rabbit.friction_cone.mu, weight - 20.0)
+    )
+    holding = capped.equilibrium_input
+    result = gaitstop.simulate(
+        capped,
+        RecordingController(holding),
+        capped.equilibrium,
+        duration=0.1,
+        initial_torque=holding,
+    )
+    assert result.outcome == "fell" and result.fall_cause == "overload"
+    assert any("F_max" in event or "overload" in event for event in result.events)
+
+
 def test_run_settings_are_checked(models, rabbit_balancing):
     rabbit = models["rabbit"]
     controller = gaitstop.make_controller(rabbit, "balancing", balancing=rabbit_balancing)
