@@ -62,10 +62,14 @@ def test_generated_c_equals_the_casadi_virtual_machine(pendulum_problem):
         CompiledILQR(pendulum_problem, compile=flag).iterate(x0, xs, us, None, 0.5)
         for flag in (True, False)
     ]
-    for name in ("xs", "feedforward", "feedback", "candidate_costs"):
+    for name in ("xs", "feedforward", "feedback"):
         np.testing.assert_allclose(
             getattr(results[0], name), getattr(results[1], name), rtol=1e-12, atol=1e-12
         )
+    solvers = [CompiledILQR(pendulum_problem, compile=flag) for flag in (True, False)]
+    passes = [solver.candidate(solver.iterate(x0, xs, us, None, 0.5), 3) for solver in solvers]
+    np.testing.assert_allclose(passes[0][0], passes[1][0], rtol=1e-12, atol=1e-12)
+    assert passes[0][2] == pytest.approx(passes[1][2], rel=1e-12)
 
 
 def test_standing_problem_iterates_equal_the_reference(models):
@@ -95,12 +99,14 @@ def test_multiple_shooting_closes_the_defects_of_a_straight_line_guess(pendulum_
     first = solver.iterate(x0, xs, us, None, 1.0, multiple_shooting=True)
     assert first.defect > 0.1
     accepted = solver.accept(first)
-    assert accepted is not None and np.isfinite(first.candidate_costs[accepted])
+    assert accepted is not None
+    accepted_xs, accepted_us, accepted_cost = first.candidates[accepted]
+    assert np.isfinite(accepted_cost)
     step = solver.steps[accepted]
     following = solver.iterate(
         x0,
-        first.candidate_xs[accepted],
-        first.candidate_us[accepted],
+        accepted_xs,
+        accepted_us,
         first.feedback,
         1.0,
         multiple_shooting=True,

@@ -264,8 +264,7 @@ class MPCController:
                 xs, us = result.xs, result.us
             else:
                 self.schedule.decrease()
-                xs, us = result.candidate_xs[accepted], result.candidate_us[accepted]
-                cost = float(result.candidate_costs[accepted])
+                xs, us, cost = result.candidates[accepted]
         self.plan = _Plan(t + self.offsets, xs, us, gains)
         self.log.ddp_activations.append(
             DDPActivation(t, iterations, time.perf_counter() - started, "planned", cost)

@@ -7,7 +7,8 @@ actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
 
 - running, per second: ``½ (‖q − q*‖²_{w_q} + ‖q̇‖²_{w_v} + ‖u − u*‖²_{w_u})``
   plus relaxed log barriers (weight ρ) on the tightened cone rows, scaled by
-  the weight ``m g``, and on the torque limits;
+  the weight ``m g``, and on the torque limits, recentred so that they have
+  no gradient at x* (the optimum stays at x*);
 - terminal: the LQR cost-to-go ``½ δzᵀ P δz`` of the planner's own
   linearisation at ``(z*, u*)`` (discrete Riccati equation), so a finite
   horizon inherits the infinite-horizon regulator near x*, plus the barriers.

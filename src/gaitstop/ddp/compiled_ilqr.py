@@ -107,7 +107,7 @@ def _backward_node(nz: int, nu: int) -> ca.Function:
     )
 
 
-@dataclass(frozen=True)
+@dataclass
 class Iteration:
     """What one compiled iteration returns (arrays node-first, like :class:`DDPResult`).
 
@@ -123,10 +123,14 @@ class Iteration:
         ``(Σ kᵀQ_u, Σ ½ kᵀQ_uu k)``.
     positive_definite : bool
         Every regularised ``Q_uu`` had positive pivots (else k, K are meaningless).
-    candidate_xs, candidate_us, candidate_costs : numpy.ndarray
-        The forward pass for every line-search step (steps first).
     defect : float
         Largest defect of the nominal (0 for a rollout).
+    gaps : numpy.ndarray
+        The defects (N, nz).
+    candidates : dict
+        Forward passes computed so far, by line-search index: ``(xs, us, cost)``
+        (the first step's comes with the iteration; :meth:`CompiledILQR.candidate`
+        computes the others when asked).
     """
 
     xs: np.ndarray
@@ -136,10 +140,37 @@ class Iteration:
     feedback: np.ndarray
     expected: tuple
     positive_definite: bool
-    candidate_xs: np.ndarray
-    candidate_us: np.ndarray
-    candidate_costs: np.ndarray
     defect: float
+    gaps: np.ndarray
+    candidates: dict
+
+
+class _Buffers:
+    """A CasADi function evaluated on numpy arrays it reads and writes in place.
+
+    CasADi stores dense matrices column by column, so an ``nz × (N+1)``
+    argument is the memory of a C-ordered ``(N+1, nz)`` array: node-first
+    arrays are passed and filled without conversion.
+    """
+
+    def __init__(self, function: ca.Function, arguments: list, results: list):
+        self.arguments = [np.zeros(shape) for shape in arguments]
+        self.results = [np.zeros(shape) for shape in results]
+        for index, array in enumerate(self.arguments):
+            if array.size != function.nnz_in(index):
+                raise ValueError(f"argument {index} of {function.name()} has the wrong size")
+        self._buffer, self._evaluate = function.buffer()
+        for index, array in enumerate(self.arguments):
+            self._buffer.set_arg(index, memoryview(array))
+        for index, array in enumerate(self.results):
+            self._buffer.set_res(index, memoryview(array))
+
+    def __call__(self, *values) -> list:
+        """Copy ``values`` into the arguments, evaluate, return the result buffers."""
+        for array, value in zip(self.arguments, values):
+            array[...] = value
+        self._evaluate()
+        return self.results
 
 
 class CompiledILQR:
@@ -173,9 +204,24 @@ class CompiledILQR:
                 "the compiled iLQR implements first-order iLQR, control regularisation"
             )
         self.steps = np.asarray(self.options.line_search_steps, dtype=float)
-        function = self._iteration_function()
-        self.function = compile_function(function, OPTIMISATION_FLAGS) if compile else function
-        self._zeros_gain = np.zeros((problem.nu * problem.nz, problem.horizon))
+        forward = self._forward_function()
+        iteration = self._iteration_function(forward)
+        if compile:
+            forward = compile_function(forward, OPTIMISATION_FLAGS)
+            iteration = compile_function(iteration, OPTIMISATION_FLAGS)
+        nz, nu, N, n_p = problem.nz, problem.nu, problem.horizon, problem.np
+        trajectory = [(N + 1, nz), (N, nu)]
+        self._iteration = _Buffers(
+            iteration,
+            [(nz,), *trajectory, (N, nz, nu), (1,), (N + 1, n_p), (1,)],
+            [*trajectory, (1,), (N, nu), (N, nz, nu), (1,), (1,), (1,)]
+            + [*trajectory, (1,), (1,), (N, nz)],
+        )
+        self._forward = _Buffers(
+            forward,
+            [(1,), (nz,), *trajectory, (N, nu), (N, nz, nu), (N + 1, n_p), (N, nz)],
+            [*trajectory, (1,)],
+        )
 
     def _forward_function(self) -> ca.Function:
         problem = self.problem
@@ -203,28 +249,39 @@ class CompiledILQR:
             [ca.horzcat(*new_xs), ca.horzcat(*new_us), cost],
         )
 
-    def _iteration_function(self) -> ca.Function:
+    def _nominal_function(self, forward: ca.Function) -> ca.Function:
+        """The nominal trajectory, its cost and defects: a rollout (case 0) or given (case 1).
+
+        A CasADi conditional, so only the selected case is evaluated.
+        """
+        problem = self.problem
+        nz, nu, N = problem.nz, problem.nu, problem.horizon
+        x0, p = ca.MX.sym("x0", nz), ca.MX.sym("p", problem.np, N + 1)
+        xs_ref, us_ref = ca.MX.sym("xs", nz, N + 1), ca.MX.sym("us", nu, N)
+        K_ref = ca.MX.sym("K", nu * nz, N)
+        no_gaps = ca.MX.zeros(nz, N)
+        rolled = forward(0.0, x0, xs_ref, us_ref, ca.MX.zeros(nu, N), K_ref, p, no_gaps)
+        rollout = ca.Function("nominal_rollout", [x0, xs_ref, us_ref, K_ref, p], [*rolled, no_gaps])
+        given_xs = ca.horzcat(x0, xs_ref[:, 1:])
+        given_next = problem.step.map(N)(given_xs[:, :N], us_ref, p[:, :N])
+        given_running = problem.running_cost.map(N)(given_xs[:, :N], us_ref, p[:, :N])
+        given_cost = ca.sum2(given_running) + problem.terminal_cost(given_xs[:, N], p[:, N])
+        given = ca.Function(
+            "nominal_given",
+            [x0, xs_ref, us_ref, K_ref, p],
+            [given_xs, us_ref, given_cost, given_next - given_xs[:, 1:]],
+        )
+        return ca.Function.conditional("nominal", [rollout], given)
+
+    def _iteration_function(self, forward: ca.Function) -> ca.Function:
         problem = self.problem
         nz, nu, N = problem.nz, problem.nu, problem.horizon
         x0, p = ca.MX.sym("x0", nz), ca.MX.sym("p", problem.np, N + 1)
         xs_ref, us_ref = ca.MX.sym("xs", nz, N + 1), ca.MX.sym("us", nu, N)
         K_ref, mu = ca.MX.sym("K", nu * nz, N), ca.MX.sym("mu")
         shooting = ca.MX.sym("multiple_shooting")
-        forward = self._forward_function()
-        no_gaps = ca.MX.zeros(nz, N)
-        rolled_xs, rolled_us, rolled_cost = forward(
-            0.0, x0, xs_ref, us_ref, ca.MX.zeros(nu, N), K_ref, p, no_gaps
-        )
-        given_xs = ca.horzcat(x0, xs_ref[:, 1:])
+        xs, us, cost, gaps = self._nominal_function(forward)(shooting, x0, xs_ref, us_ref, K_ref, p)
         node = problem.node.map(N)
-        given_next = problem.step.map(N)(given_xs[:, :N], us_ref, p[:, :N])
-        given_running = problem.running_cost.map(N)(given_xs[:, :N], us_ref, p[:, :N])
-        given_cost = ca.sum2(given_running) + problem.terminal_cost(given_xs[:, N], p[:, N])
-        multiple = shooting > 0.5
-        xs = ca.if_else(multiple, given_xs, rolled_xs)
-        us = ca.if_else(multiple, us_ref, rolled_us)
-        cost = ca.if_else(multiple, given_cost, rolled_cost)
-        gaps = ca.if_else(multiple, given_next - given_xs[:, 1:], no_gaps)
         _, A, B, _, lz, lu, lzz, luu, luz = node(xs[:, :N], us, p[:, :N])
         _, Vx, Vxx = problem.terminal_node(xs[:, N], p[:, N])
         backward = _backward_node(nz, nu)
@@ -247,16 +304,22 @@ class CompiledILQR:
             linear, quadratic = linear + lin, quadratic + quad
             pivots.append(pivot)
         k, K = ca.horzcat(*ks), ca.horzcat(*Ks)
-        steps = ca.DM(self.steps).T
-        candidates = forward.map(self.steps.size)
-        cxs, cus, ccosts = candidates(steps, x0, xs, us, k, K, p, gaps)
+        first = forward(float(self.steps[0]), x0, xs, us, k, K, p, gaps)
         pivot = ca.mmin(ca.vertcat(*pivots))
         largest_gap = ca.mmax(ca.fabs(gaps))
         return ca.Function(
             "ilqr_iteration",
             [x0, xs_ref, us_ref, K_ref, mu, p, shooting],
-            [xs, us, cost, k, K, linear, quadratic, pivot, cxs, cus, ccosts, largest_gap],
+            [xs, us, cost, k, K, linear, quadratic, pivot, *first, largest_gap, gaps],
         )
+
+    def _parameters(self, parameters: np.ndarray | None) -> np.ndarray:
+        """Parameter values node by node, (N+1, np)."""
+        problem = self.problem
+        if parameters is None:
+            return np.zeros((problem.horizon + 1, problem.np))
+        values = np.asarray(parameters, dtype=float)
+        return np.broadcast_to(values, (problem.horizon + 1, problem.np))
 
     def iterate(
         self,
@@ -290,45 +353,54 @@ class CompiledILQR:
         parameters : numpy.ndarray, optional
             Values of the problem's parameters, (np,) for every node alike or
             (N+1, np) node by node.
+        multiple_shooting : bool
         """
-        problem = self.problem
-        nz, nu, N = problem.nz, problem.nu, problem.horizon
-        gains = (
-            self._zeros_gain
-            if feedback is None
-            else np.transpose(feedback, (0, 2, 1)).reshape(N, nu * nz).T
-        )
-        p = np.zeros((problem.np, N + 1)) if parameters is None else np.asarray(parameters, float)
-        p = np.tile(p[:, None], (1, N + 1)) if p.ndim == 1 else p.T
-        out = self.function(x0, xs.T, us.T, gains, regularisation, p, float(multiple_shooting))
-        n_steps = self.steps.size
-        candidate_xs = np.array(out[8]).reshape(nz, N + 1, n_steps, order="F")
-        candidate_us = np.array(out[9]).reshape(nu, N, n_steps, order="F")
-        K = np.array(out[4]).T.reshape(N, nz, nu).transpose(0, 2, 1)
+        gains = 0.0 if feedback is None else np.transpose(feedback, (0, 2, 1))
+        p = self._parameters(parameters)
+        self._last_parameters = p
+        out = self._iteration(x0, xs, us, gains, regularisation, p, float(multiple_shooting))
+        cost = float(out[2][0])
+        candidate = (out[8].copy(), out[9].copy(), float(out[10][0]))
         return Iteration(
-            xs=np.array(out[0]).T,
-            us=np.array(out[1]).T,
-            cost=float(out[2]),
-            feedforward=np.array(out[3]).T,
-            feedback=K,
-            expected=(float(out[5]), float(out[6])),
-            positive_definite=bool(float(out[7]) > 0.0) and np.isfinite(float(out[2])),
-            candidate_xs=candidate_xs.transpose(2, 1, 0),
-            candidate_us=candidate_us.transpose(2, 1, 0),
-            candidate_costs=np.array(out[10]).ravel(),
-            defect=float(out[11]),
+            xs=out[0].copy(),
+            us=out[1].copy(),
+            cost=cost,
+            feedforward=out[3].copy(),
+            feedback=out[4].transpose(0, 2, 1).copy(),
+            expected=(float(out[5][0]), float(out[6][0])),
+            positive_definite=bool(out[7][0] > 0.0) and np.isfinite(cost),
+            defect=float(out[11][0]),
+            gaps=out[12].copy(),
+            candidates={0: candidate},
         )
+
+    def candidate(self, iteration: Iteration, index: int) -> tuple:
+        """``(xs, us, cost)`` of the forward pass with line-search step ``index``."""
+        if index not in iteration.candidates:
+            out = self._forward(
+                self.steps[index],
+                iteration.xs[0],
+                iteration.xs,
+                iteration.us,
+                iteration.feedforward,
+                np.transpose(iteration.feedback, (0, 2, 1)),
+                self._last_parameters,
+                iteration.gaps,
+            )
+            iteration.candidates[index] = (out[0].copy(), out[1].copy(), float(out[2][0]))
+        return iteration.candidates[index]
 
     def accept(self, iteration: Iteration) -> int | None:
         """Index of the first line-search step that passes the reference's test, or None.
 
-        A nominal with defects accepts its first finite step, as FDDP does
-        while infeasible: the step's job is to close the defects.
+        Forward passes are computed in the order of the steps, only as far as
+        needed. A nominal with defects accepts its first finite step, as FDDP
+        does while infeasible: the step's job is to close the defects.
         """
         linear, quadratic = iteration.expected
         for index, step in enumerate(self.steps):
-            new_cost = iteration.candidate_costs[index]
-            if not np.isfinite(new_cost) or not np.all(np.isfinite(iteration.candidate_xs[index])):
+            xs, _, new_cost = self.candidate(iteration, index)
+            if not np.isfinite(new_cost) or not np.all(np.isfinite(xs)):
                 continue
             if iteration.defect > 0.0:
                 return index
@@ -416,10 +488,9 @@ class CompiledILQR:
                         "no descent step at maximal regularisation",
                     )
                 continue
-            xs, us = result.candidate_xs[accepted], result.candidate_us[accepted]
+            xs, us, new_cost = result.candidates[accepted]
             feedforward, feedback = result.feedforward, result.feedback
             gains = feedback
-            new_cost = float(result.candidate_costs[accepted])
             improvement = costs[-1] - new_cost
             costs.append(new_cost)
             schedule.decrease()
