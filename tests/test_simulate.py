@@ -245,3 +245,24 @@ def test_bad_run_settings_on_the_command_line_are_one_line_and_exit_2(capsys):
         assert main(["stabilize", "--duration", duration, "--out", "/tmp/unused"]) == 2
         error = capsys.readouterr().err.strip()
         assert error.count("\n") == 0 and "duration" in error
+
+
+@pytest.mark.parametrize("name", ["mpc", "switching", "balancing"])
+def test_controllers_see_a_full_turn_as_the_same_posture(models, rabbit_balancing, name):
+    rabbit = models["rabbit"]
+    controller = gaitstop.make_controller(rabbit, name, balancing=rabbit_balancing)
+    x0 = gaitstop.scenario_state("thesis", rabbit)
+    turned = x0 + np.r_[2 * np.pi, -2 * np.pi, 4 * np.pi, 0.0, 0.0, 0.0]
+    commands = []
+    for state in (x0, turned):
+        controller.reset(state, np.zeros(2))
+        commands.append(controller.command(0.0, state))
+    np.testing.assert_allclose(commands[1], commands[0], atol=1e-9)
+
+
+def test_a_run_from_the_equilibrium_plus_a_turn_converges_at_once(models):
+    rabbit = models["rabbit"]
+    turned = rabbit.equilibrium + np.r_[2 * np.pi, 0.0, 0.0, 0.0, 0.0, 0.0]
+    result = gaitstop.stabilize(rabbit, turned, duration=0.05, stop_on_convergence=True)
+    assert result.outcome == "converged" and result.final_error < 1e-9
+    assert result.x[-1, 0] == pytest.approx(turned[0])  # the plant keeps its angle

@@ -38,6 +38,7 @@ class BalancingOnly:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """K_B's saturated command for the measured state x."""
+        x = self.balancing.model.wrap_angles(x)
         step = self.balancing.step(x, self.memory.xi)
         self.lyapunov = step.lyapunov
         if not self._started:

@@ -110,6 +110,7 @@ class DDPOnly:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """Follow the DDP policy while it lasts, then K_B."""
+        x = self.model.wrap_angles(x)
         step = self.balancing.step(x, self.memory.xi)
         self.lyapunov = step.lyapunov
         if self.plan is None:

@@ -272,6 +272,7 @@ class MPCController:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The torque command at time t for the measured state x, N m."""
+        x = self.biped.wrap_angles(x)
         z = np.concatenate([x, self.torque])
         plan = self.plan
         due = plan is None or t - plan.times[0] >= self.settings.replan_period - 0.5 * self.period

@@ -294,6 +294,7 @@ class SwitchingController:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The torque command at time t for the measured state x."""
+        x = self.model.wrap_angles(x)
         step = self.balancing.step(x, self.memory.xi)
         u_b, lyapunov = step.torque, step.lyapunov
         self.lyapunov = lyapunov

@@ -20,6 +20,17 @@ PLANE = slice(0, 3, 2)
 """Rows of a 3-D vector that hold the plane coordinates (horizontal x, vertical z)."""
 
 
+def state_error(x: np.ndarray, x_star: np.ndarray) -> np.ndarray:
+    """``x − x*`` with every angle difference wrapped into [−π, π) (states along the last axis).
+
+    The joints are revolute: q and q + 2π are the same posture.
+    """
+    n = x_star.shape[-1] // 2
+    error = np.asarray(x, dtype=float) - x_star
+    error[..., :n] = (error[..., :n] + np.pi) % (2.0 * np.pi) - np.pi
+    return error
+
+
 @dataclass(frozen=True)
 class DynamicsDerivatives:
     """Jacobians of ``ẋ = f(x, u)``: ``state`` (2n × 2n) and ``input`` (2n × n−1)."""
@@ -101,6 +112,17 @@ class StandingModel:
                 name, f"non-finite entries at {np.flatnonzero(~np.isfinite(x)).tolist()}"
             )
         return x
+
+    def wrap_angles(self, x: np.ndarray) -> np.ndarray:
+        """x with every angle within π of the equilibrium's (velocities unchanged).
+
+        The joints are revolute, so q and q + 2π are the same posture; the
+        controllers compare the measured state with x* through this, while
+        the plant keeps its continuous angle.
+        """
+        if np.all(np.abs(x[: self.n_links] - self.equilibrium[: self.n_links]) < np.pi):
+            return x
+        return self.equilibrium + state_error(x, self.equilibrium)
 
     def check_input(self, u: np.ndarray, name: str = "u") -> np.ndarray:
         """Return ``u`` as a float array of shape (n−1,), or raise :class:`StateError`."""

@@ -210,6 +210,7 @@ class PlanTracker:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The torque command at time t for the measured state x, N m."""
+        x = self.biped.wrap_angles(x)
         if not self._started:
             self._started = True
             if self.mode == PLAN:

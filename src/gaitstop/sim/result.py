@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitstop.control.supervisor import SupervisorLog
+from gaitstop.model.standing_model import state_error
 
 FALL_CAUSES = ("slip", "lift-off", "overload", "toppled")
 SLIP_TOLERANCE = 1e-3
@@ -90,7 +91,7 @@ class StabilizeResult:
     @property
     def final_error(self) -> float:
         """‖x − x*‖ at the end."""
-        return float(np.linalg.norm(self.x[-1] - self.equilibrium))
+        return float(np.linalg.norm(state_error(self.x[-1], self.equilibrium)))
 
     def first_contact_loss_time(self) -> float | None:
         """Time of the first instant the contact was not held (None if never)."""
@@ -99,7 +100,7 @@ class StabilizeResult:
 
     def settling_time(self, tolerance: float = 1e-2) -> float | None:
         """First time after which ‖x − x*‖ stays below ``tolerance`` (None if never)."""
-        error = np.linalg.norm(self.x - self.equilibrium, axis=1)
+        error = np.linalg.norm(state_error(self.x, self.equilibrium), axis=1)
         outside = np.flatnonzero(error >= tolerance)
         if outside.size == 0:
             return float(self.t[0])

@@ -15,7 +15,7 @@ import numpy as np
 
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
-from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.standing_model import StandingModel, state_error
 from gaitstop.sim.perturbation import Perturbation
 from gaitstop.sim.plant import HELD, SLIP, TIME_RESOLUTION, PinnedFootPlant, Plant
 from gaitstop.sim.result import StabilizeResult
@@ -235,7 +235,7 @@ def simulate(
                 measurement = plant.step(held, TIME_RESOLUTION * round(length / TIME_RESOLUTION))
         history.append(measurement.x)
         if not np.all(np.isfinite(measurement.x)) or (
-            np.linalg.norm(measurement.x - x_star) > DIVERGENCE_ERROR
+            np.linalg.norm(state_error(measurement.x, x_star)) > DIVERGENCE_ERROR
         ):
             outcome = "diverged"
             events.append(f"t = {measurement.time:.3f} s: state diverged")
@@ -246,7 +246,7 @@ def simulate(
         if outcome != "timeout":
             record(measurement, command, controller.mode, np.nan)
             break
-        converged = np.linalg.norm(measurement.x - x_star) < convergence_tolerance
+        converged = np.linalg.norm(state_error(measurement.x, x_star)) < convergence_tolerance
         ending = stop_on_convergence and converged
     wall = time.perf_counter() - started
     if outcome == "timeout":
@@ -293,7 +293,7 @@ class _ContactWatch:
             )
         self.previous = contact
         cause = None
-        if abs(measurement.x[0] - self.x_star[0]) > 0.5 * np.pi:
+        if abs(state_error(measurement.x, self.x_star)[0]) > 0.5 * np.pi:
             cause = "toppled"
             if self.first_cause != cause:
                 events.append(f"{moment}: link 0 more than 90 degrees from upright (toppled)")
@@ -310,7 +310,7 @@ def _classify_end(measurement, x_star, tolerance: float, watch: _ContactWatch):
     n = x_star.size // 2
     if watch.first_cause is not None:
         return "fell", watch.first_cause
-    if np.linalg.norm(measurement.x - x_star) < tolerance:
+    if np.linalg.norm(state_error(measurement.x, x_star)) < tolerance:
         return "converged", None
     if np.linalg.norm(measurement.x[n:]) < STALL_SPEED:
         return "stalled", None
