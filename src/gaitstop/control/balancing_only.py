@@ -30,6 +30,7 @@ class BalancingOnly:
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Start a run at x0 with actual torques torque0 (ξ = 0)."""
+        self._turns = self.balancing.model.turns(x0)
         self.memory.reset(torque0)
         self.mode = BALANCING
         self.lyapunov = np.nan
@@ -38,7 +39,7 @@ class BalancingOnly:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """K_B's saturated command for the measured state x."""
-        x = self.balancing.model.wrap_angles(x)
+        x = x + self._turns
         step = self.balancing.step(x, self.memory.xi)
         self.lyapunov = step.lyapunov
         if not self._started:

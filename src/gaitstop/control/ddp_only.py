@@ -62,6 +62,7 @@ class DDPOnly:
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Start a run at x0 with actual torques torque0; the first command solves the DDP."""
+        self._turns = self.model.turns(x0)
         self.memory.reset(torque0)
         self.lyapunov = np.nan
         self.log = SupervisorLog()
@@ -110,7 +111,7 @@ class DDPOnly:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """Follow the DDP policy while it lasts, then K_B."""
-        x = self.model.wrap_angles(x)
+        x = x + self._turns
         step = self.balancing.step(x, self.memory.xi)
         self.lyapunov = step.lyapunov
         if self.plan is None:

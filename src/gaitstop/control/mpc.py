@@ -203,6 +203,7 @@ class MPCController:
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Start a run at x0 with actual torques torque0 (no plan yet)."""
+        self._turns = self.biped.turns(x0)
         self.torque = np.asarray(torque0, dtype=float).copy()
         self.plan: _Plan | None = None
         self.schedule = RegularisationSchedule(self.options)
@@ -272,7 +273,7 @@ class MPCController:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The torque command at time t for the measured state x, N m."""
-        x = self.biped.wrap_angles(x)
+        x = x + self._turns
         z = np.concatenate([x, self.torque])
         plan = self.plan
         due = plan is None or t - plan.times[0] >= self.settings.replan_period - 0.5 * self.period

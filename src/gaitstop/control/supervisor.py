@@ -225,6 +225,7 @@ class SwitchingController:
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Start a run at x0 with actual torques torque0: K_B active, empty log."""
+        self._turns = self.model.turns(x0)
         self.memory.reset(torque0)
         self.mode = BALANCING
         self.lyapunov = np.nan
@@ -294,7 +295,7 @@ class SwitchingController:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The torque command at time t for the measured state x."""
-        x = self.model.wrap_angles(x)
+        x = x + self._turns
         step = self.balancing.step(x, self.memory.xi)
         u_b, lyapunov = step.torque, step.lyapunov
         self.lyapunov = lyapunov

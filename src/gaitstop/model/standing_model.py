@@ -113,16 +113,21 @@ class StandingModel:
             )
         return x
 
-    def wrap_angles(self, x: np.ndarray) -> np.ndarray:
-        """x with every angle within π of the equilibrium's (velocities unchanged).
+    def turns(self, x0: np.ndarray) -> np.ndarray:
+        """Whole turns that bring the angles of x0 within π of the equilibrium's.
 
-        The joints are revolute, so q and q + 2π are the same posture; the
-        controllers compare the measured state with x* through this, while
-        the plant keeps its continuous angle.
+        The joints are revolute, so q and q + 2π are the same posture. A
+        controller adds these (multiples of 2π on the angles, zero on the
+        velocities) to every state of a run it measures, so it compares with
+        x* as if the run had started near it, while the state stays
+        continuous (a wrap at every sample would make the state jump when a
+        joint passes half a turn).
         """
-        if np.all(np.abs(x[: self.n_links] - self.equilibrium[: self.n_links]) < np.pi):
-            return x
-        return self.equilibrium + state_error(x, self.equilibrium)
+        n = self.n_links
+        offset = np.zeros(2 * n)
+        whole = np.round((np.asarray(x0[:n], dtype=float) - self.equilibrium[:n]) / (2.0 * np.pi))
+        offset[:n] = -2.0 * np.pi * whole
+        return offset
 
     def check_input(self, u: np.ndarray, name: str = "u") -> np.ndarray:
         """Return ``u`` as a float array of shape (n−1,), or raise :class:`StateError`."""

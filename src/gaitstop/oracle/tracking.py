@@ -190,6 +190,7 @@ class PlanTracker:
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Start a run at x0 with actual torques torque0: the plan from its first sample."""
+        self._turns = self.biped.turns(x0)
         self.memory.reset(np.asarray(torque0, dtype=float))
         self.mode = PLAN if self.plan is not None else BALANCING
         self.lyapunov = np.nan
@@ -210,7 +211,7 @@ class PlanTracker:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The torque command at time t for the measured state x, N m."""
-        x = self.biped.wrap_angles(x)
+        x = x + self._turns
         if not self._started:
             self._started = True
             if self.mode == PLAN:
@@ -292,7 +293,8 @@ class OracleController:
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Ask the oracle from (x0, torque0) and start tracking its plan (or K_B alone)."""
-        self.verdict = oracle_for(self.biped, self.settings).verdict(x0, torque0)
+        turned = x0 + self.biped.turns(x0)
+        self.verdict = oracle_for(self.biped, self.settings).verdict(turned, torque0)
         plan = self.verdict.plan
         self._tracker = PlanTracker(self.biped, plan, self.actuators, self.period, self.balancing)
         self._tracker.reset(x0, torque0)
