@@ -218,7 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
         "sweep", help="controllers x post-impact states x perturbations x plants, on Dask"
     )
     sweep.add_argument("--robot", default="rabbit", help="built-in robot name")
-    sweep.add_argument("--controllers", default="balancing,switching", help="comma-separated")
+    sweep.add_argument("--controllers", default="mpc,balancing,switching", help="comma-separated")
     sweep.add_argument("--levels", default="0.25,0.5,1,1.5,2", help="velocity levels, rad/s")
     sweep.add_argument("--states", type=int, default=60, help="states per level")
     sweep.add_argument("--family", default="box", choices=("box", "slice"))

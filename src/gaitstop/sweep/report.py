@@ -125,7 +125,12 @@ def oracle_table(rows: list[dict]) -> list[str]:
 
 
 def robustness_table(rows: list[dict]) -> list[str]:
-    """Markdown: success per perturbation and controller on the states that carry perturbations."""
+    """Markdown: success per perturbation and controller on the states that carry perturbations.
+
+    Each cell: successes of all perturbed runs, then how many of the states
+    the controller recovered without the perturbation it still recovers with
+    it ("kept").
+    """
     pinned = _select(rows, family="box", plant="pinned")
     perturbed = {_state(r) for r in pinned if r["perturbation"] != "nominal"}
     if not perturbed:
@@ -139,12 +144,21 @@ def robustness_table(rows: list[dict]) -> list[str]:
     for perturbation in perturbations:
         cells = [perturbation]
         for controller in controllers:
+            nominal = {
+                _state(r)
+                for r in _select(pinned, controller=controller, perturbation="nominal")
+                if _state(r) in perturbed and _true(r)
+            }
             runs = [
                 r
                 for r in _select(pinned, controller=controller, perturbation=perturbation)
                 if _state(r) in perturbed and r["feasibility"] == "feasible"
             ]
-            cells.append(_rate(sum(_true(r) for r in runs), len(runs)))
+            cell = _rate(sum(_true(r) for r in runs), len(runs))
+            if perturbation != "nominal":
+                kept = [r for r in runs if _state(r) in nominal]
+                cell += "; kept " + _rate(sum(_true(r) for r in kept), len(kept))
+            cells.append(cell)
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
