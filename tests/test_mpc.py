@@ -135,3 +135,13 @@ def test_mpc_recovery_survives_the_goal_perturbations(rabbit, mpc, perturbation)
         perturbation=gaitstop.Perturbation(**perturbation),
     )
     assert result.success, result.summary()
+
+
+def test_a_plan_that_runs_away_never_reaches_the_robot(models):
+    # From this chain4 state the start-up plans ran away (cost 1e33) and the
+    # MPC once commanded NaN; it must start again from a fresh guess instead.
+    chain4 = models["chain4"]
+    x0 = post_impact_state(chain4, 0.5, 14)
+    result = gaitstop.stabilize(chain4, x0, duration=0.4)
+    assert result.outcome != "diverged"
+    assert np.all(np.isfinite(result.command))

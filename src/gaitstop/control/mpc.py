@@ -245,7 +245,8 @@ class MPCController:
 
     def _replan(self, t: float, z: np.ndarray) -> None:
         started = time.perf_counter()
-        xs, us, gains = self._reference(t, z)
+        reference = self._reference(t, z)
+        xs, us, gains = reference
         iterations = self.settings.iterations
         self._startup_left = max(self._startup_left - 1, 0)
         cost = np.nan
@@ -266,6 +267,9 @@ class MPCController:
             else:
                 self.schedule.decrease()
                 xs, us, cost = result.candidates[accepted]
+        if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(us)) and np.all(np.isfinite(gains))):
+            xs, us, gains = reference
+            self._increase_regularisation()
         self.plan = _Plan(t + self.offsets, xs, us, gains)
         self.log.ddp_activations.append(
             DDPActivation(t, iterations, time.perf_counter() - started, "planned", cost)
@@ -283,6 +287,11 @@ class MPCController:
         j, fraction = plan.locate(t)
         nominal = (1.0 - fraction) * plan.xs[j] + fraction * plan.xs[j + 1]
         planned = plan.us[j] + plan.gains[j] @ (z - nominal)
+        if not np.all(np.isfinite(planned)):
+            self.log.switches.append(Switch(t, self.mode, self.mode, "plan lost: starting again"))
+            self.plan = None
+            self._startup_left = self.settings.startup_iterations
+            planned = self.biped.equilibrium_input.copy()
         filtered = self.filter.filter(x, self.torque, planned)
         mode = FILTER if filtered.changed else PLANNER
         if mode != self.mode:
