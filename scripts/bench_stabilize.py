@@ -4,17 +4,23 @@ Measures, in one process, on the built-in RABBIT (compiled K_B), from the
 "hard" and "thesis" scenarios, each run ``--duration`` s simulated (10 s):
 
 - per controller (``"mpc"``, the default of stabilize(); ``"switching"``, the
-  thesis's Algorithm 1; ``"balancing"``, K_B alone), instant latency, and
-  ``"mpc"`` again with ``latency="measured"`` (each command applied after its
-  own compute time): the outcome and the compute time of a control step
-  (median, p99, p99.9, max); for mpc the planner's start-up solve (10 iLQR
-  iterations) and the median and max of the later one-iteration replans; for
-  switching the K_D activation median and the K_B + K_G step median; all
-  against the goals (step median ≤ 200 µs, worst ≤ 1 ms, K_D activation
-  ≤ 5 ms median, K_B + K_G step ≤ 100 µs median);
-- from the switching runs (as before the MPC): wall time, activation counts,
-  each K_D activation's iterations and time (beside the thesis's Table 5.1),
-  and the median and p99 step time by active controller (K_B, K_G, K_D);
+  thesis's Algorithm 1, with K_D on the Python constrained DDP (its default)
+  and again with ``ddp_solver="compiled"`` (K_D on the compiled iLQR, the cone
+  as barriers), labelled "switching (compiled K_D)"; ``"balancing"``, K_B
+  alone), instant latency, and ``"mpc"`` again with ``latency="measured"``
+  (each command applied after its own compute time): the outcome and the
+  compute time of a control step (median, p99, p99.9, max); for mpc the
+  planner's replans, each one iLQR iteration (one at each of the first
+  ``MPCSettings.startup_iterations`` = 10 control periods, the start-up, then
+  one every ``replan_period`` = 5 ms): the median and max over all of a run's
+  replans and the median of the 10 start-up ones; for both switching runs the
+  K_D activation median (iterations and ms) and the K_B + K_G step median;
+  all against the goals (step median ≤ 200 µs, worst ≤ 1 ms, K_D activation
+  ≤ 5 ms median, per K_D solver, K_B + K_G step ≤ 100 µs median);
+- from the switching runs with the Python K_D (as before the MPC): wall time,
+  activation counts, each K_D activation's iterations and time (beside the
+  thesis's Table 5.1), and the median and p99 step time by active controller
+  (K_B, K_G, K_D);
 - the first K_D subproblem of the hard scenario solved again by gaitstop's DDP
   and by crocoddyl's box-FDDP (torque bounds only: it cannot take the cone);
 - K_D alone to the equilibrium (N = 800, as in the thesis) against the
@@ -22,7 +28,7 @@ Measures, in one process, on the built-in RABBIT (compiled K_B), from the
 
 The machine is shared: the load average and the other Python jobs running
 (a sweep_study.py sweep and its worker count, other scripts) are recorded at
-the start, after the controller runs and at the end, and the markdown says so.
+the start, after each controller run and at the end, and the markdown says so.
 
 Writes scripts/results/bench_stabilize.md and .json.
 Usage: python scripts/bench_stabilize.py [--duration 10] [--repeats 5] [--ddp-horizon 800]
@@ -47,6 +53,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import gaitstop  # noqa: E402
 from gaitstop.control.balancing import BalancingController  # noqa: E402
+from gaitstop.control.mpc import MPCSettings  # noqa: E402
 from gaitstop.control.robot_ddp import ConeRows, fallback_problem  # noqa: E402
 from gaitstop.control.supervisor import SwitchingSettings  # noqa: E402
 from gaitstop.ddp import ConstrainedDDP, SolverOptions  # noqa: E402
@@ -59,8 +66,22 @@ RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().paren
 PERIOD = 1e-3
 THESIS_TABLE_5_1 = "iterations 14, 15, 18, 10, 9; times 0.65, 0.32, 0.59, 0.31, 0.25 s"
 SCENARIOS = ("hard", "thesis")
-RUNS = (("mpc", 0.0), ("mpc", "measured"), ("switching", 0.0), ("balancing", 0.0))
-"""(controller, latency) of each run of a scenario: mpc also with its compute time applied."""
+COMPILED_KD = "switching (compiled K_D)"
+RUNS = (
+    ("mpc", "mpc", 0.0, {}),
+    ("mpc", "mpc", "measured", {}),
+    ("switching", "switching", 0.0, {}),
+    (COMPILED_KD, "switching", 0.0, {"ddp_solver": "compiled"}),
+    ("balancing", "balancing", 0.0, {}),
+)
+"""(label, controller, latency, settings) of each run of a scenario: mpc also with its
+compute time applied, switching also with K_D on the compiled iLQR."""
+KD_SOLVERS = {"switching": "Python constrained DDP", COMPILED_KD: "compiled iLQR"}
+"""The K_D solver of each switching run, by label."""
+STARTUP = MPCSettings().startup_iterations
+"""Control periods at the start of an mpc run with a replan each (the start-up)."""
+REPLAN_STEPS = round(MPCSettings().replan_period / PERIOD)
+"""Control periods between the mpc's replans after the start-up."""
 LATENCY_LABELS = {0.0: "instant", "measured": "simulated"}
 GOALS = {
     "step_median_us": 200.0,
@@ -69,6 +90,37 @@ GOALS = {
     "kbkg_median_us": 100.0,
 }
 """The compute-time goals: control step median and worst, K_D activation, K_B + K_G step."""
+
+
+def cpu_clock() -> dict | None:
+    """The machine's busy CPU time and this process's own, s, and the wall clock, now.
+
+    Returns
+    -------
+    dict or None
+        ``busy_s`` (user, nice, system, irq and softirq time of all cores,
+        from /proc/stat), ``own_s`` (this process's user and system time,
+        all threads) and ``wall_s``; None where /proc/stat cannot be read.
+    """
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    except OSError:
+        return None
+    user, nice, system, _, _, irq, softirq = (int(v) for v in fields[:7])
+    times = os.times()
+    return {
+        "busy_s": (user + nice + system + irq + softirq) / os.sysconf("SC_CLK_TCK"),
+        "own_s": times.user + times.system,
+        "wall_s": time.perf_counter(),
+    }
+
+
+def other_load(start: dict | None, end: dict | None) -> float | None:
+    """Cores kept busy by other processes between two :func:`cpu_clock` readings, on average."""
+    if start is None or end is None or end["wall_s"] <= start["wall_s"]:
+        return None
+    others = (end["busy_s"] - start["busy_s"]) - (end["own_s"] - start["own_s"])
+    return max(others, 0.0) / (end["wall_s"] - start["wall_s"])
 
 
 def concurrent_jobs() -> dict:
@@ -152,7 +204,7 @@ def step_distribution(times: np.ndarray) -> dict:
 
 
 def planner_statistics(result: StabilizeResult) -> dict:
-    """The MPC's planner solves: the start-up one apart from the one-iteration replans.
+    """The MPC's replans (one iLQR iteration each), all of them and the start-up's.
 
     Parameters
     ----------
@@ -162,28 +214,35 @@ def planner_statistics(result: StabilizeResult) -> dict:
     Returns
     -------
     dict
-        Start-up iterations and time (ms); number, iteration counts, median
-        and max time (ms) of the later replans; median compute time (µs) of
-        the control steps that replanned and of the others, and the worst
-        step after the first.
+        Number and iteration counts of the replans; median and max time (ms)
+        of all of them and which one was the slowest; the median time (ms) of
+        the first ``STARTUP`` (the start-up period's) and of the later ones;
+        median compute time (µs) of the control steps that replanned and of
+        the others; whether the worst step replanned, and the worst step
+        after the start-up.
     """
     activations = result.log.ddp_activations
-    first, later = activations[0], activations[1:]
-    times = 1e3 * np.array([a.solve_time for a in later])
+    times = 1e3 * np.array([a.solve_time for a in activations])
+    startup, later = times[:STARTUP], times[STARTUP:]
     steps = result.step_times
     replanned = np.rint(np.array([a.time for a in activations]) / PERIOD).astype(int)
     replanned = replanned[replanned < steps.size]
     others = np.setdiff1d(np.arange(steps.size), replanned)
     return {
-        "startup_iterations": int(first.iterations),
-        "startup_ms": float(1e3 * first.solve_time),
-        "replans": len(later),
-        "replan_iterations": sorted({int(a.iterations) for a in later}),
+        "replans": len(activations),
+        "replan_iterations": sorted({int(a.iterations) for a in activations}),
         "replan_median_ms": float(np.median(times)) if times.size else None,
         "replan_max_ms": float(np.max(times)) if times.size else None,
+        "replan_max_index": int(np.argmax(times)) if times.size else None,
+        "startup_replans": int(startup.size),
+        "startup_median_ms": float(np.median(startup)) if startup.size else None,
+        "after_startup_median_ms": float(np.median(later)) if later.size else None,
         "replan_step_median_us": float(1e6 * np.median(steps[replanned])),
         "other_step_median_us": float(1e6 * np.median(steps[others])) if others.size else None,
-        "max_after_first_step_us": float(1e6 * np.max(steps[1:])) if steps.size > 1 else None,
+        "max_step_replanned": bool(np.argmax(steps) in set(replanned.tolist())),
+        "max_after_startup_step_us": (
+            float(1e6 * np.max(steps[STARTUP:])) if steps.size > STARTUP else None
+        ),
     }
 
 
@@ -198,15 +257,19 @@ def switching_statistics(result: StabilizeResult) -> dict:
     Returns
     -------
     dict
-        Number, median and max time (ms) of K_D activations (None without
-        one); number and median compute time (µs) of K_B and K_G steps.
+        Number, iterations, times (ms), median iterations and median and max
+        time (ms) of K_D activations (None without one); number and median
+        compute time (µs) of K_B and K_G steps.
     """
     kd = 1e3 * np.array([a.solve_time for a in result.log.ddp_activations])
+    iterations = [int(a.iterations) for a in result.log.ddp_activations]
     modes = result.mode[: result.step_times.size]
     kbkg = result.step_times[np.isin(modes, ("K_B", "K_G"))]
     return {
         "kd_activations": int(kd.size),
-        "kd_iterations": [int(a.iterations) for a in result.log.ddp_activations],
+        "kd_iterations": iterations,
+        "kd_times_ms": kd.tolist(),
+        "kd_median_iterations": float(np.median(iterations)) if iterations else None,
         "kd_median_ms": float(np.median(kd)) if kd.size else None,
         "kd_max_ms": float(np.max(kd)) if kd.size else None,
         "kbkg_steps": int(kbkg.size),
@@ -218,8 +281,10 @@ def run_controller(
     model: StandingModel,
     balancing: BalancingController,
     scenario: str,
+    label: str,
     controller: str,
     latency: float | str,
+    settings: dict,
     duration: float,
 ) -> tuple[dict, StabilizeResult]:
     """One run of a named controller from a named scenario, and its compute-time row.
@@ -231,10 +296,14 @@ def run_controller(
         A built K_B, shared by the switching and balancing controllers.
     scenario : str
         A name for :func:`gaitstop.scenario_state`.
+    label : str
+        The run's name in the tables (the controller, or e.g. "switching (compiled K_D)").
     controller : str
         ``"mpc"``, ``"switching"`` or ``"balancing"``.
     latency : float or "measured"
         As :func:`gaitstop.simulate` takes it.
+    settings : dict
+        Settings for :func:`gaitstop.make_controller` (e.g. ``ddp_solver``).
     duration : float
         Simulated time, s.
 
@@ -245,12 +314,14 @@ def run_controller(
         the switching controller's statistics) and the run itself.
     """
     options = {} if controller == "mpc" else {"balancing": balancing}
-    agent = gaitstop.make_controller(model, controller, period=PERIOD, **options)
+    agent = gaitstop.make_controller(model, controller, period=PERIOD, **options, **settings)
     x0 = gaitstop.scenario_state(scenario, model)
     result = gaitstop.simulate(model, agent, x0, duration=duration, period=PERIOD, latency=latency)
     row = {
         "scenario": scenario,
+        "label": label,
         "controller": controller,
+        "settings": settings,
         "latency": LATENCY_LABELS[latency],
         "outcome": result.outcome,
         "fall_cause": result.fall_cause,
@@ -263,6 +334,7 @@ def run_controller(
         row["planner"] = planner_statistics(result)
     if controller == "switching":
         row["switching"] = switching_statistics(result)
+        row["switching"]["kd_solver"] = KD_SOLVERS[label]
     return row, result
 
 
@@ -434,31 +506,34 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--ddp-horizon", type=int, default=800)
+    parser.add_argument("--note", default="", help="a line for the markdown's timing conditions")
     arguments = parser.parse_args()
     warnings.simplefilter("ignore")
     started = time.perf_counter()
     load_before = os.getloadavg()
+    clock_before = cpu_clock()
     jobs = [concurrent_jobs()]
     model = gaitstop.load_biped("rabbit")
     balancing = BalancingController(model)
-    summary = {"controllers": []}
+    summary = {"note": arguments.note, "controllers": []}
     results = {}
     for scenario in SCENARIOS:
-        for controller, latency in RUNS:
+        for label, controller, latency, settings in RUNS:
             row, result = run_controller(
-                model, balancing, scenario, controller, latency, arguments.duration
+                model, balancing, scenario, label, controller, latency, settings, arguments.duration
             )
             summary["controllers"].append(row)
-            results[scenario, controller, latency] = result
+            results[scenario, label, latency] = result
+            jobs.append(concurrent_jobs())
             print(
                 scenario,
-                controller,
+                label,
                 row["latency"],
                 row["outcome"],
                 f"median {row['median_us']:.0f} us, max {row['max_us']:.0f} us",
                 flush=True,
             )
-    jobs.append(concurrent_jobs())
+    clock_runs = cpu_clock()
     summary["scenarios"] = [
         scenario_row(name, results[name, "switching", 0.0]) for name in ("thesis", "hard")
     ]
@@ -479,6 +554,8 @@ def main() -> None:
         "load_average_before": list(load_before),
         "load_average_after": list(os.getloadavg()),
         "jobs_seen": jobs,
+        "other_cores_controller_runs": other_load(clock_before, clock_runs),
+        "other_cores_whole": other_load(clock_before, cpu_clock()),
         "benchmark_wall_s": time.perf_counter() - started,
     }
     write(summary, arguments)
@@ -522,13 +599,34 @@ def verdict(value: float | None, limit: float, unit: str) -> str:
     )
 
 
-def find(rows: list, scenario: str, controller: str, latency: str = "instant") -> dict:
-    """The row of one (scenario, controller, latency)."""
+def find(rows: list, scenario: str, label: str, latency: str = "instant") -> dict:
+    """The row of one (scenario, run label, latency)."""
     return next(
-        r
-        for r in rows
-        if (r["scenario"], r["controller"], r["latency"]) == (scenario, controller, latency)
+        r for r in rows if (r["scenario"], r["label"], r["latency"]) == (scenario, label, latency)
     )
+
+
+def pooled_kd(rows: list, label: str) -> dict:
+    """K_D activations of both scenarios' runs ``label``, pooled.
+
+    Returns
+    -------
+    dict
+        ``counts`` (activations per scenario), ``median_ms``,
+        ``median_iterations`` and ``per_iteration_ms`` (median of time over
+        iterations); None where there was no activation.
+    """
+    runs = [find(rows, scenario, label) for scenario in SCENARIOS]
+    times = [t for r in runs for t in r["switching"]["kd_times_ms"]]
+    iterations = [i for r in runs for i in r["switching"]["kd_iterations"]]
+    return {
+        "counts": {r["scenario"]: r["switching"]["kd_activations"] for r in runs},
+        "median_ms": float(np.median(times)) if times else None,
+        "median_iterations": float(np.median(iterations)) if iterations else None,
+        "per_iteration_ms": (
+            float(np.median([t / max(i, 1) for t, i in zip(times, iterations)])) if times else None
+        ),
+    }
 
 
 def controller_section(summary: dict, arguments: argparse.Namespace) -> list:
@@ -549,25 +647,43 @@ def controller_section(summary: dict, arguments: argparse.Namespace) -> list:
             f"at {seen} of {len(checks)} checks)"
         )
     if others:
-        conditions += (
-            " and" if sweep else " that was also running"
-        ) + f" up to {busiest} other Python processes ({', '.join(others)})"
-    quiet = not sweep and not others
-    if not quiet:
+        seen = sum(1 for check in checks if check["others"])
+        conditions += (" and" if sweep else " that was also running") + (
+            f" up to {busiest} other Python processes ({', '.join(others)}; seen at {seen} of "
+            f"{len(checks)} checks)"
+        )
+    runs_load = machine.get("other_cores_controller_runs")
+    whole_load = machine.get("other_cores_whole")
+    quiet = not sweep and not others and (runs_load is None or runs_load < 0.1)
+    if sweep or others:
         conditions += " at the time"
     else:
-        conditions += " (no other Python process seen at the checks)"
+        conditions += f" with no other Python process seen at any of the {len(checks)} checks"
+    conditions += (
+        " (Python processes checked at the start, after each controller run and at the end)"
+    )
+    if runs_load is not None:
+        conditions += (
+            f"; other processes of any kind kept {runs_load:.2f} of its {machine['cores']} cores "
+            f"busy on average during the controller runs and {whole_load:.2f} over the whole "
+            "benchmark (/proc/stat's busy time less this process's own)"
+        )
     lines = [
         f"## Per controller ({arguments.duration:g} s simulated from the hard and thesis "
         "scenarios)",
         "",
-        f"Timing conditions: {conditions} (processes checked at the start, after the "
-        f"controller runs and at the end; load average, 1/5/15 min: {before} before, "
-        f"{after} after), so absolute times {'may be' if quiet else 'are'} inflated, the tails "
+        f"Timing conditions: {conditions}; load average, 1/5/15 min: {before} before, "
+        f"{after} after. Absolute times {'may be' if quiet else 'are'} inflated, the tails "
         "(p99.9, max) most; "
         'medians are the figures to read. Latency "instant": each command is applied at its '
         'measurement instant; "simulated": after the controller\'s own compute time of that '
-        'step (`latency="measured"`).',
+        'step (`latency="measured"`). "switching" solves K_D with the Python constrained DDP '
+        '(the default), "switching (compiled K_D)" with the compiled iLQR '
+        '(`ddp_solver="compiled"`, the cone as barriers).',
+    ]
+    if summary.get("note"):
+        lines += ["", f"Note: {summary['note']}"]
+    lines += [
         "",
         "| scenario | controller | latency | outcome | steps | median (µs) | p99 (µs) "
         "| p99.9 (µs) | max (µs) | wall (s) |",
@@ -576,16 +692,19 @@ def controller_section(summary: dict, arguments: argparse.Namespace) -> list:
     for r in rows:
         outcome = r["outcome"] + (f" ({r['fall_cause']})" if r["fall_cause"] else "")
         lines.append(
-            f"| {r['scenario']} | {r['controller']} | {r['latency']} | {outcome} | {r['steps']} "
+            f"| {r['scenario']} | {r['label']} | {r['latency']} | {outcome} | {r['steps']} "
             f"| {number(r['median_us'])} | {number(r['p99_us'])} | {number(r['p999_us'])} "
             f"| {number(r['max_us'])} | {r['wall_s']:.2f} |"
         )
     lines += [
         "",
-        "The MPC's planner (one solve per 10 ms replan; the first of a run is the start-up):",
+        f"The MPC's planner: every replan is one iLQR iteration, one at each of the first "
+        f"{STARTUP} control periods (the start-up), then one every {REPLAN_STEPS} ms; the "
+        "median and max are over all of a run's replans, the start-up median over its first "
+        f"{STARTUP}:",
         "",
-        "| scenario | latency | start-up (iterations, ms) | replans (iterations) "
-        "| replan median (ms) | replan max (ms) | replanning step median (µs) "
+        "| scenario | latency | replans (iterations) | replan median (ms) | replan max (ms) "
+        f"| start-up median, first {STARTUP} (ms) | replanning step median (µs) "
         "| other step median (µs) |",
         "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
@@ -595,40 +714,45 @@ def controller_section(summary: dict, arguments: argparse.Namespace) -> list:
         p = r["planner"]
         iterations = "/".join(str(i) for i in p["replan_iterations"])
         lines.append(
-            f"| {r['scenario']} | {r['latency']} | {p['startup_iterations']}, "
-            f"{number(p['startup_ms'])} | {p['replans']} ({iterations}) "
+            f"| {r['scenario']} | {r['latency']} | {p['replans']} ({iterations}) "
             f"| {number(p['replan_median_ms'])} | {number(p['replan_max_ms'])} "
+            f"| {number(p['startup_median_ms'])} "
             f"| {number(p['replan_step_median_us'])} | {number(p['other_step_median_us'])} |"
         )
     lines += [
         "",
-        "The switching controller:",
+        "The switching controller, by K_D solver:",
         "",
-        "| scenario | K_D activations (iterations) | K_D median (ms) | K_B + K_G steps "
+        "| scenario | controller | K_D solver | K_D activations (iterations) "
+        "| K_D median iterations | K_D median (ms) | K_B + K_G steps "
         "| K_B + K_G step median (µs) |",
-        "|---|---:|---:|---:|---:|",
+        "|---|---|---|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         if r["controller"] != "switching":
             continue
         s = r["switching"]
         kd = "—" if s["kd_median_ms"] is None else number(s["kd_median_ms"])
+        kd_iterations = (
+            "—" if s["kd_median_iterations"] is None else f"{s['kd_median_iterations']:g}"
+        )
         iterations = ", ".join(str(i) for i in s["kd_iterations"]) or "none"
         lines.append(
-            f"| {r['scenario']} | {s['kd_activations']} ({iterations}) | {kd} "
+            f"| {r['scenario']} | {r['label']} | {s['kd_solver']} "
+            f"| {s['kd_activations']} ({iterations}) | {kd_iterations} | {kd} "
             f"| {s['kbkg_steps']} | {number(s['kbkg_median_us'])} |"
         )
     lines += ["", "### Goals", ""]
-    runs = [(c, LATENCY_LABELS[lat]) for c, lat in RUNS]
+    runs = [(label, LATENCY_LABELS[lat]) for label, _, lat, _ in RUNS]
 
     def per_run(key: str, limit: float, scale: float, unit: str) -> list:
         items = []
-        for controller, latency in runs:
+        for label, latency in runs:
             parts = []
             for scenario in SCENARIOS:
-                r = find(rows, scenario, controller, latency)
+                r = find(rows, scenario, label, latency)
                 parts.append(f"{scenario} {verdict(scale * r[key], limit, unit)}")
-            items.append(f"  - {controller}, {latency} latency: " + "; ".join(parts) + ".")
+            items.append(f"  - {label}, {latency} latency: " + "; ".join(parts) + ".")
         return items
 
     lines.append(f"- Control step median ≤ {GOALS['step_median_us']:.0f} µs:")
@@ -636,49 +760,64 @@ def controller_section(summary: dict, arguments: argparse.Namespace) -> list:
     lines.append(f"- Worst control step ≤ {1e-3 * GOALS['step_worst_us']:g} ms (the maximum):")
     lines += per_run("max_us", 1e-3 * GOALS["step_worst_us"], 1e-3, "ms")
     worst = []
-    for controller, latency in runs:
+    for label, latency in runs:
         parts = []
         for scenario in SCENARIOS:
-            r = find(rows, scenario, controller, latency)
-            part = f"{scenario} step {r['max_step_index']} (mode {r['max_step_mode']})"
-            if controller == "mpc":
+            r = find(rows, scenario, label, latency)
+            part = f"{scenario} step {r['max_step_index']} (mode {r['max_step_mode']}"
+            if r["controller"] == "mpc":
                 p = r["planner"]
                 part += (
-                    f", worst after it {number(1e-3 * p['max_after_first_step_us'])} ms, "
+                    f", {'a' if p['max_step_replanned'] else 'no'} replan), worst after the "
+                    f"start-up {number(1e-3 * p['max_after_startup_step_us'])} ms, "
                     f"p99 {number(1e-3 * r['p99_us'])} ms"
                 )
+            else:
+                part += ")"
             parts.append(part)
-        worst.append(f"    - {controller}, {latency} latency: " + "; ".join(parts) + ".")
+        worst.append(f"    - {label}, {latency} latency: " + "; ".join(parts) + ".")
     lines.append(
-        "  - Where the worst step is, and its mode: step 0 of an mpc run is its start-up solve; "
-        "every 10th mpc step then runs one iLQR iteration (the planner table's replanning "
-        "step) and the 9 between only the policy and the safety filter; a switching K_D step "
-        "solves the whole DDP at once."
+        "  - Where the worst step is, and its mode: an mpc run replans (one iLQR iteration) at "
+        f"each of its first {STARTUP} steps (the start-up), then at every {REPLAN_STEPS}th step "
+        f"(the planner table's replanning step), the {REPLAN_STEPS - 1} between running only "
+        "the policy and the safety filter; a switching K_D step solves the whole DDP at once "
+        "(Python or compiled)."
     )
     lines += worst
-    pooled = [1e3 * t for row in summary["scenarios"] for _, t in row["ddp"]]
-    kd_median = float(np.median(pooled)) if pooled else None
-    switching = [r for r in rows if r["controller"] == "switching"]
-    counts = "; ".join(f"{r['scenario']} {r['switching']['kd_activations']}" for r in switching)
     replans = "; ".join(
         f"{r['scenario']} {number(r['planner']['replan_median_ms'])} ms "
-        f"(start-up {number(r['planner']['startup_ms'])} ms)"
+        f"(max {number(r['planner']['replan_max_ms'])} ms, start-up median "
+        f"{number(r['planner']['startup_median_ms'])} ms)"
         for r in (find(rows, scenario, "mpc") for scenario in SCENARIOS)
     )
     lines.append(
-        f"- K_D activation ≤ {GOALS['kd_median_ms']:g} ms median (switching, the activations "
-        f"of both scenarios pooled; {counts}): {verdict(kd_median, GOALS['kd_median_ms'], 'ms')}. "
-        f"The MPC's planner solve, its counterpart, instant latency: median {replans}."
+        f"- K_D activation ≤ {GOALS['kd_median_ms']:g} ms median (the activations of both "
+        "scenarios pooled, per K_D solver):"
+    )
+    for label, solver in KD_SOLVERS.items():
+        kd = pooled_kd(rows, label)
+        counts = ", ".join(f"{scenario} {n}" for scenario, n in kd["counts"].items())
+        detail = f"activations {counts}"
+        if kd["median_ms"] is not None:
+            detail += (
+                f"; median {kd['median_iterations']:g} iterations, "
+                f"{number(kd['per_iteration_ms'])} ms per iteration"
+            )
+        lines.append(
+            f"  - {solver} ({label}; {detail}): "
+            f"{verdict(kd['median_ms'], GOALS['kd_median_ms'], 'ms')}."
+        )
+    lines.append(
+        "  - The MPC's planner replan, its counterpart (one iteration), instant latency: "
+        f"median {replans}."
     )
     limit = GOALS["kbkg_median_us"]
-    kbkg = "; ".join(
-        f"{r['scenario']} {verdict(r['switching']['kbkg_median_us'], limit, 'µs')}"
-        for r in switching
-    )
-    lines += [
-        f"- K_B + K_G step ≤ {GOALS['kbkg_median_us']:.0f} µs median (switching): {kbkg}.",
-        "",
-    ]
+    lines.append(f"- K_B + K_G step ≤ {GOALS['kbkg_median_us']:.0f} µs median:")
+    for label in KD_SOLVERS:
+        medians = {s: find(rows, s, label)["switching"]["kbkg_median_us"] for s in SCENARIOS}
+        kbkg = "; ".join(f"{s} {verdict(v, limit, 'µs')}" for s, v in medians.items())
+        lines.append(f"  - {label}: {kbkg}.")
+    lines.append("")
     return lines
 
 
@@ -699,9 +838,9 @@ def write(summary: dict, arguments: argparse.Namespace) -> None:
     lines += [
         f"## The switching controller: runs ({arguments.duration:g} s simulated)",
         "",
-        "The switching runs of the table above (instant latency), in the detail kept from",
-        "before the MPC. Goals: K_B + K_G step ≤ 100 µs median; a K_D activation ≤ 5 ms",
-        "median; 10 s simulated in ≤ 2 s of wall time.",
+        "The switching runs of the table above with the Python K_D (instant latency), in the",
+        "detail kept from before the MPC. Goals: K_B + K_G step ≤ 100 µs median; a K_D",
+        "activation ≤ 5 ms median; 10 s simulated in ≤ 2 s of wall time.",
         "",
         "| scenario | outcome | wall time (s) | min cone margin (N) | activations "
         "| K_D iterations / ms |",
@@ -718,7 +857,7 @@ def write(summary: dict, arguments: argparse.Namespace) -> None:
         f"Thesis Table 5.1 (its §5.4 run, MATLAB): {THESIS_TABLE_5_1}; GRF controllers",
         "active 11 times in [0.1, 0.3] s (K_G 6, K_D 5).",
         "",
-        "## Compute time per control step (switching, by active controller)",
+        "## Compute time per control step (switching, Python K_D, by active controller)",
         "",
         "| scenario | controller | steps | median (µs) | p99 (µs) |",
         "|---|---|---:|---:|---:|",
@@ -759,9 +898,26 @@ def write(summary: dict, arguments: argparse.Namespace) -> None:
     hard = next(r for r in summary["scenarios"] if r["scenario"] == "hard")
     kb = hard["steps"].get("K_B", {}).get("median_us", float("nan"))
     kg = hard["steps"].get("K_G", {}).get("median_us", float("nan"))
-    activations = [1e3 * t for row in summary["scenarios"] for _, t in row["ddp"]]
-    kd = float(np.median(activations)) if activations else float("nan")
+    kg_steps = hard["steps"].get("K_G", {}).get("steps", 0)
+    python_kd = pooled_kd(summary["controllers"], "switching")
+    compiled_kd = pooled_kd(summary["controllers"], COMPILED_KD)
+    kd = python_kd["median_ms"] if python_kd["median_ms"] is not None else float("nan")
     walls = ", ".join(f"{r['scenario']} {r['wall_s']:.2f} s" for r in summary["scenarios"])
+    compiled_runs = [
+        find(summary["controllers"], r["scenario"], COMPILED_KD) for r in summary["scenarios"]
+    ]
+    compiled_walls = ", ".join(f"{r['scenario']} {r['wall_s']:.2f} s" for r in compiled_runs)
+    if compiled_kd["median_ms"] is None:
+        compiled = 'With the compiled K_D (`ddp_solver="compiled"`) K_D never activated.'
+    else:
+        limit = GOALS["kd_median_ms"]
+        compiled = (
+            f'With K_D on the compiled iLQR (`ddp_solver="compiled"`, the cone as barriers) the '
+            f"median activation is {number(compiled_kd['median_ms'])} ms (≤ 5 ms: "
+            f"{'met' if compiled_kd['median_ms'] <= limit else 'missed'}; median "
+            f"{compiled_kd['median_iterations']:g} iterations, "
+            f"{number(compiled_kd['per_iteration_ms'])} ms per iteration)."
+        )
     peer = (
         f"crocoddyl's C++ backward pass solves the same subproblem about "
         f"{solvers['gaitstop'] / solvers['crocoddyl']:.1f}x faster."
@@ -771,17 +927,22 @@ def write(summary: dict, arguments: argparse.Namespace) -> None:
     lines += [
         "## Goals of the switching controller",
         "",
-        "(The K_G row has only the run's 20 K_G steps; its median moved between 250 and 530 µs",
-        "across reruns on this shared machine.)",
+        f"(The K_G row has only the hard run's {kg_steps} K_G steps; its median moved between "
+        "250 and 530 µs",
+        "across earlier reruns on this shared machine.)",
         "",
         f"- K_B step median {kb:.1f} µs (≤ 100: {'met' if kb <= 100 else 'missed'}); K_G step "
         f"median {kg:.1f} µs (K_B + K_G ≤ 100: {'met' if kg <= 100 else 'missed'}: a proxsuite "
         "solve plus the Lyapunov-rate and GRF-prediction evaluations from Python).",
-        f"- K_D activation median {kd:.0f} ms (≤ 5 ms: {'met' if kd <= 5 else 'missed'}; the "
-        "thesis's were 250-650 ms): a pure-Python DDP of N = 30 with RK4 Jacobians chained "
-        f"through Pinocchio, about 10-15 ms per iteration; {peer}",
-        f"- {arguments.duration:g} s simulated in {walls} of wall time (≤ 2 s: "
-        f"{'met' if max(r['wall_s'] for r in summary['scenarios']) <= 2 else 'missed'}).",
+        f"- K_D activation median {number(kd)} ms with the Python K_D (≤ 5 ms: "
+        f"{'met' if kd <= 5 else 'missed'}; the thesis's were 250-650 ms): a pure-Python DDP of "
+        "N = 30 with RK4 Jacobians chained through Pinocchio, "
+        f"{number(python_kd['per_iteration_ms'] or float('nan'))} ms per iteration (median); "
+        f"{peer} {compiled}",
+        f"- {arguments.duration:g} s simulated in {walls} of wall time with the Python K_D, "
+        f"{compiled_walls} with the compiled one (≤ 2 s: Python K_D "
+        f"{'met' if max(r['wall_s'] for r in summary['scenarios']) <= 2 else 'missed'}, "
+        f"compiled K_D {'met' if max(r['wall_s'] for r in compiled_runs) <= 2 else 'missed'}).",
         "",
     ]
     RESULTS.mkdir(exist_ok=True)
