@@ -29,3 +29,4 @@ bench: $(STAMP)
 	$(BIN)/python scripts/bench_ddp.py
 	$(BIN)/python scripts/bench_stabilize.py
 	$(BIN)/python scripts/bench_sweep.py
+	$(BIN)/python scripts/bench_kd.py

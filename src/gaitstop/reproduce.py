@@ -49,6 +49,7 @@ EXPERIMENTS = (
         "sweep_rabbit.md",
     ),
     ("Sweep throughput on Dask", "bench_sweep.py", ["--repeats", "1"], "bench_sweep.md"),
+    ("K_D activation times, Python and compiled", "bench_kd.py", [], "bench_kd.md"),
     (
         "Standing-model call times",
         "bench_model.py",
@@ -75,6 +76,7 @@ QUICK_ARGUMENTS = {
         "nominal,oracle,robustness,mujoco",
     ],
     "bench_sweep.py": ["--states", "2", "--repeats", "1"],
+    "bench_kd.py": ["--states", "2", "--levels", "0.5", "--duration", "1"],
 }
 
 

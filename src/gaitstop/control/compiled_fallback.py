@@ -33,6 +33,10 @@ BARRIER_WEIGHT = 0.1
 RELAXATION = 0.02
 """δ of the barriers, a fraction of the weight m g."""
 LINE_SEARCH_STEPS = (1.0, 0.5, 0.25, 0.1, 0.03)
+COST_TOLERANCE = 1e-5
+"""Stop when an accepted step gains less: the barriers' constants put K_D's cost near 10,
+and the iterations below 1e-5 changed neither the plan's cost to 5 digits nor the run
+(hard scenario)."""
 """Five steps, not the reference's eleven: every step is a rollout in each iteration."""
 
 
@@ -133,7 +137,11 @@ class CompiledFallback:
         )
         self.solver = CompiledILQR(
             problem,
-            SolverOptions(max_iterations=max_iterations, line_search_steps=LINE_SEARCH_STEPS),
+            SolverOptions(
+                max_iterations=max_iterations,
+                line_search_steps=LINE_SEARCH_STEPS,
+                cost_tolerance=COST_TOLERANCE,
+            ),
         )
 
     def solve(self, z0: np.ndarray, target: np.ndarray, initial_controls: np.ndarray) -> DDPResult:
