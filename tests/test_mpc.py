@@ -81,10 +81,10 @@ def test_mpc_recovers_a_state_the_switching_controller_drops(rabbit, mpc):
     activations = result.log.ddp_activations
     assert all(a.iterations == 1 for a in activations)
     startup = mpc.settings.startup_iterations
-    # a replan every period at the start, then one per 5 ms
+    # a replan every period at the start, then one per 3 ms
     np.testing.assert_allclose(np.diff([a.time for a in activations[:startup]]), 1e-3)
     later = len(activations) - startup
-    assert later == pytest.approx((result.t[-1] - startup * 1e-3) / 0.005, abs=2)
+    assert later == pytest.approx((result.t[-1] - startup * 1e-3) / 0.003, abs=2)
 
 
 def test_mpc_holds_the_equilibrium_without_moving(rabbit, mpc):
@@ -108,7 +108,7 @@ def test_mpc_settings_are_checked(rabbit):
     with pytest.raises(SettingError, match="startup_iterations"):
         MPCSettings(startup_iterations=0)
     with pytest.raises(SettingError, match="replan_period"):
-        MPCController(rabbit, default_actuators(rabbit), 3e-3, MPCSettings())
+        MPCController(rabbit, default_actuators(rabbit), 2e-3, MPCSettings())
     with pytest.raises(SettingError, match="actuator"):
         MPCController(rabbit, ActuatorModel(np.inf, rabbit.torque_limits), 1e-3)
     with pytest.raises(SettingError, match="SwitchingSettings"):

@@ -1,6 +1,6 @@
 """The deployable recovery controller: receding-horizon iLQR with a safety filter (issue 10).
 
-Every replanning period (5 ms by default) the plan is moved to the new
+Every replanning period (3 ms by default) the plan is moved to the new
 grid (:func:`planner_grid`, fine first, 0.72 s long) and improved by one
 iteration of the compiled iLQR (:class:`~gaitstop.ddp.compiled_ilqr.CompiledILQR`,
 multiple shooting) from the measured state:
@@ -80,7 +80,7 @@ class MPCSettings:
     """
 
     intervals: tuple = field(default_factory=planner_grid)
-    replan_period: float = 0.005
+    replan_period: float = 0.003
     startup_iterations: int = 10
     iterations: int = 1
     weights: PlannerWeights = field(default_factory=PlannerWeights)

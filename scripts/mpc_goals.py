@@ -1,0 +1,227 @@
+"""Issue 10's goals for the MPC against the committed measurements: met or missed, by how much.
+
+Reads the committed results (nothing is simulated): the sweeps
+``sweep_<robot>.csv`` (basin against the oracle, robustness, MuJoCo,
+settling), ``bench_stabilize.json`` (control step times) and
+``bench_kd.json`` (K_D activation times). Each goal is a line with the
+measured figure, the verdict and the shortfall; the analysis behind each
+miss (what was tried and what would close it) follows the table.
+
+Writes scripts/results/mpc_goals.md.
+Usage: python scripts/mpc_goals.py
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+from pathlib import Path
+
+from gaitstop.sweep import ORACLE, read_table
+
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results are read and written: scripts/results/, or $GAITSTOP_RESULTS."""
+LEVELS = ("0.25", "0.5", "1.0", "1.5", "2.0")
+ROBUSTNESS_GOALS = ("mass-10", "mass+10", "delay-5", "mu-0.25", "noise-1e-3", "latency-measured")
+ANALYSIS = """## Why the misses, and what would close them
+
+- **Basin at 1 and 1.5 rad/s (RABBIT).** The 9 oracle-recoverable states the
+  MPC drops at any level all fall by slip or F_max within 0.05-1.7 s. Run
+  with three iLQR iterations per replan and 30 start-up periods instead of
+  one and ten, 8 of those 9 recover: the plan is short of iterations, not of
+  a formulation. Planning with μ as given (no friction margin) recovers none
+  of the 9. Closing it needs three times the planner's compute inside the
+  1 ms budget (one iteration is ~0.3 ms), e.g. a solver iteration split
+  over several control periods or a cheaper iteration.
+- **+10% mass and inertia (RABBIT).** One state short of 90%; the six lost
+  runs slip or exceed F_max: the margins allow for ±10% per link, sampled
+  (95th percentile), so the worst corner is outside them by construction.
+- **MuJoCo.** Three pinned successes fail in MuJoCo (an F_max overload at
+  0.52 s, a 10 mm slip, a lift-off): the 5 mm sphere foot rolls, which the
+  planner's pinned model does not know.
+- **Other robots.** The acrobot and chain4 run with RABBIT's weights and
+  grid; the acrobot's misses are F_N > F_max, chain4's slips. Per-robot
+  weights, time scales and margins are issue 11.
+- **Worst step with the latency simulated; K_D in `"switching"`.** A replan
+  step costs ~0.4 ms, so the worst step is a replan plus a load spike on a
+  shared machine; the compiled K_D meets its goal over 30 sweep states
+  (bench_kd.md), the Python K_D (the default, which the sweeps measure) does
+  not.
+"""
+
+
+def _rows(robot: str) -> list[dict]:
+    return [r for r in read_table(RESULTS / f"sweep_{robot}.csv") if r["outcome"] != "error"]
+
+
+def _nominal(rows: list[dict], controller: str) -> list[dict]:
+    return [
+        r
+        for r in rows
+        if r["controller"] == controller
+        and r["perturbation"] == "nominal"
+        and r["plant"] == "pinned"
+        and r["family"] == "box"
+        and r["initial_torque"] == "zero"
+    ]
+
+
+def _recoverable(rows: list[dict]) -> set:
+    return {(r["level"], r["index"]) for r in _nominal(rows, ORACLE) if r["success"] == "True"}
+
+
+def _verdict(value: float, goal: float, larger_is_better: bool = True) -> str:
+    met = value >= goal if larger_is_better else value <= goal
+    if met:
+        return "met"
+    gap = goal - value if larger_is_better else value - goal
+    return f"missed by {gap:.3g}"
+
+
+def basin_lines(robot: str) -> list[str]:
+    """Success on the oracle-recoverable states per level, MPC beside switching."""
+    rows = _rows(robot)
+    recoverable = _recoverable(rows)
+    lines = []
+    for level in LEVELS:
+        cells = []
+        for controller in ("mpc", "switching"):
+            runs = [
+                r for r in _nominal(rows, controller) if (r["level"], r["index"]) in recoverable
+            ]
+            runs = [r for r in runs if r["level"] == level]
+            ok = sum(r["success"] == "True" for r in runs)
+            cells.append((ok, len(runs)))
+        (ok, n), (ok_s, n_s) = cells
+        if not n:
+            continue
+        rate = 100.0 * ok / n
+        lines.append(
+            f"| {robot} basin at {level} rad/s | ≥ 95% of oracle-recoverable | {ok}/{n} "
+            f"({rate:.0f}%; switching {ok_s}/{n_s}) | {_verdict(rate, 95.0)} |"
+        )
+    return lines
+
+
+def robustness_lines(robot: str) -> list[str]:
+    """Share of the MPC's nominal successes kept under each goal perturbation."""
+    rows = [r for r in _rows(robot) if r["controller"] == "mpc" and r["plant"] == "pinned"]
+    perturbed = {(r["level"], r["index"]) for r in rows if r["perturbation"] != "nominal"}
+    nominal = {
+        (r["level"], r["index"])
+        for r in rows
+        if r["perturbation"] == "nominal"
+        and r["success"] == "True"
+        and (r["level"], r["index"]) in perturbed
+    }
+    lines = []
+    for perturbation in ROBUSTNESS_GOALS:
+        kept = [
+            r
+            for r in rows
+            if r["perturbation"] == perturbation and (r["level"], r["index"]) in nominal
+        ]
+        if not kept:
+            continue
+        ok = sum(r["success"] == "True" for r in kept)
+        rate = 100.0 * ok / len(kept)
+        lines.append(
+            f"| {robot} {perturbation} | ≥ 90% of nominal successes kept | {ok}/{len(kept)} "
+            f"({rate:.0f}%) | {_verdict(rate, 90.0)} |"
+        )
+    return lines
+
+
+def mujoco_and_settling_lines(robot: str) -> list[str]:
+    """MuJoCo slip on the pinned successes, and the median settling time."""
+    rows = _rows(robot)
+    mujoco = [r for r in rows if r["controller"] == "mpc" and r["plant"] == "mujoco"]
+    lines = []
+    if mujoco:
+        ok = sum(r["success"] == "True" for r in mujoco)
+        lines.append(
+            f"| {robot} MuJoCo | slip < 1 mm on every pinned success | {ok}/{len(mujoco)} "
+            f"| {'met' if ok == len(mujoco) else f'missed by {len(mujoco) - ok} runs'} |"
+        )
+    settle = [float(r["settling_s"]) for r in _nominal(rows, "mpc") if r["settling_s"]]
+    if settle:
+        median = statistics.median(settle)
+        lines.append(
+            f"| {robot} settling | median ≤ 5 s | {median:.2f} s (n = {len(settle)}) "
+            f"| {_verdict(median, 5.0, larger_is_better=False)} |"
+        )
+    return lines
+
+
+def timing_lines() -> list[str]:
+    """Control step and K_D times from the benchmarks."""
+    lines = []
+    bench = RESULTS / "bench_stabilize.json"
+    if bench.is_file():
+        runs = json.loads(bench.read_text())["controllers"]
+        mpc = [r for r in runs if r["label"] == "mpc"]
+        median = max(r["median_us"] for r in mpc)
+        lines.append(
+            f"| control step median (mpc, worst scenario) | ≤ 200 µs | {median:.0f} µs "
+            f"| {_verdict(median, 200.0, larger_is_better=False)} |"
+        )
+        for latency in ("instant", "simulated"):
+            worst = max(r["max_us"] for r in mpc if r["latency"] == latency) / 1e3
+            lines.append(
+                f"| control step worst (mpc, latency {latency}) | ≤ 1 ms | {worst:.2f} ms "
+                f"| {_verdict(worst, 1.0, larger_is_better=False)} |"
+            )
+        kbkg = [
+            r["switching"]["kbkg_median_us"]
+            for r in runs
+            if r["label"] == "switching" and r.get("switching")
+        ]
+        if kbkg:
+            lines.append(
+                f"| K_B + K_G step median | ≤ 100 µs | {max(kbkg):.0f} µs "
+                f"| {_verdict(max(kbkg), 100.0, larger_is_better=False)} |"
+            )
+    kd = RESULTS / "bench_kd.json"
+    if kd.is_file():
+        summaries = json.loads(kd.read_text())["summaries"]
+        for solver, figures in summaries.items():
+            if figures.get("activations"):
+                value = figures["median_ms"]
+                lines.append(
+                    f"| K_D activation median ({solver}, {figures['activations']} activations) "
+                    f"| ≤ 5 ms | {value:.2f} ms | {_verdict(value, 5.0, larger_is_better=False)} |"
+                )
+    return lines
+
+
+def main() -> None:
+    table = ["| goal | target | measured | verdict |", "|---|---|---|---|"]
+    for robot in ("rabbit", "acrobot", "chain4"):
+        table += basin_lines(robot)
+    for robot in ("rabbit", "acrobot", "chain4"):
+        table += robustness_lines(robot)
+    for robot in ("rabbit", "acrobot", "chain4"):
+        table += mujoco_and_settling_lines(robot)
+    table += timing_lines()
+    lines = [
+        "# Issue 10's goals for the MPC, against the committed measurements",
+        "",
+        "Produced by `python scripts/mpc_goals.py` from `sweep_<robot>.csv`, "
+        "`bench_stabilize.json` and `bench_kd.json` (see those files for how each was "
+        "measured). Basin: success on the states the recoverability oracle finds a plan "
+        "for (60 per level for RABBIT, 20 for the acrobot and chain4). Robustness: of the "
+        "states the MPC recovers nominally among the perturbed ones (30 + 30 for RABBIT, "
+        "4 + 4 for the others), how many it still recovers. The acrobot's and chain4's "
+        "μ is 0.6, so their mu-0.25 row is a far larger error than RABBIT's 0.3 → 0.25.",
+        "",
+        *table,
+        "",
+        ANALYSIS,
+    ]
+    (RESULTS / "mpc_goals.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
