@@ -26,27 +26,29 @@ LEVELS = ("0.25", "0.5", "1.0", "1.5", "2.0")
 ROBUSTNESS_GOALS = ("mass-10", "mass+10", "delay-5", "mu-0.25", "noise-1e-3", "latency-measured")
 ANALYSIS = """## Why the misses, and what would close them
 
-- **Basin at 1 and 1.5 rad/s (RABBIT).** The 9 oracle-recoverable states the
-  MPC drops at any level all fall by slip or F_max within 0.05-1.7 s. Run
-  with three iLQR iterations per replan and 30 start-up periods instead of
-  one and ten, 8 of those 9 recover: the plan is short of iterations, not of
-  a formulation. Planning with μ as given (no friction margin) recovers none
-  of the 9. Closing it needs three times the planner's compute inside the
-  1 ms budget (one iteration is ~0.3 ms), e.g. a solver iteration split
-  over several control periods or a cheaper iteration.
-- **+10% mass and inertia (RABBIT).** One state short of 90%; the six lost
-  runs slip or exceed F_max: the margins allow for ±10% per link, sampled
-  (95th percentile), so the worst corner is outside them by construction.
-- **MuJoCo.** Three pinned successes fail in MuJoCo (an F_max overload at
-  0.52 s, a 10 mm slip, a lift-off): the 5 mm sphere foot rolls, which the
+- **How the basin goal was reached.** Replanning every 5 ms (one iLQR
+  iteration each) the MPC recovered 96%, 95%, 80%, 93%, 100% of RABBIT's
+  oracle-recoverable states; the 9 it dropped fell by slip or F_max within
+  0.05-1.7 s, and 8 of them recovered with three iterations per replan (none
+  with the friction margin removed): the plan was short of iterations. The
+  default now replans every 3 ms, still one iteration per step, so no
+  control step does more work, and the rates are those in the table.
+- **+10% mass and inertia (RABBIT).** A fraction of a state short of 90%
+  (52 of 58, 53 needed); the lost runs slip or exceed F_max within 0.1-1.9 s:
+  the margins allow for ±10% per link at the 95th percentile of sampled
+  states, so the worst uniform corner lies at their edge.
+- **MuJoCo (RABBIT).** One pinned success (2 rad/s) converges in MuJoCo but
+  its foot creeps 4.7 mm on the way: the 5 mm sphere foot rolls, which the
   planner's pinned model does not know.
-- **Other robots.** The acrobot and chain4 run with RABBIT's weights and
-  grid; the acrobot's misses are F_N > F_max, chain4's slips. Per-robot
-  weights, time scales and margins are issue 11.
+- **Other robots.** The acrobot and chain4 run with RABBIT's weights, grid
+  and start-up; their misses (the acrobot's by F_N > F_max, chain4's by
+  slip) and their weak robustness ask for per-robot weights, time scales
+  and margins, which is issue 11. Their mu-0.25 rows are a 0.6 → 0.25
+  friction error, far beyond the 0.05 the margins allow for.
 - **Worst step with the latency simulated; K_D in `"switching"`.** A replan
   step costs ~0.4 ms, so the worst step is a replan plus a load spike on a
-  shared machine; the compiled K_D meets its goal over 30 sweep states
-  (bench_kd.md), the Python K_D (the default, which the sweeps measure) does
+  shared machine. The compiled K_D meets its goal over 30 sweep states
+  (bench_kd.md); the Python K_D (the default, which the sweeps measure) does
   not.
 """
 
@@ -71,12 +73,12 @@ def _recoverable(rows: list[dict]) -> set:
     return {(r["level"], r["index"]) for r in _nominal(rows, ORACLE) if r["success"] == "True"}
 
 
-def _verdict(value: float, goal: float, larger_is_better: bool = True) -> str:
+def _verdict(value: float, goal: float, unit: str, larger_is_better: bool = True) -> str:
     met = value >= goal if larger_is_better else value <= goal
     if met:
         return "met"
     gap = goal - value if larger_is_better else value - goal
-    return f"missed by {gap:.3g}"
+    return f"missed by {gap:.2g} {unit}"
 
 
 def basin_lines(robot: str) -> list[str]:
@@ -99,7 +101,7 @@ def basin_lines(robot: str) -> list[str]:
         rate = 100.0 * ok / n
         lines.append(
             f"| {robot} basin at {level} rad/s | ≥ 95% of oracle-recoverable | {ok}/{n} "
-            f"({rate:.0f}%; switching {ok_s}/{n_s}) | {_verdict(rate, 95.0)} |"
+            f"({rate:.0f}%; switching {ok_s}/{n_s}) | {_verdict(rate, 95.0, 'points')} |"
         )
     return lines
 
@@ -128,7 +130,7 @@ def robustness_lines(robot: str) -> list[str]:
         rate = 100.0 * ok / len(kept)
         lines.append(
             f"| {robot} {perturbation} | ≥ 90% of nominal successes kept | {ok}/{len(kept)} "
-            f"({rate:.0f}%) | {_verdict(rate, 90.0)} |"
+            f"({rate:.1f}%) | {_verdict(rate, 90.0, 'points')} |"
         )
     return lines
 
@@ -142,14 +144,14 @@ def mujoco_and_settling_lines(robot: str) -> list[str]:
         ok = sum(r["success"] == "True" for r in mujoco)
         lines.append(
             f"| {robot} MuJoCo | slip < 1 mm on every pinned success | {ok}/{len(mujoco)} "
-            f"| {'met' if ok == len(mujoco) else f'missed by {len(mujoco) - ok} runs'} |"
+            f"| {'met' if ok == len(mujoco) else f'missed by {len(mujoco) - ok} run(s)'} |"
         )
     settle = [float(r["settling_s"]) for r in _nominal(rows, "mpc") if r["settling_s"]]
     if settle:
         median = statistics.median(settle)
         lines.append(
             f"| {robot} settling | median ≤ 5 s | {median:.2f} s (n = {len(settle)}) "
-            f"| {_verdict(median, 5.0, larger_is_better=False)} |"
+            f"| {_verdict(median, 5.0, 's', larger_is_better=False)} |"
         )
     return lines
 
@@ -164,13 +166,13 @@ def timing_lines() -> list[str]:
         median = max(r["median_us"] for r in mpc)
         lines.append(
             f"| control step median (mpc, worst scenario) | ≤ 200 µs | {median:.0f} µs "
-            f"| {_verdict(median, 200.0, larger_is_better=False)} |"
+            f"| {_verdict(median, 200.0, 'µs', larger_is_better=False)} |"
         )
         for latency in ("instant", "simulated"):
             worst = max(r["max_us"] for r in mpc if r["latency"] == latency) / 1e3
             lines.append(
                 f"| control step worst (mpc, latency {latency}) | ≤ 1 ms | {worst:.2f} ms "
-                f"| {_verdict(worst, 1.0, larger_is_better=False)} |"
+                f"| {_verdict(worst, 1.0, 'ms', larger_is_better=False)} |"
             )
         kbkg = [
             r["switching"]["kbkg_median_us"]
@@ -180,7 +182,7 @@ def timing_lines() -> list[str]:
         if kbkg:
             lines.append(
                 f"| K_B + K_G step median | ≤ 100 µs | {max(kbkg):.0f} µs "
-                f"| {_verdict(max(kbkg), 100.0, larger_is_better=False)} |"
+                f"| {_verdict(max(kbkg), 100.0, 'µs', larger_is_better=False)} |"
             )
     kd = RESULTS / "bench_kd.json"
     if kd.is_file():
@@ -188,9 +190,10 @@ def timing_lines() -> list[str]:
         for solver, figures in summaries.items():
             if figures.get("activations"):
                 value = figures["median_ms"]
+                verdict = _verdict(value, 5.0, "ms", larger_is_better=False)
                 lines.append(
                     f"| K_D activation median ({solver}, {figures['activations']} activations) "
-                    f"| ≤ 5 ms | {value:.2f} ms | {_verdict(value, 5.0, larger_is_better=False)} |"
+                    f"| ≤ 5 ms | {value:.2f} ms | {verdict} |"
                 )
     return lines
 
