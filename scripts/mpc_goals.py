@@ -45,11 +45,17 @@ ANALYSIS = """## Why the misses, and what would close them
   slip) and their weak robustness ask for per-robot weights, time scales
   and margins, which is issue 11. Their mu-0.25 rows are a 0.6 → 0.25
   friction error, far beyond the 0.05 the margins allow for.
-- **Worst step with the latency simulated; K_D in `"switching"`.** A replan
-  step costs ~0.4 ms, so the worst step is a replan plus a load spike on a
-  shared machine. The compiled K_D meets its goal over 30 sweep states
-  (bench_kd.md); the Python K_D (the default, which the sweeps measure) does
-  not.
+- **Worst control step; K_B + K_G.** One step in three replans (one
+  iteration, 0.5-0.7 ms with the rest of the step on this machine); the
+  medians stay under 200 µs, but the maxima (1.2-6.7 ms) and p99.9
+  (0.8-2.1 ms) are replans hit by load spikes of a shared 2-core virtual
+  machine: bench_stabilize.md records the conditions, and the same script
+  measured 0.63-0.95 ms worst steps (one-iteration replans every 5 ms) and a
+  63-69 µs K_B + K_G median on a quieter hour. A hard 1 ms bound needs the
+  iteration split over periods (or a real-time machine).
+- **K_D in `"switching"`.** The compiled K_D meets its goal over 30 sweep
+  states (bench_kd.md); the Python K_D, still the default because the
+  committed sweeps measure the switching controller with it, does not.
 """
 
 
