@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -10,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitstop.errors import GaitstopError
+from gaitstop.errors import GaitstopError, SettingError
 from gaitstop.model.loader import load_biped
 from gaitstop.report import write_report
 from gaitstop.scenarios import SCENARIOS, scenario_state
@@ -58,7 +59,21 @@ def _run(arguments: argparse.Namespace):
     return model, result
 
 
+def writable_directory(path: Path) -> Path:
+    """``path``, created if needed, or :class:`SettingError` before any work is done."""
+    if path.exists() and not path.is_dir():
+        raise SettingError("--out", str(path), "is a file; give a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise SettingError("--out", str(path), f"cannot be created ({error.strerror})") from error
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise SettingError("--out", str(path), "is not writable")
+    return path
+
+
 def _stabilize_command(arguments: argparse.Namespace) -> int:
+    writable_directory(Path(arguments.out))
     model, result = _run(arguments)
     paths = write_report(result, model, Path(arguments.out))
     print(f"wrote {len(paths)} files to {arguments.out}/: " + ", ".join(p.name for p in paths))
@@ -93,7 +108,8 @@ def _view_command(arguments: argparse.Namespace) -> int:
 def _reproduce_command(arguments: argparse.Namespace) -> int:
     from gaitstop.reproduce import reproduce
 
-    print(f"report: {reproduce(Path(arguments.out), quick=arguments.quick)}")
+    out = writable_directory(Path(arguments.out))
+    print(f"report: {reproduce(out, quick=arguments.quick)}")
     return 0
 
 
@@ -142,7 +158,7 @@ def _sweep_command(arguments: argparse.Namespace) -> int:
             family=arguments.family,
             initial_torques=_csv_list(arguments.initial_torques),
         )
-    out = Path(arguments.out)
+    out = writable_directory(Path(arguments.out))
     table = out / f"{arguments.name}.csv"
     print(f"{len(cases)} cases -> {table}", flush=True)
     started = time.perf_counter()

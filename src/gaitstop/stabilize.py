@@ -24,9 +24,26 @@ __all__ = ["CONTROLLERS", "StabilizeResult", "check_initial_state", "stabilize"]
 def check_initial_state(model: StandingModel, x0: np.ndarray, torque0: np.ndarray) -> None:
     """Raise :class:`InfeasibleStateError` unless the foot can be held at x0.
 
-    x0 is infeasible when it is blocked (no torque keeps the GRF in the cone)
-    or when the GRF under the actuators' initial torques is already outside.
+    x0 is infeasible when the robot is below the ground (its centre of mass or
+    a joint under the foot's height), when it is blocked (no torque keeps the
+    GRF in the cone) or when the GRF under the actuators' initial torques is
+    already outside; initial torques beyond the limits are a
+    :class:`SettingError` naming them.
     """
+    limits = model.torque_limits
+    if np.any(np.abs(torque0) > limits + 1e-9):
+        raise SettingError(
+            "initial_torque", torque0.tolist(), f"beyond the torque limits ±{limits.tolist()} N m"
+        )
+    q = x0[: model.n_links]
+    heights = model.joint_heights(q)
+    com_height = float(model.com(q)[1])
+    if com_height <= 0.0 or np.min(heights) < -1e-9:
+        raise InfeasibleStateError(
+            x0,
+            f"the robot is below the ground (centre of mass at {com_height:.3g} m, lowest joint"
+            f" at {np.min(heights):.3g} m)",
+        )
     feasibility = initial_feasibility(model, x0, torque0)
     if feasibility == BLOCKED:
         raise InfeasibleStateError(x0, "blocked: no torque keeps the GRF in the friction cone")

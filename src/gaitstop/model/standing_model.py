@@ -202,6 +202,11 @@ class StandingModel:
         inverse = pin.computeMinverse(self.pin_model, self._data, q)
         return self.total_mass * (jacobian @ inverse[:, 1:]), b
 
+    def joint_heights(self, q: np.ndarray) -> np.ndarray:
+        """Height of every joint above the foot (the ground), m; the pivot's is 0."""
+        pin.forwardKinematics(self.pin_model, self._data, q)
+        return np.array([placement.translation[2] for placement in self._data.oMi[1:]])
+
     def energy(self, x: np.ndarray) -> float:
         """Kinetic plus potential energy, J."""
         n = self.n_links

@@ -195,10 +195,25 @@ def parse_urdf(text: str, source: str) -> KinematicTree:
     if root_element.tag != "robot":
         raise NotUrdfError(source, f"root element is <{root_element.tag}>, not <robot>")
 
-    link_elements = {link.get("name"): link for link in root_element.findall("link")}
+    if root_element.find("{http://www.ros.org/wiki/xacro}macro") is not None or any(
+        element.tag.startswith("{http://www.ros.org/wiki/xacro}") for element in root_element
+    ):
+        raise NotUrdfError(
+            source, "is xacro source: expand it first (xacro robot.urdf.xacro > robot.urdf)"
+        )
+    link_list = root_element.findall("link")
+    link_elements = {link.get("name"): link for link in link_list}
     if not link_elements:
         raise NotUrdfError(source, "no <link> elements")
+    if len(link_elements) < len(link_list):
+        names = [link.get("name") for link in link_list]
+        duplicate = next(name for name in names if names.count(name) > 1)
+        raise NotUrdfError(source, f"link name {duplicate!r} is used twice")
     joint_elements = root_element.findall("joint")
+    joint_names = [joint.get("name", "") for joint in joint_elements]
+    if len(set(joint_names)) < len(joint_names):
+        duplicate = next(name for name in joint_names if joint_names.count(name) > 1)
+        raise NotUrdfError(source, f"joint name {duplicate!r} is used twice")
 
     parent_of: dict[str, str] = {}
     for joint in joint_elements:

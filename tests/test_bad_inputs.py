@@ -1,0 +1,119 @@
+"""The bad-input campaign of issue 13 as a table: each input gets its typed error, naming it."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import gaitstop
+from gaitstop.errors import InfeasibleStateError, NotUrdfError, SettingError
+
+CHAIN = """<?xml version="1.0" encoding="{encoding}"?>
+<robot name="{name}">
+  <link name="foot"><inertial><mass value="1"/><origin xyz="0 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="{second}"><inertial><mass value="{mass}"/><origin xyz="0 0 0.5"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="body"><inertial><mass value="5"/><origin xyz="0 0 0.5"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="pivot" type="continuous"><parent link="foot"/><child link="{second}"/>
+    <axis xyz="0 1 0"/></joint>
+  <joint name="hip" type="revolute"><parent link="{second}"/><child link="body"/>
+    <origin xyz="0 0 1"/><axis xyz="0 1 0"/><limit effort="100" lower="-3" upper="3" velocity="10"/>
+  </joint>
+</robot>
+"""
+
+
+def _chain(**fields):
+    values = {"encoding": "UTF-8", "name": "bad", "second": "leg", "mass": "10"}
+    values.update(fields)
+    return CHAIN.format(**values)
+
+
+@pytest.mark.parametrize(
+    ("settings", "name"),
+    [
+        ({"friction_coefficient": "0.3"}, "friction_coefficient"),
+        ({"friction_coefficient": -0.3}, "friction_coefficient"),
+        ({"gravity": float("nan")}, "gravity"),
+        ({"gravity": 0.0}, "gravity"),
+        ({"gravity": -9.81}, "gravity"),
+        ({"max_normal_force": 0.0}, "max_normal_force"),
+    ],
+)
+def test_loader_settings_are_checked(settings, name):
+    with pytest.raises(SettingError, match=name):
+        gaitstop.load_biped("acrobot", **settings)
+
+
+def test_unreadable_files_are_named(tmp_path):
+    binary = tmp_path / "robot.urdf"
+    binary.write_bytes(b"\x7fELF\x00\x01\x02")
+    with pytest.raises(NotUrdfError, match="binary.*robot.urdf"):
+        gaitstop.load_biped(binary)
+    with pytest.raises(NotUrdfError, match="directory"):
+        gaitstop.load_biped(tmp_path)
+    with pytest.raises(NotUrdfError, match="cannot be read|neither"):
+        gaitstop.load_biped("x" * 5000 + ".urdf")
+    wrong = tmp_path / "wrong.urdf"
+    wrong.write_bytes(_chain().replace("bad", "b\xe9b").encode("latin-1"))
+    with pytest.raises(NotUrdfError, match="not UTF-8 text.*wrong.urdf"):
+        gaitstop.load_biped(wrong)
+
+
+def test_a_declared_latin1_urdf_loads(tmp_path):
+    declared = tmp_path / "latin1.urdf"
+    declared.write_bytes(_chain(encoding="ISO-8859-1", name="b\xe9b").encode("latin-1"))
+    assert gaitstop.load_biped(declared).name == "b\xe9b"
+
+
+def test_duplicate_names_and_xacro_are_refused():
+    twice = _chain().replace(
+        "</robot>",
+        '<link name="leg"><inertial><mass value="99"/>'
+        '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link></robot>',
+    )
+    with pytest.raises(NotUrdfError, match="'leg' is used twice"):
+        gaitstop.load_biped(twice)
+    xacro = _chain().replace(
+        '<robot name="bad">',
+        '<robot name="bad" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+        '<xacro:property name="m" value="1"/>',
+    )
+    with pytest.raises(NotUrdfError, match="xacro"):
+        gaitstop.load_biped(xacro)
+
+
+def test_initial_states_below_the_ground_or_torques_beyond_the_limits(models):
+    rabbit = models["rabbit"]
+    below = rabbit.equilibrium.copy()
+    below[0] = -np.pi / 2
+    with pytest.raises(InfeasibleStateError, match="below the ground"):
+        gaitstop.stabilize(rabbit, below, duration=0.01)
+    with pytest.raises(SettingError, match="initial_torque.*torque limits"):
+        gaitstop.stabilize(
+            rabbit, rabbit.equilibrium, initial_torque=np.array([250.0, 0.0]), duration=0.01
+        )
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["stabilize", "--duration", "-1"], "duration"),
+        (["stabilize", "--duration", "inf"], "duration"),
+        (["model", "--robot", "/"], "directory"),
+        (["stabilize", "--controller", "nope"], "invalid choice"),
+        (["stabilize", "--duration", "0.01", "--out", "FILE"], "--out"),
+    ],
+)
+def test_cli_errors_are_one_line_with_exit_2(arguments, message):
+    arguments = [a.replace("FILE", __file__) for a in arguments]
+    completed = subprocess.run(
+        [sys.executable, "-m", "gaitstop.cli", *arguments], capture_output=True, text=True
+    )
+    assert completed.returncode == 2
+    lines = completed.stderr.strip().splitlines()
+    assert "Traceback" not in completed.stderr
+    assert message in lines[-1]
