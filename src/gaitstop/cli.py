@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
+import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -80,28 +82,44 @@ def _stabilize_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _stop_viewer_server(visualizer) -> None:
+    """Stop the meshcat server subprocess the visualizer started (if it is running)."""
+    process = getattr(getattr(visualizer, "window", None), "server_proc", None)
+    if process is not None and process.poll() is None:
+        process.terminate()
+        try:
+            process.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            process.kill()
+
+
 def _view_command(arguments: argparse.Namespace) -> int:
     import meshcat
 
     from gaitstop.viz.scene import FRAMES_PER_SECOND, RecoveryScene
 
     model, result = _run(arguments)
+    # SIGTERM (as from kill or a supervisor) unwinds like Ctrl-C, so the server stops too.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
     visualizer = meshcat.Visualizer()
-    print(f"meshcat viewer: {visualizer.url()}  (open it in a browser)", flush=True)
-    scene = RecoveryScene(visualizer, model)
-    n = model.n_links
-    stride = max(1, int(round(1.0 / (FRAMES_PER_SECOND * (result.t[1] - result.t[0])))))
-    for k in range(0, result.t.size, stride):
-        scene.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), visualizer)
-        time.sleep(1.0 / FRAMES_PER_SECOND)
-    scene.animate(result)
-    print("streamed; replay it with the viewer's animation controls (Ctrl-C to quit)")
-    if not arguments.no_wait:
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
+    try:
+        print(f"meshcat viewer: {visualizer.url()}  (open it in a browser)", flush=True)
+        scene = RecoveryScene(visualizer, model)
+        n = model.n_links
+        stride = max(1, int(round(1.0 / (FRAMES_PER_SECOND * (result.t[1] - result.t[0])))))
+        for k in range(0, result.t.size, stride):
+            scene.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), visualizer)
+            time.sleep(1.0 / FRAMES_PER_SECOND)
+        scene.animate(result)
+        print("streamed; replay it with the viewer's animation controls (Ctrl-C to quit)")
+        if not arguments.no_wait:
+            try:
+                while True:
+                    time.sleep(1.0)
+            except KeyboardInterrupt:
+                pass
+    finally:
+        _stop_viewer_server(visualizer)
     return 0
 
 
