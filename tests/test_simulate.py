@@ -266,3 +266,19 @@ def test_a_run_from_the_equilibrium_plus_a_turn_converges_at_once(models):
     result = gaitstop.stabilize(rabbit, turned, duration=0.05, stop_on_convergence=True)
     assert result.outcome == "converged" and result.final_error < 1e-9
     assert result.x[-1, 0] == pytest.approx(turned[0])  # the plant keeps its angle
+
+
+def test_records_can_be_decimated_and_keep_the_first_and_last_instants(models, rabbit_balancing):
+    rabbit = models["rabbit"]
+    controller = gaitstop.make_controller(rabbit, "balancing", balancing=rabbit_balancing)
+    x0 = gaitstop.scenario_state("thesis", rabbit)
+    full = gaitstop.simulate(rabbit, controller, x0, duration=0.2)
+    sparse = gaitstop.simulate(rabbit, controller, x0, duration=0.2, record_every=7)
+    assert full.t.size == 201 and sparse.step_times.size == 201
+    np.testing.assert_allclose(sparse.t[:-1], full.t[:-1:7])
+    np.testing.assert_allclose(sparse.x[:-1], full.x[:-1:7])
+    assert sparse.t[-1] == full.t[-1] and np.allclose(sparse.x[-1], full.x[-1])
+    assert sparse.mode.dtype.kind == "U" and sparse.contact.shape == sparse.t.shape
+    for bad in (0, 2.5, -1):
+        with pytest.raises(SettingError, match="record_every"):
+            gaitstop.simulate(rabbit, controller, x0, duration=0.01, record_every=bad)

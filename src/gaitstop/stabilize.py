@@ -71,6 +71,7 @@ def stabilize(
     convergence_tolerance: float = 1e-2,
     stop_on_convergence: bool = False,
     settings: MPCSettings | SwitchingSettings | None = None,
+    record_every: int = 1,
     balancing: BalancingController | None = None,
 ) -> StabilizeResult:
     """Drive a standing biped from x0 to its upright equilibrium, keeping the foot still.
@@ -115,6 +116,8 @@ def stabilize(
         Tuning of the MPC or of the switching controller.
     balancing : BalancingController, optional
         Reuse a built K_B (its construction compiles the symbolic twin).
+    record_every : int
+        Keep every k-th control instant in the result (long runs).
 
     Returns
     -------
@@ -170,4 +173,5 @@ def stabilize(
         stop_on_contact_loss=stop_on_contact_loss,
         convergence_tolerance=convergence_tolerance,
         stop_on_convergence=stop_on_convergence,
+        record_every=record_every,
     )

@@ -115,6 +115,30 @@ class _CommandQueue:
         return pieces
 
 
+class _Records:
+    """Preallocated time series of a run (one row per recorded control instant)."""
+
+    def __init__(self, capacity: int, state_size: int, input_size: int):
+        self.count = 0
+        self.t = np.empty(capacity)
+        self.x = np.empty((capacity, state_size))
+        self.command = np.empty((capacity, input_size))
+        self.torque = np.empty((capacity, input_size))
+        self.grf = np.empty((capacity, 2))
+        self.lyapunov = np.empty(capacity)
+        self.slip = np.empty(capacity)
+        self.mode = np.empty(capacity, dtype=object)
+        self.contact = np.empty(capacity, dtype=object)
+
+    def add(self, state, command, mode: str, lyapunov: float) -> None:
+        """Append one control instant."""
+        k = self.count
+        self.t[k], self.x[k], self.command[k] = state.time, state.x, command
+        self.torque[k], self.grf[k], self.lyapunov[k] = state.torque, state.grf, lyapunov
+        self.slip[k], self.mode[k], self.contact[k] = state.slip, mode, state.contact
+        self.count = k + 1
+
+
 def simulate(
     biped: StandingModel,
     controller,
@@ -130,6 +154,7 @@ def simulate(
     stop_on_contact_loss: bool = True,
     convergence_tolerance: float = 1e-2,
     stop_on_convergence: bool = False,
+    record_every: int = 1,
 ) -> StabilizeResult:
     """Run ``controller`` on a plant of ``biped`` from x0.
 
@@ -165,6 +190,10 @@ def simulate(
         ‖x − x*‖ below which the run counts as converged.
     stop_on_convergence : bool
         End the run once converged.
+    record_every : int
+        Keep every k-th control instant in the result (the first and the last
+        are always kept; the compute time of every step is). The records are
+        preallocated arrays, ~0.14 MB per recorded simulated second at 1 kHz.
 
     Returns
     -------
@@ -178,6 +207,8 @@ def simulate(
         A run setting outside its range.
     """
     steps = _check_run(duration, period, convergence_tolerance)
+    if not (isinstance(record_every, (int, np.integer)) and record_every >= 1):
+        raise SettingError("record_every", record_every, "a whole number of control periods >= 1")
     x0 = biped.check_state(x0, "x0")
     torque0 = (
         np.zeros(biped.n_inputs)
@@ -197,21 +228,11 @@ def simulate(
     controller.reset(x0, torque0)
     history = deque([measurement.x], maxlen=perturbation.measurement_delay + 1)
     queue = _CommandQueue(torque0.copy())
-    records = {key: [] for key in ("t", "x", "u", "tau", "grf", "mode", "V", "slip", "contact")}
-    cpu, events = [], []
+    records = _Records(steps // record_every + 3, x0.size, torque0.size)
+    cpu, events = np.empty(steps + 1), []
     outcome, fall_cause = "timeout", None
     started = time.perf_counter()
-
-    def record(state, command, mode, lyapunov):
-        records["t"].append(state.time)
-        records["x"].append(state.x)
-        records["u"].append(command)
-        records["tau"].append(state.torque)
-        records["grf"].append(state.grf)
-        records["mode"].append(mode)
-        records["V"].append(lyapunov)
-        records["slip"].append(state.slip)
-        records["contact"].append(state.contact)
+    record = records.add
 
     watch = _ContactWatch(x_star, pinned)
     ending = False
@@ -220,9 +241,11 @@ def simulate(
         tick = time.perf_counter()
         command = controller.command(measurement.time, measured)
         compute = time.perf_counter() - tick
-        cpu.append(compute)
-        record(measurement, command, controller.mode, controller.lyapunov)
-        if step == steps or ending:
+        cpu[step] = compute
+        last = step == steps or ending
+        if step % record_every == 0 or last:
+            record(measurement, command, controller.mode, controller.lyapunov)
+        if last:
             break
         delay = (
             fixed_latency
@@ -244,6 +267,8 @@ def simulate(
             if cause is not None and stop_on_contact_loss:
                 outcome, fall_cause = "fell", cause
         if outcome != "timeout":
+            if step % record_every != 0:
+                record(measurement, command, controller.mode, controller.lyapunov)
             record(measurement, command, controller.mode, np.nan)
             break
         converged = np.linalg.norm(state_error(measurement.x, x_star)) < convergence_tolerance
@@ -251,22 +276,23 @@ def simulate(
     wall = time.perf_counter() - started
     if outcome == "timeout":
         outcome, fall_cause = _classify_end(measurement, x_star, convergence_tolerance, watch)
+    kept = records.count
     return StabilizeResult(
         outcome=outcome,
-        t=np.array(records["t"]),
-        x=np.array(records["x"]),
-        command=np.array(records["u"]),
-        torque=np.array(records["tau"]),
-        grf=np.array(records["grf"]),
-        mode=np.array(records["mode"]),
-        lyapunov=np.array(records["V"], dtype=float),
+        t=records.t[:kept].copy(),
+        x=records.x[:kept].copy(),
+        command=records.command[:kept].copy(),
+        torque=records.torque[:kept].copy(),
+        grf=records.grf[:kept].copy(),
+        mode=np.array(records.mode[:kept].tolist()),
+        lyapunov=records.lyapunov[:kept].copy(),
         events=events,
         log=controller.log,
-        step_times=np.array(cpu),
+        step_times=cpu[: step + 1].copy(),
         equilibrium=x_star,
-        cone_margin=np.array([cone.margin(f) for f in records["grf"]]),
-        slip=np.array(records["slip"]),
-        contact=np.array(records["contact"]),
+        cone_margin=np.array([cone.margin(f) for f in records.grf[:kept]]),
+        slip=records.slip[:kept].copy(),
+        contact=np.array(records.contact[:kept].tolist()),
         foot_pinned=pinned,
         fall_cause=fall_cause,
         wall_time=wall,
