@@ -193,7 +193,9 @@ def simulate(
     record_every : int
         Keep every k-th control instant in the result (the first and the last
         are always kept; the compute time of every step is). The records are
-        preallocated arrays, ~0.14 MB per recorded simulated second at 1 kHz.
+        preallocated arrays: measured on RABBIT at 1 kHz, a result keeps
+        0.17 MB per simulated second and the run peaks at 0.32 MB per second
+        (appended lists peaked at 0.99); ``record_every=10`` peaks at 0.05.
 
     Returns
     -------
