@@ -114,6 +114,10 @@ def test_mpc_settings_are_checked(rabbit):
     with pytest.raises(SettingError, match="SwitchingSettings"):
         gaitstop.stabilize(rabbit, rabbit.equilibrium, settings=gaitstop.SwitchingSettings())
     assert sum(planner_grid()) == pytest.approx(0.72)
+    with pytest.raises(SettingError, match="barrier"):
+        gaitstop.PlannerWeights(barrier=-1.0)
+    with pytest.raises(SettingError, match="relaxation"):
+        gaitstop.PlannerWeights(relaxation=0.0)
 
 
 @pytest.mark.parametrize(

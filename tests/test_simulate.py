@@ -174,6 +174,7 @@ def test_a_robot_held_at_rest_away_from_upright_has_stalled(models):
     )
     assert result.outcome == "stalled"
     assert not result.success
+    assert any("stalled at rest" in event and "x*" in event for event in result.events)
 
 
 def test_a_run_that_pushes_f_n_past_f_max_ends_as_an_overload(models):

@@ -24,6 +24,7 @@ from scipy.linalg import solve_discrete_are
 
 from gaitstop.control.margins import ConeMargins
 from gaitstop.ddp.casadi_problem import CasadiProblem, gauss_newton_cost, scaled_cost
+from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
@@ -53,6 +54,14 @@ class PlannerWeights:
     command: float = 1.0
     barrier: float = 100.0
     relaxation: float = 0.05
+
+    def __post_init__(self):
+        for name in ("angle", "velocity", "command", "barrier"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise SettingError(name, value, "a planner weight must be finite and >= 0")
+        if not (np.isfinite(self.relaxation) and self.relaxation > 0.0):
+            raise SettingError("relaxation", self.relaxation, "must be finite and > 0")
 
 
 def _rk4(field, z, u, h):

@@ -278,6 +278,11 @@ def simulate(
     wall = time.perf_counter() - started
     if outcome == "timeout":
         outcome, fall_cause = _classify_end(measurement, x_star, convergence_tolerance, watch)
+        if outcome == "stalled":
+            distance = float(np.linalg.norm(state_error(measurement.x, x_star)))
+            events.append(
+                f"t = {measurement.time:.3f} s: stalled at rest, ||x - x*|| = {distance:.3g}"
+            )
     kept = records.count
     return StabilizeResult(
         outcome=outcome,
