@@ -86,6 +86,23 @@ def test_duplicate_names_and_xacro_are_refused():
         gaitstop.load_biped(xacro)
 
 
+@pytest.mark.parametrize(
+    ("name", "settings"),
+    [
+        ("ddp", {"horizon": 0}),
+        ("ddp", {"alpha": -1.0}),
+        ("ddp", {"control_weight": -1e-3}),
+        ("switching", {"ddp_horizon": 0}),
+        ("switching", {"margin": -1.0}),
+        ("mpc", {"replan_period": -1.0}),
+        ("mpc", {"mass_uncertainty": 2.0}),
+    ],
+)
+def test_controller_settings_are_checked(models, name, settings):
+    with pytest.raises(SettingError, match=next(iter(settings))):
+        gaitstop.make_controller(models["rabbit"], name, **settings)
+
+
 def test_initial_states_below_the_ground_or_torques_beyond_the_limits(models):
     rabbit = models["rabbit"]
     below = rabbit.equilibrium.copy()

@@ -17,6 +17,7 @@ from gaitstop.control.supervisor import (
     Switch,
 )
 from gaitstop.ddp import ConstrainedDDP, SolverOptions
+from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
 
@@ -51,6 +52,14 @@ class DDPOnly:
         control_weight: float = 1e-6,
         margin: float = 2.5,
     ):
+        for name, value in (("horizon", horizon), ("max_iterations", max_iterations)):
+            if not (isinstance(value, (int, np.integer)) and value >= 1):
+                raise SettingError(name, value, "a whole number >= 1")
+        if not (np.isfinite(alpha) and alpha > 0.0):
+            raise SettingError("alpha", alpha, "must be finite and > 0")
+        for name, value in (("control_weight", control_weight), ("margin", margin)):
+            if not (np.isfinite(value) and value >= 0.0):
+                raise SettingError(name, value, "must be finite and >= 0")
         self.model, self.actuators, self.period = model, actuators, period
         self.balancing = balancing
         self.horizon, self.alpha = horizon, alpha
