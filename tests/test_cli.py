@@ -4,6 +4,7 @@ import base64
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import umsgpack
@@ -67,3 +68,17 @@ def test_errors_are_one_line_with_nonzero_exit(arguments, message):
     assert completed.returncode == 2
     lines = completed.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and "Traceback" not in completed.stderr
+
+
+def test_version_and_license():
+    import gaitstop
+
+    completed = subprocess.run(
+        [sys.executable, "-m", "gaitstop.cli", "--version"], capture_output=True, text=True
+    )
+    assert (
+        completed.returncode == 0 and completed.stdout.strip() == f"gaitstop {gaitstop.__version__}"
+    )
+    root = Path(__file__).resolve().parents[1]
+    assert "BSD 3-Clause" in (root / "LICENSE").read_text()
+    assert 'license = "BSD-3-Clause"' in (root / "pyproject.toml").read_text()

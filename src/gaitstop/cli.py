@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitstop import __version__
 from gaitstop.errors import GaitstopError, SettingError
 from gaitstop.model.loader import load_biped
 from gaitstop.report import write_report
@@ -228,6 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="gaitstop", description="Bring a walking point-feet biped to a safe standstill."
     )
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    parser.add_argument("--version", action="version", version=f"gaitstop {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     model = commands.add_parser("model", help="print a robot's standing model summary")
