@@ -144,25 +144,50 @@ def clear_cache() -> int:
 
 
 class BufferedFunction:
-    """Evaluate a single-input CasADi function through preallocated numpy buffers.
+    """Evaluate a CasADi function through preallocated numpy buffers.
 
     CasADi's ordinary call converts every argument and result; its buffer
     interface reads and writes numpy memory in place, several times faster.
-    The returned arrays are the buffers themselves: copy what must outlive
-    the next call.
+    CasADi stores dense matrices column by column, so an ``nz × (N+1)``
+    argument is the memory of a C-ordered ``(N+1, nz)`` array. The returned
+    arrays are the buffers themselves: copy what must outlive the next call.
+
+    Parameters
+    ----------
+    function : casadi.Function
+    arguments, results : list of tuple, optional
+        Shapes of the numpy arrays behind each argument and result (each
+        holding exactly that argument's or result's nonzeros); default flat
+        vectors.
+
+    Raises
+    ------
+    ValueError
+        A shape whose size is not the function's.
     """
 
-    def __init__(self, function: ca.Function):
+    def __init__(self, function: ca.Function, arguments=None, results=None):
         self.function = function
-        self.argument = np.zeros(function.size1_in(0))
-        self.results = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        arguments = arguments or [(function.nnz_in(i),) for i in range(function.n_in())]
+        results = results or [(function.nnz_out(i),) for i in range(function.n_out())]
+        self.arguments = [np.zeros(shape) for shape in arguments]
+        self.results = [np.zeros(shape) for shape in results]
+        for kind, arrays, sizes in (
+            ("argument", self.arguments, function.nnz_in),
+            ("result", self.results, function.nnz_out),
+        ):
+            for index, array in enumerate(arrays):
+                if array.size != sizes(index):
+                    raise ValueError(f"{kind} {index} of {function.name()} has the wrong size")
         self._buffer, self._evaluate = function.buffer()
-        self._buffer.set_arg(0, memoryview(self.argument))
-        for index, result in enumerate(self.results):
-            self._buffer.set_res(index, memoryview(result))
+        for index, array in enumerate(self.arguments):
+            self._buffer.set_arg(index, memoryview(array))
+        for index, array in enumerate(self.results):
+            self._buffer.set_res(index, memoryview(array))
 
-    def __call__(self, argument: np.ndarray) -> list[np.ndarray]:
-        """The function's results at ``argument`` (views into the buffers)."""
-        self.argument[:] = argument
+    def __call__(self, *values) -> list[np.ndarray]:
+        """Copy ``values`` into the arguments, evaluate, return the result buffers."""
+        for array, value in zip(self.arguments, values):
+            array[...] = value
         self._evaluate()
         return self.results

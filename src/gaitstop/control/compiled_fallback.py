@@ -21,7 +21,7 @@ from gaitstop.control.robot_ddp import (
     THESIS_TERMINAL_WEIGHTS,
     chain_weights,
 )
-from gaitstop.ddp.casadi_problem import CasadiProblem, relaxed_barrier
+from gaitstop.ddp.casadi_problem import CasadiProblem, barrier_cost
 from gaitstop.ddp.compiled_ilqr import CompiledILQR
 from gaitstop.ddp.result import DDPResult
 from gaitstop.ddp.solver import SolverOptions
@@ -64,12 +64,8 @@ def fallback_casadi_problem(
     h = h - margin * np.linalg.norm(G, axis=1)
     weight = biped.total_mass * biped.gravity
     rows = (ca.DM(h) - ca.mtimes(ca.DM(G), force)) / weight
-    value, slope, curvature = relaxed_barrier(rows, RELAXATION)
-    jacobian = ca.jacobian(rows, z)
-    barrier = BARRIER_WEIGHT * ca.sum1(value)
-    barrier_gradient = BARRIER_WEIGHT * ca.mtimes(jacobian.T, slope)
-    barrier_hessian = BARRIER_WEIGHT * ca.mtimes(
-        jacobian.T, ca.mtimes(ca.diag(curvature), jacobian)
+    barrier, (barrier_gradient,), ((barrier_hessian,),) = barrier_cost(
+        [z], rows, BARRIER_WEIGHT, RELAXATION
     )
     error = z[: 2 * n] - target
 

@@ -40,6 +40,28 @@ def relaxed_barrier(c: ca.SX, relaxation: float) -> tuple[ca.SX, ca.SX, ca.SX]:
     return value, slope, curvature
 
 
+def barrier_cost(
+    variables: list[ca.SX],
+    rows: ca.SX,
+    weight: float,
+    relaxation: float,
+    centre: np.ndarray | None = None,
+) -> tuple[ca.SX, list[ca.SX], list[list[ca.SX]]]:
+    """``ρ Σ β(c_j)`` with its gradient and Gauss-Newton Hessian (see :func:`gauss_newton_cost`)."""
+    value, slope, curvature = relaxed_barrier(rows, relaxation)
+    if centre is not None:
+        _, centre_slope, _ = relaxed_barrier(ca.DM(np.asarray(centre, float)), relaxation)
+        value = value - centre_slope * rows
+        slope = slope - centre_slope
+    jacobians = [ca.jacobian(rows, v) for v in variables]
+    gradient = [weight * ca.mtimes(Ja.T, slope) for Ja in jacobians]
+    hessian = [
+        [weight * ca.mtimes(Ja.T, ca.mtimes(ca.diag(curvature), Jb)) for Jb in jacobians]
+        for Ja in jacobians
+    ]
+    return weight * ca.sum1(value), gradient, hessian
+
+
 def gauss_newton_cost(
     variables: list[ca.SX],
     residuals: ca.SX,
@@ -89,17 +111,14 @@ def gauss_newton_cost(
         [ca.mtimes(Ja.T, ca.mtimes(ca.diag(weights), Jb)) for Jb in jacobians] for Ja in jacobians
     ]
     if rows is not None and rows.numel() and barrier_weight > 0.0:
-        value, slope, curvature = relaxed_barrier(rows, relaxation)
-        if centre is not None:
-            _, centre_slope, _ = relaxed_barrier(ca.DM(np.asarray(centre, float)), relaxation)
-            value = value - centre_slope * rows
-            slope = slope - centre_slope
-        cost += barrier_weight * ca.sum1(value)
-        row_jacobians = [ca.jacobian(rows, v) for v in variables]
-        for a, Ja in enumerate(row_jacobians):
-            gradient[a] += barrier_weight * ca.mtimes(Ja.T, slope)
-            for b, Jb in enumerate(row_jacobians):
-                hessian[a][b] += barrier_weight * ca.mtimes(Ja.T, ca.mtimes(ca.diag(curvature), Jb))
+        extra, extra_gradient, extra_hessian = barrier_cost(
+            variables, rows, barrier_weight, relaxation, centre
+        )
+        cost += extra
+        for a, block in enumerate(extra_gradient):
+            gradient[a] += block
+            for b, entry in enumerate(extra_hessian[a]):
+                hessian[a][b] += entry
     return cost, gradient, hessian
 
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from gaitstop.control.compiled import compile_function
+from gaitstop.control.compiled import BufferedFunction, compile_function
 from gaitstop.ddp.casadi_problem import CasadiProblem
 from gaitstop.ddp.result import DDPResult, Status
 from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions
@@ -145,34 +145,6 @@ class Iteration:
     candidates: dict
 
 
-class _Buffers:
-    """A CasADi function evaluated on numpy arrays it reads and writes in place.
-
-    CasADi stores dense matrices column by column, so an ``nz × (N+1)``
-    argument is the memory of a C-ordered ``(N+1, nz)`` array: node-first
-    arrays are passed and filled without conversion.
-    """
-
-    def __init__(self, function: ca.Function, arguments: list, results: list):
-        self.arguments = [np.zeros(shape) for shape in arguments]
-        self.results = [np.zeros(shape) for shape in results]
-        for index, array in enumerate(self.arguments):
-            if array.size != function.nnz_in(index):
-                raise ValueError(f"argument {index} of {function.name()} has the wrong size")
-        self._buffer, self._evaluate = function.buffer()
-        for index, array in enumerate(self.arguments):
-            self._buffer.set_arg(index, memoryview(array))
-        for index, array in enumerate(self.results):
-            self._buffer.set_res(index, memoryview(array))
-
-    def __call__(self, *values) -> list:
-        """Copy ``values`` into the arguments, evaluate, return the result buffers."""
-        for array, value in zip(self.arguments, values):
-            array[...] = value
-        self._evaluate()
-        return self.results
-
-
 class CompiledILQR:
     """iLQR on a :class:`CasadiProblem`, one iteration per call of generated C.
 
@@ -211,13 +183,13 @@ class CompiledILQR:
             iteration = compile_function(iteration, OPTIMISATION_FLAGS)
         nz, nu, N, n_p = problem.nz, problem.nu, problem.horizon, problem.np
         trajectory = [(N + 1, nz), (N, nu)]
-        self._iteration = _Buffers(
+        self._iteration = BufferedFunction(
             iteration,
             [(nz,), *trajectory, (N, nz, nu), (1,), (N + 1, n_p), (1,)],
             [*trajectory, (1,), (N, nu), (N, nz, nu), (1,), (1,), (1,)]
             + [*trajectory, (1,), (1,), (N, nz)],
         )
-        self._forward = _Buffers(
+        self._forward = BufferedFunction(
             forward,
             [(1,), (nz,), *trajectory, (N, nu), (N, nz, nu), (N + 1, n_p), (N, nz)],
             [*trajectory, (1,)],
