@@ -5,4 +5,5 @@
   <xacro:include filename="planar_chain.xacro"/>
   <xacro:property name="params" value="${xacro.load_yaml('$(arg robot).yaml')}"/>
   <xacro:planar_chain links="${params['links']}"/>
+  <xacro:standing_options standing="${params['standing']}"/>
 </robot>

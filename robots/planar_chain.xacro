@@ -64,4 +64,12 @@
     <xacro:chain_link links="${links}" index="0" parent="foot"/>
   </xacro:macro>
 
+  <!-- The physical options a URDF does not hold, read by gaitstop.load_biped
+       (other URDF readers ignore the element). -->
+  <xacro:macro name="standing_options" params="standing">
+    <gaitstop gravity="${standing['gravity']}"
+              friction_coefficient="${standing['friction_coefficient']}"
+              max_normal_force="${standing['max_normal_force']}"/>
+  </xacro:macro>
+
 </robot>

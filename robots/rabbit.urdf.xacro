@@ -21,4 +21,5 @@
     dict(name='torso', length=torso['length'], mass=torso['mass'],
          com=torso['com_above_hip'], inertia=torso['inertia'],
          torque_limit=2 * p['hip_torque_limit'], joint='hip', radius=torso['radius'])]}"/>
+  <xacro:standing_options standing="${p['standing']}"/>
 </robot>

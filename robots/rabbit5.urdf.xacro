@@ -5,6 +5,7 @@
   rabbit.yaml. At zero configuration the legs hang straight down.
 -->
 <robot name="rabbit5" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:include filename="planar_chain.xacro"/>
   <xacro:property name="p" value="${xacro.load_yaml('rabbit.yaml')}"/>
   <xacro:property name="tibia" value="${p['tibia']}"/>
   <xacro:property name="femur" value="${p['femur']}"/>
@@ -63,4 +64,5 @@
 
   <xacro:leg side="stance"/>
   <xacro:leg side="swing"/>
+  <xacro:standing_options standing="${p['standing']}"/>
 </robot>

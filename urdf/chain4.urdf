@@ -88,4 +88,5 @@
     <origin rpy="0 0 0" xyz="0 0 0.3"/>
   </joint>
   <link name="tip"/>
+  <gaitstop friction_coefficient="0.6" gravity="9.81" max_normal_force="700.0"/>
 </robot>

@@ -111,4 +111,5 @@
     <origin rpy="0 0 0" xyz="0 0 -0.4"/>
   </joint>
   <link name="swing_foot"/>
+  <gaitstop friction_coefficient="0.3" gravity="9.8" max_normal_force="700.0"/>
 </robot>

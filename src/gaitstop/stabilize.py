@@ -24,7 +24,8 @@ __all__ = ["CONTROLLERS", "StabilizeResult", "check_initial_state", "stabilize"]
 def check_initial_state(model: StandingModel, x0: np.ndarray, torque0: np.ndarray) -> None:
     """Raise :class:`InfeasibleStateError` unless the foot can be held at x0.
 
-    x0 is infeasible when the robot is below the ground (its centre of mass or
+    x0 is infeasible when a joint is beyond its position or velocity limits,
+    when the robot is below the ground (its centre of mass or
     a joint under the foot's height), when it is blocked (no torque keeps the
     GRF in the cone) or when the GRF under the actuators' initial torques is
     already outside; initial torques beyond the limits are a
@@ -36,6 +37,7 @@ def check_initial_state(model: StandingModel, x0: np.ndarray, torque0: np.ndarra
             "initial_torque", torque0.tolist(), f"beyond the torque limits ±{limits.tolist()} N m"
         )
     q = x0[: model.n_links]
+    _check_joint_limits(model, x0)
     heights = model.joint_heights(q)
     com_height = float(model.com(q)[1])
     if com_height <= 0.0 or np.min(heights) < -1e-9:
@@ -53,6 +55,26 @@ def check_initial_state(model: StandingModel, x0: np.ndarray, torque0: np.ndarra
             "the GRF with the initial actuator torques is outside the friction cone",
             model.grf(x0, torque0),
         )
+
+
+def _check_joint_limits(model: StandingModel, x0: np.ndarray) -> None:
+    """Raise :class:`InfeasibleStateError` naming the first joint of x0 beyond its limits."""
+    n = model.n_links
+    angles, speeds = x0[1:n], x0[n + 1 :]
+    names = model.chain.joint_names
+    for k, ((low, high), speed) in enumerate(zip(model.position_limits, model.velocity_limits)):
+        if not low - 1e-9 <= angles[k] <= high + 1e-9:
+            raise InfeasibleStateError(
+                x0,
+                f"joint q{k + 1} ({names[k]}) at {angles[k]:.4g} rad is outside its limits"
+                f" [{low:.4g}, {high:.4g}] rad",
+            )
+        if abs(speeds[k]) > speed + 1e-9:
+            raise InfeasibleStateError(
+                x0,
+                f"joint q{k + 1} ({names[k]}) turns at {speeds[k]:.4g} rad/s, beyond its"
+                f" velocity limit {speed:.4g} rad/s",
+            )
 
 
 def stabilize(
@@ -100,7 +122,8 @@ def stabilize(
     actuator_bandwidth : float
         a of ``a/(s + a)`` (eq. 117); ``inf`` for ideal actuators.
     initial_torque : numpy.ndarray, optional
-        Actual joint torques at t = 0 (default zero, as in the thesis).
+        Actual joint torques at t = 0 (default ``biped.default_initial_torque``:
+        the holding torques u* when they are not zero, else zero as in the thesis).
     perturbation : Perturbation, optional
         How the plant and sensors differ from ``biped`` (the controller's model).
     latency : float or "measured"
@@ -138,7 +161,7 @@ def stabilize(
         )
     x0 = biped.check_state(x0, "x0")
     torque0 = (
-        np.zeros(biped.n_inputs)
+        biped.default_initial_torque
         if initial_torque is None
         else biped.check_input(initial_torque, "initial_torque")
     )

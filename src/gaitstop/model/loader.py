@@ -2,20 +2,24 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
-from collections.abc import Sequence
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
 from numbers import Real
 from pathlib import Path
 
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import NotUrdfError, SettingError
+from gaitstop.model.posture import parse_up_axis, resolve_posture
 from gaitstop.model.reduction import reduce_to_planar_chain
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.urdf_tree import parse_urdf
 from gaitstop.robots import StandingOptions, builtin_robot, builtin_robots
 
 ENCODING_DECLARATION = re.compile(rb"""^\s*<\?xml[^>]*encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""")
+OPTIONS_ELEMENT = "gaitstop"
 
 
 def read_urdf_file(path: Path) -> str:
@@ -57,25 +61,64 @@ def _is_file(path: Path) -> bool:
         return True  # let read_urdf_file name the problem (e.g. a name too long)
 
 
-def _read_source(source: str | Path) -> tuple[str, str, StandingOptions]:
-    """URDF text, a label for messages, and default options for ``source``."""
+@dataclasses.dataclass(frozen=True)
+class _Source:
+    """A URDF's text, a label for messages, its file (if any) and default options."""
+
+    text: str
+    label: str
+    path: Path | None
+    options: StandingOptions
+
+
+def _read_source(source: str | Path) -> _Source:
     if isinstance(source, Path):
-        return read_urdf_file(source), str(source), StandingOptions()
+        return _Source(read_urdf_file(source), str(source), source, StandingOptions())
     if not isinstance(source, str):
         raise NotUrdfError(
             repr(source), f"expected a robot name, path or URDF text, got {type(source).__name__}"
         )
     if source.lstrip().startswith("<"):
-        return source, "<URDF string>", StandingOptions()
+        return _Source(source, "<URDF string>", None, StandingOptions())
     if source in builtin_robots():
         robot = builtin_robot(source)
-        return robot.urdf.read_text(), str(robot.urdf), robot.standing_options()
+        return _Source(
+            read_urdf_file(robot.urdf), str(robot.urdf), robot.urdf, robot.standing_options()
+        )
     path = Path(source)
     if _is_file(path):
-        return read_urdf_file(path), str(path)[:200], StandingOptions()
+        return _Source(read_urdf_file(path), str(path)[:200], path, StandingOptions())
     raise NotUrdfError(
         source[:200], f"neither a built-in robot {sorted(builtin_robots())} nor an existing file"
     )
+
+
+def declared_options(text: str, defaults: StandingOptions) -> StandingOptions:
+    """The ``<gaitstop gravity=… friction_coefficient=… max_normal_force=…/>`` of a URDF.
+
+    A URDF does not hold these physical options; gaitstop's built-in URDFs
+    carry them in this element (other readers ignore it), so a built-in
+    robot loaded by path is the same robot as by name. Attributes it does not
+    give keep ``defaults``.
+    """
+    try:
+        element = ET.fromstring(text).find(OPTIONS_ELEMENT)
+    except ET.ParseError:
+        return defaults  # parse_urdf names the XML error
+    if element is None:
+        return defaults
+    values = {}
+    for field in dataclasses.fields(StandingOptions):
+        if field.name in element.attrib:
+            given = element.get(field.name)
+            try:
+                number = float(given)
+            except ValueError as error:
+                raise NotUrdfError(
+                    "<gaitstop>", f"{field.name}={given!r} is not a number"
+                ) from error
+            values[field.name] = _positive(field.name, number, "", infinite=True)
+    return dataclasses.replace(defaults, **values)
 
 
 def load_biped(
@@ -84,6 +127,10 @@ def load_biped(
     foot_frame: str | None = None,
     swing_foot_frame: str | None = None,
     locked_joints: Sequence[str] | None = None,
+    keep_joints: Sequence[str] | None = None,
+    posture: str | Mapping[str, float] | None = None,
+    srdf: str | Path | None = None,
+    up_axis: str | Sequence[float] | None = None,
     gravity: float | None = None,
     friction_coefficient: float | None = None,
     max_normal_force: float | None = None,
@@ -92,24 +139,39 @@ def load_biped(
 
     A chain rooted at its foot (a ``*foot*`` link carrying the pivot joint, or
     a root link with a single joint) loads as it is. A biped tree is re-rooted
-    at the stance foot, its two legs merged (identical configuration, GRF
-    shared), and the joints that leave the sagittal plane locked at zero.
+    at the stance foot and its two legs merged (identical configuration, GRF
+    shared); the joints parallel to the sagittal axis on the path between the
+    feet are kept, every other joint is locked at the posture, and
+    ``model.reduction`` says which and why.
 
     Parameters
     ----------
     source : str or pathlib.Path
         "rabbit", "acrobot", "chain4", "rabbit5", "bolt", a path, or URDF text.
     foot_frame, swing_foot_frame : str, optional
-        Stance and swing foot links; by default the links named ``*foot*``
-        (the first in alphabetical order stands).
+        Stance and swing foot links; by default the links named ``*foot*`` or
+        ``*sole*`` (leaves preferred; the first in alphabetical order stands).
     locked_joints : sequence of str, optional
-        Joints held at zero; default: those perpendicular to the sagittal axis.
+        Joints locked in addition to the automatic ones.
+    keep_joints : sequence of str, optional
+        Exactly the joints to keep (both legs' joints for a biped).
+    posture : str or mapping of str to float, optional
+        The posture the chain stands in: an SRDF group state (e.g.
+        "half_sitting") or joint values in rad; unnamed joints at zero. The
+        equilibrium is this posture turned about the foot until the centre of
+        mass is above it; its holding torques are the default initial torques.
+    srdf : str or pathlib.Path, optional
+        The SRDF holding ``posture``; by default the ``*.srdf`` beside the URDF
+        or in a sibling ``srdf`` folder.
+    up_axis : str or sequence of float, optional
+        The URDF root frame's up direction ("z", "-y", … or a vector); default +z.
     gravity : float, optional
-        m/s²; default from the built-in robot's YAML, else 9.81.
+        m/s²; default from the URDF's ``<gaitstop>`` element or the built-in
+        robot's YAML, else 9.81.
     friction_coefficient : float, optional
-        μ; default from the built-in robot's YAML, else 0.6.
+        μ; default as for gravity, else 0.6.
     max_normal_force : float, optional
-        F_max in N; default from the built-in robot's YAML, else unbounded.
+        F_max in N; default as for gravity, else unbounded.
 
     Returns
     -------
@@ -125,14 +187,30 @@ def load_biped(
     gravity = _positive("gravity", gravity, "m/s²")
     friction_coefficient = _positive("friction_coefficient", friction_coefficient, "")
     max_normal_force = _positive("max_normal_force", max_normal_force, "N", infinite=True)
-    text, label, defaults = _read_source(source)
-    tree = parse_urdf(text, label)
-    chain = reduce_to_planar_chain(tree, foot_frame, swing_foot_frame, locked_joints)
+    given = _read_source(source)
+    defaults = declared_options(given.text, given.options)
+    joint_values = resolve_posture(posture, None if srdf is None else Path(srdf), given.path)
+    tree = parse_urdf(given.text, given.label, joint_values, parse_up_axis(up_axis))
+    chain = reduce_to_planar_chain(
+        tree,
+        foot_frame,
+        swing_foot_frame,
+        _names("locked_joints", locked_joints),
+        _names("keep_joints", keep_joints),
+    )
     cone = FrictionCone(
         mu=defaults.friction_coefficient if friction_coefficient is None else friction_coefficient,
         f_max=defaults.max_normal_force if max_normal_force is None else max_normal_force,
     )
     return StandingModel(chain, defaults.gravity if gravity is None else gravity, cone)
+
+
+def _names(name: str, joints: Sequence[str] | None) -> list[str] | None:
+    if joints is None:
+        return None
+    if isinstance(joints, str) or not all(isinstance(joint, str) for joint in joints):
+        raise SettingError(name, joints, "a list of joint names")
+    return list(joints)
 
 
 def _positive(name: str, value, unit: str, infinite: bool = False) -> float | None:

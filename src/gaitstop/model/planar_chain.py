@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from gaitstop.model.reduction_report import ReductionReport
+
 SAGITTAL_AXIS = np.array([0.0, -1.0, 0.0])
 """Pinocchio joint axis that turns +x towards +z: a positive, counter-clockwise angle."""
 
@@ -49,6 +51,18 @@ class PlanarChain:
         Per link, the source's visual geometry as ``(LinkVisual, pose)`` pairs,
         the pose (4×4) in the link's frame (both legs of a biped, each at its own
         lateral offset); empty when the source has none.
+    joint_signs : numpy.ndarray or None
+        Shape (n−1,): σ_k with q_k = σ_k (θ_k − θ_k⁰), θ_k the source joint's
+        angle and θ_k⁰ its posture value (None: +1).
+    joint_postures : numpy.ndarray or None
+        Shape (n−1,): θ_k⁰, the source joints' values at the chain's zero (None: 0).
+    position_limits : numpy.ndarray or None
+        Shape (n−1, 2): bounds of q_1..q_{n−1} in the chain's angles, rad
+        (both legs' limits intersected; None: unbounded).
+    velocity_limits : numpy.ndarray or None
+        Shape (n−1,): bounds of |q̇_k|, rad/s (None: unbounded).
+    reduction : ReductionReport or None
+        What the reduction kept, locked and merged (None for a chain built by hand).
     """
 
     name: str
@@ -61,6 +75,11 @@ class PlanarChain:
     reference_angle: float
     joint_names: tuple[str, ...]
     visuals: tuple = ()
+    joint_signs: np.ndarray | None = None
+    joint_postures: np.ndarray | None = None
+    position_limits: np.ndarray | None = None
+    velocity_limits: np.ndarray | None = None
+    reduction: ReductionReport | None = None
 
     @property
     def n_links(self) -> int:

@@ -1,156 +1,25 @@
 """Reduce a URDF kinematic tree to the standing model's planar chain (notes §2).
 
-The steps are separate functions: choose the feet, find the sagittal axis,
-lock the joints that leave the sagittal plane, group rigidly connected links,
+The steps are separate functions: choose the feet and the joints to keep
+(:mod:`gaitstop.model.joint_selection`), group rigidly connected links,
 re-root the tree at the stance foot, and merge the swing leg into the stance
-leg (masses add, inertias add about the common axis).
+leg (masses add, inertias add about the common axis). The tree is posed at
+its posture, which becomes the chain's zero configuration.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
-from gaitstop.errors import (
-    AsymmetricLegsError,
-    ChainStructureError,
-    FootFrameError,
-    InertiaError,
-    JointAxisError,
-)
+from gaitstop.errors import AsymmetricLegsError, ChainStructureError, InertiaError
+from gaitstop.model.joint_selection import VERTICAL, choose_feet, is_movable, select_joints
 from gaitstop.model.planar_chain import PlanarChain
+from gaitstop.model.reduction_report import ReductionReport
 from gaitstop.model.urdf_tree import KinematicTree, LinkInertia, TreeJoint, check_supported_joint
 
-VERTICAL = np.array([0.0, 0.0, 1.0])
-AXIS_TOLERANCE = 1e-6
 LENGTH_TOLERANCE = 1e-6
-FOOT_KEYWORD = "foot"
-
-
-@dataclass(frozen=True)
-class FeetChoice:
-    """The stance foot link and, for a biped, the swing foot link."""
-
-    stance: str
-    swing: str | None
-
-
-def choose_feet(
-    tree: KinematicTree, foot_frame: str | None, swing_foot_frame: str | None
-) -> FeetChoice:
-    """Pick the stance and swing foot links, given or by name (``*foot*``).
-
-    With no foot named and none found, the tree's root is the foot (a chain
-    rooted at its pivot, like a pendulum).
-
-    Raises
-    ------
-    FootFrameError
-        A named frame is not a link of the tree, or auto-detection is ambiguous.
-    """
-    links = sorted(tree.links)
-    for frame in (foot_frame, swing_foot_frame):
-        if frame is not None and frame not in tree.links:
-            raise FootFrameError(frame, links, "no link of that name")
-    candidates = sorted(link for link in links if FOOT_KEYWORD in link.lower())
-    if foot_frame is None:
-        if swing_foot_frame is not None:
-            raise FootFrameError(None, candidates, "a swing foot needs a stance foot_frame")
-        if not candidates:
-            return FeetChoice(stance=tree.root, swing=None)
-        if len(candidates) > 2:
-            raise FootFrameError(None, candidates, "more than two foot links; pass foot_frame")
-        return FeetChoice(
-            stance=candidates[0], swing=candidates[1] if len(candidates) == 2 else None
-        )
-    if swing_foot_frame is None:
-        others = [link for link in candidates if link != foot_frame]
-        if len(others) > 1:
-            raise FootFrameError(None, others, "ambiguous swing foot; pass swing_foot_frame")
-        swing_foot_frame = others[0] if others else None
-    if swing_foot_frame == foot_frame:
-        raise FootFrameError(
-            swing_foot_frame, candidates, "stance and swing foot are the same link"
-        )
-    return FeetChoice(stance=foot_frame, swing=swing_foot_frame)
-
-
-def _is_movable(joint: TreeJoint) -> bool:
-    return joint.joint_type in ("revolute", "continuous")
-
-
-def sagittal_axis(tree: KinematicTree, stance_foot: str, locked: set[str]) -> np.ndarray:
-    """World axis of the movable joint nearest the stance foot: the sagittal axis.
-
-    Raises
-    ------
-    JointAxisError
-        That axis is not horizontal (the sagittal plane must be vertical).
-    ChainStructureError
-        The tree has no movable joint.
-    """
-    neighbours: dict[str, list[tuple[str, TreeJoint]]] = {}
-    for joint in tree.joints.values():
-        neighbours.setdefault(joint.parent, []).append((joint.child, joint))
-        neighbours.setdefault(joint.child, []).append((joint.parent, joint))
-    frontier, seen = [stance_foot], {stance_foot}
-    while frontier:
-        following = []
-        for link in frontier:
-            for other, joint in sorted(neighbours.get(link, []), key=lambda item: item[1].name):
-                if other in seen:
-                    continue
-                if _is_movable(joint) and joint.name not in locked:
-                    if abs(joint.axis @ VERTICAL) > AXIS_TOLERANCE:
-                        raise JointAxisError(
-                            joint.name, joint.axis, "sagittal axis is not horizontal"
-                        )
-                    return joint.axis
-                seen.add(other)
-                following.append(other)
-        frontier = following
-    raise ChainStructureError("no movable joint in the robot description")
-
-
-def joints_to_lock(
-    tree: KinematicTree, axis: np.ndarray, locked_joints: Sequence[str] | None
-) -> set[str]:
-    """The joints held at zero: given, or every revolute joint perpendicular to ``axis``.
-
-    Raises
-    ------
-    ChainStructureError
-        A given joint name is unknown.
-    JointAxisError
-        An unlocked movable joint is not parallel to the sagittal axis.
-    UnsupportedJointError
-        An unlocked joint is prismatic, planar or floating.
-    """
-    if locked_joints is not None:
-        unknown = sorted(set(locked_joints) - set(tree.joints))
-        if unknown:
-            raise ChainStructureError("unknown joints in locked_joints", unknown)
-        locked = set(locked_joints)
-    else:
-        locked = {
-            joint.name
-            for joint in tree.joints.values()
-            if _is_movable(joint) and abs(joint.axis @ axis) < AXIS_TOLERANCE
-        }
-    for joint in tree.joints.values():
-        if joint.name in locked:
-            continue
-        check_supported_joint(joint)
-        if _is_movable(joint) and np.linalg.norm(np.cross(joint.axis, axis)) > AXIS_TOLERANCE:
-            detail = (
-                "not parallel to the sagittal axis after locking"
-                if locked_joints is not None
-                else "neither parallel nor perpendicular to the sagittal axis"
-            )
-            raise JointAxisError(joint.name, joint.axis, detail)
-    return locked
 
 
 def rigid_groups(tree: KinematicTree, locked: set[str]) -> dict[str, str]:
@@ -164,7 +33,7 @@ def rigid_groups(tree: KinematicTree, locked: set[str]) -> dict[str, str]:
         return link
 
     for joint in tree.joints.values():
-        if not _is_movable(joint) or joint.name in locked:
+        if not is_movable(joint) or joint.name in locked:
             representative[find(joint.child)] = find(joint.parent)
     return {link: find(link) for link in tree.links}
 
@@ -217,18 +86,23 @@ def reduce_to_planar_chain(
     foot_frame: str | None = None,
     swing_foot_frame: str | None = None,
     locked_joints: Sequence[str] | None = None,
+    keep_joints: Sequence[str] | None = None,
 ) -> PlanarChain:
     """Reduce a kinematic tree to the planar chain standing on the stance foot.
 
     Parameters
     ----------
     tree : KinematicTree
-        The robot at its zero configuration.
+        The robot at its posture (the chain's zero configuration).
     foot_frame, swing_foot_frame : str, optional
-        Stance and swing foot links; detected by name (``*foot*``) when omitted.
+        Stance and swing foot links; detected by name (``*foot*``, ``*sole*``)
+        when omitted.
     locked_joints : sequence of str, optional
-        Joints held at zero; by default every joint perpendicular to the
-        sagittal axis (those that leave the sagittal plane, e.g. hip abduction).
+        Joints locked at the posture in addition to the automatic ones: those
+        perpendicular to the sagittal axis (e.g. hip abduction) and those off
+        the path between the feet (arms, head).
+    keep_joints : sequence of str, optional
+        Exactly the joints to keep; every other joint is locked.
 
     Returns
     -------
@@ -241,14 +115,14 @@ def reduce_to_planar_chain(
     AsymmetricLegsError, InertiaError
     """
     feet = choose_feet(tree, foot_frame, swing_foot_frame)
-    explicit = set(locked_joints or ())
-    axis = sagittal_axis(tree, feet.stance, explicit)
-    locked = joints_to_lock(tree, axis, locked_joints)
+    selection = select_joints(tree, feet, locked_joints or (), keep_joints)
+    axis, locked = selection.axis, selection.locked
     group_of = rigid_groups(tree, locked)
 
     edges: dict[str, list[tuple[str, TreeJoint]]] = {}
-    movable = [j for j in tree.joints.values() if _is_movable(j) and j.name not in locked]
+    movable = [j for j in tree.joints.values() if is_movable(j) and j.name not in locked]
     for joint in movable:
+        check_supported_joint(joint)
         parent, child = group_of[joint.parent], group_of[joint.child]
         edges.setdefault(parent, []).append((child, joint))
         edges.setdefault(child, []).append((parent, joint))
@@ -292,7 +166,8 @@ def reduce_to_planar_chain(
     else:
         if len(groups) % 2 == 0:
             raise ChainStructureError(
-                "the legs have different numbers of sagittal joints", [j.name for j in path_joints]
+                "the legs have different numbers of sagittal joints (a joint axis typo?); kept:",
+                [f"{j.name} {np.round(j.axis, 4).tolist()}" for j in path_joints],
             )
         top = len(groups) // 2
         stance_groups = groups[: top + 1]
@@ -366,6 +241,33 @@ def reduce_to_planar_chain(
             for joint, swing in zip(chain_joints, swing_joints)
         ]
     )
+    signs = [
+        _chain_sign(joint, axis, group_of[joint.parent] == stance_groups[k])
+        for k, joint in enumerate(chain_joints)
+    ]
+    position_limits, velocity_limits = [], []
+    for k, (joint, swing) in enumerate(zip(chain_joints, swing_joints)):
+        bounds = _chain_interval(joint, signs[k])
+        speed = joint.velocity_limit
+        if swing is not None:
+            swing_sign = _chain_sign(swing, axis, group_of[swing.parent] == groups[-1 - k])
+            swing_bounds = _chain_interval(swing, swing_sign)
+            bounds = (max(bounds[0], swing_bounds[0]), min(bounds[1], swing_bounds[1]))
+            speed = min(speed, swing.velocity_limit)
+        position_limits.append(bounds)
+        velocity_limits.append(speed)
+    report = ReductionReport(
+        stance_foot=feet.stance,
+        swing_foot=feet.swing,
+        sagittal_axis=axis.copy(),
+        kept=tuple(
+            (joint.name, swing.name if swing is not None else None)
+            for joint, swing in zip(chain_joints, swing_joints)
+        ),
+        locked=dict(locked),
+        merged=tuple(tuple(sorted({link for link, _ in link_members})) for link_members in members),
+        posture={j.name: j.posture for j in tree.joints.values() if j.posture != 0.0},
+    )
     return PlanarChain(
         name=tree.name,
         link_names=tuple(names),
@@ -377,7 +279,24 @@ def reduce_to_planar_chain(
         reference_angle=reference_angle,
         joint_names=tuple(joint.name for joint in chain_joints),
         visuals=visuals,
+        joint_signs=np.array(signs),
+        joint_postures=np.array([joint.posture for joint in chain_joints]),
+        position_limits=np.array(position_limits).reshape(-1, 2),
+        velocity_limits=np.array(velocity_limits),
+        reduction=report,
     )
+
+
+def _chain_sign(joint: TreeJoint, axis: np.ndarray, parent_is_lower: bool) -> float:
+    """σ with q = σ (θ − θ_posture): +1 when the joint turns its upper link about +axis."""
+    along = 1.0 if joint.axis @ axis > 0.0 else -1.0
+    return along if parent_is_lower else -along
+
+
+def _chain_interval(joint: TreeJoint, sign: float) -> tuple[float, float]:
+    """The joint's position limits as an interval of the chain angle."""
+    ends = sorted((sign * (joint.lower - joint.posture), sign * (joint.upper - joint.posture)))
+    return float(ends[0]), float(ends[1])
 
 
 def _chain_link_members(index, group, swing_groups, members_of, path_set, lateral_shift):

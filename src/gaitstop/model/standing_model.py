@@ -96,6 +96,41 @@ class StandingModel:
         """The robot's name."""
         return self.chain.name
 
+    @property
+    def reduction(self):
+        """What the URDF reduction kept, locked and merged (a ``ReductionReport``, or None)."""
+        return self.chain.reduction
+
+    @property
+    def position_limits(self) -> np.ndarray:
+        """Bounds of the actuated joints' angles q1..q_{n−1}, shape (n−1, 2), rad (±inf: none)."""
+        if self.chain.position_limits is None:
+            return np.tile([-np.inf, np.inf], (self.n_inputs, 1))
+        return self.chain.position_limits
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """Bounds of |q̇1..q̇_{n−1}|, shape (n−1,), rad/s (inf: none)."""
+        if self.chain.velocity_limits is None:
+            return np.full(self.n_inputs, np.inf)
+        return self.chain.velocity_limits
+
+    @property
+    def default_initial_torque(self) -> np.ndarray:
+        """The actuators' torques at the start of a run unless given: u* when it matters.
+
+        The holding torques u* when they exceed 1e-9 of the chain's weight
+        torque m g ℓ (ℓ the centre of mass height at x*), else zero: a robot
+        whose links' centres of mass are off their axes (Solo12, Bolt) starts
+        held, and one whose u* is rounding noise starts from exactly zero.
+        """
+        scale = (
+            self.total_mass * self.gravity * float(self.com(self.equilibrium[: self.n_links])[1])
+        )
+        if np.max(np.abs(self.equilibrium_input), initial=0.0) > 1e-9 * scale:
+            return self.equilibrium_input.copy()
+        return np.zeros(self.n_inputs)
+
     def _upright_equilibrium(self) -> np.ndarray:
         q = np.zeros(self.n_links)
         com_in_link0 = self.com(q)
@@ -229,7 +264,16 @@ class StandingModel:
             f"friction: mu = {self.friction_cone.mu}, F_max = {self.friction_cone.f_max} N;"
             f" torque limits {self.torque_limits.tolist()} N m",
             "upright equilibrium q* = " + np.array2string(x_star[: self.n_links], precision=4),
+            "joint limits (chain angles) "
+            + ", ".join(
+                f"q{k + 1} [{low:.3g}, {high:.3g}] rad |q̇| ≤ {speed:.3g} rad/s"
+                for k, ((low, high), speed) in enumerate(
+                    zip(self.position_limits, self.velocity_limits)
+                )
+            ),
             "holding torques u* = " + np.array2string(self.equilibrium_input, precision=4) + " N m",
             f"equilibrium GRF (F_T, F_N) = ({force[0]:.4g}, {force[1]:.4g}) N",
         ]
+        if self.reduction is not None:
+            lines.append(self.reduction.summary())
         return "\n".join(lines)

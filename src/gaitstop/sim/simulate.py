@@ -179,7 +179,8 @@ def simulate(
         0.1 ms); ``"measured"`` uses the controller's own compute time of
         each step.
     initial_torque : numpy.ndarray, optional
-        Actual joint torques at t = 0 (default zero, as in the thesis).
+        Actual joint torques at t = 0 (default ``biped.default_initial_torque``:
+        the holding torques u* when they are not zero, else zero as in the thesis).
     actuators : ActuatorModel, optional
         The nominal actuators (default 30/(s + 30) with the biped's limits);
         the plant's differ when the perturbation sets a bandwidth.
@@ -213,7 +214,7 @@ def simulate(
         raise SettingError("record_every", record_every, "a whole number of control periods >= 1")
     x0 = biped.check_state(x0, "x0")
     torque0 = (
-        np.zeros(biped.n_inputs)
+        biped.default_initial_torque
         if initial_torque is None
         else biped.check_input(initial_torque, "initial_torque")
     )

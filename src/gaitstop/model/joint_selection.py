@@ -1,0 +1,229 @@
+"""Which joints of a URDF tree the standing chain keeps (notes §2).
+
+The feet are chosen (given, or the links named ``*foot*``/``*sole*``), the
+path between them (or, for one foot, the whole tree) is where the chain's
+joints can come from, and the sagittal axis is the horizontal direction
+shared by most of the movable joints on it. Every joint on the path parallel
+to that axis is kept; the others, and every joint off the path (arms, head,
+the other legs of a quadruped), are locked at the posture. Each locked joint
+carries its reason, for the reduction report.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitstop.errors import ChainStructureError, FootFrameError, JointAxisError
+from gaitstop.model.urdf_tree import KinematicTree, TreeJoint
+
+VERTICAL = np.array([0.0, 0.0, 1.0])
+AXIS_TOLERANCE = 1e-6
+FOOT_KEYWORDS = ("foot", "sole")
+GIVEN = "given in locked_joints"
+NOT_KEPT = "not in keep_joints"
+PERPENDICULAR = "perpendicular to the sagittal axis"
+OFF_THE_LEGS = "off the path between the feet"
+REVOLUTE = ("revolute", "continuous")
+
+
+class ReductionWarning(UserWarning):
+    """A joint was locked that a user may have meant to keep."""
+
+
+@dataclass(frozen=True)
+class FeetChoice:
+    """The stance foot link and, for a biped, the swing foot link."""
+
+    stance: str
+    swing: str | None
+
+
+@dataclass(frozen=True)
+class JointSelection:
+    """The sagittal axis, and the movable joints locked with their reasons."""
+
+    axis: np.ndarray
+    locked: dict[str, str]
+
+
+def is_movable(joint: TreeJoint) -> bool:
+    """Whether the joint moves (anything but fixed)."""
+    return joint.joint_type != "fixed"
+
+
+def choose_feet(
+    tree: KinematicTree, foot_frame: str | None, swing_foot_frame: str | None
+) -> FeetChoice:
+    """Pick the stance and swing foot links, given or by name (``*foot*``, ``*sole*``).
+
+    When more than two links match, only the leaves among them are
+    candidates. With no foot named and none found, the tree's root is the
+    foot (a chain rooted at its pivot, like a pendulum).
+
+    Raises
+    ------
+    FootFrameError
+        A named frame is not a link of the tree, or auto-detection is ambiguous.
+    """
+    links = sorted(tree.links)
+    for frame in (foot_frame, swing_foot_frame):
+        if frame is not None and frame not in tree.links:
+            raise FootFrameError(frame, links, "no link of that name")
+    candidates = sorted(
+        link for link in links if any(word in link.lower() for word in FOOT_KEYWORDS)
+    )
+    if len(candidates) > 2:
+        parents = {joint.parent for joint in tree.joints.values()}
+        leaves = [link for link in candidates if link not in parents]
+        candidates = leaves if len(leaves) >= 2 else candidates
+    if foot_frame is None:
+        if swing_foot_frame is not None:
+            raise FootFrameError(None, candidates, "a swing foot needs a stance foot_frame")
+        if not candidates:
+            return FeetChoice(stance=tree.root, swing=None)
+        if len(candidates) > 2:
+            raise FootFrameError(
+                None, candidates, "more than two foot links; pass foot_frame and swing_foot_frame"
+            )
+        return FeetChoice(
+            stance=candidates[0], swing=candidates[1] if len(candidates) == 2 else None
+        )
+    if swing_foot_frame is None:
+        others = [link for link in candidates if link != foot_frame]
+        if len(others) > 1:
+            raise FootFrameError(None, others, "ambiguous swing foot; pass swing_foot_frame")
+        swing_foot_frame = others[0] if others else None
+    if swing_foot_frame == foot_frame:
+        raise FootFrameError(
+            swing_foot_frame, candidates, "stance and swing foot are the same link"
+        )
+    return FeetChoice(stance=foot_frame, swing=swing_foot_frame)
+
+
+def path_between(tree: KinematicTree, start: str, goal: str) -> list[TreeJoint]:
+    """The joints (fixed ones included) on the tree's path from link ``start`` to ``goal``."""
+    neighbours: dict[str, list[tuple[str, TreeJoint]]] = {}
+    for joint in tree.joints.values():
+        neighbours.setdefault(joint.parent, []).append((joint.child, joint))
+        neighbours.setdefault(joint.child, []).append((joint.parent, joint))
+    came_from: dict[str, tuple[str, TreeJoint] | None] = {start: None}
+    frontier = [start]
+    while frontier and goal not in came_from:
+        frontier_next = []
+        for link in frontier:
+            for other, joint in neighbours.get(link, []):
+                if other not in came_from:
+                    came_from[other] = (link, joint)
+                    frontier_next.append(other)
+        frontier = frontier_next
+    joints, link = [], goal
+    while came_from[link] is not None:
+        link, joint = came_from[link]
+        joints.append(joint)
+    return joints[::-1]
+
+
+def _parallel(a: np.ndarray, b: np.ndarray) -> bool:
+    return bool(np.linalg.norm(np.cross(a, b)) <= AXIS_TOLERANCE)
+
+
+def _perpendicular(a: np.ndarray, b: np.ndarray) -> bool:
+    return bool(abs(a @ b) <= AXIS_TOLERANCE)
+
+
+def sagittal_axis(joints: Sequence[TreeJoint]) -> np.ndarray:
+    """The horizontal direction most of ``joints`` turn about (ties: the one nearest the foot).
+
+    Raises
+    ------
+    JointAxisError
+        No joint has a horizontal axis (the sagittal plane must be vertical).
+    ChainStructureError
+        There is no movable joint.
+    """
+    if not joints:
+        raise ChainStructureError("no movable joint in the robot description")
+    horizontal = [joint for joint in joints if _perpendicular(joint.axis, VERTICAL)]
+    if not horizontal:
+        raise JointAxisError(joints[0].name, joints[0].axis, "sagittal axis is not horizontal")
+    counts = [sum(_parallel(j.axis, other.axis) for other in horizontal) for j in horizontal]
+    return horizontal[int(np.argmax(counts))].axis
+
+
+def select_joints(
+    tree: KinematicTree,
+    feet: FeetChoice,
+    locked_joints: Sequence[str] = (),
+    keep_joints: Sequence[str] | None = None,
+) -> JointSelection:
+    """The sagittal axis and the locked joints of the standing chain.
+
+    Parameters
+    ----------
+    tree : KinematicTree
+    feet : FeetChoice
+    locked_joints : sequence of str
+        Joints locked in addition to the automatic ones.
+    keep_joints : sequence of str, optional
+        Exactly the joints to keep (the automatic choice is skipped).
+
+    Raises
+    ------
+    ChainStructureError
+        A named joint is unknown, or a joint in keep_joints is fixed or off the path.
+    JointAxisError
+        A joint on the path is neither parallel nor perpendicular to the
+        sagittal axis and not locked, or kept joints are not parallel.
+    """
+    named = list(locked_joints) + list(keep_joints or ())
+    unknown = sorted(set(named) - set(tree.joints))
+    if unknown:
+        raise ChainStructureError("unknown joints in locked_joints or keep_joints", unknown)
+    movable = [joint for joint in tree.joints.values() if is_movable(joint)]
+    if feet.swing is not None:
+        path = [j for j in path_between(tree, feet.stance, feet.swing) if is_movable(j)]
+    else:
+        path = movable
+    path_names = {joint.name for joint in path}
+    locked = {name: GIVEN for name in locked_joints}
+    locked.update({j.name: OFF_THE_LEGS for j in movable if j.name not in path_names | set(locked)})
+    if keep_joints is not None:
+        fixed = sorted(set(keep_joints) - {joint.name for joint in movable})
+        if fixed:
+            raise ChainStructureError("keep_joints names fixed joints", fixed)
+        stray = sorted(set(keep_joints) - path_names)
+        if stray:
+            raise ChainStructureError("keep_joints names joints off the legs' path", stray)
+        kept = [tree.joints[name] for name in keep_joints]
+        axis = sagittal_axis(kept)
+        for joint in kept:
+            if not _parallel(joint.axis, axis):
+                raise JointAxisError(joint.name, joint.axis, "kept joints are not parallel")
+        locked.update({j.name: NOT_KEPT for j in path if j.name not in set(keep_joints)})
+        return JointSelection(axis=axis, locked=locked)
+    candidates = [joint for joint in path if joint.name not in locked]
+    axis = sagittal_axis([joint for joint in candidates if joint.joint_type in REVOLUTE])
+    for joint in candidates:
+        if _parallel(joint.axis, axis):
+            continue
+        if not _perpendicular(joint.axis, axis):
+            raise JointAxisError(
+                joint.name,
+                joint.axis,
+                "neither parallel nor perpendicular to the sagittal axis; lock or keep it"
+                " explicitly (locked_joints, keep_joints)",
+            )
+        locked[joint.name] = PERPENDICULAR
+        if feet.swing is None:
+            warnings.warn(
+                f"joint {joint.name!r} of the chain turns about {np.round(joint.axis, 6).tolist()},"
+                f" perpendicular to the sagittal axis {np.round(axis, 6).tolist()}: locked at"
+                " its posture; name it in locked_joints to silence this, or check its axis",
+                ReductionWarning,
+                stacklevel=3,
+            )
+    return JointSelection(axis=axis, locked=locked)
