@@ -21,11 +21,17 @@ from gaitstop.errors import ChainStructureError, FootFrameError, JointAxisError
 from gaitstop.model.urdf_tree import KinematicTree, TreeJoint
 
 VERTICAL = np.array([0.0, 0.0, 1.0])
-AXIS_TOLERANCE = 1e-6
+AXIS_TOLERANCE = 1e-4
+"""Axes within this (rad) of parallel or perpendicular are taken as such."""
+NEARLY_PERPENDICULAR = np.sin(np.radians(5.0))
+"""|cos| of the angle to the sagittal axis below which a joint is locked (with a warning
+above AXIS_TOLERANCE): CAD exports tilt roll axes by a degree or so."""
+LENGTH_TOLERANCE = 1e-6
 FOOT_KEYWORDS = ("foot", "sole")
 GIVEN = "given in locked_joints"
 NOT_KEPT = "not in keep_joints"
 PERPENDICULAR = "perpendicular to the sagittal axis"
+AT_THE_FOOT = "at the foot point (the foot is a point)"
 OFF_THE_LEGS = "off the path between the feet"
 REVOLUTE = ("revolute", "continuous")
 
@@ -44,10 +50,28 @@ class FeetChoice:
 
 @dataclass(frozen=True)
 class JointSelection:
-    """The sagittal axis, and the movable joints locked with their reasons."""
+    """The sagittal axis, the joints kept and the joints locked with their reasons."""
 
     axis: np.ndarray
+    kept: tuple[str, ...]
     locked: dict[str, str]
+
+    def planar_posture(
+        self, posture: dict[str, float]
+    ) -> tuple[dict[str, float], dict[str, float]]:
+        """The posture with the path's out-of-plane joints at zero, and the values zeroed.
+
+        Joints locked as perpendicular to the sagittal axis or at the foot would
+        tilt the kept joints out of the sagittal plane (a hip abduction splays
+        the legs); the reduction keeps the legs in the plane.
+        """
+        out_of_plane = {
+            name
+            for name, reason in self.locked.items()
+            if reason in (PERPENDICULAR, AT_THE_FOOT) and posture.get(name, 0.0) != 0.0
+        }
+        planar = {name: value for name, value in posture.items() if name not in out_of_plane}
+        return planar, {name: posture[name] for name in sorted(out_of_plane)}
 
 
 def is_movable(joint: TreeJoint) -> bool:
@@ -199,18 +223,33 @@ def select_joints(
         if stray:
             raise ChainStructureError("keep_joints names joints off the legs' path", stray)
         kept = [tree.joints[name] for name in keep_joints]
-        axis = sagittal_axis(kept)
-        for joint in kept:
-            if not _parallel(joint.axis, axis):
-                raise JointAxisError(joint.name, joint.axis, "kept joints are not parallel")
+        axis = kept_axis(kept)
         locked.update({j.name: NOT_KEPT for j in path if j.name not in set(keep_joints)})
-        return JointSelection(axis=axis, locked=locked)
+        return JointSelection(axis=axis, kept=tuple(keep_joints), locked=locked)
+    if feet.swing is not None:
+        feet_points = [tree.link_origins[feet.stance], tree.link_origins[feet.swing]]
+        for joint in path:
+            near = min(np.linalg.norm(joint.origin - point) for point in feet_points)
+            if joint.name not in locked and near < LENGTH_TOLERANCE:
+                locked[joint.name] = AT_THE_FOOT
     candidates = [joint for joint in path if joint.name not in locked]
     axis = sagittal_axis([joint for joint in candidates if joint.joint_type in REVOLUTE])
+    kept = []
     for joint in candidates:
         if _parallel(joint.axis, axis):
+            kept.append(joint.name)
             continue
-        if not _perpendicular(joint.axis, axis):
+        if (
+            abs(joint.axis @ axis) > AXIS_TOLERANCE
+            and abs(joint.axis @ axis) < NEARLY_PERPENDICULAR
+        ):
+            warnings.warn(
+                f"joint {joint.name!r} is {np.degrees(np.arccos(abs(joint.axis @ axis))):.2f}°"
+                " from the sagittal axis: locked as perpendicular to it",
+                ReductionWarning,
+                stacklevel=3,
+            )
+        elif not _perpendicular(joint.axis, axis):
             raise JointAxisError(
                 joint.name,
                 joint.axis,
@@ -226,4 +265,19 @@ def select_joints(
                 ReductionWarning,
                 stacklevel=3,
             )
-    return JointSelection(axis=axis, locked=locked)
+    return JointSelection(axis=axis, kept=tuple(kept), locked=locked)
+
+
+def kept_axis(kept: Sequence[TreeJoint]) -> np.ndarray:
+    """The common axis of the kept joints.
+
+    Raises
+    ------
+    JointAxisError
+        The kept joints are not parallel, or their axis is not horizontal.
+    """
+    axis = sagittal_axis(kept)
+    for joint in kept:
+        if not _parallel(joint.axis, axis):
+            raise JointAxisError(joint.name, joint.axis, "kept joints are not parallel")
+    return axis

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import NotUrdfError, SettingError
+from gaitstop.model.joint_selection import choose_feet, select_joints
 from gaitstop.model.posture import parse_up_axis, resolve_posture
 from gaitstop.model.reduction import reduce_to_planar_chain
 from gaitstop.model.standing_model import StandingModel
@@ -190,14 +191,20 @@ def load_biped(
     given = _read_source(source)
     defaults = declared_options(given.text, given.options)
     joint_values = resolve_posture(posture, None if srdf is None else Path(srdf), given.path)
-    tree = parse_urdf(given.text, given.label, joint_values, parse_up_axis(up_axis))
-    chain = reduce_to_planar_chain(
-        tree,
-        foot_frame,
-        swing_foot_frame,
-        _names("locked_joints", locked_joints),
+    up = parse_up_axis(up_axis)
+    nominal = parse_urdf(given.text, given.label, None, up)
+    if isinstance(posture, str):  # an SRDF state may name joints of a sibling model
+        joint_values = {name: v for name, v in joint_values.items() if name in nominal.joints}
+    feet = choose_feet(nominal, foot_frame, swing_foot_frame)
+    selection = select_joints(
+        nominal,
+        feet,
+        _names("locked_joints", locked_joints) or (),
         _names("keep_joints", keep_joints),
     )
+    planar, zeroed = selection.planar_posture(joint_values)
+    tree = parse_urdf(given.text, given.label, planar, up) if planar else nominal
+    chain = reduce_to_planar_chain(tree, feet, selection, zeroed)
     cone = FrictionCone(
         mu=defaults.friction_coefficient if friction_coefficient is None else friction_coefficient,
         f_max=defaults.max_normal_force if max_normal_force is None else max_normal_force,

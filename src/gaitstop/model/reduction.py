@@ -9,17 +9,22 @@ its posture, which becomes the chain's zero configuration.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
 from gaitstop.errors import AsymmetricLegsError, ChainStructureError, InertiaError
-from gaitstop.model.joint_selection import VERTICAL, choose_feet, is_movable, select_joints
+from gaitstop.model.joint_selection import (
+    VERTICAL,
+    FeetChoice,
+    JointSelection,
+    is_movable,
+    kept_axis,
+)
 from gaitstop.model.planar_chain import PlanarChain
 from gaitstop.model.reduction_report import ReductionReport
 from gaitstop.model.urdf_tree import KinematicTree, LinkInertia, TreeJoint, check_supported_joint
 
-LENGTH_TOLERANCE = 1e-6
+LENGTH_TOLERANCE = 1e-4
+"""m: joints this close are at the same place (CAD exports differ by microns)."""
 
 
 def rigid_groups(tree: KinematicTree, locked: set[str]) -> dict[str, str]:
@@ -83,10 +88,9 @@ def _plane_rotation(angle: float) -> np.ndarray:
 
 def reduce_to_planar_chain(
     tree: KinematicTree,
-    foot_frame: str | None = None,
-    swing_foot_frame: str | None = None,
-    locked_joints: Sequence[str] | None = None,
-    keep_joints: Sequence[str] | None = None,
+    feet: FeetChoice,
+    selection: JointSelection,
+    posture_zeroed: dict[str, float] | None = None,
 ) -> PlanarChain:
     """Reduce a kinematic tree to the planar chain standing on the stance foot.
 
@@ -94,15 +98,12 @@ def reduce_to_planar_chain(
     ----------
     tree : KinematicTree
         The robot at its posture (the chain's zero configuration).
-    foot_frame, swing_foot_frame : str, optional
-        Stance and swing foot links; detected by name (``*foot*``, ``*sole*``)
-        when omitted.
-    locked_joints : sequence of str, optional
-        Joints locked at the posture in addition to the automatic ones: those
-        perpendicular to the sagittal axis (e.g. hip abduction) and those off
-        the path between the feet (arms, head).
-    keep_joints : sequence of str, optional
-        Exactly the joints to keep; every other joint is locked.
+    feet : FeetChoice
+        Stance and swing foot (:func:`~gaitstop.model.joint_selection.choose_feet`).
+    selection : JointSelection
+        The joints kept and locked (:func:`~gaitstop.model.joint_selection.select_joints`).
+    posture_zeroed : dict of str to float, optional
+        Posture values set to zero to keep the legs in the plane, for the report.
 
     Returns
     -------
@@ -111,12 +112,15 @@ def reduce_to_planar_chain(
 
     Raises
     ------
-    FootFrameError, JointAxisError, UnsupportedJointError, ChainStructureError,
+    JointAxisError, UnsupportedJointError, ChainStructureError,
     AsymmetricLegsError, InertiaError
     """
-    feet = choose_feet(tree, foot_frame, swing_foot_frame)
-    selection = select_joints(tree, feet, locked_joints or (), keep_joints)
-    axis, locked = selection.axis, selection.locked
+    locked = selection.locked
+    axis = (
+        kept_axis([tree.joints[name] for name in selection.kept])
+        if selection.kept
+        else (selection.axis)
+    )
     group_of = rigid_groups(tree, locked)
 
     edges: dict[str, list[tuple[str, TreeJoint]]] = {}
@@ -267,6 +271,7 @@ def reduce_to_planar_chain(
         locked=dict(locked),
         merged=tuple(tuple(sorted({link for link, _ in link_members})) for link_members in members),
         posture={j.name: j.posture for j in tree.joints.values() if j.posture != 0.0},
+        posture_zeroed=dict(posture_zeroed or {}),
     )
     return PlanarChain(
         name=tree.name,

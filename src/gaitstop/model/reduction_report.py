@@ -26,6 +26,9 @@ class ReductionReport:
         Per chain link, from the foot up, the URDF links it is made of.
     posture : dict of str to float
         The joint values the robot is posed at (only those that are not zero).
+    posture_zeroed : dict of str to float
+        Values of the requested posture set to zero because they would turn
+        the legs out of the sagittal plane (e.g. a hip abduction).
     """
 
     stance_foot: str
@@ -35,6 +38,7 @@ class ReductionReport:
     locked: dict[str, str]
     merged: tuple[tuple[str, ...], ...]
     posture: dict[str, float] = field(default_factory=dict)
+    posture_zeroed: dict[str, float] = field(default_factory=dict)
 
     def summary(self) -> str:
         """The report as a few lines of text."""
@@ -56,5 +60,10 @@ class ReductionReport:
             lines.append(
                 "posture: "
                 + ", ".join(f"{name} {value:.4g}" for name, value in sorted(self.posture.items()))
+            )
+        if self.posture_zeroed:
+            lines.append(
+                "posture values set to 0 to keep the legs in the sagittal plane: "
+                + ", ".join(f"{name} {value:.4g}" for name, value in self.posture_zeroed.items())
             )
         return "\n".join(lines)
