@@ -10,6 +10,7 @@ from gaitstop.control.lyapunov import (
     output_dynamics_matrix,
     thesis_lyapunov_matrix,
 )
+from gaitstop.model.time_scale import speed_ratio
 from helpers import finite_difference_jacobian
 
 
@@ -82,7 +83,8 @@ def test_lyapunov_rate_matches_finite_differences_along_any_torque(controllers, 
 
 @pytest.mark.parametrize("name", ["acrobot", "rabbit", "chain4"])
 def test_closed_loop_eigenvalues_are_the_gains_and_the_zero_dynamics(controllers, models, name):
-    """Linearised K_B loop at x*: poles −4, −5, −6 per output, and −K/d00 (notes §4)."""
+    """Linearised K_B loop at x*: poles −4, −5, −6 per output in RABBIT's time, i.e. times
+    λ = T_RABBIT / T on another robot, and −K/d00 (notes §4)."""
     controller, model = controllers[name], models[name]
     n = model.n_links
 
@@ -95,7 +97,9 @@ def test_closed_loop_eigenvalues_are_the_gains_and_the_zero_dynamics(controllers
     eigenvalues = np.sort(np.linalg.eigvals(finite_difference_jacobian(closed_loop, rest)).real)
     d00 = model.mass_matrix(model.equilibrium[:n])[0, 0]
     expected = np.sort(
-        np.concatenate([np.repeat([-6.0, -5.0, -4.0], n - 1), [-controller.gains.k / d00]])
+        np.concatenate(
+            [np.repeat([-6.0, -5.0, -4.0], n - 1) * speed_ratio(model), [-controller.gains.k / d00]]
+        )
     )
     np.testing.assert_allclose(eigenvalues, expected, atol=2e-4)
 

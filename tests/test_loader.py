@@ -232,3 +232,125 @@ def test_visuals_follow_the_chain_links(models):
     meshes = [visual for link in bolt.chain.visuals for visual, _ in link]
     assert len(meshes) == 9
     assert all(resolve_mesh(visual.filename) is not None for visual in meshes)
+
+
+def test_rabbit_by_name_and_by_path_are_the_same_robot():
+    by_name = gaitstop.load_biped("rabbit")
+    by_path = gaitstop.load_biped(builtin_robot("rabbit").urdf)
+    assert by_path.friction_cone == by_name.friction_cone
+    assert by_path.gravity == by_name.gravity == 9.8
+    np.testing.assert_array_equal(by_path.equilibrium, by_name.equilibrium)
+    np.testing.assert_array_equal(by_path.chain.masses, by_name.chain.masses)
+
+
+def test_spec_legal_quirks_load():
+    """An axis on a fixed joint, a massless link and a point mass (no rotational inertia)."""
+    quirky = (
+        _biped()
+        .replace(
+            '<joint name="left_ankle" type="fixed">',
+            '<joint name="left_ankle" type="fixed"><axis xyz="1 0 0"/>',
+        )
+        .replace(
+            "</robot>",
+            '<joint name="imu" type="fixed"><parent link="torso"/><child link="imu_link"/>'
+            '<origin xyz="0 0 0.1"/></joint><link name="imu_link"><inertial><mass value="0.5"/>'
+            '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link></robot>',
+        )
+    )
+    model = gaitstop.load_biped(quirky)
+    assert model.total_mass == pytest.approx(14.5)
+    assert "imu_link" in model.reduction.merged[-1]
+
+
+def test_non_finite_origin_is_named():
+    broken = _biped().replace('<origin xyz="0.0 0 -0.4"/>', '<origin xyz="0 nan -0.4"/>', 1)
+    with pytest.raises(errors.NotUrdfError, match="left_knee.*non-finite"):
+        gaitstop.load_biped(broken)
+
+
+def test_keep_and_locked_joints():
+    automatic = gaitstop.load_biped("bolt")
+    kept = gaitstop.load_biped(
+        builtin_robot("bolt").urdf, keep_joints=["FL_KFE", "FL_HFE", "FR_KFE", "FR_HFE"]
+    )
+    np.testing.assert_allclose(kept.chain.masses, automatic.chain.masses)
+    assert kept.reduction.locked == {"FL_HAA": "not in keep_joints", "FR_HAA": "not in keep_joints"}
+    with pytest.raises(errors.JointAxisError, match="not parallel"):
+        gaitstop.load_biped("bolt", keep_joints=["FL_KFE", "FL_HAA"])
+    knee_locked = gaitstop.load_biped(_biped(), locked_joints=["left_knee", "right_knee"])
+    assert knee_locked.n_links == 2
+    assert knee_locked.reduction.locked["left_knee"] == "given in locked_joints"
+
+
+def test_a_leg_whose_axis_is_a_typo_is_named_with_its_axis():
+    text = _biped()
+    start = text.index('<joint name="right_knee"')
+    typo = text[:start] + text[start:].replace('axis xyz="0 -1 0"', 'axis xyz="1 0 0"', 1)
+    with pytest.raises(errors.ChainStructureError, match=r"axis typo.*right_hip"):
+        gaitstop.load_biped(typo)
+    with pytest.warns(gaitstop.ReductionWarning, match="j1.*perpendicular"):
+        gaitstop.load_biped(
+            _chain(second_axis="1 0 0").replace(
+                "</robot>", _joint("j2", "b", "c", z=0.5) + _link("c") + "</robot>"
+            )
+        )
+
+
+def test_up_axis_turns_a_y_up_description_upright():
+    """The same biped under a root frame turned +90° about x: its up is the root's −y."""
+    upright = gaitstop.load_biped(_biped())
+    turned = _biped().replace(
+        '<robot name="test">',
+        '<robot name="test"><link name="base"/><joint name="mount" type="fixed">'
+        '<parent link="base"/><child link="torso"/><origin rpy="1.5707963267948966 0 0"/>'
+        "</joint>",
+    )
+    y_up = gaitstop.load_biped(turned, up_axis="-y")
+    np.testing.assert_allclose(y_up.chain.masses, upright.chain.masses)
+    np.testing.assert_allclose(
+        y_up.chain.joint_positions, upright.chain.joint_positions, atol=1e-12
+    )
+    np.testing.assert_allclose(y_up.chain.coms, upright.chain.coms, atol=1e-12)
+    with pytest.raises(errors.JointAxisError, match="not horizontal"):
+        gaitstop.load_biped(turned)
+    with pytest.raises(errors.SettingError, match="up_axis"):
+        gaitstop.load_biped(_biped(), up_axis="w")
+
+
+def test_posture_poses_the_chain_and_bad_postures_are_named(tmp_path):
+    bent = gaitstop.load_biped(_biped(), posture={"left_knee": 0.3, "right_knee": 0.3})
+    straight = gaitstop.load_biped(_biped())
+    hip = bent.chain.joint_positions[2]
+    assert np.linalg.norm(hip) == pytest.approx(np.linalg.norm(straight.chain.joint_positions[2]))
+    assert not np.allclose(bent.chain.coms, straight.chain.coms)
+    assert bent.reduction.posture == {"left_knee": 0.3, "right_knee": 0.3}
+    with pytest.raises(errors.ChainStructureError, match="unknown joint.*elbow"):
+        gaitstop.load_biped(_biped(), posture={"elbow": 0.1})
+    with pytest.raises(errors.SettingError, match="posture"):
+        gaitstop.load_biped(_biped(), posture={"left_knee": float("nan")})
+    urdf = tmp_path / "robot.urdf"
+    urdf.write_text(_biped())
+    (tmp_path / "robot.srdf").write_text(
+        '<robot name="test"><group_state name="crouch" group="all">'
+        '<joint name="left_knee" value="0.3"/><joint name="right_knee" value="0.3"/>'
+        "</group_state></robot>"
+    )
+    from_srdf = gaitstop.load_biped(urdf, posture="crouch")
+    np.testing.assert_allclose(from_srdf.chain.coms, bent.chain.coms)
+    with pytest.raises(errors.SettingError, match=r"robot.srdf \['crouch'\]"):
+        gaitstop.load_biped(urdf, posture="half_sitting")
+
+
+def test_joint_limits_are_kept_and_checked_on_the_initial_state():
+    model = gaitstop.load_biped(_biped())
+    np.testing.assert_allclose(model.position_limits, [[-3.0, 3.0], [-3.0, 3.0]])
+    np.testing.assert_allclose(model.velocity_limits, [10.0, 10.0])
+    x0 = model.equilibrium.copy()
+    x0[1] = 3.2
+    with pytest.raises(errors.InfeasibleStateError, match="left_knee.*outside its limits"):
+        gaitstop.stabilize(model, x0, duration=0.01)
+    x0 = model.equilibrium.copy()
+    x0[model.n_links + 2] = 11.0
+    with pytest.raises(errors.InfeasibleStateError, match="left_hip.*velocity limit"):
+        gaitstop.stabilize(model, x0, duration=0.01)

@@ -6,8 +6,10 @@ from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.mpc_problem import PlannerWeights
 from gaitstop.control.protocol import Controller
 from gaitstop.control.supervisor import SwitchingSettings
+from gaitstop.example_robots import load_example_robot
 from gaitstop.model import StandingModel, load_biped
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.joint_selection import ReductionWarning
 from gaitstop.scenarios import scenario_state
 from gaitstop.sim.mujoco_plant import MujocoPlant
 from gaitstop.sim.perturbation import Perturbation
@@ -27,12 +29,14 @@ __all__ = [
     "PlannerWeights",
     "Plant",
     "PlantMeasurement",
+    "ReductionWarning",
     "StabilizeResult",
     "StandingModel",
     "SwitchingSettings",
     "admissible_set",
     "is_blocked",
     "load_biped",
+    "load_example_robot",
     "make_controller",
     "scenario_state",
     "simulate",

@@ -28,6 +28,7 @@ from gaitstop.control.compiled import BufferedFunction, compile_function
 from gaitstop.control.lyapunov import QuadraticLyapunov, lyapunov_matrix, output_dynamics_matrix
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
+from gaitstop.model.time_scale import speed_ratio
 
 GAUSS_LEGENDRE_NODES = 10
 
@@ -44,6 +45,20 @@ class BalancingGains:
     k1: float = 74.0
     k2: float = 15.0
     k: float = 6.0
+
+    @classmethod
+    def for_robot(cls, model: StandingModel) -> BalancingGains:
+        """These gains carried to ``model``'s time scale: every pole times λ.
+
+        λ = T_RABBIT / T (:func:`gaitstop.model.time_scale.speed_ratio`), so
+        the closed loop has the same poles in units of the robot's own
+        √(ℓ/g); on RABBIT λ = 1 exactly.
+        """
+        rate = speed_ratio(model)
+        tuned = cls()
+        return cls(
+            k0=tuned.k0 * rate**3, k1=tuned.k1 * rate**2, k2=tuned.k2 * rate, k=tuned.k * rate
+        )
 
 
 @dataclass(frozen=True)
@@ -75,6 +90,7 @@ class BalancingController:
     ----------
     model : StandingModel
     gains : BalancingGains, optional
+        Default :meth:`BalancingGains.for_robot` of ``model``.
     Q : numpy.ndarray, optional
         Weight of ``V̇ = −ηᵀQη`` (default identity, as in §5.4).
     compiled : bool
@@ -91,7 +107,7 @@ class BalancingController:
     ):
         self.compiled = compiled
         self.model = model
-        self.gains = gains or BalancingGains()
+        self.gains = gains or BalancingGains.for_robot(model)
         n = model.n_links
         self.n_outputs = n - 1
         self.n_extension = n - 2

@@ -67,7 +67,8 @@ def make_controller(
     **settings
         Fields of :class:`~gaitstop.control.mpc.MPCSettings` for ``"mpc"``;
         fields of :class:`~gaitstop.control.supervisor.SwitchingSettings` for
-        ``"switching"``; ``horizon``, ``alpha``, ``max_iterations``,
+        ``"switching"`` (both on top of the robot's own defaults, ``for_robot``);
+        ``horizon``, ``alpha``, ``max_iterations``,
         ``control_weight``, ``margin`` for ``"ddp"``; fields of
         :class:`~gaitstop.oracle.collocation.OracleSettings` for ``"oracle"``;
         none for ``"balancing"``.
@@ -90,7 +91,7 @@ def make_controller(
         from gaitstop.control.mpc import MPCController, MPCSettings
 
         _unknown(name, settings, [f.name for f in dataclasses.fields(MPCSettings)])
-        return MPCController(biped, actuators, period, MPCSettings(**settings))
+        return MPCController(biped, actuators, period, MPCSettings.for_robot(biped, **settings))
     if balancing is not None and balancing.model is not biped:
         raise SettingError(
             "balancing", balancing.model.name, f"K_B was built for another model than {biped.name}"
@@ -102,7 +103,7 @@ def make_controller(
     if name == "switching":
         _unknown(name, settings, [f.name for f in dataclasses.fields(SwitchingSettings)])
         return SwitchingController(
-            biped, actuators, period, SwitchingSettings(**settings), balancing
+            biped, actuators, period, SwitchingSettings.for_robot(biped, **settings), balancing
         )
     if name == "oracle":
         from gaitstop.oracle import OracleController, OracleSettings

@@ -26,7 +26,7 @@ actuator model after every command; the controller never reads the plant.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
@@ -40,6 +40,7 @@ from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.time_scale import speed_ratio
 
 PLANNER, FILTER = "MPC", "filter"
 MPC_MODES = (PLANNER, FILTER)
@@ -111,6 +112,25 @@ class MPCSettings:
         """N, the number of intervals."""
         return len(self.intervals)
 
+    @classmethod
+    def for_robot(cls, model: StandingModel, **given) -> MPCSettings:
+        """The default settings carried to ``model``'s time scale, then ``given`` fields.
+
+        With λ = T_RABBIT / T (:func:`gaitstop.model.time_scale.speed_ratio`):
+        the planner's intervals are divided by λ (the same horizon in units of
+        √(ℓ/g)) and the velocity weight by λ² (the same trade-off between
+        angle error and velocity in the robot's own time). The cone margins
+        already come from the robot (:func:`~gaitstop.control.margins.uncertainty_margins`).
+        On RABBIT λ = 1 exactly and these are the defaults.
+        """
+        rate = speed_ratio(model)
+        tuned = cls()
+        scaled = cls(
+            intervals=tuple(interval / rate for interval in tuned.intervals),
+            weights=replace(tuned.weights, velocity=tuned.weights.velocity / rate**2),
+        )
+        return replace(scaled, **given)
+
 
 @dataclass
 class _Plan:
@@ -162,7 +182,7 @@ class MPCController:
         settings: MPCSettings | None = None,
     ):
         self.biped, self.actuators, self.period = biped, actuators, period
-        self.settings = settings = settings or MPCSettings()
+        self.settings = settings = settings or MPCSettings.for_robot(biped)
         if actuators.ideal:
             raise SettingError(
                 "actuator_bandwidth", actuators.bandwidth, "the MPC models the actuator lag: finite"

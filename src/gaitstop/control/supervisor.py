@@ -23,7 +23,7 @@ fails it (model mismatch) is projected by the cone-only QP.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -34,6 +34,7 @@ from gaitstop.ddp import ConstrainedDDP, SolverOptions
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.time_scale import speed_ratio
 
 BALANCING, GRF, DDP = "K_B", "K_G", "K_D"
 MODES = (BALANCING, GRF, DDP)
@@ -104,6 +105,21 @@ class SwitchingSettings:
             raise SettingError("ddp_variant", self.ddp_variant, "'box' or 'polytope'")
         if self.ddp_solver not in ("python", "compiled"):
             raise SettingError("ddp_solver", self.ddp_solver, "'python' or 'compiled'")
+
+    @classmethod
+    def for_robot(cls, model: StandingModel, **given) -> SwitchingSettings:
+        """The default settings carried to ``model``, then ``given`` fields.
+
+        ΔT (a duration) is divided by λ = T_RABBIT / T
+        (:mod:`gaitstop.model.time_scale`; exactly 1 on RABBIT). The cone
+        margins stay in newtons: they absorb the one-period prediction error
+        of the GRF, which does not shrink with the robot's weight (scaled by
+        m g they fail on Bolt: a 0.2 N margin lets a 60 N spike through; the
+        MPC's margins come from the robot's uncertainty instead,
+        :func:`~gaitstop.control.margins.uncertainty_margins`).
+        """
+        scaled = replace(cls(), max_grf_duration=cls().max_grf_duration / speed_ratio(model))
+        return replace(scaled, **given)
 
 
 @dataclass
@@ -192,7 +208,7 @@ class SwitchingController:
         balancing: BalancingController | None = None,
     ):
         self.model, self.actuators, self.period = model, actuators, period
-        self.settings = settings or SwitchingSettings()
+        self.settings = settings or SwitchingSettings.for_robot(model)
         self.balancing = balancing or BalancingController(model)
         self.grf = GRFController(model, actuators, period, self.settings.margin)
         self.safety = GRFController(model, actuators, period, self.settings.safety_margin)

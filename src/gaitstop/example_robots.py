@@ -1,0 +1,79 @@
+"""The legged robots of example-robot-data, each with the one call that loads it.
+
+``EXAMPLE_ROBOTS`` maps an example-robot-data name to the keyword arguments of
+:func:`gaitstop.load_biped` its URDF needs: at most the foot frames, a posture
+name from its SRDF and, for ``human``, its up axis. Quadrupeds stand on their
+hind pair (the front legs locked at the posture, merged into the body).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from gaitstop.errors import NotUrdfError
+from gaitstop.model.loader import load_biped
+from gaitstop.model.standing_model import StandingModel
+
+EXAMPLE_ROBOTS: dict[str, dict] = {
+    "bolt": {"posture": "standing"},
+    "talos": {
+        "foot_frame": "left_sole_link",
+        "swing_foot_frame": "right_sole_link",
+        "posture": "half_sitting",
+    },
+    "romeo": {"posture": "half_sitting"},
+    "icub": {"foot_frame": "l_sole", "swing_foot_frame": "r_sole", "posture": "half_sitting"},
+    "g1": {"foot_frame": "left_ankle_roll_link", "swing_foot_frame": "right_ankle_roll_link"},
+    "alexander": {
+        "foot_frame": "LEFT_FOOT",
+        "swing_foot_frame": "RIGHT_FOOT",
+        "posture": "default",
+    },
+    "simple_humanoid": {
+        "foot_frame": "l_ankle",
+        "swing_foot_frame": "r_ankle",
+        "posture": "half_sitting",
+    },
+    "human": {"foot_frame": "left_foot", "swing_foot_frame": "right_foot", "up_axis": "y"},
+    "solo8": {"foot_frame": "HL_FOOT", "swing_foot_frame": "HR_FOOT", "posture": "standing"},
+    "solo12": {"foot_frame": "HL_FOOT", "swing_foot_frame": "HR_FOOT", "posture": "standing"},
+    "a1": {"foot_frame": "RL_foot", "swing_foot_frame": "RR_foot", "posture": "standing"},
+    "go1": {"foot_frame": "RL_foot", "swing_foot_frame": "RR_foot", "posture": "standing"},
+    "go2": {"foot_frame": "RL_foot", "swing_foot_frame": "RR_foot", "posture": "standing"},
+    "anymal": {"foot_frame": "LH_FOOT", "swing_foot_frame": "RH_FOOT", "posture": "standing"},
+    "anymal_c": {"foot_frame": "LH_FOOT", "swing_foot_frame": "RH_FOOT", "posture": "standing"},
+    "hyq": {"foot_frame": "lh_foot", "swing_foot_frame": "rh_foot", "posture": "standing"},
+    "double_pendulum": {},
+}
+"""example-robot-data name → keyword arguments of :func:`gaitstop.load_biped`."""
+
+QUADRUPEDS = ("solo8", "solo12", "a1", "go1", "go2", "anymal", "anymal_c", "hyq")
+
+
+def example_robot_urdf(name: str) -> Path:
+    """The URDF file example-robot-data installs for robot ``name`` (no network).
+
+    Raises
+    ------
+    NotUrdfError
+        example-robot-data has no robot of that name, or no URDF for it.
+    """
+    from example_robot_data.robots_loader import ROBOTS, getModelPath
+
+    if name not in ROBOTS:
+        raise NotUrdfError(name, "not a robot of example-robot-data")
+    loader = ROBOTS[name]
+    if not loader.urdf_filename:
+        raise NotUrdfError(name, "example-robot-data ships no URDF for it")
+    relative = Path(loader.path) / loader.urdf_subpath / loader.urdf_filename
+    return Path(getModelPath(str(relative))) / relative
+
+
+def load_example_robot(name: str, **options) -> StandingModel:
+    """:func:`gaitstop.load_biped` on an example-robot-data robot with its catalogue call.
+
+    ``options`` override or add to the catalogue's keyword arguments.
+    """
+    if name not in EXAMPLE_ROBOTS:
+        raise NotUrdfError(name, f"not in gaitstop's catalogue {sorted(EXAMPLE_ROBOTS)}")
+    return load_biped(example_robot_urdf(name), **{**EXAMPLE_ROBOTS[name], **options})

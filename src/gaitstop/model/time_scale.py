@@ -1,0 +1,29 @@
+"""A standing robot's own time scale, to carry gains tuned on RABBIT to any robot.
+
+The controllers' default gains were tuned on RABBIT. An inverted pendulum of
+height ℓ has the time scale T = √(ℓ/g); two robots with the same shape but
+different sizes behave alike when time is measured in T. So a rate (a pole,
+1/s) is multiplied by λ = T_RABBIT / T and a duration divided by it. On
+RABBIT λ is exactly 1 (the reference value below is RABBIT's own, bit for
+bit, which a test checks), so its gains are the tuned ones unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+
+from gaitstop.model.standing_model import StandingModel
+
+REFERENCE_TIME_SCALE = float.fromhex("0x1.11b32fa83e028p-2")
+"""RABBIT's √(ℓ/g), s: ℓ = 0.700125 m centre-of-mass height at x*, g = 9.8 m/s²."""
+
+
+def time_scale(model: StandingModel) -> float:
+    """T = √(ℓ/g), s, with ℓ the centre of mass height at the upright equilibrium."""
+    height = float(model.com(model.equilibrium[: model.n_links])[1])
+    return math.sqrt(height / model.gravity)
+
+
+def speed_ratio(model: StandingModel) -> float:
+    """λ = T_RABBIT / T: how much faster the robot's own dynamics are than RABBIT's."""
+    return REFERENCE_TIME_SCALE / time_scale(model)
