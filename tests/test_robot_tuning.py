@@ -49,3 +49,20 @@ def test_given_fields_override_the_robots_defaults():
     controller = gaitstop.make_controller(bolt, "switching", ddp_solver="compiled")
     assert controller.settings.ddp_solver == "compiled"
     assert controller.settings.max_grf_duration == pytest.approx(0.02 / scales.speed_ratio(bolt))
+
+
+def test_placeholder_torque_limits_do_not_size_the_margins():
+    """example-robot-data gives Bolt 1000 N m per joint; measured against that, the sampled
+    torques put x* outside the planned cone (floor 20.6 N > its 12.3 N weight). The torque
+    scale is m g ℓ there, and the limits where they are real (RABBIT)."""
+    from gaitstop.control.margins import uncertainty_margins
+
+    rabbit, bolt = gaitstop.load_biped("rabbit"), load_example_robot("bolt")
+    np.testing.assert_array_equal(rabbit.torque_scale, rabbit.torque_limits)
+    height = bolt.com(bolt.equilibrium[: bolt.n_links])[1]
+    np.testing.assert_allclose(bolt.torque_scale, bolt.total_mass * bolt.gravity * height)
+    margins = uncertainty_margins(bolt)
+    weight_force = bolt.grf(bolt.equilibrium, bolt.equilibrium_input)
+    G, h = margins.inequalities(bolt.friction_cone)
+    assert margins.samples > 100
+    assert np.all(G @ weight_force < h)

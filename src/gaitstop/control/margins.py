@@ -12,9 +12,10 @@ numbers describe how far the prediction can be off:
 
 :func:`uncertainty_margins` samples states around x* (configuration within
 ±0.15 rad, velocities within ±0.5 rad/s) and torques around the holding
-torques (±20 % of the limits), keeps the samples whose nominal GRF is inside
-the cone, and evaluates the GRF again on plants whose links' masses and
-inertias are each scaled by ``1 ± mass_uncertainty`` (random sign patterns).
+torques (±20 % of the torque scale: the limit, or m g ℓ if smaller), keeps
+the samples whose nominal GRF is inside the cone, and evaluates the GRF again
+on plants whose links' masses and inertias are each scaled by
+``1 ± mass_uncertainty`` (random sign patterns).
 The planned cone is then ``|F_T| ≤ μ_c F_N``, ``F_N ≥ ν m g``,
 ``F_N ≤ F_max − ν m g`` with
 
@@ -129,14 +130,14 @@ def uncertainty_margins(
             )
         )
     weight = biped.total_mass * biped.gravity
-    x_star, u_star, limits = biped.equilibrium, biped.equilibrium_input, biped.torque_limits
-    finite_limits = np.where(np.isfinite(limits), limits, 10.0 * weight)
+    x_star, u_star = biped.equilibrium, biped.equilibrium_input
+    torque_scale = biped.torque_scale
     ratio_errors, normal_errors = [], []
     for _ in range(samples):
         x = x_star.copy()
         x[:n] += rng.uniform(-CONFIGURATION_SPREAD, CONFIGURATION_SPREAD, n)
         x[n:] = rng.uniform(-VELOCITY_SPREAD, VELOCITY_SPREAD, n)
-        torque = u_star + TORQUE_SPREAD * finite_limits * rng.uniform(-1.0, 1.0, n - 1)
+        torque = u_star + TORQUE_SPREAD * torque_scale * rng.uniform(-1.0, 1.0, n - 1)
         force = biped.grf(x, torque)
         if not biped.friction_cone.contains(force) or force[1] <= 0.0:
             continue

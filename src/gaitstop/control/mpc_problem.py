@@ -41,7 +41,8 @@ class PlannerWeights:
     velocity : float
         On ``q̇``, per (rad/s)².
     command : float
-        On ``(u − u*) / u_max``, dimensionless.
+        On ``(u − u*) / u_s``, dimensionless; u_s the torque scale (the limit, or m g ℓ
+        when that is smaller: ``StandingModel.torque_scale``).
     barrier : float
         ρ, on the relaxed log barriers of the cone and torque rows.
     relaxation : float
@@ -132,10 +133,11 @@ def standing_problem(
     z_star = np.concatenate([x_star, u_star])
     limits = np.where(np.isfinite(actuators.torque_limits), actuators.torque_limits, 1e3)
     weight = biped.total_mass * biped.gravity
+    scale = np.minimum(limits, biped.torque_scale)
     G, h = margins.inequalities(biped.friction_cone)
     cone_rows = (ca.DM(h) - ca.mtimes(ca.DM(G), force)) / weight
     torque_rows = ca.vertcat(1.0 - u / ca.DM(limits), 1.0 + u / ca.DM(limits))
-    residuals = ca.vertcat(q - x_star[:n], v, (u - u_star) / limits)
+    residuals = ca.vertcat(q - x_star[:n], v, (u - u_star) / scale)
     running_weights = np.concatenate(
         [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, weights.command)]
     )
@@ -157,7 +159,7 @@ def standing_problem(
             [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, 1e-6)]
         )
     )
-    R = np.diag(terminal_interval * weights.command / limits**2)
+    R = np.diag(terminal_interval * weights.command / scale**2)
     P = solve_discrete_are(A, B, Q, R)
     factor = np.linalg.cholesky(0.5 * (P + P.T))
     terminal = gauss_newton_cost(

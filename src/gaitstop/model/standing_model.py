@@ -116,6 +116,20 @@ class StandingModel:
         return self.chain.velocity_limits
 
     @property
+    def torque_scale(self) -> np.ndarray:
+        """Per actuated joint, the smaller of its torque limit and the weight torque m g ℓ.
+
+        ℓ is the centre of mass height at x*. The scale torques are measured
+        in where a number is needed (the planner's command cost, the torques
+        sampled for the cone margins): a URDF's limit when it is a real one,
+        m g ℓ when the limit is absent or a placeholder far beyond anything
+        the robot can use (example-robot-data's Bolt and Solo give 1000 N m
+        for a 1-2 kg robot).
+        """
+        height = float(self.com(self.equilibrium[: self.n_links])[1])
+        return np.minimum(self.torque_limits, self.total_mass * self.gravity * height)
+
+    @property
     def default_initial_torque(self) -> np.ndarray:
         """The actuators' torques at the start of a run unless given: u* when it matters.
 
