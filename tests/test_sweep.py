@@ -175,3 +175,20 @@ def test_a_start_outside_the_plants_own_cone_is_infeasible(models, monkeypatch):
     )
     assert nominal["feasibility"] == "feasible"
     assert slippery["feasibility"] == "outside the cone" and slippery["outcome"] == "infeasible"
+
+
+def test_standard_push_moves_the_centre_of_mass_at_the_asked_speed_per_metre():
+    from gaitstop.example_robots import load_example_robot
+    from gaitstop.model.loader import load_biped
+    from gaitstop.sweep.states import post_impact_state, standard_push
+
+    for biped in (load_biped("rabbit"), load_example_robot("solo12")):
+        n = biped.n_links
+        x0 = standard_push(biped, 0.1)
+        np.testing.assert_array_equal(x0[: 2 * n - 1], biped.equilibrium[: 2 * n - 1])
+        com_velocity = biped.com_jacobian(x0[:n]) @ x0[n:]
+        height = biped.com(x0[:n])[1]
+        assert com_velocity[0] == pytest.approx(0.1 * height)
+        np.testing.assert_array_equal(post_impact_state(biped, 0.1, 0, family="push"), x0)
+    with pytest.raises(SettingError, match="one state"):
+        post_impact_state(biped, 0.1, 1, family="push")

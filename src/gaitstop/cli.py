@@ -20,6 +20,8 @@ from gaitstop.report import write_report
 from gaitstop.scenarios import SCENARIOS, scenario_state
 from gaitstop.sim.simulate import PLANTS
 from gaitstop.stabilize import CONTROLLERS, stabilize
+from gaitstop.sweep.cases import INITIAL_TORQUES
+from gaitstop.sweep.states import FAMILIES
 
 
 def _model_command(arguments: argparse.Namespace) -> int:
@@ -253,14 +255,20 @@ def build_parser() -> argparse.ArgumentParser:
     sweep = commands.add_parser(
         "sweep", help="controllers x post-impact states x perturbations x plants, on Dask"
     )
-    sweep.add_argument("--robot", default="rabbit", help="built-in robot name")
+    sweep.add_argument(
+        "--robot", default="rabbit", help="built-in robot name, or erd:<name> (example-robot-data)"
+    )
     sweep.add_argument("--controllers", default="mpc,balancing,switching", help="comma-separated")
     sweep.add_argument("--levels", default="0.25,0.5,1,1.5,2", help="velocity levels, rad/s")
     sweep.add_argument("--states", type=int, default=60, help="states per level")
-    sweep.add_argument("--family", default="box", choices=("box", "slice"))
+    sweep.add_argument("--family", default="box", choices=FAMILIES)
     sweep.add_argument("--perturbations", default="nominal", help="names, comma-separated")
     sweep.add_argument("--plants", default="pinned", help="pinned and/or mujoco")
-    sweep.add_argument("--initial-torques", default="zero", help="zero and/or balancing")
+    sweep.add_argument(
+        "--initial-torques",
+        default="zero",
+        help=f"comma-separated, of {', '.join(INITIAL_TORQUES)}",
+    )
     sweep.add_argument("--oracle", action="store_true", help="also ask the oracle per state")
     sweep.add_argument("--duration", type=float, default=30.0, help="simulated s per run")
     sweep.add_argument("--out", default="out/sweep", help="directory of table and report")

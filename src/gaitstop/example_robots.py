@@ -48,6 +48,9 @@ EXAMPLE_ROBOTS: dict[str, dict] = {
 """example-robot-data name → keyword arguments of :func:`gaitstop.load_biped`."""
 
 QUADRUPEDS = ("solo8", "solo12", "a1", "go1", "go2", "anymal", "anymal_c", "hyq")
+FLAT_FEET = ("talos", "romeo", "icub", "g1", "alexander", "simple_humanoid", "human")
+"""The humanoids, whose soles the standing chain reduces to a point at the sole frame
+(the others stand on point or ball feet, or, the double pendulum, on a pivot)."""
 
 
 def example_robot_urdf(name: str) -> Path:

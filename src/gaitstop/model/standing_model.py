@@ -222,6 +222,10 @@ class StandingModel:
         """Centre of mass in plane coordinates (horizontal, vertical) relative to the foot."""
         return pin.centerOfMass(self.pin_model, self._data, q)[PLANE]
 
+    def com_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """∂c/∂q of the centre of mass in plane coordinates, shape (2, n)."""
+        return pin.jacobianCenterOfMass(self.pin_model, self._data, q)[PLANE].copy()
+
     def grf(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Ground reaction force (F_T, F_N) = m (c̈ − g) (eq. 26), from the momentum rate."""
         n = self.n_links

@@ -38,8 +38,12 @@ under a controller that assumes 30; ``latency-measured`` applies each
 command after the controller's own compute time.
 """
 
-INITIAL_TORQUES = ("zero", "balancing")
-"""The actuators' torque at t = 0: zero (the thesis) or K_B's first command."""
+INITIAL_TORQUES = ("zero", "balancing", "hold")
+"""The actuators' torque at t = 0: zero (the thesis), K_B's first command, or the
+robot's default (its holding torques u* when they are not zero)."""
+EXAMPLE_ROBOT_PREFIX = "erd:"
+"""A case's robot ``erd:<name>`` is example-robot-data's ``<name>`` loaded with its
+catalogue call (:mod:`gaitstop.example_robots`)."""
 
 
 @dataclass(frozen=True, order=True)
@@ -49,7 +53,7 @@ class SweepCase:
     Attributes
     ----------
     robot : str
-        Built-in robot name.
+        Built-in robot name, or ``erd:<name>`` (:data:`EXAMPLE_ROBOT_PREFIX`).
     controller : str
         A name of :func:`gaitstop.make_controller`, or ``"oracle-verdict"``.
     level : float
@@ -57,7 +61,7 @@ class SweepCase:
     index : int
         Index of the state in its family.
     family : str
-        ``"box"`` or ``"slice"`` (see :mod:`gaitstop.sweep.states`).
+        ``"box"``, ``"slice"`` or ``"push"`` (see :mod:`gaitstop.sweep.states`).
     perturbation : str
         A key of :data:`PERTURBATIONS`.
     plant : str

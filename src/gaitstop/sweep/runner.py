@@ -25,7 +25,7 @@ import numpy as np
 
 from gaitstop.contact.admissible_set import initial_feasibility
 from gaitstop.errors import OptionalDependencyError, SettingError
-from gaitstop.sweep.cases import PERTURBATIONS, SweepCase
+from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, PERTURBATIONS, SweepCase
 from gaitstop.sweep.states import post_impact_state
 
 ORACLE = "oracle-verdict"
@@ -64,9 +64,13 @@ def _models(robot: str) -> dict:
     cache = _THREAD.__dict__.setdefault("models", {})
     if robot not in cache:
         from gaitstop.control.balancing import BalancingController
+        from gaitstop.example_robots import load_example_robot
         from gaitstop.model.loader import load_biped
 
-        biped = load_biped(robot)
+        if robot.startswith(EXAMPLE_ROBOT_PREFIX):
+            biped = load_example_robot(robot[len(EXAMPLE_ROBOT_PREFIX) :])
+        else:
+            biped = load_biped(robot)
         cache[robot] = {"biped": biped, "balancing": BalancingController(biped)}
     return cache[robot]
 
@@ -84,6 +88,8 @@ def case_state(case: SweepCase) -> tuple[np.ndarray, np.ndarray]:
     biped = _biped(case.robot)
     x0 = post_impact_state(biped, case.level, case.index, family=case.family)
     torque0 = np.zeros(biped.n_inputs)
+    if case.initial_torque == "hold":
+        torque0 = biped.default_initial_torque
     if case.initial_torque == "balancing":
         step = _balancing(case.robot).step(x0, np.zeros(_balancing(case.robot).n_extension))
         torque0 = np.clip(step.torque, -biped.torque_limits, biped.torque_limits)

@@ -7,7 +7,10 @@ around that posture and a velocity level L give the distribution:
 - ``"box"`` states: q uniform in the box; every velocity component ±L, its
   sign uniform (so ‖q̇‖ = L √n);
 - ``"slice"`` states: a grid over the 2-D slice (q̇0, q̇1) ∈ [−L, L]² at the
-  box's centre, the other velocities zero (for success maps).
+  box's centre, the other velocities zero (for success maps);
+- ``"push"``: the standard push of the robot study (one state, index 0):
+  x* with the top joint turning so that the centre of mass moves
+  horizontally at L m/s per metre of its height (:func:`standard_push`).
 
 State ``index`` of a level is drawn from its own generator seeded by
 ``(seed, level in mrad/s, index)``: adding states never changes earlier ones,
@@ -23,7 +26,7 @@ import numpy as np
 from gaitstop.errors import SettingError
 from gaitstop.model.standing_model import StandingModel
 
-FAMILIES = ("box", "slice")
+FAMILIES = ("box", "slice", "push")
 SLICE_SIDE = 9
 """Grid points per side of a velocity slice (index < SLICE_SIDE²)."""
 
@@ -93,6 +96,10 @@ def post_impact_state(
     if int(index) != index or index < 0:
         raise SettingError("index", index, "a whole number >= 0")
     n = biped.n_links
+    if family == "push":
+        if index != 0:
+            raise SettingError("index", index, "the push family has one state, index 0")
+        return standard_push(biped, level)
     box = post_impact_box(biped)
     if family == "slice":
         if index >= SLICE_SIDE**2:
@@ -105,3 +112,17 @@ def post_impact_state(
     q = rng.uniform(box.lower, box.upper)
     signs = rng.choice((-1.0, 1.0), size=n)
     return np.concatenate([q, level * signs])
+
+
+def standard_push(biped: StandingModel, speed_per_metre: float = 0.1) -> np.ndarray:
+    """x* with a velocity on the top joint giving the centre of mass a horizontal speed.
+
+    The speed is ``speed_per_metre`` × the centre of mass height at x* (m/s),
+    so robots of every size get the same push in their own proportions.
+    """
+    n = biped.n_links
+    x0 = biped.equilibrium.copy()
+    jacobian = biped.com_jacobian(x0[:n])
+    height = float(biped.com(x0[:n])[1])
+    x0[2 * n - 1] = speed_per_metre * height / jacobian[0, n - 1]
+    return x0

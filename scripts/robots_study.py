@@ -1,0 +1,160 @@
+"""Every legged robot of example-robot-data: how it loads, its chain, and a standard push.
+
+For each robot of :data:`gaitstop.example_robots.EXAMPLE_ROBOTS`: the one call
+that loads it, the reduced chain (links, mass, kept and locked joints), and
+the outcome of the default controller (``mpc``) and of the thesis's
+switching controller from the standard push (x* with the top joint turning
+so that the centre of mass moves at 0.1 m/s per metre of its height, the
+actuators holding u*), on the pinned foot and on the MuJoCo plant, 10 s
+each. Runs go through ``gaitstop.sweep.run_sweep`` (a Dask LocalCluster) into
+the resumable table ``scripts/results/robots.csv``; the report is
+``scripts/results/robots.md``.
+
+Usage: python scripts/robots_study.py [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+from gaitstop.errors import GaitstopError
+from gaitstop.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
+from gaitstop.stabilize import check_initial_state
+from gaitstop.sweep import SweepCase, run_sweep
+from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX
+from gaitstop.sweep.states import standard_push
+
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+PUSH = 0.1
+"""m/s of centre of mass speed per metre of its height."""
+DURATION = 10.0
+CONTROLLERS = ("mpc", "switching")
+PLANTS = ("pinned", "mujoco")
+
+
+def cases() -> list[SweepCase]:
+    """Every robot × controller × plant, from the standard push with the actuators holding."""
+    return [
+        SweepCase(
+            EXAMPLE_ROBOT_PREFIX + name,
+            controller,
+            PUSH,
+            0,
+            "push",
+            plant=plant,
+            initial_torque="hold",
+        )
+        for name in EXAMPLE_ROBOTS
+        for controller in CONTROLLERS
+        for plant in PLANTS
+    ]
+
+
+def _call(name: str) -> str:
+    options = ", ".join(f"{key}={value!r}" for key, value in EXAMPLE_ROBOTS[name].items())
+    return f"`load_example_robot({name!r})`" + (
+        f" → `load_biped(urdf, {options})`" if options else ""
+    )
+
+
+def _outcome(row: dict) -> str:
+    if row["outcome"] == "infeasible":
+        return f"infeasible at t = 0 ({row['feasibility']})"
+    if row["success"] == "True":
+        return f"✓ {float(row['settling_s']):.2f} s"
+    cause = f" ({row['fall_cause']})" if row["fall_cause"] else ""
+    slip = f", slip {float(row['max_slip_mm']):.1f} mm" if row["plant"] == "mujoco" else ""
+    return f"✗ {row['outcome']}{cause} at {float(row['end_s']):.2f} s{slip}"
+
+
+def describe(name: str) -> dict:
+    """What loading robot ``name`` gives (in this process)."""
+    start = time.perf_counter()
+    biped = load_example_robot(name)
+    load_s = time.perf_counter() - start
+    report = biped.reduction
+    x0 = standard_push(biped, PUSH)
+    try:
+        check_initial_state(biped, x0, biped.default_initial_torque)
+        start_state = "feasible"
+    except GaitstopError as error:
+        start_state = str(error).split(": ", 1)[-1][:120]
+    return {
+        "biped": biped,
+        "load_s": load_s,
+        "kept": ", ".join(stance for stance, _ in report.kept),
+        "locked": len(report.locked),
+        "zeroed": ", ".join(report.posture_zeroed) or "–",
+        "push": x0[-1],
+        "start": start_state,
+    }
+
+
+def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
+    by_case = {
+        (r["robot"][len(EXAMPLE_ROBOT_PREFIX) :], r["controller"], r["plant"]): r for r in rows
+    }
+    lines = [
+        "# Every legged robot of example-robot-data",
+        "",
+        f"Produced by `python scripts/robots_study.py --workers {workers}` (Dask LocalCluster,"
+        f" {len(rows)} runs of up to {DURATION:g} s simulated, {wall_s:.0f} s of wall time on"
+        " this 2-core shared machine).",
+        "",
+        f"Push: x* with the top joint turning so the centre of mass moves at {PUSH} m/s per"
+        " metre of its height; the actuators start at the holding torques u*. Success:"
+        " ‖x − x*‖ < 1e-2 with the GRF in the cone at every instant (pinned foot), and slip"
+        " under 1 mm in MuJoCo. Gains: each robot's own (K_B poles and MPC horizon carried by"
+        " its time scale √(ℓ/g); MPC cone margins from its own uncertainty). Quadrupeds stand"
+        " on their hind pair, the front legs locked at the posture.",
+        "",
+        "| robot | call | chain: links, mass | kept joints (stance leg) | locked | posture"
+        " zeroed | feet | x0 | MPC pinned | MPC MuJoCo | switching pinned | switching MuJoCo |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    small_feet, recovered, failures = [], [], []
+    for name in EXAMPLE_ROBOTS:
+        info = describe(name)
+        biped = info["biped"]
+        feet = "flat" if name in FLAT_FEET else "point"
+        cells = [_outcome(by_case[(name, c, p)]) for c in CONTROLLERS for p in PLANTS]
+        lines.append(
+            f"| {name} | {_call(name)} | {biped.n_links}, {biped.total_mass:.3g} kg |"
+            f" {info['kept']} | {info['locked']} | {info['zeroed']} | {feet} |"
+            f" {info['start']} | " + " | ".join(cells) + " |"
+        )
+        if feet == "point":
+            small_feet.append(name)
+            ok = all(by_case[(name, "mpc", p)]["success"] == "True" for p in PLANTS)
+            (recovered if ok else failures).append(name)
+    share = len(recovered) / len(small_feet)
+    lines += [
+        "",
+        "## Goals",
+        "",
+        f"- All load: {len(EXAMPLE_ROBOTS)}/{len(EXAMPLE_ROBOTS)} (met).",
+        f"- Point or small feet recovering the push with the default controller in both plants:"
+        f" {len(recovered)}/{len(small_feet)} ({100 * share:.0f} %; goal ≥ 90 %:"
+        f" {'met' if share >= 0.9 else 'missed'})."
+        + (f" Not recovered: {', '.join(failures)}." if failures else ""),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    arguments = parser.parse_args()
+    start = time.perf_counter()
+    rows = run_sweep(cases(), RESULTS / "robots.csv", workers=arguments.workers, duration=DURATION)
+    wall = time.perf_counter() - start
+    report = write_report(rows, wall, arguments.workers)
+    (RESULTS / "robots.md").write_text(report)
+    print(report)
+
+
+if __name__ == "__main__":
+    main()
