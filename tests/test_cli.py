@@ -10,6 +10,7 @@ import pytest
 import umsgpack
 
 from gaitstop.cli import main
+from gaitstop.example_robots import example_robot_urdf
 
 
 def test_help_lists_the_commands(capsys):
@@ -59,6 +60,9 @@ def test_short_stabilize_run_writes_every_file(tmp_path, capsys):
         (["stabilize", "--robot", "/no/such/robot.urdf"], "neither a built-in robot"),
         (["stabilize", "--x0", "1,2,3"], "--x0 needs 6 numbers"),
         (["stabilize", "--x0", "0.3,0,0,0,0,0"], "infeasible initial state"),
+        (["model", "--robot", str(example_robot_urdf("solo12"))], "--swing-foot-frame"),
+        (["stabilize", "--initial-torque", "a,b"], "--initial-torque"),
+        (["model", "--posture", "left_knee=x"], "--posture"),
     ],
 )
 def test_errors_are_one_line_with_nonzero_exit(arguments, message):
@@ -82,3 +86,14 @@ def test_version_and_license():
     root = Path(__file__).resolve().parents[1]
     assert "BSD 3-Clause" in (root / "LICENSE").read_text()
     assert 'license = "BSD-3-Clause"' in (root / "pyproject.toml").read_text()
+
+
+def test_robot_flags_reach_the_loader(capsys):
+    assert main(["model", "--robot", "erd:solo12"]) == 0
+    report = capsys.readouterr().out
+    assert "kept joints (foot up): HL_KFE + HR_KFE, HL_HFE + HR_HFE" in report
+    assert "posture values set to 0" in report
+    assert main(["model", "--robot", "rabbit", "--mu", "0.5", "--f-max", "400"]) == 0
+    assert "mu = 0.5, F_max = 400.0 N" in capsys.readouterr().out
+    assert main(["model", "--robot", "erd:bolt", "--posture", "FL_KFE=-1,FR_KFE=-1"]) == 0
+    assert "posture: FL_KFE -1, FR_KFE -1" in capsys.readouterr().out

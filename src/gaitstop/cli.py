@@ -15,18 +15,79 @@ import numpy as np
 
 from gaitstop import __version__
 from gaitstop.errors import GaitstopError, SettingError
+from gaitstop.example_robots import load_example_robot
 from gaitstop.model.loader import load_biped
 from gaitstop.report import write_report
 from gaitstop.scenarios import SCENARIOS, scenario_state
 from gaitstop.sim.simulate import PLANTS
 from gaitstop.stabilize import CONTROLLERS, stabilize
-from gaitstop.sweep.cases import INITIAL_TORQUES
+from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, INITIAL_TORQUES
 from gaitstop.sweep.states import FAMILIES
 
 
+class DefaultsFormatter(argparse.HelpFormatter):
+    """Help that shows each option's default, unless it has none (None, False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.default not in (None, False, argparse.SUPPRESS) and "%(default)" not in text:
+            text += " (default: %(default)s)"
+        return text
+
+
+def _names(text: str | None) -> list[str] | None:
+    return None if text is None else [name.strip() for name in text.split(",") if name.strip()]
+
+
+def _posture(text: str | None):
+    """An SRDF state name, or ``joint=value,…`` joint values."""
+    if text is None or "=" not in text:
+        return text
+    values = {}
+    for item in text.split(","):
+        joint, _, value = item.partition("=")
+        try:
+            values[joint.strip()] = float(value)
+        except ValueError as error:
+            raise SettingError("--posture", text, "a state name or joint=value,…") from error
+    return values
+
+
+def _load(arguments: argparse.Namespace):
+    """The standing model the robot flags describe."""
+    options = {
+        "foot_frame": arguments.foot_frame,
+        "swing_foot_frame": arguments.swing_foot_frame,
+        "keep_joints": _names(arguments.keep_joints),
+        "locked_joints": _names(arguments.locked_joints),
+        "posture": _posture(arguments.posture),
+        "srdf": arguments.srdf,
+        "up_axis": arguments.up_axis,
+        "gravity": arguments.gravity,
+        "friction_coefficient": arguments.mu,
+        "max_normal_force": arguments.f_max,
+    }
+    given = {key: value for key, value in options.items() if value is not None}
+    if arguments.robot.startswith(EXAMPLE_ROBOT_PREFIX):
+        return load_example_robot(arguments.robot[len(EXAMPLE_ROBOT_PREFIX) :], **given)
+    return load_biped(arguments.robot, **given)
+
+
 def _model_command(arguments: argparse.Namespace) -> int:
-    print(load_biped(arguments.robot).summary())
+    print(_load(arguments).summary())
     return 0
+
+
+def _initial_torque(arguments: argparse.Namespace, model) -> np.ndarray:
+    text = arguments.initial_torque
+    if text == "hold":
+        return model.default_initial_torque
+    if text == "zero":
+        return np.zeros(model.n_inputs)
+    try:
+        return np.array([float(v) for v in text.split(",")])
+    except ValueError as error:
+        raise SettingError("--initial-torque", text, "hold, zero or u1,u2,… in N m") from error
 
 
 def _initial_state(arguments: argparse.Namespace, model) -> np.ndarray:
@@ -45,8 +106,9 @@ def _initial_state(arguments: argparse.Namespace, model) -> np.ndarray:
 
 def _run(arguments: argparse.Namespace):
     """Load the robot, simulate, print the summary: ``(model, result)``."""
-    model = load_biped(arguments.robot)
+    model = _load(arguments)
     x0 = _initial_state(arguments, model)
+    torque0 = _initial_torque(arguments, model)
     print(f"{model.name}: {model.n_links} links; x0 = {np.round(x0, 4).tolist()}", flush=True)
     print(
         f"simulating {arguments.duration} s with the {arguments.controller} controller ...",
@@ -58,6 +120,7 @@ def _run(arguments: argparse.Namespace):
         controller=arguments.controller,
         plant=arguments.plant,
         duration=arguments.duration,
+        initial_torque=torque0,
         stop_on_convergence=arguments.stop_on_convergence,
     )
     print(result.summary())
@@ -211,11 +274,38 @@ def _sweep_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
+    robot = parser.add_argument_group("robot (gaitstop.load_biped)")
+    robot.add_argument(
+        "--robot",
+        default="rabbit",
+        help="built-in name (rabbit, rabbit5, acrobot, chain4, bolt), erd:<name> for"
+        " example-robot-data's (with gaitstop's catalogue call), or a URDF path",
+    )
+    robot.add_argument("--foot-frame", help="stance foot link (default: *foot*/*sole* links)")
+    robot.add_argument("--swing-foot-frame", help="swing foot link")
+    robot.add_argument("--keep-joints", help="exactly these joints kept, comma-separated")
+    robot.add_argument("--locked-joints", help="joints locked besides the automatic ones")
+    robot.add_argument("--posture", help="SRDF state name, or joint=value,… in rad")
+    robot.add_argument("--srdf", help="SRDF file of --posture (default: beside the URDF)")
+    robot.add_argument("--up-axis", help="the URDF's up direction: x, y, z, -x, … (default z)")
+    robot.add_argument(
+        "--mu", type=float, help="friction coefficient (default: the robot's or 0.6)"
+    )
+    robot.add_argument("--gravity", type=float, help="m/s² (default: the robot's or 9.81)")
+    robot.add_argument("--f-max", type=float, help="normal force bound, N (default: none)")
+
+
 def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--robot", default="rabbit", help="built-in name or a URDF path")
-    parser.add_argument("--scenario", default="hard", choices=SCENARIOS)
+    _add_robot_arguments(parser)
+    parser.add_argument(
+        "--initial-torque",
+        default="hold",
+        help="actuator torques at t = 0: hold (u* when nonzero), zero, or u1,u2,… N m",
+    )
+    parser.add_argument("--scenario", default="hard", choices=SCENARIOS, help="named x0")
     parser.add_argument("--x0", help="initial state q…,q̇… (overrides --scenario)")
-    parser.add_argument("--controller", default="mpc", choices=CONTROLLERS)
+    parser.add_argument("--controller", default="mpc", choices=CONTROLLERS, help="controller")
     parser.add_argument(
         "--plant", default="pinned", choices=PLANTS, help="pinned foot, or MuJoCo's sphere foot"
     )
@@ -234,26 +324,36 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"gaitstop {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
 
-    model = commands.add_parser("model", help="print a robot's standing model summary")
-    model.add_argument(
-        "--robot",
-        default="rabbit",
-        help="built-in name (rabbit, rabbit5, acrobot, chain4, bolt) or a URDF path",
+    model = commands.add_parser(
+        "model",
+        formatter_class=DefaultsFormatter,
+        help="print a robot's standing model summary",
     )
+    _add_robot_arguments(model)
     model.set_defaults(run=_model_command)
 
-    run = commands.add_parser("stabilize", help="run one recovery and write its files")
+    run = commands.add_parser(
+        "stabilize",
+        formatter_class=DefaultsFormatter,
+        help="run one recovery and write its files",
+    )
     _add_run_arguments(run)
     run.add_argument("--out", default="out", help="output directory")
     run.set_defaults(run=_stabilize_command)
 
-    view = commands.add_parser("view", help="run one recovery and stream it to meshcat")
+    view = commands.add_parser(
+        "view",
+        formatter_class=DefaultsFormatter,
+        help="run one recovery and stream it to meshcat",
+    )
     _add_run_arguments(view)
     view.add_argument("--no-wait", action="store_true", help="exit after streaming")
     view.set_defaults(run=_view_command)
 
     sweep = commands.add_parser(
-        "sweep", help="controllers x post-impact states x perturbations x plants, on Dask"
+        "sweep",
+        formatter_class=DefaultsFormatter,
+        help="controllers x post-impact states x perturbations x plants, on Dask",
     )
     sweep.add_argument(
         "--robot", default="rabbit", help="built-in robot name, or erd:<name> (example-robot-data)"

@@ -106,12 +106,17 @@ def choose_feet(
         candidates = leaves if len(leaves) >= 2 else candidates
     if foot_frame is None:
         if swing_foot_frame is not None:
-            raise FootFrameError(None, candidates, "a swing foot needs a stance foot_frame")
+            raise FootFrameError(
+                None, candidates, "a swing foot needs a stance foot_frame (--foot-frame)"
+            )
         if not candidates:
             return FeetChoice(stance=tree.root, swing=None)
         if len(candidates) > 2:
             raise FootFrameError(
-                None, candidates, "more than two foot links; pass foot_frame and swing_foot_frame"
+                None,
+                candidates,
+                "more than two foot links; pass foot_frame and swing_foot_frame (--foot-frame,"
+                " --swing-foot-frame)",
             )
         return FeetChoice(
             stance=candidates[0], swing=candidates[1] if len(candidates) == 2 else None
@@ -119,7 +124,9 @@ def choose_feet(
     if swing_foot_frame is None:
         others = [link for link in candidates if link != foot_frame]
         if len(others) > 1:
-            raise FootFrameError(None, others, "ambiguous swing foot; pass swing_foot_frame")
+            raise FootFrameError(
+                None, others, "ambiguous swing foot; pass swing_foot_frame (--swing-foot-frame)"
+            )
         swing_foot_frame = others[0] if others else None
     if swing_foot_frame == foot_frame:
         raise FootFrameError(
@@ -254,7 +261,7 @@ def select_joints(
                 joint.name,
                 joint.axis,
                 "neither parallel nor perpendicular to the sagittal axis; lock or keep it"
-                " explicitly (locked_joints, keep_joints)",
+                " explicitly (locked_joints, keep_joints; --locked-joints, --keep-joints)",
             )
         locked[joint.name] = PERPENDICULAR
         if feet.swing is None:

@@ -56,7 +56,8 @@ def _group_path(
                 return groups, joints
             if len(onward) > 1:
                 raise ChainStructureError(
-                    "the chain branches; name foot_frame and swing_foot_frame for a biped",
+                    "the chain branches; name foot_frame and swing_foot_frame for a biped"
+                    " (--foot-frame, --swing-foot-frame)",
                     sorted(j.name for _, j in onward),
                 )
             previous = groups[-1]
