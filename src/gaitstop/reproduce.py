@@ -1,10 +1,10 @@
 """``gaitstop reproduce``: run every scripted experiment and collect one report.
 
-The experiments are the scripts in the checkout's ``scripts/`` (one per
-thesis figure or table). This runs them in turn, showing progress, with
-``$GAITSTOP_RESULTS`` pointing at the report's directory (so the committed
-``scripts/results/`` stay as they are), and joins their Markdown into
-``report.md`` beside their figures.
+The experiments are gaitstop's scripts (the checkout's ``scripts/``, shipped
+in the wheel as package data; one per thesis figure or table). This runs
+them in turn, showing progress, with ``$GAITSTOP_RESULTS`` pointing at the
+report's directory (so the committed ``scripts/results/`` stay as they are),
+and joins their Markdown into ``report.md`` beside their figures.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ import time
 from pathlib import Path
 
 from gaitstop.errors import GaitstopError
-from gaitstop.robots import REPOSITORY
+from gaitstop.robots import data_directory
 
-SCRIPTS = REPOSITORY / "scripts"
+SCRIPTS = data_directory("scripts")
 EXPERIMENTS = (
     ("Thesis Fig. 3.3: blocked regions", "fig3_3_blocked_regions.py", [], "fig3_3.md"),
     ("Thesis §3.5: LARC", "larc_rank.py", [], "larc.md"),

@@ -1,18 +1,38 @@
-"""Built-in robots: their URDF files and standing options (robots/*.yaml)."""
+"""Built-in robots: their URDF files and standing options (robots/*.yaml).
+
+The checkout's top-level ``urdf/``, ``robots/`` and ``scripts/`` are shipped
+in the wheel as ``gaitstop/data/{urdf,robots,scripts}`` (pyproject's
+package-dir); :func:`data_directory` finds them there, or in the checkout when
+gaitstop runs from its source tree (an editable install).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import metadata
+from importlib import metadata, resources
 from pathlib import Path
 
 import yaml
 
 from gaitstop.errors import NotUrdfError
 
-REPOSITORY = Path(__file__).resolve().parents[2]
-URDF_DIRECTORY = REPOSITORY / "urdf"
-ROBOTS_DIRECTORY = REPOSITORY / "robots"
+DATA_FOLDERS = ("urdf", "robots", "scripts")
+
+
+def data_directory(kind: str) -> Path:
+    """The folder of gaitstop's ``kind`` data ("urdf", "robots" or "scripts").
+
+    The installed package's ``gaitstop/data/<kind>`` (a regular wheel), else the
+    source checkout's top-level ``<kind>/``.
+    """
+    if kind not in DATA_FOLDERS:
+        raise ValueError(f"unknown data folder {kind!r}; one of {DATA_FOLDERS}")
+    packaged = Path(str(resources.files("gaitstop"))) / "data" / kind
+    if packaged.is_dir():
+        return packaged
+    return Path(__file__).resolve().parents[2] / kind
+
+
 BOLT_URDF = "cmeel.prefix/share/example-robot-data/robots/bolt_description/robots/bolt.urdf"
 
 
@@ -46,15 +66,14 @@ def example_robot_data_file(relative: str) -> Path:
 
 def builtin_robots() -> dict[str, BuiltinRobot]:
     """The built-in robots by name."""
+    urdf, parameters = data_directory("urdf"), data_directory("robots")
     chain = {
-        name: BuiltinRobot(name, URDF_DIRECTORY / f"{name}.urdf", ROBOTS_DIRECTORY / f"{name}.yaml")
+        name: BuiltinRobot(name, urdf / f"{name}.urdf", parameters / f"{name}.yaml")
         for name in ("acrobot", "chain4", "rabbit")
     }
-    chain["rabbit5"] = BuiltinRobot(
-        "rabbit5", URDF_DIRECTORY / "rabbit5.urdf", ROBOTS_DIRECTORY / "rabbit.yaml"
-    )
+    chain["rabbit5"] = BuiltinRobot("rabbit5", urdf / "rabbit5.urdf", parameters / "rabbit.yaml")
     chain["bolt"] = BuiltinRobot(
-        "bolt", example_robot_data_file(BOLT_URDF), ROBOTS_DIRECTORY / "bolt.yaml"
+        "bolt", example_robot_data_file(BOLT_URDF), parameters / "bolt.yaml"
     )
     return chain
 
