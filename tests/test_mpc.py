@@ -149,3 +149,28 @@ def test_a_plan_that_runs_away_never_reaches_the_robot(models):
     result = gaitstop.stabilize(chain4, x0, duration=0.4)
     assert result.outcome != "diverged"
     assert np.all(np.isfinite(result.command))
+
+
+def test_the_planner_keeps_a_joint_inside_a_reachable_limit():
+    """From the mild push RABBIT's knee bends to 0.09 rad; with the knee limited to 0.05 rad
+    in its URDF the MPC recovers without reaching it. Limits a half turn away add no rows."""
+    import casadi as ca
+
+    from gaitstop.control.mpc_problem import joint_limit_rows
+    from gaitstop.robots import builtin_robot
+
+    free = gaitstop.load_biped("rabbit")
+    assert joint_limit_rows(free, ca.SX.sym("q", 3)).numel() == 0
+    text = builtin_robot("rabbit").urdf.read_text()
+    limit = '<limit effort="200.0" lower="-3.141592653589793" upper="3.141592653589793"'
+    assert text.count(limit) == 2
+    limited = gaitstop.load_biped(
+        text.replace(limit, limit.replace('upper="3.1', 'upper="0.05" x="'), 1)
+    )
+    assert limited.position_limits[0, 1] == 0.05
+    x0 = gaitstop.scenario_state("mild", free)
+    unconstrained = gaitstop.stabilize(free, x0, duration=1.5)
+    assert np.max(unconstrained.x[:, 1]) > 0.08
+    result = gaitstop.stabilize(limited, x0, duration=3.0)
+    assert result.success
+    assert np.max(result.x[:, 1]) < 0.05

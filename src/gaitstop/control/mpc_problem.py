@@ -7,8 +7,9 @@ actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
 
 - running, per second: ``½ (‖q − q*‖²_{w_q} + ‖q̇‖²_{w_v} + ‖u − u*‖²_{w_u})``
   plus relaxed log barriers (weight ρ) on the tightened cone rows, scaled by
-  the weight ``m g``, and on the torque limits, recentred so that they have
-  no gradient at x* (the optimum stays at x*);
+  the weight ``m g``, on the torque limits and on the joint position limits
+  within reach (:func:`joint_limit_rows`), recentred so that they have no
+  gradient at x* (the optimum stays at x*);
 - terminal: the LQR cost-to-go ``½ δzᵀ P δz`` of the planner's own
   linearisation at ``(z*, u*)`` (discrete Riccati equation), so a finite
   horizon inherits the infinite-horizon regulator near x*, plus the barriers.
@@ -63,6 +64,23 @@ class PlannerWeights:
                 raise SettingError(name, value, "a planner weight must be finite and >= 0")
         if not (np.isfinite(self.relaxation) and self.relaxation > 0.0):
             raise SettingError("relaxation", self.relaxation, "must be finite and > 0")
+
+
+def joint_limit_rows(biped: StandingModel, q: ca.SX) -> ca.SX:
+    """Barrier rows ``q_k − lower_k ≥ 0`` and ``upper_k − q_k ≥ 0`` (rad) of the reachable limits.
+
+    A limit less than π from the chain's zero (the posture) is one the
+    standing task can meet (a knee's straight-leg stop); one at π or beyond
+    needs a half turn and gets no row, so robots without such limits plan as
+    before.
+    """
+    rows = []
+    for k, (lower, upper) in enumerate(biped.position_limits, start=1):
+        if abs(lower) < np.pi:
+            rows.append(q[k] - lower)
+        if abs(upper) < np.pi:
+            rows.append(upper - q[k])
+    return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
 
 def _rk4(field, z, u, h):
@@ -141,7 +159,7 @@ def standing_problem(
     running_weights = np.concatenate(
         [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, weights.command)]
     )
-    rows = ca.vertcat(cone_rows, torque_rows)
+    rows = ca.vertcat(cone_rows, torque_rows, joint_limit_rows(biped, q))
     centre = np.array(ca.Function("rows", [z, u], [rows])(z_star, u_star)).ravel()
     running = scaled_cost(
         gauss_newton_cost(
