@@ -111,6 +111,10 @@ def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
         " its time scale √(ℓ/g); MPC cone margins from its own uncertainty). Quadrupeds stand"
         " on their hind pair, the front legs locked at the posture.",
         "",
+        "A start that `gaitstop.stabilize` refuses (column x0: below the ground, outside the"
+        " joint limits) counts as not recovered even where the sweep, which simulates it"
+        " anyway, converged.",
+        "",
         "| robot | call | chain: links, mass | kept joints (stance leg) | locked | posture"
         " zeroed | feet | x0 | MPC pinned | MPC MuJoCo | switching pinned | switching MuJoCo |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -128,7 +132,9 @@ def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
         )
         if feet == "point":
             small_feet.append(name)
-            ok = all(by_case[(name, "mpc", p)]["success"] == "True" for p in PLANTS)
+            ok = info["start"] == "feasible" and all(
+                by_case[(name, "mpc", p)]["success"] == "True" for p in PLANTS
+            )
             (recovered if ok else failures).append(name)
     share = len(recovered) / len(small_feet)
     lines += [

@@ -29,11 +29,8 @@ EXAMPLE_ROBOTS: dict[str, dict] = {
         "swing_foot_frame": "RIGHT_FOOT",
         "posture": "default",
     },
-    "simple_humanoid": {
-        "foot_frame": "l_ankle",
-        "swing_foot_frame": "r_ankle",
-        "posture": "half_sitting",
-    },
+    # its SRDF's half_sitting bends the knees to 0.873 rad, beyond the URDF's 0.7 rad limit
+    "simple_humanoid": {"foot_frame": "l_ankle", "swing_foot_frame": "r_ankle"},
     "human": {"foot_frame": "left_foot", "swing_foot_frame": "right_foot", "up_axis": "y"},
     "solo8": {"foot_frame": "HL_FOOT", "swing_foot_frame": "HR_FOOT", "posture": "standing"},
     "solo12": {"foot_frame": "HL_FOOT", "swing_foot_frame": "HR_FOOT", "posture": "standing"},
