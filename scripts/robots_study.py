@@ -7,8 +7,8 @@ switching controller from the standard push (x* with the top joint turning
 so that the centre of mass moves at 0.1 m/s per metre of its height, the
 actuators holding u*), on the pinned foot and on the MuJoCo plant, 10 s
 each. Runs go through ``gaitstop.sweep.run_sweep`` (a Dask LocalCluster) into
-the resumable table ``scripts/results/robots.csv``; the report is
-``scripts/results/robots.md``.
+the resumable table ``scripts/results/robots.csv``, with the recoverability
+oracle's verdict on each push; the report is ``scripts/results/robots.md``.
 
 Usage: python scripts/robots_study.py [--workers 2]
 """
@@ -23,7 +23,7 @@ from pathlib import Path
 from gaitstop.errors import GaitstopError
 from gaitstop.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
 from gaitstop.stabilize import check_initial_state
-from gaitstop.sweep import SweepCase, run_sweep
+from gaitstop.sweep import ORACLE, SweepCase, run_sweep
 from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX
 from gaitstop.sweep.states import standard_push
 
@@ -36,8 +36,9 @@ PLANTS = ("pinned", "mujoco")
 
 
 def cases() -> list[SweepCase]:
-    """Every robot × controller × plant, from the standard push with the actuators holding."""
-    return [
+    """Every robot × controller × plant from the standard push (actuators holding), and the
+    recoverability oracle's verdict on each push."""
+    runs = [
         SweepCase(
             EXAMPLE_ROBOT_PREFIX + name,
             controller,
@@ -51,6 +52,11 @@ def cases() -> list[SweepCase]:
         for controller in CONTROLLERS
         for plant in PLANTS
     ]
+    verdicts = [
+        SweepCase(EXAMPLE_ROBOT_PREFIX + name, ORACLE, PUSH, 0, "push", initial_torque="hold")
+        for name in EXAMPLE_ROBOTS
+    ]
+    return runs + verdicts
 
 
 def _call(name: str) -> str:
@@ -97,12 +103,14 @@ def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
     by_case = {
         (r["robot"][len(EXAMPLE_ROBOT_PREFIX) :], r["controller"], r["plant"]): r for r in rows
     }
+    worker_s = sum(float(row["wall_s"] or 0.0) for row in rows)
     lines = [
         "# Every legged robot of example-robot-data",
         "",
-        f"Produced by `python scripts/robots_study.py --workers {workers}` (Dask LocalCluster,"
-        f" {len(rows)} runs of up to {DURATION:g} s simulated, {wall_s:.0f} s of wall time on"
-        " this 2-core shared machine).",
+        f"Produced by `python scripts/robots_study.py --workers {workers}` (Dask LocalCluster"
+        f" on this 2-core shared machine): {len(rows)} cases (runs of up to {DURATION:g} s"
+        f" simulated, and oracle verdicts) took {worker_s:.0f} s of worker time (sum of per-case"
+        f" wall times; this invocation {wall_s:.0f} s of wall time).",
         "",
         f"Push: x* with the top joint turning so the centre of mass moves at {PUSH} m/s per"
         " metre of its height; the actuators start at the holding torques u*. Success:"
@@ -116,19 +124,22 @@ def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
         " anyway, converged.",
         "",
         "| robot | call | chain: links, mass | kept joints (stance leg) | locked | posture"
-        " zeroed | feet | x0 | MPC pinned | MPC MuJoCo | switching pinned | switching MuJoCo |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        " zeroed | feet | x0 | oracle | MPC pinned | MPC MuJoCo | switching pinned |"
+        " switching MuJoCo |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    small_feet, recovered, failures = [], [], []
+    small_feet, recovered, failures, planned = [], [], [], []
     for name in EXAMPLE_ROBOTS:
         info = describe(name)
         biped = info["biped"]
         feet = "flat" if name in FLAT_FEET else "point"
         cells = [_outcome(by_case[(name, c, p)]) for c in CONTROLLERS for p in PLANTS]
+        verdict = by_case[(name, ORACLE, "pinned")]
+        plan = "plan found" if verdict["success"] == "True" else verdict["outcome"]
         lines.append(
             f"| {name} | {_call(name)} | {biped.n_links}, {biped.total_mass:.3g} kg |"
             f" {info['kept']} | {info['locked']} | {info['zeroed']} | {feet} |"
-            f" {info['start']} | " + " | ".join(cells) + " |"
+            f" {info['start']} | {plan} | " + " | ".join(cells) + " |"
         )
         if feet == "point":
             small_feet.append(name)
@@ -136,6 +147,8 @@ def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
                 by_case[(name, "mpc", p)]["success"] == "True" for p in PLANTS
             )
             (recovered if ok else failures).append(name)
+            if not ok and info["start"] == "feasible" and verdict["success"] == "True":
+                planned.append(name)
     share = len(recovered) / len(small_feet)
     lines += [
         "",
@@ -146,6 +159,9 @@ def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
         f" {len(recovered)}/{len(small_feet)} ({100 * share:.0f} %; goal ≥ 90 %:"
         f" {'met' if share >= 0.9 else 'missed'})."
         + (f" Not recovered: {', '.join(failures)}." if failures else ""),
+        f"- Of those not recovered from a feasible start, the oracle found a recovery (tracked"
+        f" in the pinned plant) for {len(planned)}: {', '.join(planned) or 'none'} — there the"
+        " controller, not the push, is what fails.",
     ]
     return "\n".join(lines) + "\n"
 
