@@ -35,7 +35,7 @@ CONTROLLERS = ("mpc", "switching")
 PLANTS = ("pinned", "mujoco")
 
 
-def cases() -> list[SweepCase]:
+def cases(robots: list[str]) -> list[SweepCase]:
     """Every robot × controller × plant from the standard push (actuators holding), and the
     recoverability oracle's verdict on each push."""
     runs = [
@@ -48,13 +48,13 @@ def cases() -> list[SweepCase]:
             plant=plant,
             initial_torque="hold",
         )
-        for name in EXAMPLE_ROBOTS
+        for name in robots
         for controller in CONTROLLERS
         for plant in PLANTS
     ]
     verdicts = [
         SweepCase(EXAMPLE_ROBOT_PREFIX + name, ORACLE, PUSH, 0, "push", initial_torque="hold")
-        for name in EXAMPLE_ROBOTS
+        for name in robots
     ]
     return runs + verdicts
 
@@ -99,7 +99,7 @@ def describe(name: str) -> dict:
     }
 
 
-def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
+def write_report(rows: list[dict], robots: list[str], wall_s: float, workers: int) -> str:
     by_case = {
         (r["robot"][len(EXAMPLE_ROBOT_PREFIX) :], r["controller"], r["plant"]): r for r in rows
     }
@@ -129,7 +129,7 @@ def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     small_feet, recovered, failures, planned = [], [], [], []
-    for name in EXAMPLE_ROBOTS:
+    for name in robots:
         info = describe(name)
         biped = info["biped"]
         feet = "flat" if name in FLAT_FEET else "point"
@@ -149,12 +149,12 @@ def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
             (recovered if ok else failures).append(name)
             if not ok and info["start"] == "feasible" and verdict["success"] == "True":
                 planned.append(name)
-    share = len(recovered) / len(small_feet)
+    share = len(recovered) / max(len(small_feet), 1)
     lines += [
         "",
         "## Goals",
         "",
-        f"- All load: {len(EXAMPLE_ROBOTS)}/{len(EXAMPLE_ROBOTS)} (met).",
+        f"- All load: {len(robots)}/{len(robots)} (met).",
         f"- Point or small feet recovering the push with the default controller in both plants:"
         f" {len(recovered)}/{len(small_feet)} ({100 * share:.0f} %; goal ≥ 90 %:"
         f" {'met' if share >= 0.9 else 'missed'})."
@@ -169,11 +169,15 @@ def write_report(rows: list[dict], wall_s: float, workers: int) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--robots", default=",".join(EXAMPLE_ROBOTS), help="comma-separated")
     arguments = parser.parse_args()
+    robots = [name for name in arguments.robots.split(",") if name]
     start = time.perf_counter()
-    rows = run_sweep(cases(), RESULTS / "robots.csv", workers=arguments.workers, duration=DURATION)
+    rows = run_sweep(
+        cases(robots), RESULTS / "robots.csv", workers=arguments.workers, duration=DURATION
+    )
     wall = time.perf_counter() - start
-    report = write_report(rows, wall, arguments.workers)
+    report = write_report(rows, robots, wall, arguments.workers)
     (RESULTS / "robots.md").write_text(report)
     print(report)
 

@@ -50,6 +50,7 @@ EXPERIMENTS = (
     ),
     ("Sweep throughput on Dask", "bench_sweep.py", ["--repeats", "1"], "bench_sweep.md"),
     ("K_D activation times, Python and compiled", "bench_kd.py", [], "bench_kd.md"),
+    ("Every legged robot of example-robot-data", "robots_study.py", [], "robots.md"),
     (
         "Standing-model call times",
         "bench_model.py",
@@ -77,6 +78,7 @@ QUICK_ARGUMENTS = {
     ],
     "bench_sweep.py": ["--states", "2", "--repeats", "1"],
     "bench_kd.py": ["--states", "2", "--levels", "0.5", "--duration", "1"],
+    "robots_study.py": ["--robots", "bolt,double_pendulum"],
 }
 
 
