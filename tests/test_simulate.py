@@ -283,3 +283,22 @@ def test_records_can_be_decimated_and_keep_the_first_and_last_instants(models, r
     for bad in (0, 2.5, -1):
         with pytest.raises(SettingError, match="record_every"):
             gaitstop.simulate(rabbit, controller, x0, duration=0.01, record_every=bad)
+
+
+def test_a_result_plots_and_writes_its_viewer(tmp_path, monkeypatch):
+    import webbrowser
+
+    import gaitstop
+
+    rabbit = gaitstop.load_biped("rabbit")
+    result = gaitstop.stabilize(rabbit, gaitstop.scenario_state("mild", rabbit), duration=0.05)
+    assert result.biped is rabbit
+    paths = result.plot(tmp_path / "figures")
+    assert [p.name for p in paths] == ["joints.png", "grf.png", "torques.png", "lyapunov.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
+    page = result.to_html(tmp_path / "run.html").read_text()
+    assert "gaitstopCommands" in page
+    opened = []
+    monkeypatch.setattr(webbrowser, "open", opened.append)
+    shown = result.show(tmp_path / "shown.html")
+    assert shown.is_file() and opened == [shown.resolve().as_uri()]

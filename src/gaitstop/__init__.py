@@ -1,6 +1,7 @@
 """gaitstop: bring a walking point-feet biped to a safe standstill."""
 
 from gaitstop.contact import FrictionCone, admissible_set, is_blocked
+from gaitstop.control.balancing import BalancingGains
 from gaitstop.control.factory import make_controller
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.mpc_problem import PlannerWeights
@@ -20,6 +21,7 @@ from gaitstop.stabilize import stabilize
 
 __all__ = [
     "ActuatorModel",
+    "BalancingGains",
     "Controller",
     "FrictionCone",
     "MPCSettings",

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from gaitstop.control.supervisor import SupervisorLog
-from gaitstop.model.standing_model import state_error
+from gaitstop.errors import SettingError
+from gaitstop.model.standing_model import StandingModel, state_error
 
 FALL_CAUSES = ("slip", "lift-off", "overload", "toppled")
 SLIP_TOLERANCE = 1e-3
@@ -48,6 +50,8 @@ class StabilizeResult:
         "held" is where the foot would have slipped or lifted).
     wall_time : float
         s of wall time for the run.
+    biped : StandingModel or None
+        The controller's model of the run (for :meth:`plot`, :meth:`to_html`).
     """
 
     outcome: str
@@ -68,6 +72,51 @@ class StabilizeResult:
     foot_pinned: bool = True
     fall_cause: str | None = None
     wall_time: float = 0.0
+    biped: StandingModel | None = None
+
+    def plot(self, directory: str | Path = ".") -> list[Path]:
+        """Write the four standard figures (joints, GRF in the cone, torques, V) as PNGs.
+
+        Returns
+        -------
+        list of pathlib.Path
+            ``joints.png``, ``grf.png``, ``torques.png``, ``lyapunov.png`` in ``directory``.
+        """
+        from gaitstop.viz.figures import plot_grf_path, plot_joints, plot_lyapunov, plot_torques
+
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        cone = self._model("plot").friction_cone
+        return [
+            plot_joints(self, directory / "joints.png"),
+            plot_grf_path({self.biped.name: self}, cone, directory / "grf.png"),
+            plot_torques(self, directory / "torques.png"),
+            plot_lyapunov(self, directory / "lyapunov.png"),
+        ]
+
+    def to_html(self, path: str | Path) -> Path:
+        """Write the run as a self-contained meshcat animation (opens offline in a browser)."""
+        from gaitstop.viz.scene import write_animation_html
+
+        return write_animation_html(self, self._model("to_html"), Path(path))
+
+    def show(self, path: str | Path | None = None) -> Path:
+        """Write the animation (to ``path``, default a temporary file) and open it in a browser."""
+        import tempfile
+        import webbrowser
+
+        if path is None:
+            path = Path(tempfile.mkdtemp(prefix="gaitstop-")) / "animation.html"
+        written = self.to_html(path)
+        webbrowser.open(written.resolve().as_uri())
+        return written
+
+    def _model(self, method: str) -> StandingModel:
+        if self.biped is None:
+            raise SettingError(
+                "biped", None, f"{method}() needs the run's model; pass it as result.biped"
+            )
+        return self.biped
 
     @property
     def contact_lost(self) -> bool:

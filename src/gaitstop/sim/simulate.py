@@ -304,6 +304,7 @@ def simulate(
         foot_pinned=pinned,
         fall_cause=fall_cause,
         wall_time=wall,
+        biped=biped,
     )
 
 
