@@ -2,7 +2,8 @@
 
 Takes a screenshot of the page and of an empty page, dumps the page's DOM
 after its scripts ran, and exits non-zero unless the DOM has a canvas and the
-screenshot differs from the empty page (pixel statistics).
+overlay's live readout (time, controller, cone margin), and the screenshot
+differs from the empty page (pixel statistics).
 
 Usage: python scripts/check_viewer.py PAGE.html SCREENSHOT.png
 """
@@ -60,13 +61,20 @@ def main() -> int:
     image = screenshot(page.as_uri(), shot)
     dom = chromium("--dump-dom", page.as_uri())
     has_canvas = "<canvas" in dom
+    has_overlay = "cone margin" in dom and "gaitstop-overlay" in dom
     spread = float(image.std())
     difference = float(np.abs(image - empty).mean()) if image.shape == empty.shape else np.inf
     print(
-        f"canvas in DOM: {has_canvas}; screenshot std {spread:.1f} (empty page "
+        f"canvas in DOM: {has_canvas}; overlay readout: {has_overlay}; screenshot std"
+        f" {spread:.1f} (empty page "
         f"{empty.std():.1f}); mean difference from the empty page {difference:.1f}"
     )
-    if not has_canvas or spread < MIN_STANDARD_DEVIATION or difference < MIN_DIFFERENCE:
+    if (
+        not has_canvas
+        or not has_overlay
+        or spread < MIN_STANDARD_DEVIATION
+        or difference < MIN_DIFFERENCE
+    ):
         print("viewer check FAILED: the page did not render")
         return 1
     print(f"viewer check passed; screenshot in {shot}")

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Renders gaitstop's self-contained HTML animation in headless Chromium and fails
-# unless the page rendered: the DOM holds the scene's canvas and the screenshot is
+# unless the page rendered: the DOM holds the scene's canvas and the overlay's live
+# readout, and the screenshot is
 # not blank (pixel statistics against an empty page).
 # Usage: bash scripts/check_viewer.sh [OUT_DIR]   (run from the checkout; uses .venv)
 set -euo pipefail

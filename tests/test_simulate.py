@@ -1,5 +1,7 @@
 """simulate(): the controller and plant protocols, perturbations, delays, latency, outcomes."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -302,3 +304,21 @@ def test_a_result_plots_and_writes_its_viewer(tmp_path, monkeypatch):
     monkeypatch.setattr(webbrowser, "open", opened.append)
     shown = result.show(tmp_path / "shown.html")
     assert shown.is_file() and opened == [shown.resolve().as_uri()]
+
+
+def test_the_viewer_plays_the_first_second_slowed_and_reads_out_each_frame(tmp_path):
+    import gaitstop
+    from gaitstop.viz.scene import SLOW_MOTION_FACTOR, SLOW_MOTION_SPAN, simulated_time
+
+    playback = np.linspace(0.0, 10.0, 1001)
+    shown = simulated_time(playback)
+    assert np.all(np.diff(shown) > 0.0)
+    slow = playback < SLOW_MOTION_SPAN * SLOW_MOTION_FACTOR
+    np.testing.assert_allclose(np.diff(shown[slow]), np.diff(playback[slow]) / SLOW_MOTION_FACTOR)
+    np.testing.assert_allclose(np.diff(shown[~slow]), np.diff(playback[~slow]))
+    rabbit = gaitstop.load_biped("rabbit")
+    result = gaitstop.stabilize(rabbit, gaitstop.scenario_state("mild", rabbit), duration=0.5)
+    page = result.to_html(tmp_path / "run.html").read_text()
+    timeline = json.loads(page.split("var gaitstopTimeline = ")[1].split(";\n")[0])
+    assert abs(len(timeline["time"]) - 0.5 * SLOW_MOTION_FACTOR * timeline["fps"]) <= 1
+    assert timeline["mode"][0] in ("MPC", "filter") and "gaitstop-overlay" in page

@@ -5,8 +5,12 @@ each fixed in its chain link's frame; cylinders between the joints where the
 URDF has none), the ground, the friction cone at
 the foot, the GRF as an arrow at the foot (its length proportional to the
 force), and a marker above the robot coloured by the active controller
-(K_B blue, K_G orange, K_D red). The run is a meshcat animation, with the
-viewer's own play controls and time slider.
+(K_B blue, K_G orange, K_D red). The run is a meshcat animation that plays
+at once, the first :data:`SLOW_MOTION_SPAN` of simulated time slowed
+:data:`SLOW_MOTION_FACTOR` times (where the switching happens), with the
+viewer's own controls and time slider. The HTML page adds an overlay: the
+simulated time, the active controller, the cone margin and ‖x − x*‖ of the
+frame on screen, and the colour legend.
 
 :class:`RecordingWindow` stands in for meshcat's server connection: it keeps
 the packed commands, and :meth:`RecordingWindow.html` writes them into a page
@@ -17,6 +21,7 @@ server and no network.
 from __future__ import annotations
 
 import base64
+import json
 from pathlib import Path
 
 import meshcat
@@ -25,10 +30,15 @@ import meshcat.geometry as geometry
 import numpy as np
 import umsgpack
 
+from gaitstop.model.standing_model import state_error
 from gaitstop.robots import example_robot_data_file
 from gaitstop.viz.figures import MODE_COLOURS
 
 FRAMES_PER_SECOND = 30
+SLOW_MOTION_SPAN = 1.0
+"""s of simulated time at the start of a run played slowed down."""
+SLOW_MOTION_FACTOR = 4.0
+"""How many times slower than real time the slow-motion span plays."""
 WEIGHT_ARROW_LENGTH = 0.6
 """The robot's weight is drawn as an arrow this fraction of its height (in front of it)."""
 
@@ -43,16 +53,30 @@ class RecordingWindow:
         """Keep the command, packed as meshcat's viewer expects it."""
         self.commands.append(umsgpack.packb(command.lower()))
 
-    def html(self) -> str:
-        """A self-contained page: meshcat's viewer script and every recorded command."""
+    def html(self, timeline: dict | None = None) -> str:
+        """A self-contained page: meshcat's viewer, every recorded command, and the overlay.
+
+        ``timeline`` (from :meth:`RecoveryScene.animate`) holds per animation
+        frame the simulated time, controller, cone margin and ‖x − x*‖.
+        """
         script = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
         payload = ",\n".join(f'"{base64.b64encode(c).decode()}"' for c in self.commands)
+        legend = "".join(
+            f'<span style="color:{colour}">&#9679;</span> {mode} '
+            for mode, colour in MODE_COLOURS.items()
+        )
         return f"""<!DOCTYPE html>
 <html>
 <head><meta charset="utf-8"><title>gaitstop: standing recovery</title>
-<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; }}</style></head>
+<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; }}
+#gaitstop-overlay {{ position: absolute; top: 8px; left: 8px; padding: 6px 10px;
+  font: 13px/1.5 monospace; background: rgba(255,255,255,0.85); border-radius: 4px; }}</style>
+</head>
 <body>
 <div id="meshcat-pane"></div>
+<div id="gaitstop-overlay"><div id="gaitstop-readout">t = 0.000 s</div>
+<div>{legend}</div><div>red arrow: GRF (length: weight = {WEIGHT_ARROW_LENGTH:g} × height);
+green: friction cone</div><div id="gaitstop-speed"></div></div>
 <script>{script}</script>
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
@@ -63,6 +87,21 @@ for (const encoded of gaitstopCommands) {{
   const bytes = Uint8Array.from(atob(encoded), c => c.charCodeAt(0));
   viewer.handle_command_bytearray(bytes);
 }}
+var gaitstopTimeline = {json.dumps(timeline or {})};
+function gaitstopReadout() {{
+  var line = gaitstopTimeline;
+  if (line.time && line.time.length) {{
+    var playback = (viewer.animator && viewer.animator.mixer) ? viewer.animator.mixer.time : 0;
+    var k = Math.min(Math.max(Math.round(playback * line.fps), 0), line.time.length - 1);
+    document.getElementById("gaitstop-readout").textContent =
+      "t = " + line.time[k].toFixed(3) + " s   " + line.mode[k] +
+      "   cone margin " + line.margin[k].toFixed(1) + " N   |x - x*| " + line.error[k].toFixed(3);
+    document.getElementById("gaitstop-speed").textContent = playback < line.slow_until ?
+      "slow motion: " + line.slow_factor + "x slower" : "real time";
+  }}
+  requestAnimationFrame(gaitstopReadout);
+}}
+gaitstopReadout();
 </script>
 </body>
 </html>
@@ -154,7 +193,7 @@ class RecoveryScene:
         self.newtons_per_metre = model.total_mass * model.gravity / (WEIGHT_ARROW_LENGTH * height)
         vis["/Cameras/default"].set_transform(_translation([0.0, 0.0, 0.5 * height]))
         vis["/Cameras/default/rotated/<object>"].set_property(
-            "position", [0.0, 0.2 * height, 2.6 * height]
+            "position", [0.0, 0.15 * height, 1.6 * height]
         )
         weight = np.array([0.0, model.total_mass * model.gravity])
         self.pose(model.equilibrium[: model.n_links], weight, "K_B", vis)
@@ -219,17 +258,45 @@ class RecoveryScene:
             target[f"mode/{name}"].set_transform(marker)
             _set_visible(target[f"mode/{name}"], name == mode)
 
-    def animate(self, result, frames_per_second: int = FRAMES_PER_SECOND) -> None:
-        """Send the whole run as a meshcat animation (play controls and time slider)."""
+    def animate(self, result, frames_per_second: int = FRAMES_PER_SECOND) -> dict:
+        """Send the whole run as a meshcat animation that plays at once; return its timeline.
+
+        Frame f shows the simulated time ``simulated_time(f / fps)``: the first
+        :data:`SLOW_MOTION_SPAN` s slowed :data:`SLOW_MOTION_FACTOR` times.
+        """
         clip = animation.Animation(default_framerate=frames_per_second)
         n = self.model.n_links
         self.pose(result.x[0, :n], result.grf[0], str(result.mode[0]), self.vis)
-        times = np.arange(0.0, result.t[-1], 1.0 / frames_per_second)
+        slow_until = SLOW_MOTION_SPAN * SLOW_MOTION_FACTOR
+        playback = np.arange(0.0, slow_until + result.t[-1], 1.0 / frames_per_second)
+        times = simulated_time(playback)
+        times = times[times <= result.t[-1]]
         indices = np.searchsorted(result.t, times).clip(0, result.t.size - 1)
         for frame, k in enumerate(indices):
             with clip.at_frame(self.vis, frame) as target:
                 self.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), target)
-        self.vis.set_animation(clip, play=False)
+        self.vis.set_animation(clip, play=True, repetitions=1)
+        errors = np.linalg.norm(state_error(result.x[indices], result.equilibrium), axis=1)
+        return {
+            "fps": frames_per_second,
+            "time": np.round(result.t[indices], 4).tolist(),
+            "mode": [str(m) for m in result.mode[indices]],
+            "margin": np.round(result.cone_margin[indices], 2).tolist(),
+            "error": np.round(errors, 4).tolist(),
+            "slow_until": slow_until,
+            "slow_factor": SLOW_MOTION_FACTOR,
+        }
+
+
+def simulated_time(playback: np.ndarray) -> np.ndarray:
+    """The simulated time shown at each playback time (s): slow first, then real time."""
+    slow_until = SLOW_MOTION_SPAN * SLOW_MOTION_FACTOR
+    playback = np.asarray(playback, dtype=float)
+    return np.where(
+        playback < slow_until,
+        playback / SLOW_MOTION_FACTOR,
+        SLOW_MOTION_SPAN + (playback - slow_until),
+    )
 
 
 def resolve_mesh(filename: str) -> Path | None:
@@ -289,7 +356,7 @@ def write_animation_html(result, model, path: Path) -> Path:
     """The run as a self-contained HTML animation (no server, no network)."""
     window = RecordingWindow()
     scene = RecoveryScene(meshcat.Visualizer(window=window), model)
-    scene.animate(result)
+    timeline = scene.animate(result)
     path = Path(path)
-    path.write_text(window.html())
+    path.write_text(window.html(timeline))
     return path
