@@ -322,3 +322,12 @@ def test_the_viewer_plays_the_first_second_slowed_and_reads_out_each_frame(tmp_p
     timeline = json.loads(page.split("var gaitstopTimeline = ")[1].split(";\n")[0])
     assert abs(len(timeline["time"]) - 0.5 * SLOW_MOTION_FACTOR * timeline["fps"]) <= 1
     assert timeline["mode"][0] in ("MPC", "filter") and "gaitstop-overlay" in page
+
+
+def test_a_run_can_show_its_progress_and_gives_the_same_result(capsys):
+    rabbit = gaitstop.load_biped("rabbit")
+    x0 = gaitstop.scenario_state("mild", rabbit)
+    quiet = gaitstop.stabilize(rabbit, x0, duration=0.3)
+    shown = gaitstop.stabilize(rabbit, x0, duration=0.3, progress=True)
+    assert "simulated s" in capsys.readouterr().err
+    np.testing.assert_array_equal(shown.x, quiet.x)

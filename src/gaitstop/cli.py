@@ -73,6 +73,20 @@ def _load(arguments: argparse.Namespace):
     return load_biped(arguments.robot, **given)
 
 
+def describe_state(model, x0: np.ndarray, torque0: np.ndarray) -> str:
+    """The initial state with joint names and units, one joint per line."""
+    n = model.n_links
+    names = ("q0 (link 0 from the horizontal, unactuated)",) + tuple(
+        f"q{k} ({name})" for k, name in enumerate(model.chain.joint_names, start=1)
+    )
+    lines = [
+        f"  {name}: {x0[k]:+.4f} rad, {x0[n + k]:+.4f} rad/s"
+        + (f", torque {torque0[k - 1]:+.3f} N m" if k > 0 else "")
+        for k, name in enumerate(names)
+    ]
+    return "\n".join(lines)
+
+
 def _model_command(arguments: argparse.Namespace) -> int:
     print(_load(arguments).summary())
     return 0
@@ -109,7 +123,8 @@ def _run(arguments: argparse.Namespace):
     model = _load(arguments)
     x0 = _initial_state(arguments, model)
     torque0 = _initial_torque(arguments, model)
-    print(f"{model.name}: {model.n_links} links; x0 = {np.round(x0, 4).tolist()}", flush=True)
+    print(f"{model.name}: {model.n_links} links; initial state", flush=True)
+    print(describe_state(model, x0, torque0), flush=True)
     print(
         f"simulating {arguments.duration} s with the {arguments.controller} controller ...",
         flush=True,
@@ -122,6 +137,7 @@ def _run(arguments: argparse.Namespace):
         duration=arguments.duration,
         initial_torque=torque0,
         stop_on_convergence=arguments.stop_on_convergence,
+        progress=sys.stderr.isatty(),
     )
     print(result.summary())
     return model, result

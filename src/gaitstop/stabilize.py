@@ -94,6 +94,7 @@ def stabilize(
     stop_on_convergence: bool = False,
     settings: MPCSettings | SwitchingSettings | None = None,
     record_every: int = 1,
+    progress: bool = False,
     balancing: BalancingController | None = None,
 ) -> StabilizeResult:
     """Drive a standing biped from x0 to its upright equilibrium, keeping the foot still.
@@ -141,6 +142,8 @@ def stabilize(
         Reuse a built K_B (its construction compiles the symbolic twin).
     record_every : int
         Keep every k-th control instant in the result (long runs).
+    progress : bool
+        Show a progress bar of the simulated time on stderr.
 
     Returns
     -------
@@ -197,4 +200,5 @@ def stabilize(
         convergence_tolerance=convergence_tolerance,
         stop_on_convergence=stop_on_convergence,
         record_every=record_every,
+        progress=progress,
     )

@@ -155,6 +155,7 @@ def simulate(
     convergence_tolerance: float = 1e-2,
     stop_on_convergence: bool = False,
     record_every: int = 1,
+    progress: bool = False,
 ) -> StabilizeResult:
     """Run ``controller`` on a plant of ``biped`` from x0.
 
@@ -197,6 +198,8 @@ def simulate(
         preallocated arrays: measured on RABBIT at 1 kHz, a result keeps
         0.17 MB per simulated second and the run peaks at 0.32 MB per second
         (appended lists peaked at 0.99); ``record_every=10`` peaks at 0.05.
+    progress : bool
+        Show a progress bar of the simulated time on stderr.
 
     Returns
     -------
@@ -239,7 +242,10 @@ def simulate(
 
     watch = _ContactWatch(x_star, pinned)
     ending = False
+    bar = _progress_bar(steps * period, progress)
     for step in range(steps + 1):
+        if bar is not None and step % PROGRESS_STEPS == 0:
+            bar.update(round(measurement.time, 3) - bar.n)
         measured = perturbation.measure(history[0], rng)
         tick = time.perf_counter()
         command = controller.command(measurement.time, measured)
@@ -277,6 +283,9 @@ def simulate(
         converged = np.linalg.norm(state_error(measurement.x, x_star)) < convergence_tolerance
         ending = stop_on_convergence and converged
     wall = time.perf_counter() - started
+    if bar is not None:
+        bar.update(round(measurement.time, 3) - bar.n)
+        bar.close()
     if outcome == "timeout":
         outcome, fall_cause = _classify_end(measurement, x_star, convergence_tolerance, watch)
         if outcome == "stalled":
@@ -305,6 +314,25 @@ def simulate(
         fall_cause=fall_cause,
         wall_time=wall,
         biped=biped,
+    )
+
+
+PROGRESS_STEPS = 100
+"""Control periods between updates of the progress bar."""
+
+
+def _progress_bar(duration: float, enabled: bool):
+    """A tqdm bar in simulated seconds on stderr, or None."""
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(
+        total=round(duration, 3),
+        unit="sim s",
+        unit_scale=False,
+        leave=False,
+        bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} simulated s [{elapsed}<{remaining}]",
     )
 
 
