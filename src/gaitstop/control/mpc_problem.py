@@ -49,6 +49,11 @@ class PlannerWeights:
     relaxation : float
         δ of the barriers: below this (a fraction of the weight for cone rows,
         of the limit for torque rows) the barrier turns quadratic.
+    terminal_command : float
+        Factor on the command weight in the terminal LQR only (its cost-to-go
+        is the terminal cost). With 1 a plan may end in a fast fall at little
+        terminal cost, the LQR's control being nearly free
+        (``scripts/terminal_cost_study.py`` measures larger factors).
     """
 
     angle: float = 400.0
@@ -56,8 +61,11 @@ class PlannerWeights:
     command: float = 1.0
     barrier: float = 100.0
     relaxation: float = 0.05
+    terminal_command: float = 1.0
 
     def __post_init__(self):
+        if not (np.isfinite(self.terminal_command) and self.terminal_command > 0.0):
+            raise SettingError("terminal_command", self.terminal_command, "must be finite and > 0")
         for name in ("angle", "velocity", "command", "barrier"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
@@ -177,7 +185,7 @@ def standing_problem(
             [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, 1e-6)]
         )
     )
-    R = np.diag(terminal_interval * weights.command / scale**2)
+    R = np.diag(terminal_interval * weights.command * weights.terminal_command / scale**2)
     P = solve_discrete_are(A, B, Q, R)
     factor = np.linalg.cholesky(0.5 * (P + P.T))
     terminal = gauss_newton_cost(
