@@ -174,3 +174,22 @@ def test_the_planner_keeps_a_joint_inside_a_reachable_limit():
     result = gaitstop.stabilize(limited, x0, duration=3.0)
     assert result.success
     assert np.max(result.x[:, 1]) < 0.05
+
+
+def test_terminal_command_factor_is_checked_and_prices_the_terminal_lqr():
+    from gaitstop.control.mpc_problem import standing_problem
+
+    with pytest.raises(SettingError, match="terminal_command"):
+        gaitstop.PlannerWeights(terminal_command=0.0)
+    rabbit = gaitstop.load_biped("rabbit")
+    actuators, margins = default_actuators(rabbit), uncertainty_margins(rabbit)
+    away = np.concatenate([rabbit.equilibrium, rabbit.equilibrium_input])
+    away[rabbit.n_links] = 1.0  # the pivot turning at 1 rad/s
+
+    def terminal(factor):
+        weights = gaitstop.PlannerWeights(terminal_command=factor)
+        problem = standing_problem(rabbit, actuators, margins, 30, 0.04, weights)
+        rest = np.concatenate([rabbit.equilibrium, rabbit.equilibrium_input])
+        return float(problem.terminal_cost(away, 0.04)) - float(problem.terminal_cost(rest, 0.04))
+
+    assert terminal(100.0) > 1.2 * terminal(1.0) > 0.0
