@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from gaitstop.control.mpc import MPCSettings
+from gaitstop.errors import InfeasibleStateError
 from gaitstop.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
 from gaitstop.model.loader import load_biped
 from gaitstop.stabilize import stabilize
@@ -35,13 +36,16 @@ def run(biped, x0, factor: float) -> str:
     """The MPC's outcome from x0 with the terminal command weight times ``factor``."""
     settings = MPCSettings.for_robot(biped)
     weights = dataclasses.replace(settings.weights, terminal_command=factor)
-    result = stabilize(
-        biped,
-        x0,
-        settings=dataclasses.replace(settings, weights=weights),
-        duration=10.0,
-        stop_on_convergence=True,
-    )
+    try:
+        result = stabilize(
+            biped,
+            x0,
+            settings=dataclasses.replace(settings, weights=weights),
+            duration=10.0,
+            stop_on_convergence=True,
+        )
+    except InfeasibleStateError:
+        return "infeasible start"
     return "✓" if result.success else f"✗ {result.fall_cause or result.outcome}"
 
 
