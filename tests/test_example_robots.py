@@ -32,6 +32,13 @@ def test_example_robot_loads_as_a_planar_chain_with_its_whole_mass(name):
         assert any(joint.startswith(("F", "LF", "RF", "lf", "rf")) for joint in report.locked)
 
 
+def test_every_catalogued_robot_has_its_urdf_file():
+    from gaitstop.example_robots import URDF_FILES, example_robot_urdf
+
+    assert set(URDF_FILES) == set(EXAMPLE_ROBOTS)
+    assert all(example_robot_urdf(name).is_file() for name in URDF_FILES)
+
+
 def test_posture_out_of_the_plane_is_zeroed_and_reported():
     """Solo12's "standing" splays the legs by ±0.1 rad of HAA; the planar chain keeps the
     legs in the sagittal plane and says which posture values it set to zero."""

@@ -13,6 +13,7 @@ from pathlib import Path
 from gaitstop.errors import NotUrdfError
 from gaitstop.model.loader import load_biped
 from gaitstop.model.standing_model import StandingModel
+from gaitstop.robots import example_robot_data_file
 
 EXAMPLE_ROBOTS: dict[str, dict] = {
     "bolt": {"posture": "standing"},
@@ -50,23 +51,44 @@ FLAT_FEET = ("talos", "romeo", "icub", "g1", "alexander", "simple_humanoid", "hu
 (the others stand on point or ball feet, or, the double pendulum, on a pivot)."""
 
 
+URDF_FILES = {
+    "bolt": "bolt_description/robots/bolt.urdf",
+    "talos": "talos_data/robots/talos_reduced.urdf",
+    "romeo": "romeo_description/urdf/romeo.urdf",
+    "icub": "icub_description/robots/icub.urdf",
+    "g1": "g1_description/urdf/g1_29dof_rev_1_0.urdf",
+    "alexander": "alexander_description/urdf/alexander_v1.lowerBodyOnly.urdf",
+    "simple_humanoid": "simple_humanoid_description/urdf/simple_humanoid.urdf",
+    "human": "human_description/robots/human.urdf",
+    "solo8": "solo_description/robots/solo.urdf",
+    "solo12": "solo_description/robots/solo12.urdf",
+    "a1": "a1_description/urdf/a1.urdf",
+    "go1": "go1_description/urdf/go1.urdf",
+    "go2": "go2_description/urdf/go2.urdf",
+    "anymal": "anymal_b_simple_description/robots/anymal.urdf",
+    "anymal_c": "anymal_c_simple_description/urdf/anymal.urdf",
+    "hyq": "hyq_description/robots/hyq_no_sensors.urdf",
+    "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
+}
+"""Each catalogued robot's URDF inside example-robot-data's ``robots/`` folder (the files
+its Python loaders use; the data package is read directly, without them)."""
+ROBOTS_FOLDER = "cmeel.prefix/share/example-robot-data/robots"
+
+
 def example_robot_urdf(name: str) -> Path:
-    """The URDF file example-robot-data installs for robot ``name`` (no network).
+    """The URDF file example-robot-data installs for catalogued robot ``name`` (no network).
 
     Raises
     ------
     NotUrdfError
-        example-robot-data has no robot of that name, or no URDF for it.
+        The name is not in the catalogue, or example-robot-data lacks the file.
     """
-    from example_robot_data.robots_loader import ROBOTS, getModelPath
-
-    if name not in ROBOTS:
-        raise NotUrdfError(name, "not a robot of example-robot-data")
-    loader = ROBOTS[name]
-    if not loader.urdf_filename:
-        raise NotUrdfError(name, "example-robot-data ships no URDF for it")
-    relative = Path(loader.path) / loader.urdf_subpath / loader.urdf_filename
-    return Path(getModelPath(str(relative))) / relative
+    if name not in URDF_FILES:
+        raise NotUrdfError(name, f"not in gaitstop's catalogue {sorted(URDF_FILES)}")
+    path = example_robot_data_file(f"{ROBOTS_FOLDER}/{URDF_FILES[name]}")
+    if not path.is_file():
+        raise NotUrdfError(str(path), "example-robot-data does not ship this file")
+    return path
 
 
 def load_example_robot(name: str, **options) -> StandingModel:
