@@ -40,6 +40,8 @@ SLOW_MOTION_SPAN = 1.0
 SLOW_MOTION_FACTOR = 4.0
 """How many times slower than real time the slow-motion span plays."""
 WEIGHT_ARROW_LENGTH = 0.6
+ARROWHEAD_FRACTION = 0.06
+"""Length of the GRF arrow's head, as a fraction of the robot's height."""
 """The robot's weight is drawn as an arrow this fraction of its height (in front of it)."""
 
 
@@ -178,9 +180,11 @@ class RecoveryScene:
         drawn = self._draw_visuals() if any(model.chain.visuals) else False
         if not drawn:
             self._draw_segments(rest)
-        vis["grf"].set_object(
-            geometry.Cylinder(1.0, radius=0.6 * self.radius),
-            geometry.MeshLambertMaterial(color=0xE0202A),
+        arrow = geometry.MeshLambertMaterial(color=0xE0202A, opacity=0.85, transparent=True)
+        vis["grf"].set_object(geometry.Cylinder(1.0, radius=0.6 * self.radius), arrow)
+        self.head_length = ARROWHEAD_FRACTION * height
+        vis["grf_head"].set_object(
+            geometry.Cylinder(1.0, radiusTop=0.0, radiusBottom=1.8 * self.radius), arrow
         )
         for mode, colour in MODE_COLOURS.items():
             vis[f"mode/{mode}"].set_object(
@@ -189,7 +193,7 @@ class RecoveryScene:
             )
         vis["/Grid"].set_property("visible", False)
         vis["/Axes"].set_property("visible", False)
-        self.arrow_offset = -0.15 * height
+        self.arrow_offset = 0.15 * height  # behind the robot, seen from the camera
         self.newtons_per_metre = model.total_mass * model.gravity / (WEIGHT_ARROW_LENGTH * height)
         vis["/Cameras/default"].set_transform(_translation([0.0, 0.0, 0.5 * height]))
         vis["/Cameras/default/rotated/<object>"].set_property(
@@ -248,11 +252,18 @@ class RecoveryScene:
             frame = _rotation_y(-float(angles[i]))
             frame[:3, 3] = [points[i, 0], 0.0, points[i, 1]]
             target[f"robot/link{i}"].set_transform(frame)
-        length = max(float(np.linalg.norm(grf)) / self.newtons_per_metre, 1e-3)
-        arrow = segment_transform(np.zeros(2), np.asarray(grf) / self.newtons_per_metre)
-        arrow[1, 3] = self.arrow_offset
-        target["grf"].set_transform(arrow)
-        _set_scale(target["grf"], [1.0, length, 1.0])
+        tip = np.asarray(grf, dtype=float) / self.newtons_per_metre
+        length = max(float(np.linalg.norm(tip)), 1e-3)
+        head = min(self.head_length, 0.5 * length)
+        neck = tip * (1.0 - head / length)
+        for name, start, end, size in (
+            ("grf", np.zeros(2), neck, length - head),
+            ("grf_head", neck, tip, head),
+        ):
+            pose = segment_transform(start, end)
+            pose[1, 3] = self.arrow_offset
+            target[name].set_transform(pose)
+            _set_scale(target[name], [1.0, max(size, 1e-3), 1.0])
         marker = _translation([points[-1, 0], 0.0, points[-1, 1] + 4.0 * self.radius])
         for name in MODE_COLOURS:
             target[f"mode/{name}"].set_transform(marker)
