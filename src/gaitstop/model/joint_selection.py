@@ -135,27 +135,35 @@ def choose_feet(
     return FeetChoice(stance=foot_frame, swing=swing_foot_frame)
 
 
+def tree_path(
+    neighbours: dict[str, list[tuple[str, TreeJoint]]], start: str, goal: str
+) -> tuple[list[str], list[TreeJoint]]:
+    """Nodes and joints on the path ``start → goal`` of a tree given as node → (node, joint)."""
+    came_from: dict[str, tuple[str, TreeJoint] | None] = {start: None}
+    frontier = [start]
+    while frontier and goal not in came_from:
+        frontier_next = []
+        for node in frontier:
+            for other, joint in neighbours.get(node, []):
+                if other not in came_from:
+                    came_from[other] = (node, joint)
+                    frontier_next.append(other)
+        frontier = frontier_next
+    nodes, joints, node = [goal], [], goal
+    while came_from[node] is not None:
+        node, joint = came_from[node]
+        nodes.append(node)
+        joints.append(joint)
+    return nodes[::-1], joints[::-1]
+
+
 def path_between(tree: KinematicTree, start: str, goal: str) -> list[TreeJoint]:
     """The joints (fixed ones included) on the tree's path from link ``start`` to ``goal``."""
     neighbours: dict[str, list[tuple[str, TreeJoint]]] = {}
     for joint in tree.joints.values():
         neighbours.setdefault(joint.parent, []).append((joint.child, joint))
         neighbours.setdefault(joint.child, []).append((joint.parent, joint))
-    came_from: dict[str, tuple[str, TreeJoint] | None] = {start: None}
-    frontier = [start]
-    while frontier and goal not in came_from:
-        frontier_next = []
-        for link in frontier:
-            for other, joint in neighbours.get(link, []):
-                if other not in came_from:
-                    came_from[other] = (link, joint)
-                    frontier_next.append(other)
-        frontier = frontier_next
-    joints, link = [], goal
-    while came_from[link] is not None:
-        link, joint = came_from[link]
-        joints.append(joint)
-    return joints[::-1]
+    return tree_path(neighbours, start, goal)[1]
 
 
 def _parallel(a: np.ndarray, b: np.ndarray) -> bool:

@@ -18,6 +18,7 @@ from gaitstop.model.joint_selection import (
     JointSelection,
     is_movable,
     kept_axis,
+    tree_path,
 )
 from gaitstop.model.planar_chain import PlanarChain
 from gaitstop.model.reduction_report import ReductionReport
@@ -63,23 +64,7 @@ def _group_path(
             previous = groups[-1]
             groups.append(onward[0][0])
             joints.append(onward[0][1])
-    parents: dict[str, tuple[str, TreeJoint] | None] = {start: None}
-    frontier = [start]
-    while frontier and goal not in parents:
-        following = []
-        for group in frontier:
-            for other, joint in edges.get(group, []):
-                if other not in parents:
-                    parents[other] = (group, joint)
-                    following.append(other)
-        frontier = following
-    node = goal
-    back_groups, back_joints = [goal], []
-    while parents[node] is not None:
-        node, joint = parents[node]
-        back_groups.append(node)
-        back_joints.append(joint)
-    return back_groups[::-1], back_joints[::-1]
+    return tree_path(edges, start, goal)
 
 
 def _plane_rotation(angle: float) -> np.ndarray:
