@@ -194,7 +194,7 @@ def parse_urdf(
         return turn @ placement.translation, turn @ placement.rotation
 
     link_poses = {link.name: pose(link.name, pin.BODY) for link in robot.links}
-    root = _root_link(robot, source)
+    root = _root_link(robot)
     joints = {}
     for joint in robot.joints:
         kind = pin.FIXED_JOINT if joint.type == "fixed" else pin.JOINT
@@ -349,7 +349,7 @@ def _turn_upright(up_axis: np.ndarray | None) -> np.ndarray:
     return pin.Quaternion.FromTwoVectors(up, np.array([0.0, 0.0, 1.0])).matrix()
 
 
-def _root_link(robot: yourdfpy.Robot, source: str) -> str:
+def _root_link(robot: yourdfpy.Robot) -> str:
     children = {joint.child for joint in robot.joints}
     return next(link.name for link in robot.links if link.name not in children)
 
