@@ -137,36 +137,52 @@ def run_problem(key, repeats):
 
 
 def draw(key, problem, rows, path, thesis_figure):
-    """The thesis's figure: trajectories (a) and cost against iteration (b)."""
-    figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    """The thesis's figure: trajectories (a) and cost against iteration (b).
+
+    The pendulum's ω is drawn against time (node i × h); the car's paths with
+    their start, goal and obstacles. Legends sit below the panels.
+    """
+    figure, (left, right) = plt.subplots(1, 2, figsize=(11, 5.2), layout="constrained")
+    time = np.arange(problem.horizon + 1) * problem.dynamics.time_step
     for row in rows:
         xs = row["xs"]
         if key == "pendulum":
-            left.plot(xs[:, 1], label=row["solver"], linewidth=1.2)
+            left.plot(time, xs[:, 1], label=row["solver"], linewidth=1.2)
         else:
             left.plot(xs[:, 0], xs[:, 1], label=row["solver"], linewidth=1.2)
         if row["costs"]:
             right.semilogy(row["costs"], label=row["solver"], linewidth=1.2)
     if key == "pendulum":
-        left.axhline(1.0, color="k", linestyle="--", linewidth=0.8, label="ω = 1")
-        left.set_xlabel("node i")
+        left.axhline(1.0, color="k", linestyle="--", linewidth=0.8, label="constraint ω < 1")
+        left.set_xlabel(f"time (s); h = {problem.dynamics.time_step:g} s")
         left.set_ylabel("ω (rad/s)")
     else:
-        for constraint in problem.constraints:
-            if isinstance(constraint, StateConstraint):
-                centre, radius = _circle(constraint)
-                left.add_patch(plt.Circle(centre, radius, color="grey", alpha=0.5))
+        for index, constraint in enumerate(
+            c for c in problem.constraints if isinstance(c, StateConstraint)
+        ):
+            centre, radius = _circle(constraint)
+            left.add_patch(
+                plt.Circle(
+                    centre,
+                    radius,
+                    color="grey",
+                    alpha=0.5,
+                    label="obstacle" if index == 0 else None,
+                )
+            )
+        goal = problem.terminal_cost.target
+        left.plot(*problem.x0[:2], "o", color="k", markersize=7, label="start")
+        left.plot(*goal[:2], "*", color="gold", markeredgecolor="k", markersize=14, label="goal")
         left.set_aspect("equal")
         left.set_xlabel("x (m)")
         left.set_ylabel("y (m)")
     left.set_title(f"{problem.name}: trajectories")
     right.set_xlabel("iteration")
     right.set_ylabel("cost J")
-    right.set_title("cost against iteration (gaitstop)")
-    left.legend(fontsize=7)
-    right.legend(fontsize=7)
+    right.set_title("cost against iteration (gaitstop's variants)")
+    left.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
+    right.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     figure.suptitle(f"Thesis {thesis_figure} reproduced by gaitstop")
-    figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)
     plt.close(figure)

@@ -26,6 +26,7 @@ import numpy as np  # noqa: E402
 
 import gaitstop  # noqa: E402
 from gaitstop.analysis import blocked_regions  # noqa: E402
+from gaitstop.viz.stick_figure import draw_configuration  # noqa: E402
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
@@ -37,12 +38,23 @@ def grid(points: int, speed: float, dimension: int) -> tuple[np.ndarray, np.ndar
     return axis, np.stack([m.ravel() for m in mesh], axis=1)
 
 
-def draw_rabbit(label, q, blocked, axis, path):
+def limits_text(model) -> str:
+    """What "blocked" means for this model, written into the figure."""
+    cone = model.friction_cone
+    cap = f"0 ≤ F_N ≤ {cone.f_max:g} N" if np.isfinite(cone.f_max) else "F_N ≥ 0"
+    return (
+        f"red: U(x) = ∅, no torque within ±{model.torque_limits.max():g} N m keeps the GRF in"
+        f" the cone (μ = {cone.mu:g}, {cap}) at the next instant; white: admissible torques exist"
+    )
+
+
+def draw_rabbit(model, label, q, blocked, axis, path):
     points = axis.size
     cube = blocked.reshape(points, points, points)
-    figure = plt.figure(figsize=(13, 4))
+    figure = plt.figure(figsize=(16, 4.4), layout="constrained")
+    draw_configuration(figure.add_subplot(1, 5, 1), model, q, f"RABBIT at q ({label})")
     for index, k in enumerate([0, points // 2, points - 1]):
-        axes = figure.add_subplot(1, 4, index + 1)
+        axes = figure.add_subplot(1, 5, index + 2)
         axes.imshow(
             cube[:, :, k].T,
             origin="lower",
@@ -51,10 +63,10 @@ def draw_rabbit(label, q, blocked, axis, path):
             vmin=0,
             vmax=1,
         )
-        axes.set_title(f"q̇2 = {axis[k]:.1f} rad/s")
+        axes.set_title(f"slice q̇2 = {axis[k]:.1f} rad/s")
         axes.set_xlabel("q̇0 (rad/s)")
         axes.set_ylabel("q̇1 (rad/s)")
-    axes = figure.add_subplot(1, 4, 4, projection="3d")
+    axes = figure.add_subplot(1, 5, 5, projection="3d")
     _, velocities = grid(points, axis[-1], 3)
     chosen = velocities[blocked]
     if chosen.size:
@@ -62,12 +74,13 @@ def draw_rabbit(label, q, blocked, axis, path):
         axes.scatter(*chosen[::step].T, s=2, c="r", alpha=0.3)
     axes.set_xlabel("q̇0")
     axes.set_ylabel("q̇1")
-    axes.set_zlabel("q̇2")
+    axes.set_zlabel("q̇2", labelpad=-2)
     axes.set_title("blocked velocities")
     figure.suptitle(
-        f"RABBIT at q = {np.round(q, 3).tolist()} ({label}): blocked {blocked.mean():.1%}"
+        f"Thesis Fig. 3.3: RABBIT at q = {np.round(q, 3).tolist()} rad ({label}), velocities"
+        f" in ±{axis[-1]:g} rad/s: blocked {blocked.mean():.1%}\n{limits_text(model)}",
+        fontsize=10,
     )
-    figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
 
@@ -98,7 +111,7 @@ def main():
         blocked = blocked_regions(rabbit, q, velocities)
         elapsed = time.perf_counter() - started
         name = f"fig3_3_rabbit_{index}.png"
-        draw_rabbit(label, q, blocked, axis, RESULTS / "figures" / name)
+        draw_rabbit(rabbit, label, q, blocked, axis, RESULTS / "figures" / name)
         lines.append(
             f"| rabbit | {np.round(q, 3).tolist()} ({label}) | {arguments.points}³ in "
             f"±{arguments.speed} rad/s | {blocked.mean():.2%} | {elapsed:.2f} |"
@@ -112,7 +125,8 @@ def main():
     started = time.perf_counter()
     blocked = blocked_regions(acrobot, q, velocities2)
     elapsed = time.perf_counter() - started
-    figure, axes = plt.subplots(figsize=(5, 4.5))
+    figure, (drawing, axes) = plt.subplots(1, 2, figsize=(10, 4.8), layout="constrained")
+    draw_configuration(drawing, acrobot, q, "2-link chain at q")
     axes.imshow(
         blocked.reshape(arguments.points, arguments.points).T,
         origin="lower",
@@ -123,8 +137,10 @@ def main():
     )
     axes.set_xlabel("q̇0 (rad/s)")
     axes.set_ylabel("q̇1 (rad/s)")
-    axes.set_title(f"2-link chain at q = {np.round(q, 3).tolist()}: blocked {blocked.mean():.1%}")
-    figure.tight_layout()
+    axes.set_title(f"blocked {blocked.mean():.1%} of ±{arguments.speed:g} rad/s")
+    figure.suptitle(
+        f"2-link chain at q = {np.round(q, 3).tolist()} rad\n{limits_text(acrobot)}", fontsize=9
+    )
     figure.savefig(RESULTS / "figures" / "fig3_3_acrobot.png", dpi=100)
     plt.close(figure)
     lines += [

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitstop.viz.figures import plot_grf_path, plot_joints, plot_lyapunov, plot_torques
+from gaitstop.viz.figures import standard_figures
 from gaitstop.viz.scene import write_animation_html
 
 
@@ -86,9 +86,6 @@ def write_report(result, model, directory: Path) -> list[Path]:
     return [
         summary,
         write_time_series(result, directory / "time_series.csv"),
-        plot_joints(result, directory / "joints.png"),
-        plot_grf_path({model.name: result}, model.friction_cone, directory / "grf.png"),
-        plot_torques(result, directory / "torques.png"),
-        plot_lyapunov(result, directory / "lyapunov.png"),
+        *standard_figures(result, model.friction_cone, model.name, directory),
         write_animation_html(result, model, directory / "animation.html"),
     ]

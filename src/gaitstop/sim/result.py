@@ -82,17 +82,10 @@ class StabilizeResult:
         list of pathlib.Path
             ``joints.png``, ``grf.png``, ``torques.png``, ``lyapunov.png`` in ``directory``.
         """
-        from gaitstop.viz.figures import plot_grf_path, plot_joints, plot_lyapunov, plot_torques
+        from gaitstop.viz.figures import standard_figures
 
-        directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
-        cone = self._model("plot").friction_cone
-        return [
-            plot_joints(self, directory / "joints.png"),
-            plot_grf_path({self.biped.name: self}, cone, directory / "grf.png"),
-            plot_torques(self, directory / "torques.png"),
-            plot_lyapunov(self, directory / "lyapunov.png"),
-        ]
+        model = self._model("plot")
+        return standard_figures(self, model.friction_cone, model.name, Path(directory))
 
     def to_html(self, path: str | Path) -> Path:
         """Write the run as a self-contained meshcat animation (opens offline in a browser)."""

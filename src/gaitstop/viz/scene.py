@@ -33,6 +33,7 @@ import umsgpack
 from gaitstop.model.standing_model import state_error
 from gaitstop.robots import example_robot_data_file
 from gaitstop.viz.figures import MODE_COLOURS
+from gaitstop.viz.stick_figure import chain_points
 
 FRAMES_PER_SECOND = 30
 SLOW_MOTION_SPAN = 1.0
@@ -128,25 +129,6 @@ def segment_transform(start: np.ndarray, end: np.ndarray) -> np.ndarray:
     centre = 0.5 * (start + end)
     transform[:3, 3] = [centre[0], 0.0, centre[1]]
     return transform
-
-
-def chain_points(model, q: np.ndarray) -> np.ndarray:
-    """Plane positions of the foot, every joint and the chain's tip, shape (n + 1, 2)."""
-    chain = model.chain
-    points = [np.zeros(2)]
-    angle = 0.0
-    for i in range(chain.n_links):
-        angle += q[i]
-        c, s = np.cos(angle), np.sin(angle)
-        if i + 1 < chain.n_links:
-            offset = chain.joint_positions[i + 1]
-        else:
-            offset = 2.0 * chain.coms[i]
-            if np.linalg.norm(offset) < 1e-6:
-                offset = np.array([0.3, 0.0])
-        rotated = np.array([c * offset[0] - s * offset[1], s * offset[0] + c * offset[1]])
-        points.append(points[-1] + rotated)
-    return np.array(points)
 
 
 class RecoveryScene:
