@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -156,11 +157,26 @@ def writable_directory(path: Path) -> Path:
     return path
 
 
+def _record_video(arguments: argparse.Namespace, page: Path) -> None:
+    from gaitstop.viz.scene import FRAMES_PER_SECOND
+    from gaitstop.viz.video import record_video
+
+    print(f"recording {arguments.video} ...", flush=True)
+    record_video(page, arguments.video, FRAMES_PER_SECOND)
+    print(f"wrote {arguments.video}")
+
+
 def _stabilize_command(arguments: argparse.Namespace) -> int:
+    from gaitstop.viz.video import check_video_path
+
     writable_directory(Path(arguments.out))
+    if arguments.video is not None:
+        check_video_path(arguments.video)
     model, result = _run(arguments)
-    paths = write_report(result, model, Path(arguments.out))
+    paths = write_report(result, model, Path(arguments.out), camera=arguments.camera)
     print(f"wrote {len(paths)} files to {arguments.out}/: " + ", ".join(p.name for p in paths))
+    if arguments.video is not None:
+        _record_video(arguments, Path(arguments.out) / "animation.html")
     return 0
 
 
@@ -178,19 +194,27 @@ def _stop_viewer_server(visualizer) -> None:
 def _view_command(arguments: argparse.Namespace) -> int:
     import meshcat
 
-    from gaitstop.viz.scene import FRAMES_PER_SECOND, RecoveryScene
+    from gaitstop.viz.scene import FRAMES_PER_SECOND, RecoveryScene, write_animation_html
+    from gaitstop.viz.video import check_video_path
 
+    if arguments.video is not None:
+        check_video_path(arguments.video)
     model, result = _run(arguments)
+    if arguments.video is not None:
+        with tempfile.TemporaryDirectory() as scratch:
+            page = Path(scratch) / "page.html"
+            _record_video(arguments, write_animation_html(result, model, page, arguments.camera))
     # SIGTERM (as from kill or a supervisor) unwinds like Ctrl-C, so the server stops too.
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
     visualizer = meshcat.Visualizer()
     try:
         print(f"meshcat viewer: {visualizer.url()}  (open it in a browser)", flush=True)
         scene = RecoveryScene(visualizer, model)
+        scene.set_camera(arguments.camera)
         n = model.n_links
         stride = max(1, int(round(1.0 / (FRAMES_PER_SECOND * (result.t[1] - result.t[0])))))
         for k in range(0, result.t.size, stride):
-            scene.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), visualizer)
+            scene.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), scene.root)
             time.sleep(1.0 / FRAMES_PER_SECOND)
         scene.animate(result)
         print("streamed; replay it with the viewer's animation controls (Ctrl-C to quit)")
@@ -331,6 +355,20 @@ def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_viewer_arguments(parser: argparse.ArgumentParser) -> None:
+    from gaitstop.viz.scene import CAMERA_PRESETS, DEFAULT_CAMERA
+
+    parser.add_argument(
+        "--camera", default=DEFAULT_CAMERA, choices=CAMERA_PRESETS, help="first view"
+    )
+    parser.add_argument(
+        "--video",
+        type=Path,
+        help="also record the animation headless as this .mp4 or .gif"
+        " (needs gaitstop[video], Chromium and chromedriver)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``gaitstop`` command."""
     parser = argparse.ArgumentParser(
@@ -354,6 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run one recovery and write its files",
     )
     _add_run_arguments(run)
+    _add_viewer_arguments(run)
     run.add_argument("--out", default="out", help="output directory")
     run.set_defaults(run=_stabilize_command)
 
@@ -363,6 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run one recovery and stream it to meshcat",
     )
     _add_run_arguments(view)
+    _add_viewer_arguments(view)
     view.add_argument("--no-wait", action="store_true", help="exit after streaming")
     view.set_defaults(run=_view_command)
 

@@ -152,6 +152,10 @@ class OptionalDependencyError(GaitstopError, ImportError):
         )
 
 
+class VideoError(GaitstopError):
+    """A video cannot be recorded: no Chromium or chromedriver, or a page with no animation."""
+
+
 class SettingError(GaitstopError, ValueError):
     """A run, perturbation or sweep setting is outside its allowed range.
 

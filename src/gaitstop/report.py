@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitstop.viz.figures import standard_figures
-from gaitstop.viz.scene import write_animation_html
+from gaitstop.viz.scene import DEFAULT_CAMERA, write_animation_html
 
 
 def summary_dict(result, model) -> dict:
@@ -77,8 +77,12 @@ def write_time_series(result, path: Path) -> Path:
     return path
 
 
-def write_report(result, model, directory: Path) -> list[Path]:
-    """Write every file of a run into ``directory``; returns their paths."""
+def write_report(result, model, directory: Path, camera: str = DEFAULT_CAMERA) -> list[Path]:
+    """Write every file of a run into ``directory``; returns their paths.
+
+    ``camera`` is the animation's first view (one of
+    :data:`~gaitstop.viz.scene.CAMERA_PRESETS`).
+    """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     summary = directory / "summary.json"
@@ -87,5 +91,5 @@ def write_report(result, model, directory: Path) -> list[Path]:
         summary,
         write_time_series(result, directory / "time_series.csv"),
         *standard_figures(result, model.friction_cone, model.name, directory),
-        write_animation_html(result, model, directory / "animation.html"),
+        write_animation_html(result, model, directory / "animation.html", camera),
     ]

@@ -2,113 +2,47 @@
 
 The scene: the robot's links from its URDF visuals (primitives and meshes,
 each fixed in its chain link's frame; cylinders between the joints where the
-URDF has none), the ground, the friction cone at
-the foot, the GRF as an arrow at the foot (its length proportional to the
-force), and a marker above the robot coloured by the active controller
-(K_B blue, K_G orange, K_D red). The run is a meshcat animation that plays
-at once, the first :data:`SLOW_MOTION_SPAN` of simulated time slowed
-:data:`SLOW_MOTION_FACTOR` times (where the switching happens), with the
-viewer's own controls and time slider. The HTML page adds an overlay: the
-simulated time, the active controller, the cone margin and ‖x − x*‖ of the
-frame on screen, and the colour legend.
-
-:class:`RecordingWindow` stands in for meshcat's server connection: it keeps
-the packed commands, and :meth:`RecordingWindow.html` writes them into a page
-with meshcat's viewer script inlined, so the file opens from disk with no
-server and no network.
+URDF has none), the ground and its grid, the friction cone at the foot drawn
+up to F_max with a cap there, the GRF as an arrow at the foot (the weight is
+:data:`WEIGHT_ARROW_LENGTH` × the robot's height), and a marker above the
+robot coloured by the active controller. Cone and arrow sit just behind the
+robot, seen from the camera. The camera frames the robot from a preset
+(:data:`CAMERA_PRESETS`). The run is a meshcat animation that plays at once,
+the first :data:`SLOW_MOTION_SPAN` of simulated time slowed
+:data:`SLOW_MOTION_FACTOR` times (where the switching happens);
+:mod:`gaitstop.viz.recording` writes it into an offline page with an overlay
+and a timeline of the switches.
 """
 
 from __future__ import annotations
 
-import base64
-import json
 from pathlib import Path
 
 import meshcat
 import meshcat.animation as animation
 import meshcat.geometry as geometry
 import numpy as np
-import umsgpack
 
+from gaitstop.errors import SettingError
 from gaitstop.model.standing_model import state_error
 from gaitstop.robots import example_robot_data_file
 from gaitstop.viz.figures import MODE_COLOURS
+from gaitstop.viz.recording import RecordingWindow
 from gaitstop.viz.stick_figure import chain_points
 
 FRAMES_PER_SECOND = 30
+CAMERA_PRESETS = ("side", "front", "oblique")
+DEFAULT_CAMERA = "side"
+CAMERA_TARGET_FRACTION = 0.5
+"""The camera looks at this fraction of the standing robot's height above the foot."""
 SLOW_MOTION_SPAN = 1.0
 """s of simulated time at the start of a run played slowed down."""
 SLOW_MOTION_FACTOR = 4.0
 """How many times slower than real time the slow-motion span plays."""
 WEIGHT_ARROW_LENGTH = 0.6
+"""The robot's weight is drawn as an arrow this fraction of its height (behind it)."""
 ARROWHEAD_FRACTION = 0.06
 """Length of the GRF arrow's head, as a fraction of the robot's height."""
-"""The robot's weight is drawn as an arrow this fraction of its height (in front of it)."""
-
-
-class RecordingWindow:
-    """A meshcat window that records commands instead of sending them to a server."""
-
-    def __init__(self):
-        self.commands: list[bytes] = []
-
-    def send(self, command) -> None:
-        """Keep the command, packed as meshcat's viewer expects it."""
-        self.commands.append(umsgpack.packb(command.lower()))
-
-    def html(self, timeline: dict | None = None) -> str:
-        """A self-contained page: meshcat's viewer, every recorded command, and the overlay.
-
-        ``timeline`` (from :meth:`RecoveryScene.animate`) holds per animation
-        frame the simulated time, controller, cone margin and ‖x − x*‖.
-        """
-        script = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
-        payload = ",\n".join(f'"{base64.b64encode(c).decode()}"' for c in self.commands)
-        legend = "".join(
-            f'<span style="color:{colour}">&#9679;</span> {mode} '
-            for mode, colour in MODE_COLOURS.items()
-        )
-        return f"""<!DOCTYPE html>
-<html>
-<head><meta charset="utf-8"><title>gaitstop: standing recovery</title>
-<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; }}
-#gaitstop-overlay {{ position: absolute; top: 8px; left: 8px; padding: 6px 10px;
-  font: 13px/1.5 monospace; background: rgba(255,255,255,0.85); border-radius: 4px; }}</style>
-</head>
-<body>
-<div id="meshcat-pane"></div>
-<div id="gaitstop-overlay"><div id="gaitstop-readout">t = 0.000 s</div>
-<div>{legend}</div><div>red arrow: GRF (length: weight = {WEIGHT_ARROW_LENGTH:g} × height);
-green: friction cone</div><div id="gaitstop-speed"></div></div>
-<script>{script}</script>
-<script>
-var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-var gaitstopCommands = [
-{payload}
-];
-for (const encoded of gaitstopCommands) {{
-  const bytes = Uint8Array.from(atob(encoded), c => c.charCodeAt(0));
-  viewer.handle_command_bytearray(bytes);
-}}
-var gaitstopTimeline = {json.dumps(timeline or {})};
-function gaitstopReadout() {{
-  var line = gaitstopTimeline;
-  if (line.time && line.time.length) {{
-    var playback = (viewer.animator && viewer.animator.mixer) ? viewer.animator.mixer.time : 0;
-    var k = Math.min(Math.max(Math.round(playback * line.fps), 0), line.time.length - 1);
-    document.getElementById("gaitstop-readout").textContent =
-      "t = " + line.time[k].toFixed(3) + " s   " + line.mode[k] +
-      "   cone margin " + line.margin[k].toFixed(1) + " N   |x - x*| " + line.error[k].toFixed(3);
-    document.getElementById("gaitstop-speed").textContent = playback < line.slow_until ?
-      "slow motion: " + line.slow_factor + "x slower" : "real time";
-  }}
-  requestAnimationFrame(gaitstopReadout);
-}}
-gaitstopReadout();
-</script>
-</body>
-</html>
-"""
 
 
 def _rotation_y(angle: float) -> np.ndarray:
@@ -136,29 +70,24 @@ class RecoveryScene:
 
     def __init__(self, visualizer: meshcat.Visualizer, model):
         self.vis, self.model = visualizer, model
+        self.root = visualizer["gaitstop"]
         rest = chain_points(model, model.equilibrium[: model.n_links])
         longest = float(np.max(np.linalg.norm(np.diff(rest, axis=0), axis=1)))
         self.radius = 0.08 * max(longest, 0.05)
         self._build()
 
     def _build(self) -> None:
-        vis, model = self.vis, self.model
+        vis, model = self.root, self.model
         rest = chain_points(model, model.equilibrium[: model.n_links])
         height = float(rest[-1, 1])
         vis["ground"].set_object(
             geometry.Box([4.0 * height, 2.0 * height, 0.01 * height]),
             geometry.MeshLambertMaterial(color=0xB0B0B0),
         )
-        vis["ground"].set_transform(_translation([0.0, 0.0, -0.005 * height]))
-        cone_height = 0.6 * height
-        mu = model.friction_cone.mu
-        vis["cone"].set_object(
-            geometry.Cylinder(cone_height, radiusTop=mu * cone_height, radiusBottom=0.0),
-            geometry.MeshLambertMaterial(color=0x55A868, opacity=0.25, transparent=True),
-        )
-        cone_pose = Y_TO_Z.copy()
-        cone_pose[:3, 3] = [0.0, 0.0, 0.5 * cone_height]
-        vis["cone"].set_transform(cone_pose)
+        vis["ground"].set_transform(_translation([0.0, 0.0, -0.006 * height]))
+        self.arrow_offset = 0.15 * height  # behind the robot, seen from the camera
+        self.newtons_per_metre = model.total_mass * model.gravity / (WEIGHT_ARROW_LENGTH * height)
+        self._draw_cone()
         drawn = self._draw_visuals() if any(model.chain.visuals) else False
         if not drawn:
             self._draw_segments(rest)
@@ -173,16 +102,64 @@ class RecoveryScene:
                 geometry.Sphere(2.0 * self.radius),
                 geometry.MeshLambertMaterial(color=int(colour[1:], 16)),
             )
-        vis["/Grid"].set_property("visible", False)
-        vis["/Axes"].set_property("visible", False)
-        self.arrow_offset = 0.15 * height  # behind the robot, seen from the camera
-        self.newtons_per_metre = model.total_mass * model.gravity / (WEIGHT_ARROW_LENGTH * height)
-        vis["/Cameras/default"].set_transform(_translation([0.0, 0.0, 0.5 * height]))
-        vis["/Cameras/default/rotated/<object>"].set_property(
-            "position", [0.0, 0.15 * height, 1.6 * height]
-        )
+        self.vis["/Axes"].set_property("visible", False)
+        self.vis["/Grid"].set_property("visible", False)
+        self._draw_grid(height)
+        self.height = height
+        # meshcat's camera orbits about (and looks at) the world origin: the scene is
+        # lowered so that the origin is the middle of the standing robot.
+        vis.set_transform(_translation([0.0, 0.0, -CAMERA_TARGET_FRACTION * height]))
+        self.set_camera(DEFAULT_CAMERA)
         weight = np.array([0.0, model.total_mass * model.gravity])
         self.pose(model.equilibrium[: model.n_links], weight, "K_B", vis)
+
+    def _draw_grid(self, height: float) -> None:
+        """Grid lines on the ground, 0.25 × height apart (the scale of the robot)."""
+        spacing, count = 0.25 * height, 8
+        ends = count * spacing
+        lines = []
+        for k in range(-count, count + 1):
+            lines += [[k * spacing, -ends, 0.0], [k * spacing, ends, 0.0]]
+            lines += [[-ends, k * spacing, 0.0], [ends, k * spacing, 0.0]]
+        self.root["grid"].set_object(
+            geometry.LineSegments(
+                geometry.PointsGeometry(np.array(lines).T),
+                geometry.LineBasicMaterial(color=0x7A7A7A),
+            )
+        )
+
+    def _draw_cone(self) -> None:
+        """The friction cone at the foot, in the arrow's scale: up to F_max, capped there.
+
+        With no F_max the cone is drawn up to twice the weight, without a cap.
+        """
+        cone = self.model.friction_cone
+        capped = bool(np.isfinite(cone.f_max))
+        top = cone.f_max if capped else 2.0 * self.model.total_mass * self.model.gravity
+        cone_height = top / self.newtons_per_metre
+        self.root["cone"].set_object(
+            geometry.Cylinder(cone_height, radiusTop=cone.mu * cone_height, radiusBottom=0.0),
+            geometry.MeshLambertMaterial(color=0x55A868, opacity=0.2, transparent=True),
+        )
+        pose = Y_TO_Z.copy()
+        pose[:3, 3] = [0.0, self.arrow_offset, 0.5 * cone_height]
+        self.root["cone"].set_transform(pose)
+        if capped:
+            self.root["cone_cap"].set_object(
+                geometry.Cylinder(0.004 * cone_height, radius=cone.mu * cone_height),
+                geometry.MeshLambertMaterial(color=0xC44E52, opacity=0.35, transparent=True),
+            )
+            pose = Y_TO_Z.copy()
+            pose[:3, 3] = [0.0, self.arrow_offset, cone_height]
+            self.root["cone_cap"].set_transform(pose)
+
+    def set_camera(self, preset: str) -> None:
+        """Frame the robot from one of :data:`CAMERA_PRESETS` (side, front, oblique)."""
+        if preset not in CAMERA_PRESETS:
+            raise SettingError("camera", preset, f"one of {', '.join(CAMERA_PRESETS)}")
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", camera_position(preset, self.height)
+        )
 
     def _draw_visuals(self) -> bool:
         """The source's visuals, each fixed in its chain link's frame; False if none drew."""
@@ -201,7 +178,7 @@ class RecoveryScene:
                 material = geometry.MeshLambertMaterial(
                     color=colour, opacity=float(alpha), transparent=bool(alpha < 1.0)
                 )
-                node = self.vis[f"robot/link{i}/visual{k}"]
+                node = self.root[f"robot/link{i}/visual{k}"]
                 node.set_object(shape, material)
                 node.set_transform(pose)
                 count += 1
@@ -211,7 +188,7 @@ class RecoveryScene:
         """Cylinders from each joint to the next (when the source has no visuals)."""
         for i in range(self.model.n_links):
             length = float(np.linalg.norm(rest[i + 1] - rest[i]))
-            node = self.vis[f"robot/link{i}/segment"]
+            node = self.root[f"robot/link{i}/segment"]
             node.set_object(
                 geometry.Cylinder(length, radius=self.radius),
                 geometry.MeshLambertMaterial(color=0x303A4A),
@@ -259,14 +236,14 @@ class RecoveryScene:
         """
         clip = animation.Animation(default_framerate=frames_per_second)
         n = self.model.n_links
-        self.pose(result.x[0, :n], result.grf[0], str(result.mode[0]), self.vis)
+        self.pose(result.x[0, :n], result.grf[0], str(result.mode[0]), self.root)
         slow_until = SLOW_MOTION_SPAN * SLOW_MOTION_FACTOR
         playback = np.arange(0.0, slow_until + result.t[-1], 1.0 / frames_per_second)
         times = simulated_time(playback)
         times = times[times <= result.t[-1]]
         indices = np.searchsorted(result.t, times).clip(0, result.t.size - 1)
         for frame, k in enumerate(indices):
-            with clip.at_frame(self.vis, frame) as target:
+            with clip.at_frame(self.root, frame) as target:
                 self.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), target)
         self.vis.set_animation(clip, play=True, repetitions=1)
         errors = np.linalg.norm(state_error(result.x[indices], result.equilibrium), axis=1)
@@ -279,6 +256,26 @@ class RecoveryScene:
             "slow_until": slow_until,
             "slow_factor": SLOW_MOTION_FACTOR,
         }
+
+
+def camera_position(preset: str, height: float) -> list[float]:
+    """A preset's camera position in meshcat's camera frame (y up; x, −z the world's x, y).
+
+    The camera looks at the world origin, which the scene puts at
+    :data:`CAMERA_TARGET_FRACTION` of the robot's height. ``side`` looks along
+    the sagittal axis (the plane of motion face on), ``front`` along the
+    walking direction, ``oblique`` from 40° off the side and above.
+    Distances scale with the robot's height.
+    """
+    distance = 1.25 * height
+    if preset == "side":
+        position = [0.0, 0.1 * height, distance]
+    elif preset == "front":
+        position = [distance, 0.1 * height, 0.0]
+    else:
+        angle = np.radians(40.0)
+        position = [distance * np.sin(angle), 0.5 * height, distance * np.cos(angle)]
+    return [float(p) for p in position]
 
 
 def simulated_time(playback: np.ndarray) -> np.ndarray:
@@ -345,11 +342,28 @@ def _set_visible(target, visible: bool) -> None:
         target.set_property("visible", bool(visible))
 
 
-def write_animation_html(result, model, path: Path) -> Path:
-    """The run as a self-contained HTML animation (no server, no network)."""
+def write_animation_html(result, model, path: Path, camera: str = DEFAULT_CAMERA) -> Path:
+    """The run as a self-contained HTML animation (no server, no network).
+
+    Parameters
+    ----------
+    result : SimulationResult
+    model : StandingModel
+    path : pathlib.Path
+    camera : str
+        The first view, one of :data:`CAMERA_PRESETS` (the page switches between them).
+    """
     window = RecordingWindow()
     scene = RecoveryScene(meshcat.Visualizer(window=window), model)
+    scene.set_camera(camera)
     timeline = scene.animate(result)
+    cameras = {preset: camera_position(preset, scene.height) for preset in CAMERA_PRESETS}
+    f_max = model.friction_cone.f_max
+    caption = {
+        "title": f"{model.name} standing recovery",
+        "weight_length": f"{WEIGHT_ARROW_LENGTH:g}",
+        "cap_text": f", red disc: F_max = {f_max:g} N" if np.isfinite(f_max) else "",
+    }
     path = Path(path)
-    path.write_text(window.html(timeline))
+    path.write_text(window.html(timeline, cameras, MODE_COLOURS, caption))
     return path

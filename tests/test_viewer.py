@@ -1,0 +1,102 @@
+"""The meshcat scene, its offline page and video export: framing, cone, timeline, bad input."""
+
+import json
+import shutil
+
+import meshcat
+import numpy as np
+import pytest
+import umsgpack
+
+import gaitstop
+from gaitstop.errors import SettingError, VideoError
+from gaitstop.viz.recording import RecordingWindow
+from gaitstop.viz.scene import (
+    CAMERA_PRESETS,
+    CAMERA_TARGET_FRACTION,
+    RecoveryScene,
+    camera_position,
+    write_animation_html,
+)
+from gaitstop.viz.video import check_video_path, record_video
+
+CAMERA_FRAME_TO_WORLD = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
+"""meshcat's camera parent frame (y up) is the world turned +90° about x."""
+
+
+def recorded(model):
+    window = RecordingWindow()
+    scene = RecoveryScene(meshcat.Visualizer(window=window), model)
+    return scene, [umsgpack.unpackb(command) for command in window.commands]
+
+
+def test_camera_presets_look_at_the_plane_of_motion_face_on_from_the_side():
+    side = CAMERA_FRAME_TO_WORLD @ camera_position("side", 1.0)
+    front = CAMERA_FRAME_TO_WORLD @ camera_position("front", 1.0)
+    assert abs(side[0]) < 1e-12 and side[1] < -1.0  # on −y: sees the x-z plane
+    assert front[0] > 1.0 and abs(front[1]) < 1e-12
+    np.testing.assert_allclose(
+        camera_position("oblique", 2.0), 2.0 * np.array(camera_position("oblique", 1.0))
+    )
+    with pytest.raises(SettingError, match="camera"):
+        RecoveryScene(
+            meshcat.Visualizer(window=RecordingWindow()), gaitstop.load_biped("acrobot")
+        ).set_camera("top")
+
+
+def test_the_scene_is_lowered_so_the_camera_looks_at_the_middle_of_the_robot(models):
+    rabbit = models["rabbit"]
+    scene, commands = recorded(rabbit)
+    root = [
+        c for c in commands if c["type"] == "set_transform" and c["path"] == "/meshcat/gaitstop"
+    ]
+    matrix = np.array(root[-1]["matrix"]).reshape(4, 4).T
+    assert matrix[2, 3] == pytest.approx(-CAMERA_TARGET_FRACTION * scene.height, rel=1e-6)
+
+
+def test_the_cone_reaches_f_max_in_the_arrows_scale_and_is_capped_only_when_bounded(models):
+    for name in ("rabbit", "acrobot"):
+        model = models[name]
+        scene, commands = recorded(model)
+        paths = {c["path"] for c in commands if c["type"] == "set_object"}
+        capped = np.isfinite(model.friction_cone.f_max)
+        assert ("/meshcat/gaitstop/cone_cap" in paths) == capped
+        cone = next(
+            c
+            for c in commands
+            if c.get("path") == "/meshcat/gaitstop/cone" and c["type"] == "set_object"
+        )
+        height = cone["object"]["geometries"][0]["height"]
+        top = model.friction_cone.f_max if capped else 2.0 * model.total_mass * model.gravity
+        assert height == pytest.approx(top / scene.newtons_per_metre)
+        weight_arrow = model.total_mass * model.gravity / scene.newtons_per_metre
+        assert weight_arrow == pytest.approx(0.6 * scene.height)
+
+
+def test_the_page_has_a_timeline_of_the_switches_and_a_button_per_camera(tmp_path, models):
+    rabbit = models["rabbit"]
+    result = gaitstop.stabilize(rabbit, gaitstop.scenario_state("hard", rabbit), duration=0.3)
+    page = write_animation_html(result, rabbit, tmp_path / "run.html", "front").read_text()
+    timeline = json.loads(page.split("var gaitstopTimeline = ")[1].split(";\n")[0])
+    colours = json.loads(page.split("var gaitstopColours = ")[1].split(";\n")[0])
+    assert set(timeline["mode"]) <= set(colours) and len(set(timeline["mode"])) >= 2
+    for preset in CAMERA_PRESETS:
+        assert f'id="gaitstop-camera-{preset}"' in page
+    assert "F_max = 700 N" in page and "gaitstop-timeline" in page
+
+
+def test_video_export_names_what_is_wrong_before_any_work(tmp_path, monkeypatch):
+    for bad in ("out.avi", "out", "movie.mp4.txt"):
+        with pytest.raises(SettingError, match="mp4 or .gif"):
+            check_video_path(tmp_path / bad)
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    with pytest.raises(VideoError, match="chromedriver"):
+        record_video(tmp_path / "page.html", tmp_path / "out.gif", 30)
+
+
+def test_a_bad_video_path_on_the_command_line_exits_2_before_simulating(capsys, tmp_path):
+    from gaitstop.cli import main
+
+    assert main(["stabilize", "--video", str(tmp_path / "x.avi"), "--out", str(tmp_path)]) == 2
+    captured = capsys.readouterr()
+    assert "--video" in captured.err and "simulating" not in captured.out
