@@ -17,7 +17,7 @@ demo: $(STAMP)
 	@echo "figures, time series and summary are in out/"
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests scripts
+	$(BIN)/ruff check src tests scripts examples
 	$(BIN)/python -m pytest
 
 urdf: $(STAMP)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitstop.control.supervisor import SupervisorLog
-from gaitstop.errors import SettingError
+from gaitstop.errors import OptionalDependencyError, SettingError
 from gaitstop.model.standing_model import StandingModel, state_error
 
 FALL_CAUSES = ("slip", "lift-off", "overload", "toppled")
@@ -92,6 +92,31 @@ class StabilizeResult:
         from gaitstop.viz.scene import write_animation_html
 
         return write_animation_html(self, self._model("to_html"), Path(path))
+
+    def inline(self, height: int = 520):
+        """The animation for a Jupyter notebook: an ``IPython.display.HTML`` iframe.
+
+        The page is embedded whole (``srcdoc``), so it plays in the saved
+        notebook too, with no server.
+
+        Raises
+        ------
+        OptionalDependencyError
+            IPython is not installed.
+        """
+        import html
+        import tempfile
+
+        try:
+            from IPython.display import HTML
+        except ImportError as error:
+            raise OptionalDependencyError("IPython", "dev", "inline display") from error
+        with tempfile.TemporaryDirectory() as scratch:
+            page = self.to_html(Path(scratch) / "animation.html").read_text()
+        return HTML(
+            f'<div><iframe srcdoc="{html.escape(page)}" style="width: 100%;'
+            f' height: {int(height)}px; border: 0"></iframe></div>'
+        )
 
     def show(self, path: str | Path | None = None) -> Path:
         """Write the animation (to ``path``, default a temporary file) and open it in a browser."""
