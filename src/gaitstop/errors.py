@@ -167,3 +167,50 @@ class SettingError(GaitstopError, ValueError):
         self.name = name
         self.value = value
         super().__init__(f"{name} = {value!r}: {allowed}")
+
+
+class WalkerStructureError(RobotDescriptionError):
+    """The robot is not a planar walker: two identical legs joined at a torso.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The links or joints at fault (may be empty).
+    """
+
+    def __init__(self, detail: str, names: Sequence[str] = ()):
+        self.names = tuple(names)
+        super().__init__(
+            "not a planar walker: " + detail + (f": {list(self.names)}" if self.names else "")
+        )
+
+
+class GaitFileError(GaitstopError):
+    """A gait file is missing or does not describe a gait of this walker.
+
+    Attributes
+    ----------
+    path : str
+    reason : str
+    """
+
+    def __init__(self, path: str, reason: str):
+        self.path = path
+        self.reason = reason
+        super().__init__(f"gait file {path!r}: {reason}")
+
+
+class StepFailureError(GaitstopError):
+    """A simulated step did not end in a swing-foot impact (a fall, or no touchdown in time).
+
+    Attributes
+    ----------
+    time : float
+        Simulated time of the failure within the step, s.
+    reason : str
+    """
+
+    def __init__(self, time: float, reason: str):
+        self.time = float(time)
+        self.reason = reason
+        super().__init__(f"step failed at t = {self.time:.4g} s: {reason}")
