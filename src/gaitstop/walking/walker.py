@@ -121,6 +121,13 @@ class Walker:
         """
         return float(self.phase_coefficients @ q)
 
+    def body_angles(self, q: np.ndarray) -> np.ndarray:
+        """Absolute angles φ (n,) of the bodies from their zero-configuration posture, rad.
+
+        Counter-clockwise positive; φ_i = q[0] + Σ_{j ≤ i} ε_j q[j].
+        """
+        return np.cumsum(self.chain.joint_directions * np.asarray(q, dtype=float))
+
     def swing_foot_position(self, q: np.ndarray) -> np.ndarray:
         """The swing foot (forward, up) relative to the stance foot, m."""
         pin.framesForwardKinematics(self.pin_model, self._data, q)

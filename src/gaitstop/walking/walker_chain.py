@@ -226,10 +226,6 @@ def _check_identical_legs(chain: WalkerChain) -> None:
 
     The relabelling at impact (the swing leg becomes the stance leg) needs it.
     """
-    if np.linalg.norm(chain.swing_foot_point) > LENGTH_TOLERANCE:
-        raise AsymmetricLegsError(
-            chain.stance_foot, chain.swing_foot, float(np.linalg.norm(chain.swing_foot_point))
-        )
     for joint in range(1, chain.joints_per_leg + 1):
         mirror = chain.mirror_joint(joint)
         offset = float(np.linalg.norm(chain.joint_points[joint] - chain.joint_points[mirror]))
@@ -237,6 +233,10 @@ def _check_identical_legs(chain: WalkerChain) -> None:
             raise AsymmetricLegsError(
                 chain.joint_names[joint - 1], chain.joint_names[mirror - 1], offset
             )
+    if np.linalg.norm(chain.swing_foot_point) > LENGTH_TOLERANCE:
+        raise AsymmetricLegsError(
+            chain.stance_foot, chain.swing_foot, float(np.linalg.norm(chain.swing_foot_point))
+        )
     for body in range(chain.joints_per_leg):
         mirror = chain.mirror_body(body)
         pairs = (
