@@ -115,7 +115,7 @@ def simulate_step(
         phase = controller.constraints.phase_fraction(x[:n])
         if phase >= MIN_PHASE and current_height < 0.0 <= previous_height:
             fraction = brentq(
-                lambda tau: height(_rk4(closed_loop, start, tau)),
+                lambda tau, start=start: height(_rk4(closed_loop, start, tau)),
                 0.0,
                 time_step,
                 xtol=1e-15,

@@ -16,7 +16,7 @@ from functools import cached_property
 import numpy as np
 
 from gaitstop.errors import SettingError
-from gaitstop.walking.bezier import bezier, bezier_derivative
+from gaitstop.walking.bezier import bezier_derivative
 
 
 @dataclass(frozen=True)
