@@ -1,5 +1,40 @@
-"""Walking: the single-support walker, its impact map, HZD control and periodic gaits."""
+"""Walking: the single-support walker, its impact map, HZD control and periodic gaits.
 
+The walking half of gait termination (thesis §3.7): a planar point-foot
+walker (RABBIT's five links built in) pinned at its stance foot, the
+impact of its swing foot, Bézier virtual constraints enforced by an HZD
+controller, periodic gaits optimised over the hybrid zero dynamics and
+checked by the Poincaré return map.
+"""
+
+from gaitstop.walking.gait import Gait, builtin_gaits, load_gait
+from gaitstop.walking.gait_check import GaitCheck, check_gait
+from gaitstop.walking.gait_optimisation import GaitSolution, GaitSpec, optimise_gait
+from gaitstop.walking.hybrid_simulation import StepResult, simulate_step, simulate_walk
+from gaitstop.walking.hzd_controller import HZDController, HZDGains
+from gaitstop.walking.impact import ImpactMap, ImpactResult
+from gaitstop.walking.poincare import ReturnMap
+from gaitstop.walking.virtual_constraints import VirtualConstraints
 from gaitstop.walking.walker import Walker, load_walker
 
-__all__ = ["Walker", "load_walker"]
+__all__ = [
+    "Gait",
+    "GaitCheck",
+    "GaitSolution",
+    "GaitSpec",
+    "HZDController",
+    "HZDGains",
+    "ImpactMap",
+    "ImpactResult",
+    "ReturnMap",
+    "StepResult",
+    "VirtualConstraints",
+    "Walker",
+    "builtin_gaits",
+    "check_gait",
+    "load_gait",
+    "load_walker",
+    "optimise_gait",
+    "simulate_step",
+    "simulate_walk",
+]
