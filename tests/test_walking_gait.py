@@ -1,12 +1,17 @@
 """Gait files: the built-in ones load, round-trip, and bad files are named."""
 
 import json
+import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from gaitstop import errors
 from gaitstop.walking import Gait, builtin_gaits, load_gait, load_walker
+from gaitstop.walking.gait import gait_directory
+
+REPOSITORY = Path(__file__).resolve().parents[1]
 
 
 def test_three_builtin_rabbit_gaits():
@@ -57,3 +62,10 @@ def test_a_gait_refuses_a_walker_with_other_joints():
     )
     with pytest.raises(errors.GaitFileError, match="joints"):
         other.controller(walker)
+
+
+def test_the_wheel_ships_the_builtin_gaits():
+    settings = tomllib.loads((REPOSITORY / "pyproject.toml").read_text())["tool"]["setuptools"]
+    patterns = settings["package-data"]["gaitstop.data.robots"]
+    shipped = {path for pattern in patterns for path in gait_directory().parent.glob(pattern)}
+    assert set(builtin_gaits("rabbit5").values()) <= shipped

@@ -49,22 +49,16 @@ class FloatingWalker:
         pin.initConstraintDynamics(self.model, data, models, datas)
         return models, datas, data
 
-    def floating_state(
-        self, x: np.ndarray, foot_velocity: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """The free-flyer (q, v) of the pinned state x, stance foot at the origin.
+    def floating_state(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The free-flyer (q, v) of the pinned state x, stance foot at rest at the origin.
 
         The stance body is turned by q[0] about the sagittal axis −y: the
-        quaternion (x, y, z, w) = (0, −sin(q0/2), 0, cos(q0/2)); its origin (the
-        stance foot) moves with ``foot_velocity`` (plane, world; default rest).
+        quaternion (x, y, z, w) = (0, −sin(q0/2), 0, cos(q0/2)).
         """
         n = self.walker.n_coordinates
         half = 0.5 * float(x[0])
         q = np.concatenate([np.zeros(3), [0.0, -np.sin(half), 0.0, np.cos(half)], x[1:n]])
         v = np.zeros(self.model.nv)
-        if foot_velocity is not None:
-            rotation = pin.Quaternion(q[6], q[3], q[4], q[5]).matrix()
-            v[:3] = rotation.T @ np.array([foot_velocity[0], 0.0, foot_velocity[1]])
         v[4] = -x[n]
         v[6:] = x[n + 1 :]
         return q, v
