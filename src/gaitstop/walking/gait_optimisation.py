@@ -5,8 +5,9 @@ surface Z the single support is the quadrature ζ(θ) = ζ⁺ + ∫ dζ/dθ
 (:mod:`gaitstop.walking.zero_dynamics`), so the decision variables are only
 the Bézier coefficients α, the touchdown phase θ⁻ and ζ⁻ (≈ 30 for RABBIT)
 with no dynamics defects, and every gait it returns is exactly invariant and
-periodic for the closed loop (Westervelt et al. §6.6). It converged from the
-same crude initial guess at every speed tried.
+periodic for the closed loop (Westervelt et al. §6.6). For RABBIT it
+converged from the same crude initial guess (:func:`initial_guess`) in about
+40 IPOPT iterations (5-12 s) at every speed tried, 0.4 to 1.0 m/s.
 
 Constraints, at the 2N + 1 Simpson points of the step and at the impact:
 
@@ -19,7 +20,8 @@ Constraints, at the 2N + 1 Simpson points of the step and at the impact:
 - torques within a fraction of the limits; the stance GRF in the friction
   cone with a margin, |F_T| ≤ (μ − margin) F_N, and F_N above a floor; the
   impact impulse in the same cone;
-- joint and torso bounds; θ̇ above a floor (the step is completed);
+- joint and torso bounds; θ̇ above a floor (the step is completed), θ̇⁺ > 0
+  and I(θ) = σ/θ̇ of one sign (the zero dynamics stay regular);
 - the average speed (step length / step duration) equal to the target.
 
 The cost is the integral of ‖u‖² over the step per metre walked.
@@ -142,7 +144,8 @@ def initial_guess(walker: Walker, spec: GaitSpec) -> np.ndarray:
     ``spec.step_length_guess``), the joints next to the feet bent by
     ``spec.knee_bend``, the torso upright; the actuated joints go linearly from
     the relabelled touchdown posture to it, the swing leg's distal joint bending
-    twice as much at mid-step.
+    twice as much at mid-step. ζ⁻ is the target speed's, raised if need be so
+    that ζ stays above the θ̇ floor through the step after the guess's impact.
     """
     chain = walker.chain
     n, legs = chain.n_bodies, chain.joints_per_leg
