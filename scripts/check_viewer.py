@@ -25,7 +25,7 @@ import imageio.v2 as imageio
 import numpy as np
 from PIL import Image
 
-from gaitstop.viz.scene import FRAMES_PER_SECOND
+from gaitstop.viz.playback import FRAMES_PER_SECOND
 from gaitstop.viz.video import headless_browser, record_video
 
 SIZE = (900, 600)

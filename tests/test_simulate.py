@@ -308,7 +308,7 @@ def test_a_result_plots_and_writes_its_viewer(tmp_path, monkeypatch):
 
 def test_the_viewer_plays_the_first_second_slowed_and_reads_out_each_frame(tmp_path):
     import gaitstop
-    from gaitstop.viz.scene import SLOW_MOTION_FACTOR, SLOW_MOTION_SPAN, simulated_time
+    from gaitstop.viz.playback import SLOW_MOTION_FACTOR, SLOW_MOTION_SPAN, simulated_time
 
     playback = np.linspace(0.0, 10.0, 1001)
     shown = simulated_time(playback)

@@ -158,7 +158,7 @@ def writable_directory(path: Path) -> Path:
 
 
 def _record_video(arguments: argparse.Namespace, page: Path) -> None:
-    from gaitstop.viz.scene import FRAMES_PER_SECOND
+    from gaitstop.viz.playback import FRAMES_PER_SECOND
     from gaitstop.viz.video import record_video
 
     print(f"recording {arguments.video} ...", flush=True)
@@ -194,7 +194,8 @@ def _stop_viewer_server(visualizer) -> None:
 def _view_command(arguments: argparse.Namespace) -> int:
     import meshcat
 
-    from gaitstop.viz.scene import FRAMES_PER_SECOND, RecoveryScene, write_animation_html
+    from gaitstop.viz.playback import FRAMES_PER_SECOND
+    from gaitstop.viz.scene import RecoveryScene, write_animation_html
     from gaitstop.viz.video import check_video_path
 
     if arguments.video is not None:

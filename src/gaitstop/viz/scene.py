@@ -8,8 +8,8 @@ up to F_max with a cap there, the GRF as an arrow at the foot (the weight is
 robot coloured by the active controller. Cone and arrow sit just behind the
 robot, seen from the camera. The camera frames the robot from a preset
 (:data:`CAMERA_PRESETS`). The run is a meshcat animation that plays at once,
-the first :data:`SLOW_MOTION_SPAN` of simulated time slowed
-:data:`SLOW_MOTION_FACTOR` times (where the switching happens);
+the first :data:`~gaitstop.viz.playback.SLOW_MOTION_SPAN` of simulated time slowed
+:data:`~gaitstop.viz.playback.SLOW_MOTION_FACTOR` times (where the switching happens);
 :mod:`gaitstop.viz.recording` writes it into an offline page with an overlay
 and a timeline of the switches.
 """
@@ -27,18 +27,14 @@ from gaitstop.errors import SettingError
 from gaitstop.model.standing_model import state_error
 from gaitstop.robots import example_robot_data_file
 from gaitstop.viz.figures import MODE_COLOURS
+from gaitstop.viz.playback import FRAMES_PER_SECOND, frame_times
 from gaitstop.viz.recording import RecordingWindow
 from gaitstop.viz.stick_figure import chain_points
 
-FRAMES_PER_SECOND = 30
 CAMERA_PRESETS = ("side", "front", "oblique")
 DEFAULT_CAMERA = "side"
 CAMERA_TARGET_FRACTION = 0.5
 """The camera looks at this fraction of the standing robot's height above the foot."""
-SLOW_MOTION_SPAN = 1.0
-"""s of simulated time at the start of a run played slowed down."""
-SLOW_MOTION_FACTOR = 4.0
-"""How many times slower than real time the slow-motion span plays."""
 WEIGHT_ARROW_LENGTH = 0.6
 """The robot's weight is drawn as an arrow this fraction of its height (behind it)."""
 ARROWHEAD_FRACTION = 0.06
@@ -231,16 +227,13 @@ class RecoveryScene:
     def animate(self, result, frames_per_second: int = FRAMES_PER_SECOND) -> dict:
         """Send the whole run as a meshcat animation that plays at once; return its timeline.
 
-        Frame f shows the simulated time ``simulated_time(f / fps)``: the first
-        :data:`SLOW_MOTION_SPAN` s slowed :data:`SLOW_MOTION_FACTOR` times.
+        The frames' simulated times are :func:`~gaitstop.viz.playback.frame_times`:
+        the first second slowed down.
         """
         clip = animation.Animation(default_framerate=frames_per_second)
         n = self.model.n_links
         self.pose(result.x[0, :n], result.grf[0], str(result.mode[0]), self.root)
-        slow_until = SLOW_MOTION_SPAN * SLOW_MOTION_FACTOR
-        playback = np.arange(0.0, slow_until + result.t[-1], 1.0 / frames_per_second)
-        times = simulated_time(playback)
-        times = times[times <= result.t[-1]]
+        times, window = frame_times(float(result.t[-1]), frames_per_second)
         indices = np.searchsorted(result.t, times).clip(0, result.t.size - 1)
         for frame, k in enumerate(indices):
             with clip.at_frame(self.root, frame) as target:
@@ -253,8 +246,7 @@ class RecoveryScene:
             "mode": [str(m) for m in result.mode[indices]],
             "margin": np.round(result.cone_margin[indices], 2).tolist(),
             "error": np.round(errors, 4).tolist(),
-            "slow_until": slow_until,
-            "slow_factor": SLOW_MOTION_FACTOR,
+            **window,
         }
 
 
@@ -276,17 +268,6 @@ def camera_position(preset: str, height: float) -> list[float]:
         angle = np.radians(40.0)
         position = [distance * np.sin(angle), 0.5 * height, distance * np.cos(angle)]
     return [float(p) for p in position]
-
-
-def simulated_time(playback: np.ndarray) -> np.ndarray:
-    """The simulated time shown at each playback time (s): slow first, then real time."""
-    slow_until = SLOW_MOTION_SPAN * SLOW_MOTION_FACTOR
-    playback = np.asarray(playback, dtype=float)
-    return np.where(
-        playback < slow_until,
-        playback / SLOW_MOTION_FACTOR,
-        SLOW_MOTION_SPAN + (playback - slow_until),
-    )
 
 
 def resolve_mesh(filename: str) -> Path | None:
