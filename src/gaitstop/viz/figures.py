@@ -36,6 +36,8 @@ MODE_COLOURS = {
     "filter": "#8172b3",
     "plan": "#937860",
 }
+PHASE_COLOURS = {"walk": "#7f7f7f", "stop step": "#bcbd22"}
+"""Colours of a termination run's phases before the standing controller takes over."""
 MODE_NAMES = {
     "K_B": "K_B balancing",
     "K_G": "K_G GRF QP",

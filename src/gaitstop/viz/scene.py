@@ -27,6 +27,14 @@ from gaitstop.errors import SettingError
 from gaitstop.model.standing_model import state_error
 from gaitstop.robots import example_robot_data_file
 from gaitstop.viz.figures import MODE_COLOURS
+from gaitstop.viz.meshcat_nodes import (
+    Y_TO_Z,
+    rotation_y,
+    segment_transform,
+    set_scale,
+    set_visible,
+    translation,
+)
 from gaitstop.viz.playback import FRAMES_PER_SECOND, frame_times
 from gaitstop.viz.recording import RecordingWindow
 from gaitstop.viz.stick_figure import chain_points
@@ -39,26 +47,6 @@ WEIGHT_ARROW_LENGTH = 0.6
 """The robot's weight is drawn as an arrow this fraction of its height (behind it)."""
 ARROWHEAD_FRACTION = 0.06
 """Length of the GRF arrow's head, as a fraction of the robot's height."""
-
-
-def _rotation_y(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array(
-        [[c, 0.0, s, 0.0], [0.0, 1.0, 0.0, 0.0], [-s, 0.0, c, 0.0], [0.0, 0.0, 0.0, 1.0]]
-    )
-
-
-Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
-"""Rotation taking a meshcat cylinder's axis (y) to the vertical (z)."""
-
-
-def segment_transform(start: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """Pose of a y-axis cylinder spanning the plane points ``start → end`` (x-z plane)."""
-    direction = end - start
-    transform = _rotation_y(np.arctan2(direction[0], direction[1])) @ Y_TO_Z
-    centre = 0.5 * (start + end)
-    transform[:3, 3] = [centre[0], 0.0, centre[1]]
-    return transform
 
 
 class RecoveryScene:
@@ -80,7 +68,7 @@ class RecoveryScene:
             geometry.Box([4.0 * height, 2.0 * height, 0.01 * height]),
             geometry.MeshLambertMaterial(color=0xB0B0B0),
         )
-        vis["ground"].set_transform(_translation([0.0, 0.0, -0.006 * height]))
+        vis["ground"].set_transform(translation([0.0, 0.0, -0.006 * height]))
         self.arrow_offset = 0.15 * height  # behind the robot, seen from the camera
         self.newtons_per_metre = model.total_mass * model.gravity / (WEIGHT_ARROW_LENGTH * height)
         self._draw_cone()
@@ -104,7 +92,7 @@ class RecoveryScene:
         self.height = height
         # meshcat's camera orbits about (and looks at) the world origin: the scene is
         # lowered so that the origin is the middle of the standing robot.
-        vis.set_transform(_translation([0.0, 0.0, -CAMERA_TARGET_FRACTION * height]))
+        vis.set_transform(translation([0.0, 0.0, -CAMERA_TARGET_FRACTION * height]))
         self.set_camera(DEFAULT_CAMERA)
         weight = np.array([0.0, model.total_mass * model.gravity])
         self.pose(model.equilibrium[: model.n_links], weight, "K_B", vis)
@@ -204,7 +192,7 @@ class RecoveryScene:
         points = chain_points(self.model, q)
         angles = np.cumsum(q)
         for i in range(self.model.n_links):
-            frame = _rotation_y(-float(angles[i]))
+            frame = rotation_y(-float(angles[i]))
             frame[:3, 3] = [points[i, 0], 0.0, points[i, 1]]
             target[f"robot/link{i}"].set_transform(frame)
         tip = np.asarray(grf, dtype=float) / self.newtons_per_metre
@@ -218,11 +206,11 @@ class RecoveryScene:
             pose = segment_transform(start, end)
             pose[1, 3] = self.arrow_offset
             target[name].set_transform(pose)
-            _set_scale(target[name], [1.0, max(size, 1e-3), 1.0])
-        marker = _translation([points[-1, 0], 0.0, points[-1, 1] + 4.0 * self.radius])
+            set_scale(target[name], [1.0, max(size, 1e-3), 1.0])
+        marker = translation([points[-1, 0], 0.0, points[-1, 1] + 4.0 * self.radius])
         for name in MODE_COLOURS:
             target[f"mode/{name}"].set_transform(marker)
-            _set_visible(target[f"mode/{name}"], name == mode)
+            set_visible(target[f"mode/{name}"], name == mode)
 
     def animate(self, result, frames_per_second: int = FRAMES_PER_SECOND) -> dict:
         """Send the whole run as a meshcat animation that plays at once; return its timeline.
@@ -301,26 +289,6 @@ def _visual_geometry(visual):
     }
     loader = loaders.get(path.suffix.lower())
     return None if loader is None else loader.from_file(str(path))
-
-
-def _translation(position) -> np.ndarray:
-    transform = np.eye(4)
-    transform[:3, 3] = position
-    return transform
-
-
-def _set_scale(target, scale) -> None:
-    if isinstance(target, animation.AnimationFrameVisualizer):
-        target.set_property("scale", "vector3", list(scale))
-    else:
-        target.set_property("scale", list(scale))
-
-
-def _set_visible(target, visible: bool) -> None:
-    if isinstance(target, animation.AnimationFrameVisualizer):
-        target.set_property("visible", "boolean", bool(visible))
-    else:
-        target.set_property("visible", bool(visible))
 
 
 def write_animation_html(result, model, path: Path, camera: str = DEFAULT_CAMERA) -> Path:
