@@ -51,7 +51,8 @@ TRANSIENT_SPAN = 0.5
 SHADE_ALPHA = 0.15
 
 
-def _save(figure, path: Path) -> Path:
+def save_figure(figure, path: Path) -> Path:
+    """Write ``figure`` to ``path`` (a PNG, its directory created) and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)
@@ -66,11 +67,13 @@ def mode_spans(t: np.ndarray, mode: np.ndarray) -> list[tuple[float, float, str]
     return [(float(t[a]), float(t[b]), str(mode[a])) for a, b in zip(edges[:-1], edges[1:])]
 
 
-def shade_modes(axes, t: np.ndarray, mode: np.ndarray) -> None:
-    """Colour the background by the active controller and tick every switch."""
+def shade_modes(
+    axes, t: np.ndarray, mode: np.ndarray, colours: dict[str, str] = MODE_COLOURS
+) -> None:
+    """Colour the background by the active controller (``colours``) and tick every switch."""
     spans = mode_spans(t, mode)
     for start, end, name in spans:
-        axes.axvspan(start, end, color=MODE_COLOURS.get(name, "grey"), alpha=SHADE_ALPHA, lw=0)
+        axes.axvspan(start, end, color=colours.get(name, "grey"), alpha=SHADE_ALPHA, lw=0)
     for start, _, _ in spans[1:]:
         axes.axvline(start, color="k", linewidth=0.4, alpha=0.5)
 
@@ -141,7 +144,7 @@ def plot_joints(result, path: Path) -> Path:
         handles=handles + mode_handles(result.mode), loc="outside lower center", ncol=4, fontsize=8
     )
     figure.suptitle("Joint angles and velocities (thesis Fig. 5.7)")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def draw_friction_triangle(axes, cone: FrictionCone, f_max: float, capped: bool) -> None:
@@ -203,7 +206,7 @@ def plot_grf_path(results: dict, cone: FrictionCone, path: Path) -> Path:
             handles.setdefault(patch.get_label(), patch)
     figure.legend(handles=list(handles.values()), loc="outside lower center", ncol=3, fontsize=8)
     figure.suptitle("Ground reaction force by active controller\n(thesis Fig. 5.8)")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def _torque_limits(result, count: int) -> np.ndarray | None:
@@ -247,7 +250,7 @@ def plot_torques(result, path: Path) -> Path:
         handles=handles + mode_handles(result.mode), loc="outside lower center", ncol=3, fontsize=8
     )
     figure.suptitle("Joint torques (thesis Fig. 5.9)")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def plot_lyapunov(result, path: Path) -> Path:
@@ -272,7 +275,7 @@ def plot_lyapunov(result, path: Path) -> Path:
         handles=handles + mode_handles(result.mode), loc="outside lower center", ncol=4, fontsize=8
     )
     figure.suptitle("Lyapunov function and active controller (thesis Fig. 5.5)")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def standard_figures(result, cone: FrictionCone, label: str, directory: Path) -> list[Path]:
