@@ -3,7 +3,8 @@
 The experiments are gaitstop's scripts (the checkout's ``scripts/``, shipped
 in the wheel as package data; one per thesis figure or table). This runs
 them in turn, showing progress, with ``$GAITSTOP_RESULTS`` pointing at the
-report's directory (so the committed ``scripts/results/`` stay as they are),
+report's directory (so the committed ``scripts/results/`` stay as they are;
+``{out}`` in a script's arguments is that directory too),
 and joins their Markdown into ``report.md`` beside their figures.
 """
 
@@ -52,6 +53,12 @@ EXPERIMENTS = (
     ("K_D activation times, Python and compiled", "bench_kd.py", [], "bench_kd.md"),
     ("Every legged robot of example-robot-data", "robots_study.py", [], "robots.md"),
     (
+        "RABBIT's walking gaits (HZD, Poincaré check)",
+        "optimise_gaits.py",
+        ["--gaits", "{out}/gaits"],
+        "gaits.md",
+    ),
+    (
         "Standing-model call times",
         "bench_model.py",
         ["--blocks", "10", "--calls", "100"],
@@ -79,6 +86,7 @@ QUICK_ARGUMENTS = {
     "bench_sweep.py": ["--states", "2", "--repeats", "1"],
     "bench_kd.py": ["--states", "2", "--levels", "0.5", "--duration", "1"],
     "robots_study.py": ["--robots", "bolt,double_pendulum"],
+    "optimise_gaits.py": ["--speeds", "0.6", "--gaits", "{out}/gaits"],
 }
 
 
@@ -103,7 +111,7 @@ def reproduce(directory: Path, quick: bool = False) -> Path:
         print(f"[{index}/{len(EXPERIMENTS)}] {title} ({script}) ...", flush=True)
         started = time.perf_counter()
         completed = subprocess.run(
-            [sys.executable, str(SCRIPTS / script), *arguments],
+            [sys.executable, str(SCRIPTS / script), *(a.format(out=directory) for a in arguments)],
             capture_output=True,
             text=True,
             env=environment,

@@ -72,7 +72,7 @@ class _Source:
     options: StandingOptions
 
 
-def _read_source(source: str | Path) -> _Source:
+def read_source(source: str | Path) -> _Source:
     if isinstance(source, Path):
         return _Source(read_urdf_file(source), str(source), source, StandingOptions())
     if not isinstance(source, str):
@@ -188,7 +188,7 @@ def load_biped(
     gravity = _positive("gravity", gravity, "m/s²")
     friction_coefficient = _positive("friction_coefficient", friction_coefficient, "")
     max_normal_force = _positive("max_normal_force", max_normal_force, "N", infinite=True)
-    given = _read_source(source)
+    given = read_source(source)
     defaults = declared_options(given.text, given.options)
     joint_values = resolve_posture(posture, None if srdf is None else Path(srdf), given.path)
     up = parse_up_axis(up_axis)

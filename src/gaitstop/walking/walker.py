@@ -16,7 +16,7 @@ import pinocchio as pin
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import StateError, WalkerStructureError
 from gaitstop.model.joint_selection import choose_feet, select_joints
-from gaitstop.model.loader import _read_source, declared_options
+from gaitstop.model.loader import declared_options, read_source
 from gaitstop.model.urdf_tree import parse_urdf
 from gaitstop.walking.walker_chain import WalkerChain, reduce_to_walker
 from gaitstop.walking.walker_models import build_walker_model
@@ -255,7 +255,7 @@ def load_walker(
     gaitstop.errors.RobotDescriptionError
         Any other problem of the description (see :func:`gaitstop.load_biped`).
     """
-    given = _read_source(source)
+    given = read_source(source)
     options = declared_options(given.text, given.options)
     tree = parse_urdf(given.text, given.label)
     feet = choose_feet(tree, foot_frame, swing_foot_frame)
