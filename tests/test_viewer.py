@@ -11,13 +11,8 @@ import umsgpack
 import gaitstop
 from gaitstop.errors import SettingError, VideoError
 from gaitstop.viz.recording import RecordingWindow
-from gaitstop.viz.scene import (
-    CAMERA_PRESETS,
-    CAMERA_TARGET_FRACTION,
-    RecoveryScene,
-    camera_position,
-    write_animation_html,
-)
+from gaitstop.viz.scene import RecoveryScene, write_animation_html
+from gaitstop.viz.scene_parts import CAMERA_PRESETS, CAMERA_TARGET_FRACTION, camera_position
 from gaitstop.viz.video import check_video_path, record_video
 
 CAMERA_FRAME_TO_WORLD = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
@@ -60,16 +55,16 @@ def test_the_cone_reaches_f_max_in_the_arrows_scale_and_is_capped_only_when_boun
         scene, commands = recorded(model)
         paths = {c["path"] for c in commands if c["type"] == "set_object"}
         capped = np.isfinite(model.friction_cone.f_max)
-        assert ("/meshcat/gaitstop/cone_cap" in paths) == capped
+        assert ("/meshcat/gaitstop/cone/cap" in paths) == capped
         cone = next(
             c
             for c in commands
-            if c.get("path") == "/meshcat/gaitstop/cone" and c["type"] == "set_object"
+            if c.get("path") == "/meshcat/gaitstop/cone/surface" and c["type"] == "set_object"
         )
         height = cone["object"]["geometries"][0]["height"]
         top = model.friction_cone.f_max if capped else 2.0 * model.total_mass * model.gravity
-        assert height == pytest.approx(top / scene.newtons_per_metre)
-        weight_arrow = model.total_mass * model.gravity / scene.newtons_per_metre
+        assert height == pytest.approx(top / scene.contact.newtons_per_metre)
+        weight_arrow = model.total_mass * model.gravity / scene.contact.newtons_per_metre
         assert weight_arrow == pytest.approx(0.6 * scene.height)
 
 

@@ -357,7 +357,7 @@ def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _add_viewer_arguments(parser: argparse.ArgumentParser) -> None:
-    from gaitstop.viz.scene import CAMERA_PRESETS, DEFAULT_CAMERA
+    from gaitstop.viz.scene_parts import CAMERA_PRESETS, DEFAULT_CAMERA
 
     parser.add_argument(
         "--camera", default=DEFAULT_CAMERA, choices=CAMERA_PRESETS, help="first view"

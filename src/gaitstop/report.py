@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitstop.viz.figures import standard_figures
-from gaitstop.viz.scene import DEFAULT_CAMERA, write_animation_html
+from gaitstop.viz.scene import write_animation_html
+from gaitstop.viz.scene_parts import DEFAULT_CAMERA
 
 
 def summary_dict(result, model) -> dict:
