@@ -15,6 +15,22 @@ def models():
     return {name: gaitstop.load_biped(name) for name in ROBOT_NAMES}
 
 
+@pytest.fixture(scope="session")
+def walker():
+    """The built-in 5-link RABBIT walker in single support."""
+    from gaitstop.walking import load_walker
+
+    return load_walker("rabbit5")
+
+
+@pytest.fixture(scope="session")
+def gait():
+    """RABBIT's built-in 0.6 m/s gait."""
+    from gaitstop.walking import load_gait
+
+    return load_gait(0.6)
+
+
 @pytest.fixture(params=ROBOT_NAMES)
 def model(request, models):
     return models[request.param]

@@ -3,18 +3,13 @@
 import numpy as np
 import pytest
 
-from gaitstop.walking import builtin_gaits, check_gait, load_gait, load_walker
+from gaitstop.walking import builtin_gaits, check_gait, load_gait
 from gaitstop.walking.zero_dynamics import ZeroDynamics
 
 SPEEDS = (0.4, 0.6, 0.8)
 FRICTION_MARGIN = 0.05
 """The optimiser's margin (μ − 0.05); between its constraint points the margin may shrink a
 little, never below 0.045."""
-
-
-@pytest.fixture(scope="module")
-def walker():
-    return load_walker("rabbit5")
 
 
 @pytest.fixture(scope="module")

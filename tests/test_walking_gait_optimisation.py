@@ -10,17 +10,11 @@ from gaitstop.walking import (
     ImpactMap,
     ReturnMap,
     load_gait,
-    load_walker,
     optimise_gait,
 )
 from gaitstop.walking.gait_optimisation import initial_guess
 
 KNEE, HIP = (-1.3, -0.05), (-np.pi, np.pi)
-
-
-@pytest.fixture(scope="module")
-def walker():
-    return load_walker("rabbit5")
 
 
 @pytest.fixture(scope="module")

@@ -4,18 +4,8 @@ import numpy as np
 import pytest
 
 from gaitstop import errors
-from gaitstop.walking import load_gait, load_walker, simulate_step, simulate_walk
+from gaitstop.walking import simulate_step, simulate_walk
 from gaitstop.walking.hybrid_simulation import MIN_PHASE
-
-
-@pytest.fixture(scope="module")
-def walker():
-    return load_walker("rabbit5")
-
-
-@pytest.fixture(scope="module")
-def gait():
-    return load_gait(0.6)
 
 
 def test_touchdown_is_on_the_ground_moving_down(walker, gait):

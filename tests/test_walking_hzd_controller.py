@@ -3,14 +3,9 @@
 import numpy as np
 import pytest
 
-from gaitstop.walking import HZDController, HZDGains, load_gait, load_walker
+from gaitstop.walking import HZDController, HZDGains, load_gait
 
 RNG_SEED = 13
-
-
-@pytest.fixture(scope="module")
-def walker():
-    return load_walker("rabbit5")
 
 
 @pytest.fixture(scope="module")

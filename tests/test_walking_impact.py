@@ -3,16 +3,10 @@
 import numpy as np
 import pytest
 
-from gaitstop.walking import load_walker
 from gaitstop.walking.floating_contact import FloatingWalker
 from gaitstop.walking.impact import ImpactMap
 
 RNG_SEED = 11
-
-
-@pytest.fixture(scope="module")
-def walker():
-    return load_walker("rabbit5")
 
 
 def _touchdown_states(walker, count, seed):

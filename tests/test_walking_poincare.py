@@ -3,12 +3,7 @@
 import numpy as np
 import pytest
 
-from gaitstop.walking import ReturnMap, load_gait, load_walker
-
-
-@pytest.fixture(scope="module")
-def walker():
-    return load_walker("rabbit5")
+from gaitstop.walking import ReturnMap, load_gait
 
 
 def test_perturbations_decay_at_the_dominant_eigenvalue(walker):

@@ -3,17 +3,11 @@
 import numpy as np
 import pytest
 
-from gaitstop.walking import load_walker
 from gaitstop.walking.impact import ImpactMap
 from gaitstop.walking.walker_twin import WalkerTwin
 from helpers import assert_jacobian_matches
 
 RNG_SEED = 3
-
-
-@pytest.fixture(scope="module")
-def walker():
-    return load_walker("rabbit5")
 
 
 @pytest.fixture(scope="module")

@@ -11,11 +11,6 @@ from gaitstop.walking.floating_contact import FloatingWalker
 RNG_SEED = 7
 
 
-@pytest.fixture(scope="module")
-def walker():
-    return load_walker("rabbit5")
-
-
 def _random_states(walker, count, seed, speed=2.0):
     rng = np.random.default_rng(seed)
     n = walker.n_coordinates

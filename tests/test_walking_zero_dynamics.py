@@ -3,18 +3,8 @@
 import numpy as np
 import pytest
 
-from gaitstop.walking import ImpactMap, load_gait, load_walker
+from gaitstop.walking import ImpactMap
 from gaitstop.walking.zero_dynamics import ZeroDynamics, cumulative_simpson
-
-
-@pytest.fixture(scope="module")
-def walker():
-    return load_walker("rabbit5")
-
-
-@pytest.fixture(scope="module")
-def gait():
-    return load_gait(0.6)
 
 
 @pytest.fixture(scope="module")
