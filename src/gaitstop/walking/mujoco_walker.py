@@ -117,10 +117,14 @@ def walker_mjcf(
         "solimp": CONTACT_SOLIMP,
     }
     world = ET.SubElement(root, "worldbody")
-    ET.SubElement(
-        world, "geom", name="ground", type="plane", size="0 0 1", contype="0", conaffinity="1",
-        **contact,
-    )  # fmt: skip
+    ground = {
+        "name": "ground",
+        "type": "plane",
+        "size": "0 0 1",
+        "contype": "0",
+        "conaffinity": "1",
+    }
+    ET.SubElement(world, "geom", **ground, **contact)
     hip = chain.joint_points[torso]
     body = ET.SubElement(world, "body", name="torso", pos="0 0 0")
     for name, kind, axis in (
@@ -248,9 +252,8 @@ class MujocoWalker:
         self.foot_radius = float(foot_radius)
         self.physics_step = float(physics_step)
         self.mjcf = walker_mjcf(
-            walker.chain, walker.gravity, self.friction_coefficient, self.foot_radius,
-            self.physics_step,
-        )  # fmt: skip
+            walker.chain, walker.gravity, self.friction_coefficient, foot_radius, physics_step
+        )
         self._mujoco = mujoco
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)
         self.data = mujoco.MjData(self.model)
@@ -258,6 +261,7 @@ class MujocoWalker:
         self._feet = tuple(self.model.geom(f"leg{leg}_foot").id for leg in LEGS)
         self._tibias = tuple(int(self.model.geom_bodyid[foot]) for foot in self._feet)
         self._angle_maps = tuple(angle_map(walker.chain, leg) for leg in LEGS)
+        self._inverse_maps = tuple(np.linalg.inv(mapping) for mapping in self._angle_maps)
         self._torque_maps = tuple(
             np.linalg.solve(mapping.T, walker.actuation)[1:] for mapping in self._angle_maps
         )
@@ -282,22 +286,32 @@ class MujocoWalker:
     def walker_state(self, stance_leg: int, data=None) -> np.ndarray:
         """The walker's state x = (q, q̇) (2n,) of the run (or of ``data``) with ``stance_leg``."""
         data = self.data if data is None else data
-        mapping = self._angle_maps[_check_leg(stance_leg)]
-        return np.concatenate(
-            [np.linalg.solve(mapping, data.qpos[ANGLES]), np.linalg.solve(mapping, data.qvel[ANGLES])]
-        )
+        inverse = self._inverse_maps[_check_leg(stance_leg)]
+        return np.concatenate([inverse @ data.qpos[ANGLES], inverse @ data.qvel[ANGLES]])
 
     def foot_centre(self, leg: int, data=None) -> np.ndarray:
         """World (x, z) of the centre of leg ``leg``'s foot sphere, m (after kinematics)."""
         data = self.data if data is None else data
         return data.geom_xpos[self._feet[_check_leg(leg)]][[0, 2]].copy()
 
-    def foot_angle(self, leg: int, data=None) -> float:
-        """Absolute angle of leg ``leg``'s foot body (its tibia), counter-clockwise, rad."""
-        data = self.data if data is None else data
+    def foot_angle(self, leg: int, angles: np.ndarray | None = None) -> float:
+        """Absolute angle of leg ``leg``'s foot body (its tibia), counter-clockwise, rad.
+
+        From the hinge angles ``angles`` (qpos[2:]), default the run's.
+        """
+        angles = self.data.qpos[ANGLES] if angles is None else angles
         legs = self.walker.chain.joints_per_leg
         first = 1 + legs * _check_leg(leg)
-        return float(data.qpos[TORSO_ANGLE] + np.sum(data.qpos[ANGLES][first : first + legs]))
+        return float(angles[0] + np.sum(angles[first : first + legs]))
+
+    def rolling_position(self, leg: int, angles: np.ndarray | None = None) -> float:
+        """World x of leg ``leg``'s foot centre plus r times its tibia's angle, m.
+
+        Constant while the sphere rolls without slipping: its changes are the
+        contact point's slip. The centre from the current kinematics, the
+        angle from ``angles`` (default the run's qpos[2:]).
+        """
+        return float(self.foot_centre(leg)[0] + self.foot_radius * self.foot_angle(leg, angles))
 
     def place(
         self,
@@ -388,6 +402,24 @@ class MujocoWalker:
             high = min(high - acceleration_high / slope, touching)
             acceleration_high = vertical_acceleration(high)
 
+    def forward(self) -> None:
+        """Recompute the run's kinematics, contacts and forces at its current state."""
+        self._mujoco.mj_forward(self.model, self.data)
+
+    def advance(self, motor_torques: np.ndarray) -> None:
+        """One physics step of the run with the motors at ``motor_torques`` (2k,), N m.
+
+        Afterwards qpos, qvel and time are the new state's; the kinematics,
+        contacts and contact forces those of the state the step started from.
+        """
+        self.data.ctrl[:] = motor_torques
+        self._mujoco.mj_step(self.model, self.data)
+
+    @property
+    def diverged(self) -> bool:
+        """MuJoCo found non-finite accelerations in the run (and reset its state)."""
+        return self.data.warning[self._mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+
     def check_torque(self, u: np.ndarray, name: str = "u") -> np.ndarray:
         """``u`` as a float array of shape (n − 1,), or :class:`StateError`."""
         u = np.asarray(u, dtype=float)
@@ -398,7 +430,7 @@ class MujocoWalker:
         return u
 
     def _point_jacobian(self, leg: int, data, point: np.ndarray | None = None) -> np.ndarray:
-        """(x, z) rows of the Jacobian of a point on leg ``leg``'s foot body (default its centre)."""
+        """(x, z) rows of the Jacobian of a point on leg ``leg``'s foot body (default: centre)."""
         point = data.geom_xpos[self._feet[leg]] if point is None else point
         self._mujoco.mj_jac(self.model, data, self._jacobian, None, point, self._tibias[leg])
         return self._jacobian[[0, 2]].copy()
