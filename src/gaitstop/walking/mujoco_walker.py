@@ -66,6 +66,8 @@ LEGS = (0, 1)
 """The physical legs; leg 0 is the stance leg of the walker's labelling at the start."""
 SLIDE_X, SLIDE_Z, TORSO_ANGLE = 0, 1, 2
 """qpos and qvel entries of the hip's slides and the torso's hinge."""
+STANDING_SOLREF = tuple(float(value) for value in CONTACT_SOLREF.split())
+"""The standing plant's contact time constant (s) and damping ratio."""
 ANGLES = slice(2, None)
 """qpos and qvel entries of the n hinge angles (torso, then each leg from the hip down)."""
 
@@ -76,6 +78,7 @@ def walker_mjcf(
     friction_coefficient: float,
     foot_radius: float,
     physics_step: float,
+    solref: tuple[float, float],
 ) -> str:
     """MJCF text of the walker floating at the torso, two sphere feet on the ground plane.
 
@@ -91,6 +94,8 @@ def walker_mjcf(
         Radius of the foot spheres, m; each centred on its foot point.
     physics_step : float
         MuJoCo's time step, s.
+    solref : tuple of float
+        The contact's time constant (s) and damping ratio.
 
     Returns
     -------
@@ -113,7 +118,7 @@ def walker_mjcf(
     contact = {
         "friction": _numbers(friction_coefficient, 0.0, 0.0),
         "condim": "3",
-        "solref": CONTACT_SOLREF,
+        "solref": _numbers(*solref),
         "solimp": CONTACT_SOLIMP,
     }
     world = ET.SubElement(root, "worldbody")
@@ -213,6 +218,9 @@ class MujocoWalker:
     physics_step : float
         MuJoCo's time step, s; a divisor of
         :data:`~gaitstop.sim.plant.TIME_RESOLUTION`.
+    solref : tuple of float
+        The contact's time constant (s) and damping ratio; default the
+        standing plant's (0.001 s, critically damped).
 
     Attributes
     ----------
@@ -237,6 +245,7 @@ class MujocoWalker:
         friction_coefficient: float | None = None,
         foot_radius: float = 0.005,
         physics_step: float = TIME_RESOLUTION,
+        solref: tuple[float, float] = STANDING_SOLREF,
     ):
         mujoco = _import_mujoco()
         substeps = TIME_RESOLUTION / physics_step
@@ -252,7 +261,12 @@ class MujocoWalker:
         self.foot_radius = float(foot_radius)
         self.physics_step = float(physics_step)
         self.mjcf = walker_mjcf(
-            walker.chain, walker.gravity, self.friction_coefficient, foot_radius, physics_step
+            walker.chain,
+            walker.gravity,
+            self.friction_coefficient,
+            foot_radius,
+            physics_step,
+            solref,
         )
         self._mujoco = mujoco
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)

@@ -52,14 +52,16 @@ class MujocoStep:
         World x of the swing foot's centre minus the stance foot's at touchdown, m.
     max_slip : float
         Largest |slip| of the stance foot over the step, m: the horizontal
-        drift of its contact point since the step's start, rolling removed.
+        drift of its contact point since the step's start, rolling removed
+        (the landing's ``touchdown_slip`` included).
     max_sliding_speed : float
-        Largest horizontal speed of the stance sphere's lowest material point, m/s.
+        Largest horizontal speed of the stance sphere's lowest material point
+        in single support (after the landing's impact window), m/s.
     max_stance_lift : float
         Largest height of the stance sphere's bottom above the ground, m.
     min_friction_margin : float
-        Smallest μ − |F_T/F_N| of the stance foot over the step's control
-        periods where F_N > :data:`MIN_NORMAL_FORCE`.
+        Smallest μ − |F_T/F_N| of the stance foot in single support, at the
+        control periods where F_N > :data:`MIN_NORMAL_FORCE`.
     touchdown_impulse : numpy.ndarray
         (F_T, F_N) integrated over ``impact_window`` from the touchdown on the
         new stance foot, N s (the weight's share included).
@@ -67,6 +69,8 @@ class MujocoStep:
         (max |F_T|, max F_N) on the new stance foot over the window, N.
     max_touchdown_ratio : float
         Largest |F_T/F_N| on the new stance foot over the window's physics steps.
+    touchdown_slip : float
+        The new stance foot's contact-point drift over the window, m.
     lift_off_delay : float
         s from the touchdown to the end of the old stance foot's last contact
         in the window.
@@ -87,6 +91,7 @@ class MujocoStep:
     touchdown_impulse: np.ndarray
     peak_touchdown_force: np.ndarray
     max_touchdown_ratio: float
+    touchdown_slip: float
     lift_off_delay: float
     lifted_cleanly: bool
 
@@ -144,15 +149,18 @@ class _StanceRecord:
     leg: int
     start_time: float
     slip_origin: float
+    single_support_time: float
     max_slip: float = 0.0
     max_sliding_speed: float = 0.0
     max_lift: float = -np.inf
     max_ratio: float = 0.0
 
-    def add(self, slip: float, speed: float, lift: float, force: np.ndarray) -> None:
+    def add(self, time: float, slip: float, speed: float, lift: float, force: np.ndarray):
         self.max_slip = max(self.max_slip, abs(slip))
-        self.max_sliding_speed = max(self.max_sliding_speed, speed)
         self.max_lift = max(self.max_lift, lift)
+        if time < self.single_support_time:
+            return
+        self.max_sliding_speed = max(self.max_sliding_speed, speed)
         if force[1] > MIN_NORMAL_FORCE:
             self.max_ratio = max(self.max_ratio, abs(force[0]) / force[1])
 
@@ -169,6 +177,7 @@ class _Touchdown:
     impulse: np.ndarray
     peak: np.ndarray
     max_ratio: float = 0.0
+    slip: float = 0.0
     old_contact_end: float = 0.0
     old_touching: bool = True
 
@@ -301,7 +310,7 @@ class _Walk:
         self.controller = self.controller_for_step(0)
         self.plant.reset(x0, stance_leg, self._torque(x0), foot_x=foot_x)
         self.stance = _StanceRecord(
-            stance_leg, self.time, self.plant.rolling_position(stance_leg)
+            stance_leg, self.time, self.plant.rolling_position(stance_leg), self.time
         )
 
     def _torque(self, x: np.ndarray) -> np.ndarray:
@@ -325,7 +334,7 @@ class _Walk:
             if plant.diverged:
                 raise StepFailureError(before - self.stance.start_time, "MuJoCo diverged")
             if self.touchdown is not None:
-                self._impact(before)
+                self._impact(before, angles[0])
             elif plant.foot_contacts(1 - self.stance.leg):
                 self._check_touchdown(before, angles)
         if plant.data.qpos[SLIDE_Z] < self.hip_floor:
@@ -350,20 +359,26 @@ class _Walk:
             impulse=np.zeros(2),
             peak=np.zeros(2),
         )
-        self._impact(time)
+        self._impact(time, angles[0])
 
-    def _impact(self, time: float) -> None:
+    def _impact(self, time: float, angles: np.ndarray) -> None:
+        """One physics step of the open touchdown's window, from ``time`` at hinge ``angles``."""
         touchdown, plant = self.touchdown, self.plant
         force = plant.ground_force(touchdown.new_leg)
         touching = bool(plant.foot_contacts(1 - touchdown.new_leg))
         touchdown.add(time, plant.physics_step, force, touching)
         if time + plant.physics_step - touchdown.time >= self.window - 1e-12:
+            touchdown.slip = (
+                plant.rolling_position(touchdown.new_leg, angles) - touchdown.slip_origin
+            )
             self._close_step()
 
     def _switch_legs(self) -> None:
         touchdown = self.touchdown
         self.ended = self.stance
-        self.stance = _StanceRecord(touchdown.new_leg, touchdown.time, touchdown.slip_origin)
+        self.stance = _StanceRecord(
+            touchdown.new_leg, touchdown.time, touchdown.slip_origin, touchdown.time + self.window
+        )
         self.step += 1
         self.controller = self.controller_for_step(self.step)
 
@@ -385,6 +400,7 @@ class _Walk:
                 touchdown_impulse=touchdown.impulse.copy(),
                 peak_touchdown_force=touchdown.peak.copy(),
                 max_touchdown_ratio=touchdown.max_ratio,
+                touchdown_slip=touchdown.slip,
                 lift_off_delay=touchdown.old_contact_end,
                 lifted_cleanly=not touchdown.old_touching and lift > LIFT_CLEARANCE,
             )
@@ -397,7 +413,7 @@ class _Walk:
         heights = [plant.foot_centre(foot)[1] - plant.foot_radius for foot in LEGS]
         slip = plant.rolling_position(leg) - self.stance.slip_origin
         speed = plant.sliding_speed(leg)
-        self.stance.add(slip, speed, heights[leg], forces[leg])
+        self.stance.add(self.time, slip, speed, heights[leg], forces[leg])
         for name, value in zip(
             SAMPLE_FIELDS,
             (self.time, x, torque, leg, self.step, forces, slip, speed, heights),
