@@ -67,7 +67,15 @@ LEGS = (0, 1)
 SLIDE_X, SLIDE_Z, TORSO_ANGLE = 0, 1, 2
 """qpos and qvel entries of the hip's slides and the torso's hinge."""
 STANDING_SOLREF = tuple(float(value) for value in CONTACT_SOLREF.split())
-"""The standing plant's contact time constant (s) and damping ratio."""
+"""The standing plant's contact time constant (s) and damping ratio (0.001 s, 1)."""
+WALKING_SOLREF = (2.0 * TIME_RESOLUTION, 0.001 / (2.0 * TIME_RESOLUTION))
+"""The walking default (0.2 ms, 5): the standing plant's stiffness, its velocity removed in 0.1 ms.
+
+MuJoCo's contact follows ÿ = −b ẏ − k y with b = 2/τ and k = 1/(τ ζ)²: τ at
+MuJoCo's floor of two physics steps makes b Δt = 1, so a landing foot's
+contact-point velocity is removed in one physics step, as by the rigid
+impact map, and ζ = 5 keeps k = 1e6 s⁻² of the standing plant's (0.001 s, 1).
+"""
 ANGLES = slice(2, None)
 """qpos and qvel entries of the n hinge angles (torso, then each leg from the hip down)."""
 
@@ -219,8 +227,8 @@ class MujocoWalker:
         MuJoCo's time step, s; a divisor of
         :data:`~gaitstop.sim.plant.TIME_RESOLUTION`.
     solref : tuple of float
-        The contact's time constant (s) and damping ratio; default the
-        standing plant's (0.001 s, critically damped).
+        The contact's time constant (s) and damping ratio; default
+        :data:`WALKING_SOLREF` (the standing plant's is :data:`STANDING_SOLREF`).
 
     Attributes
     ----------
@@ -245,7 +253,7 @@ class MujocoWalker:
         friction_coefficient: float | None = None,
         foot_radius: float = 0.005,
         physics_step: float = TIME_RESOLUTION,
-        solref: tuple[float, float] = STANDING_SOLREF,
+        solref: tuple[float, float] = WALKING_SOLREF,
     ):
         mujoco = _import_mujoco()
         substeps = TIME_RESOLUTION / physics_step
@@ -462,11 +470,18 @@ class MujocoWalker:
             self._point_jacobian_rate(leg, data) @ data.qvel
         )
 
-    def sliding_speed(self, leg: int) -> float:
-        """Horizontal speed (m/s) of the material point at the bottom of leg ``leg``'s sphere."""
+    def contact_point_velocity(self, leg: int) -> np.ndarray:
+        """World (ẋ, ż) of the material point at the bottom of leg ``leg``'s sphere, m/s.
+
+        Zero while the sphere rolls on the ground without slipping.
+        """
         data = self.data
         lowest = data.geom_xpos[self._feet[leg]] - np.array([0.0, 0.0, self.foot_radius])
-        return float(abs(self._point_jacobian(leg, data, lowest)[0] @ data.qvel))
+        return self._point_jacobian(leg, data, lowest) @ data.qvel
+
+    def sliding_speed(self, leg: int) -> float:
+        """Horizontal speed (m/s) of the material point at the bottom of leg ``leg``'s sphere."""
+        return float(abs(self.contact_point_velocity(leg)[0]))
 
     def foot_contacts(self, leg: int) -> list[int]:
         """Indices of the run's active contacts that involve leg ``leg``'s foot."""

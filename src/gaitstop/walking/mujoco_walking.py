@@ -63,8 +63,10 @@ class MujocoStep:
         Smallest μ − |F_T/F_N| of the stance foot in single support, at the
         control periods where F_N > :data:`MIN_NORMAL_FORCE`.
     touchdown_impulse : numpy.ndarray
-        (F_T, F_N) integrated over ``impact_window`` from the touchdown on the
-        new stance foot, N s (the weight's share included).
+        (F_T, F_N) of the impact on the new stance foot, N s: the ground's
+        force integrated over ``impact_window`` from the touchdown, less the
+        force of the window's last physics step held over it (the support's
+        share), to compare with the rigid impact map's impulse.
     peak_touchdown_force : numpy.ndarray
         (max |F_T|, max F_N) on the new stance foot over the window, N.
     max_touchdown_ratio : float
@@ -180,10 +182,12 @@ class _Touchdown:
     slip: float = 0.0
     old_contact_end: float = 0.0
     old_touching: bool = True
+    last_force: np.ndarray | None = None
 
     def add(self, time: float, duration: float, force: np.ndarray, old_touching: bool) -> None:
         """The new stance foot's force and the old one's contact over one physics step."""
         self.impulse += duration * force
+        self.last_force = force
         self.peak = np.maximum(self.peak, [abs(force[0]), force[1]])
         if force[1] > MIN_NORMAL_FORCE:
             self.max_ratio = max(self.max_ratio, abs(force[0]) / force[1])
@@ -397,7 +401,7 @@ class _Walk:
                 max_sliding_speed=stance.max_sliding_speed,
                 max_stance_lift=stance.max_lift,
                 min_friction_margin=plant.friction_coefficient - stance.max_ratio,
-                touchdown_impulse=touchdown.impulse.copy(),
+                touchdown_impulse=touchdown.impulse - self.window * touchdown.last_force,
                 peak_touchdown_force=touchdown.peak.copy(),
                 max_touchdown_ratio=touchdown.max_ratio,
                 touchdown_slip=touchdown.slip,
