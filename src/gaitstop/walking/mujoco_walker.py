@@ -62,6 +62,8 @@ from gaitstop.sim.plant import TIME_RESOLUTION
 from gaitstop.walking.walker import Walker
 from gaitstop.walking.walker_chain import WalkerChain
 
+SHALLOW = 1e-8
+"""m: the least penetration :meth:`MujocoWalker.reset` sinks a stance foot to."""
 LEGS = (0, 1)
 """The physical legs; leg 0 is the stance leg of the walker's labelling at the start."""
 SLIDE_X, SLIDE_Z, TORSO_ANGLE = 0, 1, 2
@@ -395,8 +397,11 @@ class MujocoWalker:
 
         The stance sphere rolls (its lowest point at rest) and is sunk to the
         penetration at which its centre has no vertical acceleration (secant
-        iterations, as :meth:`gaitstop.sim.mujoco_plant.MujocoPlant.reset`);
-        it just touches when the state would lift it whatever the penetration.
+        iterations, as :meth:`gaitstop.sim.mujoco_plant.MujocoPlant.reset`).
+        When the centre accelerates upwards already at :data:`SHALLOW`
+        penetration, the state lifts the sphere at any depth (MuJoCo's contact
+        leaves out the J̇ q̇ of the chain above the foot, which the walker's
+        motion makes up to about 1 m/s²) and it is left there.
 
         Raises
         ------
@@ -410,18 +415,18 @@ class MujocoWalker:
             self.place(x0, stance_leg, foot_x=foot_x, foot_height=height)
             return self.foot_acceleration(stance_leg)[1]
 
-        touching = self.foot_radius
-        low, high = touching - 1e-6, touching - 1e-8
-        acceleration_low, acceleration_high = (
-            vertical_acceleration(low),
-            vertical_acceleration(high),
-        )
+        shallow = self.foot_radius - SHALLOW
+        low, high = self.foot_radius - 1e-6, shallow
+        acceleration_low = vertical_acceleration(low)
+        acceleration_high = vertical_acceleration(high)
+        if acceleration_high >= 0.0:
+            return
         for _ in range(8):
             if acceleration_high == acceleration_low or abs(acceleration_high) < 1e-12:
                 break
             slope = (acceleration_high - acceleration_low) / (high - low)
             low, acceleration_low = high, acceleration_high
-            high = min(high - acceleration_high / slope, touching)
+            high = min(high - acceleration_high / slope, shallow)
             acceleration_high = vertical_acceleration(high)
 
     def forward(self) -> None:
