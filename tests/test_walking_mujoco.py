@@ -6,7 +6,8 @@ import pytest
 from gaitstop import errors
 from gaitstop.sim.mujoco_plant import LIFT_CLEARANCE
 from gaitstop.walking import ImpactMap, load_gait, load_walker, simulate_walk
-from gaitstop.walking.mujoco_walker import LEGS, SHALLOW, STANDING_SOLREF, MujocoWalker
+from gaitstop.walking.mujoco_walker import SHALLOW, MujocoWalker
+from gaitstop.walking.mujoco_walker_model import LEGS, STANDING_SOLREF
 from gaitstop.walking.mujoco_walking import simulate_walk_mujoco
 
 SPEEDS = (0.4, 0.6, 0.8)

@@ -25,7 +25,8 @@ import numpy as np
 
 from gaitstop.errors import SettingError, StepFailureError
 from gaitstop.sim.mujoco_plant import LIFT_CLEARANCE
-from gaitstop.walking.mujoco_walker import ANGLES, LEGS, SLIDE_Z, MujocoWalker
+from gaitstop.walking.mujoco_walker import MujocoWalker
+from gaitstop.walking.mujoco_walker_model import ANGLES, LEGS, SLIDE_Z
 
 Controller = Callable[[np.ndarray], np.ndarray]
 
