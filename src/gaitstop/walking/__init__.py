@@ -4,7 +4,8 @@ The walking half of gait termination (thesis §3.7): a planar point-foot
 walker (RABBIT's five links built in) pinned at its stance foot, the
 impact of its swing foot, Bézier virtual constraints enforced by an HZD
 controller, periodic gaits optimised over the hybrid zero dynamics and
-checked by the Poincaré return map.
+checked by the Poincaré return map; and an independent MuJoCo walker, both
+feet free on a friction plane, to walk the gaits without the pin.
 """
 
 from gaitstop.walking.gait import Gait, builtin_gaits, load_gait
@@ -13,6 +14,8 @@ from gaitstop.walking.gait_optimisation import GaitSolution, GaitSpec, optimise_
 from gaitstop.walking.hybrid_simulation import StepResult, simulate_step, simulate_walk
 from gaitstop.walking.hzd_controller import HZDController, HZDGains
 from gaitstop.walking.impact import ImpactMap, ImpactResult
+from gaitstop.walking.mujoco_walker import MujocoWalker
+from gaitstop.walking.mujoco_walking import MujocoStep, MujocoWalk, simulate_walk_mujoco
 from gaitstop.walking.poincare import ReturnMap
 from gaitstop.walking.virtual_constraints import VirtualConstraints
 from gaitstop.walking.walker import Walker, load_walker
@@ -26,6 +29,9 @@ __all__ = [
     "HZDGains",
     "ImpactMap",
     "ImpactResult",
+    "MujocoStep",
+    "MujocoWalk",
+    "MujocoWalker",
     "ReturnMap",
     "StepResult",
     "VirtualConstraints",
@@ -37,4 +43,5 @@ __all__ = [
     "optimise_gait",
     "simulate_step",
     "simulate_walk",
+    "simulate_walk_mujoco",
 ]

@@ -1,14 +1,32 @@
 """The MuJoCo walker: the walker's state, torques and contact forces on the model of
 :mod:`gaitstop.walking.mujoco_walker_model`, and its dynamics held at the stance foot.
 
-Measured with mujoco 4.0.1 (``tests/test_walking_mujoco.py``):
+Measured with mujoco 4.0.1 (``tests/test_walking_mujoco.py``,
+``scripts/results/walking_mujoco.md``, scratch runs):
 
 - MuJoCo's mass matrix and bias forces, restricted to the walker's
   coordinates by holding the stance foot's centre (:meth:`MujocoWalker.
   walker_dynamics`), equal the Pinocchio walker's M(q) and h(q, q̇) to
-  1e-13 at seeded random states (either stance leg, rates up to 3 rad/s).
-- The settled penetration of a stance foot carrying RABBIT's weight is
-  1.2e-7 m, as for the standing plant.
+  2.5e-14 and 5.5e-13 (400 seeded random states, either stance leg, angles
+  within ±1 rad, rates of scale 3 rad/s); the motors give exactly B u.
+- At rest in the post-impact posture (both feet down) the stance sphere settles at
+  1.7e-7 m. While walking, MuJoCo's contact constrains J q̈ and leaves the
+  J̇ q̇ of the chain above the foot (up to about 1 m/s²) to its reference
+  acceleration: where it points up, no depth holds the sphere's centre
+  still (:meth:`MujocoWalker.reset` then leaves it at :data:`SHALLOW`), and
+  the stance contact drops out for single physics steps at nanometre
+  heights (about 2 % of the 1 kHz samples), its force made up at the next.
+- With the default :data:`~gaitstop.walking.mujoco_walker_model.WALKING_SOLREF`
+  the landing foot stops in one physics step, the touchdown impulse's
+  |P_T/P_N| is within 0.003 of the rigid impact map's and the stance foot
+  slips under 5 µm per step. With the standing plant's critically damped
+  solref the landing foot rebounds at e⁻² of its landing speed (up to
+  0.4 mm, the walker airborne for about 13 ms) and skids v_t τ/2 ≈ 1 mm
+  first: 1-6 mm of drift per step.
+- The 5 mm spheres roll (their centres move by −r Δq0): the walk settles on
+  a slightly quicker orbit than the pinned walker's, durations 0.6-2 %
+  shorter after 10 steps, step lengths within 0.2 % (0.5 mm spheres: 0.2 %
+  and 0.1 %).
 """
 
 from __future__ import annotations
