@@ -9,8 +9,8 @@ Measured with mujoco 4.0.1 (``tests/test_walking_mujoco.py``,
   walker_dynamics`), equal the Pinocchio walker's M(q) and h(q, q̇) to
   2.5e-14 and 5.5e-13 (400 seeded random states, either stance leg, angles
   within ±1 rad, rates of scale 3 rad/s); the motors give exactly B u.
-- At rest in the post-impact posture (both feet down) the stance sphere settles at
-  1.7e-7 m. While walking, MuJoCo's contact constrains J q̈ and leaves the
+- At rest in the post-impact posture (both feet down) the stance sphere
+  settles at 1.7e-7 m. While walking, MuJoCo's contact constrains J q̈ and leaves the
   J̇ q̇ of the chain above the foot (up to about 1 m/s²) to its reference
   acceleration: where it points up, no depth holds the sphere's centre
   still (:meth:`MujocoWalker.reset` then leaves it at :data:`SHALLOW`), and
@@ -68,12 +68,14 @@ class MujocoWalker:
         :data:`~gaitstop.sim.plant.TIME_RESOLUTION`.
     solref : tuple of float
         The contact's time constant (s) and damping ratio; default
-        :data:`WALKING_SOLREF` (the standing plant's is :data:`STANDING_SOLREF`).
+        :data:`~gaitstop.walking.mujoco_walker_model.WALKING_SOLREF` (the
+        standing plant's is ``STANDING_SOLREF`` there).
 
     Attributes
     ----------
     walker : Walker
     friction_coefficient, foot_radius, physics_step : float
+    solref : tuple of float
     mjcf : str
     model, data
         MuJoCo's ``MjModel`` and ``MjData`` of the run.
@@ -108,13 +110,14 @@ class MujocoWalker:
         self.friction_coefficient = float(mu)
         self.foot_radius = float(foot_radius)
         self.physics_step = float(physics_step)
+        self.solref = (float(solref[0]), float(solref[1]))
         self.mjcf = walker_mjcf(
             walker.chain,
             walker.gravity,
             self.friction_coefficient,
             foot_radius,
             physics_step,
-            solref,
+            self.solref,
         )
         self._mujoco = mujoco
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)
@@ -145,11 +148,18 @@ class MujocoWalker:
         """
         return self._torque_maps[check_leg(stance_leg)] @ u
 
-    def walker_state(self, stance_leg: int, data=None) -> np.ndarray:
-        """The walker's state x = (q, q̇) (2n,) of the run (or of ``data``) with ``stance_leg``."""
-        data = self.data if data is None else data
+    def walker_state(
+        self, stance_leg: int, hinges: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> np.ndarray:
+        """The walker's state x = (q, q̇) (2n,) with ``stance_leg`` in stance.
+
+        From the hinges' (qpos[2:], qvel[2:]), default the run's.
+        """
+        angles, rates = (
+            (self.data.qpos[ANGLES], self.data.qvel[ANGLES]) if hinges is None else hinges
+        )
         inverse = self._inverse_maps[check_leg(stance_leg)]
-        return np.concatenate([inverse @ data.qpos[ANGLES], inverse @ data.qvel[ANGLES]])
+        return np.concatenate([inverse @ angles, inverse @ rates])
 
     def foot_centre(self, leg: int, data=None) -> np.ndarray:
         """World (x, z) of the centre of leg ``leg``'s foot sphere, m (after kinematics)."""

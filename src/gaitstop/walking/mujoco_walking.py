@@ -350,8 +350,7 @@ class _Walk:
     def _check_touchdown(self, time: float, angles: tuple[np.ndarray, np.ndarray]) -> None:
         """A swing-foot contact past ``min_phase`` is the touchdown; x⁻ is the state before."""
         plant, stance = self.plant, self.stance.leg
-        inverse = np.linalg.inv(plant.angle_map(stance))
-        x_minus = np.concatenate([inverse @ angles[0], inverse @ angles[1]])
+        x_minus = plant.walker_state(stance, angles)
         if self.walker.phase(x_minus[: self.walker.n_coordinates]) < self.min_phase:
             return
         swing = 1 - stance
