@@ -74,7 +74,8 @@ HINGES = slice(2, None)
 """qpos and qvel entries of the standing coordinates q0..q_{n−1}."""
 
 
-def _import_mujoco():
+def import_mujoco():
+    """The ``mujoco`` module, or :class:`OptionalDependencyError` naming the extra."""
     try:
         import mujoco
     except ImportError as error:
@@ -82,12 +83,14 @@ def _import_mujoco():
     return mujoco
 
 
-def _numbers(*values: float) -> str:
+def mjcf_numbers(*values: float) -> str:
+    """Numbers as an MJCF attribute value (space-separated, exact reprs)."""
     return " ".join(repr(float(value)) for value in values)
 
 
-def _plane_point(point: np.ndarray) -> str:
-    return _numbers(point[0], 0.0, point[1])
+def mjcf_plane_point(point: np.ndarray) -> str:
+    """A sagittal-plane point (forward, up) as an MJCF position (y = 0)."""
+    return mjcf_numbers(point[0], 0.0, point[1])
 
 
 def chain_mjcf(
@@ -125,13 +128,13 @@ def chain_mjcf(
         root,
         "option",
         timestep=repr(float(physics_step)),
-        gravity=_numbers(0.0, 0.0, -biped.gravity),
+        gravity=mjcf_numbers(0.0, 0.0, -biped.gravity),
         cone="elliptic",
         impratio="10",
         noslip_iterations="30",
     )
     contact = {
-        "friction": _numbers(friction_coefficient, 0.0, 0.0),
+        "friction": mjcf_numbers(friction_coefficient, 0.0, 0.0),
         "condim": "3",
         "solref": CONTACT_SOLREF,
         "solimp": CONTACT_SOLIMP,
@@ -144,7 +147,7 @@ def chain_mjcf(
             parent,
             "body",
             name=f"link{index}",
-            pos=_plane_point(chain.joint_positions[index]) if index else "0 0 0",
+            pos=mjcf_plane_point(chain.joint_positions[index]) if index else "0 0 0",
         )
         if index == 0:
             ET.SubElement(body, "joint", name="foot_x", type="slide", axis="1 0 0")
@@ -154,9 +157,9 @@ def chain_mjcf(
         ET.SubElement(
             body,
             "inertial",
-            pos=_plane_point(chain.coms[index]),
+            pos=mjcf_plane_point(chain.coms[index]),
             mass=repr(float(chain.masses[index])),
-            diaginertia=_numbers(inertia, inertia, inertia),
+            diaginertia=mjcf_numbers(inertia, inertia, inertia),
         )
         if index == 0:
             ET.SubElement(
@@ -222,7 +225,7 @@ class MujocoPlant:
         physics_step: float = TIME_RESOLUTION,
         slip_speed: float = SLIP_SPEED,
     ):
-        mujoco = _import_mujoco()
+        mujoco = import_mujoco()
         substeps = TIME_RESOLUTION / physics_step
         if not (physics_step > 0.0 and abs(substeps - round(substeps)) < 1e-6):
             raise SettingError("physics_step", physics_step, f"must divide {TIME_RESOLUTION} s")

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from gaitstop.errors import SettingError, StateError
-from gaitstop.sim.mujoco_plant import _import_mujoco
+from gaitstop.sim.mujoco_plant import import_mujoco
 from gaitstop.sim.plant import TIME_RESOLUTION
 from gaitstop.walking.mujoco_walker_model import (
     ANGLES,
@@ -97,7 +97,7 @@ class MujocoWalker:
         physics_step: float = TIME_RESOLUTION,
         solref: tuple[float, float] = WALKING_SOLREF,
     ):
-        mujoco = _import_mujoco()
+        mujoco = import_mujoco()
         substeps = TIME_RESOLUTION / physics_step
         if not (physics_step > 0.0 and abs(substeps - round(substeps)) < 1e-6):
             raise SettingError("physics_step", physics_step, f"must divide {TIME_RESOLUTION} s")

@@ -46,7 +46,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from gaitstop.errors import SettingError
-from gaitstop.sim.mujoco_plant import CONTACT_SOLIMP, CONTACT_SOLREF, _numbers, _plane_point
+from gaitstop.sim.mujoco_plant import CONTACT_SOLIMP, CONTACT_SOLREF, mjcf_numbers, mjcf_plane_point
 from gaitstop.sim.plant import TIME_RESOLUTION
 from gaitstop.walking.walker_chain import WalkerChain
 
@@ -106,15 +106,15 @@ def walker_mjcf(
         root,
         "option",
         timestep=repr(float(physics_step)),
-        gravity=_numbers(0.0, 0.0, -gravity),
+        gravity=mjcf_numbers(0.0, 0.0, -gravity),
         cone="elliptic",
         impratio="10",
         noslip_iterations="30",
     )
     contact = {
-        "friction": _numbers(friction_coefficient, 0.0, 0.0),
+        "friction": mjcf_numbers(friction_coefficient, 0.0, 0.0),
         "condim": "3",
-        "solref": _numbers(*solref),
+        "solref": mjcf_numbers(*solref),
         "solimp": CONTACT_SOLIMP,
     }
     world = ET.SubElement(root, "worldbody")
@@ -140,9 +140,8 @@ def walker_mjcf(
         for depth in range(1, legs + 1):
             index = torso + depth
             point = chain.joint_points[index]
-            link = ET.SubElement(
-                parent, "body", name=f"leg{leg}_link{depth}", pos=_plane_point(point - parent_point)
-            )
+            position = mjcf_plane_point(point - parent_point)
+            link = ET.SubElement(parent, "body", name=f"leg{leg}_link{depth}", pos=position)
             ET.SubElement(link, "joint", name=f"leg{leg}_joint{depth}", type="hinge", axis="0 -1 0")
             _inertial(link, chain, index, point)
             parent, parent_point = link, point
@@ -152,7 +151,7 @@ def walker_mjcf(
             name=f"leg{leg}_foot",
             type="sphere",
             size=repr(float(foot_radius)),
-            pos=_plane_point(chain.swing_foot_point - parent_point),
+            pos=mjcf_plane_point(chain.swing_foot_point - parent_point),
             contype="1",
             conaffinity="0",
             **contact,
@@ -171,9 +170,9 @@ def _inertial(body: ET.Element, chain: WalkerChain, index: int, origin: np.ndarr
     ET.SubElement(
         body,
         "inertial",
-        pos=_plane_point(chain.coms[index] - origin),
+        pos=mjcf_plane_point(chain.coms[index] - origin),
         mass=repr(float(chain.masses[index])),
-        diaginertia=_numbers(inertia, inertia, inertia),
+        diaginertia=mjcf_numbers(inertia, inertia, inertia),
     )
 
 
