@@ -180,6 +180,38 @@ def _stabilize_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _terminate_command(arguments: argparse.Namespace) -> int:
+    from gaitstop.termination import terminate
+    from gaitstop.termination_report import write_termination_report
+    from gaitstop.viz.video import check_video_path
+
+    writable_directory(Path(arguments.out))
+    if arguments.video is not None:
+        check_video_path(arguments.video)
+    print(
+        f"{arguments.robot}: walking at {arguments.speed} m/s, stop command at "
+        + ("the end of the walk" if arguments.stop_at is None else f"t = {arguments.stop_at} s")
+        + f", then standing with the {arguments.controller} controller ...",
+        flush=True,
+    )
+    result = terminate(
+        arguments.robot,
+        arguments.speed,
+        arguments.stop_at,
+        controller=arguments.controller,
+        plant=arguments.plant,
+        walk_steps=arguments.walk_steps,
+        standing_duration=arguments.standing_duration,
+        stop_on_convergence=arguments.stop_on_convergence,
+    )
+    print(result.summary())
+    paths = write_termination_report(result, Path(arguments.out), camera=arguments.camera)
+    print(f"wrote {len(paths)} files to {arguments.out}/: " + ", ".join(p.name for p in paths))
+    if arguments.video is not None:
+        _record_video(arguments, Path(arguments.out) / "animation.html")
+    return 0
+
+
 def _stop_viewer_server(visualizer) -> None:
     """Stop the meshcat server subprocess the visualizer started (if it is running)."""
     process = getattr(getattr(visualizer, "window", None), "server_proc", None)
@@ -406,6 +438,29 @@ def build_parser() -> argparse.ArgumentParser:
     _add_viewer_arguments(view)
     view.add_argument("--no-wait", action="store_true", help="exit after streaming")
     view.set_defaults(run=_view_command)
+
+    stop = commands.add_parser(
+        "terminate",
+        formatter_class=DefaultsFormatter,
+        help="walk, stop on command, stand: the whole gait termination",
+    )
+    stop.add_argument("--robot", default="rabbit5", help="built-in walker or a walker URDF")
+    stop.add_argument("--speed", type=float, default=0.6, help="built-in gait, m/s")
+    stop.add_argument(
+        "--stop-at", type=float, help="stop command, s from the walk's start (default: end of walk)"
+    )
+    stop.add_argument("--walk-steps", type=int, default=2, help="steps before a default stop")
+    stop.add_argument(
+        "--controller", default="mpc", choices=CONTROLLERS, help="standing controller"
+    )
+    stop.add_argument("--plant", default="pinned", choices=PLANTS, help="the standing part's plant")
+    stop.add_argument("--standing-duration", type=float, default=5.0, help="simulated s")
+    stop.add_argument(
+        "--stop-on-convergence", action="store_true", help="end once ||x - x*|| < 1e-2"
+    )
+    _add_viewer_arguments(stop)
+    stop.add_argument("--out", default="out/terminate", help="output directory")
+    stop.set_defaults(run=_terminate_command)
 
     sweep = commands.add_parser(
         "sweep",

@@ -114,8 +114,9 @@ def plot_termination_grf(track, result, path: Path) -> Path:
     for name, colour in colours.items():
         axes.plot([], [], color=colour, label=f"GRF, {name}")
     reach = 0.9 * f_max
-    for index, impact in enumerate(result.impacts):
-        direction = impact.impulse / max(float(np.linalg.norm(impact.impulse)), 1e-12)
+    for index, (_, impact) in enumerate(result.impacts):
+        impulse = getattr(impact, "total_impulse", impact.impulse)  # both feet at the stop
+        direction = impulse / max(float(np.linalg.norm(impulse)), 1e-12)
         axes.plot(
             [0.0, reach * direction[0]],
             [0.0, reach * direction[1]],
