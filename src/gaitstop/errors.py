@@ -218,3 +218,19 @@ class StepFailureError(GaitstopError):
         self.time = float(time)
         self.reason = reason
         super().__init__(f"step failed at t = {self.time:.4g} s: {reason}")
+
+
+class StoppingError(GaitstopError):
+    """No stopping step exists from the stop command, nor after the allowed extra steps.
+
+    Attributes
+    ----------
+    time : float
+        Time of the last attempt from the walk's start, s.
+    reason : str
+    """
+
+    def __init__(self, time: float, reason: str):
+        self.time = float(time)
+        self.reason = reason
+        super().__init__(f"cannot stop at t = {self.time:.4g} s: {reason}")

@@ -50,7 +50,8 @@ class StepResult:
         return float(self.times[-1])
 
 
-def _rk4(dynamics, x: np.ndarray, step: float) -> np.ndarray:
+def rk4_step(dynamics, x: np.ndarray, step: float) -> np.ndarray:
+    """One classical Runge-Kutta step of ``ẋ = dynamics(x)`` of length ``step`` (s)."""
     k1 = dynamics(x)
     k2 = dynamics(x + 0.5 * step * k1)
     k3 = dynamics(x + 0.5 * step * k2)
@@ -108,20 +109,20 @@ def simulate_step(
     time, previous_height = 0.0, height(x)
     while time < max_duration:
         start = x
-        x = _rk4(closed_loop, start, time_step)
+        x = rk4_step(closed_loop, start, time_step)
         if not np.all(np.isfinite(x)):
             raise StepFailureError(time, "the state diverged")
         current_height = height(x)
         phase = controller.constraints.phase_fraction(x[:n])
         if phase >= MIN_PHASE and current_height < 0.0 <= previous_height:
             fraction = brentq(
-                lambda tau, start=start: height(_rk4(closed_loop, start, tau)),
+                lambda tau, start=start: height(rk4_step(closed_loop, start, tau)),
                 0.0,
                 time_step,
                 xtol=1e-15,
                 rtol=1e-15,
             )
-            x = _rk4(closed_loop, start, fraction)
+            x = rk4_step(closed_loop, start, fraction)
             times.append(time + fraction)
             states.append(x)
             torques.append(controller(x))

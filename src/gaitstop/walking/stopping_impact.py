@@ -13,7 +13,8 @@ acts at the one point, so the angular momentum about it is conserved. With
 the legs identical (eq. 38) the two contacts leave exactly the legs-together
 motions (:mod:`gaitstop.walking.legs_together`): the post-impact velocity has
 identical legs. The touchdown is admissible (eq. 9-10: no slip, no rebound)
-when each foot's impulse is compressive and inside the friction cone.
+when the impulse on the shared point (the legs-together contact) and the
+landing foot's own are compressive and inside the friction cone.
 """
 
 from __future__ import annotations
@@ -46,23 +47,29 @@ class StoppingImpactResult(ImpactResult):
 
     @property
     def total_impulse(self) -> np.ndarray:
-        """The impulse on the ground point of both feet, N s."""
+        """The impulse on the one ground point of both feet (the legs-together contact), N s."""
         return self.impulse + self.stance_impulse
 
     def cone_margin(self, mu: float) -> float:
-        """min over the two feet of μ F_N − |F_T|, N s (≥ 0: neither slips)."""
-        return float(min(mu * f[1] - abs(f[0]) for f in (self.impulse, self.stance_impulse)))
+        """min of μ F_N − |F_T| over the total impulse and the landing foot's, N s."""
+        return float(min(mu * f[1] - abs(f[0]) for f in (self.total_impulse, self.impulse)))
 
     def distance_inside_cone(self, mu: float) -> float:
-        """min over the two feet of the impulse's signed distance to the cone's boundary, N s."""
+        """The smaller signed distance to the cone's boundary, total or landing impulse, N s."""
         cone = FrictionCone(mu)
-        return float(min(cone.margin(self.impulse), cone.margin(self.stance_impulse)))
+        return float(min(cone.margin(self.total_impulse), cone.margin(self.impulse)))
 
     def is_admissible(self, mu: float, tolerance: float = 0.0) -> bool:
-        """Both feet's impulses compressive and inside the cone (no slip, no rebound)."""
+        """No slip, no rebound (eq. 9-10) at the legs-together contact and the landing foot.
+
+        The total impulse and the landing foot's are compressive and inside
+        the cone. The stance foot's own share is not bounded (see
+        :mod:`gaitstop.walking.stopping_step`: at one point the two feet
+        squeeze each other).
+        """
         return bool(
             self.impulse[1] > 0.0
-            and self.stance_impulse[1] > 0.0
+            and self.total_impulse[1] > 0.0
             and self.cone_margin(mu) >= -tolerance
         )
 

@@ -1,0 +1,300 @@
+"""``terminate()``: a walker walks, is told to stop, and stands (thesis §3.3, Fig. 3.2).
+
+The walk starts on the gait's fixed point (right after an impact) and runs
+the HZD controller on the pinned walker. At the stop command t_c the
+stopping step is planned from the measured state
+(:class:`gaitstop.walking.stopping_step.StoppingPlanner`); if none exists
+(too late in this step), the walker finishes the step and plans again from
+the start of the next, up to ``max_extra_steps`` times. The stopping step's
+touchdown at t_g puts the swing foot at the stance foot (eq. 38); the
+post-touchdown state is mapped onto the legs-together standing model
+(:class:`gaitstop.walking.legs_together.LegsTogether`) with the walking
+torques carried over, and :func:`gaitstop.stabilize` takes it to upright.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gaitstop.control.factory import CONTROLLERS
+from gaitstop.errors import SettingError, StoppingError
+from gaitstop.model.loader import load_biped
+from gaitstop.sim.simulate import PLANTS
+from gaitstop.stabilize import stabilize
+from gaitstop.termination_result import TerminationResult
+from gaitstop.walking.gait import builtin_gaits, load_gait
+from gaitstop.walking.hybrid_simulation import StepResult, rk4_step, simulate_step
+from gaitstop.walking.hzd_controller import HZDController
+from gaitstop.walking.impact import ImpactMap, ImpactResult
+from gaitstop.walking.stopping_impact import StoppingImpact
+from gaitstop.walking.stopping_step import StoppingPlanner
+from gaitstop.walking.walker import Walker, load_walker
+
+WALK, STOP_STEP = "walk", "stop step"
+
+
+@dataclass
+class _Timeline:
+    """The samples of the walk and the stopping step as they are simulated."""
+
+    walker: Walker
+    time: list = field(default_factory=list)
+    state: list = field(default_factory=list)
+    torque: list = field(default_factory=list)
+    grf: list = field(default_factory=list)
+    foot: list = field(default_factory=list)
+    first_leg: list = field(default_factory=list)
+    phase: list = field(default_factory=list)
+    impacts: list = field(default_factory=list)
+    events: list = field(default_factory=list)
+    stance_foot_x: float = 0.0
+    stance_is_first_leg: bool = True
+
+    def record(
+        self,
+        start: float,
+        step: StepResult,
+        phase: str,
+        since: float = -np.inf,
+        until: float = np.inf,
+    ) -> None:
+        """Append the samples of ``step`` (its times from ``start``) in [since, until)."""
+        for t, x, u in zip(step.times, step.states, step.torques):
+            if not since <= start + t < until:
+                continue
+            self.time.append(start + t)
+            self.state.append(x)
+            self.torque.append(u)
+            self.grf.append(self.walker.grf(x, u))
+            self.foot.append(self.stance_foot_x)
+            self.first_leg.append(self.stance_is_first_leg)
+            self.phase.append(phase)
+
+    def walking_impact(self, time: float, impact: ImpactResult) -> None:
+        """A walking impact: the legs swap roles, the stance foot moves on."""
+        self.impacts.append((time, impact))
+        self.events.append(
+            (
+                time,
+                "impact",
+                f"step of {impact.step[0]:.3f} m, impulse {np.round(impact.impulse, 2)} N s",
+            )
+        )
+        self.stance_foot_x += float(impact.step[0])
+        self.stance_is_first_leg = not self.stance_is_first_leg
+
+
+def _state_at(controller: HZDController, step: StepResult, elapsed: float) -> np.ndarray:
+    """The closed-loop state ``elapsed`` s into ``step`` (before its touchdown)."""
+    index = int(np.searchsorted(step.times, elapsed, side="right")) - 1
+    remainder = elapsed - float(step.times[index])
+    state = step.states[index]
+    if remainder <= 0.0:
+        return state.copy()
+    walker = controller.walker
+    return rk4_step(lambda x: walker.dynamics(x, controller(x)), state, remainder)
+
+
+def _check_request(stop_at, walk_steps, standing_duration, controller, plant, max_extra_steps):
+    if stop_at is not None and not (np.isfinite(stop_at) and stop_at >= 0.0):
+        raise SettingError(
+            "stop_at", stop_at, "a finite time ≥ 0 s from the walk's start (or None)"
+        )
+    if not (isinstance(walk_steps, int | np.integer) and walk_steps >= 0):
+        raise SettingError("walk_steps", walk_steps, "a whole number of steps ≥ 0")
+    if not (np.isfinite(standing_duration) and standing_duration > 0.0):
+        raise SettingError("standing_duration", standing_duration, "a finite duration > 0 s")
+    if controller not in CONTROLLERS:
+        raise SettingError("controller", controller, f"one of {CONTROLLERS}")
+    if plant not in PLANTS:
+        raise SettingError("plant", plant, f"one of {PLANTS}")
+    if not (isinstance(max_extra_steps, int | np.integer) and max_extra_steps >= 0):
+        raise SettingError("max_extra_steps", max_extra_steps, "a whole number ≥ 0")
+
+
+def _gait_speed(robot: str, speed) -> float:
+    """The built-in gait's speed nearest ``speed``, or :class:`SettingError` listing them."""
+    speeds = sorted(builtin_gaits(robot))
+    if not np.isfinite(speed) or all(abs(s - speed) >= 0.05 for s in speeds):
+        raise SettingError("speed", speed, f"a built-in gait speed of {robot!r}: {speeds} m/s")
+    return min(speeds, key=lambda s: abs(s - speed))
+
+
+def terminate(
+    walker_or_name: str | Path | Walker = "rabbit5",
+    speed: float = 0.6,
+    stop_at: float | None = None,
+    *,
+    controller: str = "mpc",
+    plant: str = "pinned",
+    walk_steps: int = 2,
+    standing_duration: float = 5.0,
+    max_extra_steps: int = 2,
+    planner: StoppingPlanner | None = None,
+    time_step: float = 1e-3,
+) -> TerminationResult:
+    """Walk, stop at ``stop_at`` and stand: the whole gait termination.
+
+    Parameters
+    ----------
+    walker_or_name : str, pathlib.Path or Walker
+        A built-in walker ("rabbit5"), a walker URDF, or a loaded walker
+        (its standing model is then ``load_biped(walker.name)``).
+    speed : float
+        The built-in gait to walk with, m/s.
+    stop_at : float, optional
+        The stop command t_c, s from the walk's start; default: at the end of
+        ``walk_steps`` steps (right after the walk_steps-th impact).
+    controller : str
+        The standing controller (:func:`gaitstop.stabilize`): "mpc" or
+        "switching" (the thesis's), or any other it knows.
+    plant : str
+        The standing part's plant, "pinned" or "mujoco"; the walking part
+        always runs on the pinned walker.
+    walk_steps : int
+        Steps before the stop when ``stop_at`` is None.
+    standing_duration : float
+        Simulated time of the standing part, s.
+    max_extra_steps : int
+        Walking steps allowed after a stop command that comes too late.
+    planner : StoppingPlanner, optional
+        Reuse a built planner (building it compiles the NLP).
+    time_step : float
+        RK4 step of the walking and stopping steps, s.
+
+    Returns
+    -------
+    TerminationResult
+
+    Raises
+    ------
+    SettingError
+        A stop time that is negative or not finite, a speed without a
+        built-in gait (the message lists them), an unknown controller or
+        plant, a bad number of steps or duration.
+    WalkerStructureError
+        The URDF is not a walker (one foot, legs not identical, …).
+    StoppingError
+        No stopping step even after ``max_extra_steps`` more steps.
+    InfeasibleStateError
+        The hand-over state cannot be held on the feet (the standing
+        model's GRF outside the cone).
+    """
+    _check_request(stop_at, walk_steps, standing_duration, controller, plant, max_extra_steps)
+    if isinstance(walker_or_name, Walker):
+        walker, biped = walker_or_name, load_biped(walker_or_name.name)
+    else:
+        walker, biped = load_walker(walker_or_name), load_biped(walker_or_name)
+    gait = load_gait(_gait_speed(walker.name, speed), walker.name)
+    walking = gait.controller(walker)
+    planner = StoppingPlanner(walker, biped) if planner is None else planner
+    impact_map = ImpactMap(walker)
+    timeline = _Timeline(walker)
+    n = walker.n_coordinates
+
+    x, start, steps = gait.fixed_point.copy(), 0.0, 0
+    while True:
+        step = simulate_step(walking, x, impact_map=impact_map, time_step=time_step)
+        reached = steps == walk_steps if stop_at is None else start + step.duration > stop_at
+        if reached:
+            break
+        timeline.record(start, step, WALK)
+        start += step.duration
+        steps += 1
+        timeline.walking_impact(start, step.impact)
+        x = step.impact.state
+    command_time = start if stop_at is None else float(stop_at)
+    x_c = _state_at(walking, step, command_time - start)
+    timeline.record(start, step, WALK, until=command_time)
+    timeline.events.append(
+        (
+            command_time,
+            "stop command",
+            f"at s = {gait.constraints.phase_fraction(x_c[:n]):.3f} of step {steps + 1}",
+        )
+    )
+
+    plan, extra, plan_time = planner.plan(x_c, gait.constraints), 0, command_time
+    while not plan.feasible:
+        if extra == max_extra_steps:
+            raise StoppingError(
+                plan_time, f"no stopping step after {extra} extra steps ({plan.status})"
+            )
+        timeline.events.append(
+            (
+                plan_time,
+                "extra step",
+                f"no stopping step from s = {gait.constraints.phase_fraction(x_c[:n]):.3f} "
+                f"({plan.status}): one more walking step",
+            )
+        )
+        timeline.record(start, step, WALK, since=plan_time)
+        start += step.duration
+        timeline.walking_impact(start, step.impact)
+        x_c, plan_time, extra = step.impact.state, start, extra + 1
+        step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
+        plan = planner.plan(x_c, gait.constraints)
+
+    stopping = simulate_step(
+        HZDController(walker, plan.constraints, gait.gains),
+        x_c,
+        impact_map=StoppingImpact(walker),
+        time_step=time_step,
+    )
+    timeline.record(plan_time, stopping, STOP_STEP)
+    touchdown_time = plan_time + stopping.duration
+    touchdown = stopping.impact
+    timeline.impacts.append((touchdown_time, touchdown))
+    legs = planner.legs
+    mismatch = legs.mismatch(stopping.states[-1])
+    timeline.events.append(
+        (
+            touchdown_time,
+            "touchdown",
+            f"swing foot at {np.round(touchdown.step, 9)} m from the stance foot, total impulse "
+            f"{np.round(touchdown.total_impulse, 3)} N s",
+        )
+    )
+    handover = legs.to_standing(touchdown.state)
+    torque = legs.torque_to_standing(stopping.torques[-1])
+    timeline.events.append(
+        (
+            touchdown_time,
+            "hand-over",
+            f"legs differ by {mismatch.max_angle:.1e} rad, {mismatch.max_velocity:.3f} rad/s;"
+            f" standing controller {controller!r}",
+        )
+    )
+    standing = stabilize(
+        biped,
+        handover,
+        controller=controller,
+        plant=plant,
+        duration=standing_duration,
+        initial_torque=torque,
+    )
+    return TerminationResult(
+        walker=walker,
+        biped=biped,
+        speed=gait.target_speed,
+        time=np.array(timeline.time),
+        state=np.array(timeline.state),
+        torque=np.array(timeline.torque),
+        grf=np.array(timeline.grf),
+        stance_foot_x=np.array(timeline.foot),
+        stance_is_first_leg=np.array(timeline.first_leg, dtype=bool),
+        phase=np.array(timeline.phase),
+        impacts=timeline.impacts,
+        events=sorted(timeline.events, key=lambda event: event[0]),
+        stop_command_time=command_time,
+        touchdown_time=touchdown_time,
+        extra_steps=extra,
+        plan=plan,
+        leg_mismatch=mismatch,
+        handover_state=handover,
+        handover_torque=torque,
+        standing=standing,
+    )
