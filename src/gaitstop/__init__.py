@@ -18,6 +18,8 @@ from gaitstop.sim.plant import PinnedFootPlant, Plant, PlantMeasurement
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.sim.simulate import simulate
 from gaitstop.stabilize import stabilize
+from gaitstop.termination import terminate
+from gaitstop.termination_result import TerminationResult
 
 __all__ = [
     "ActuatorModel",
@@ -35,6 +37,7 @@ __all__ = [
     "StabilizeResult",
     "StandingModel",
     "SwitchingSettings",
+    "TerminationResult",
     "admissible_set",
     "is_blocked",
     "load_biped",
@@ -43,5 +46,6 @@ __all__ = [
     "scenario_state",
     "simulate",
     "stabilize",
+    "terminate",
 ]
 __version__ = "0.1.0"

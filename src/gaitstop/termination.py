@@ -133,6 +133,7 @@ def terminate(
     walk_steps: int = 2,
     standing_duration: float = 5.0,
     max_extra_steps: int = 2,
+    stop_on_convergence: bool = False,
     planner: StoppingPlanner | None = None,
     time_step: float = 1e-3,
 ) -> TerminationResult:
@@ -160,6 +161,9 @@ def terminate(
         Simulated time of the standing part, s.
     max_extra_steps : int
         Walking steps allowed after a stop command that comes too late.
+    stop_on_convergence : bool
+        End the standing part once ‖x − x*‖ < 1e-2 (default: run
+        ``standing_duration``).
     planner : StoppingPlanner, optional
         Reuse a built planner (building it compiles the NLP).
     time_step : float
@@ -275,6 +279,7 @@ def terminate(
         plant=plant,
         duration=standing_duration,
         initial_torque=torque,
+        stop_on_convergence=stop_on_convergence,
     )
     return TerminationResult(
         walker=walker,

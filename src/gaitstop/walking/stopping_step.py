@@ -126,9 +126,9 @@ class StoppingSpec:
     torso_bounds: tuple[float, float] = (-0.3, 0.3)
     min_knee_bend: float = 0.05
     end_knee_bend: float = 0.2
-    max_capture_offset: float = 0.10
+    max_capture_offset: float = 0.08
     capture_scale: float = 0.1
-    state_weight: float = 0.1
+    state_weight: float = 1.0
     effort_weight: float = 1e-5
     max_iterations: int = 200
 

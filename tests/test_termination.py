@@ -1,0 +1,136 @@
+"""Gait termination: the stopping step (eq. 38), the too-late rule, terminate() and bad requests."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gaitstop
+from gaitstop.errors import RobotDescriptionError, SettingError
+from gaitstop.walking import HZDController, load_gait, load_walker, simulate_step
+from gaitstop.walking.stopping_impact import StoppingImpact
+from gaitstop.walking.stopping_step import StoppingPlanner
+
+URDF = Path(__file__).resolve().parents[1] / "urdf"
+SPEED = 0.6
+
+
+@pytest.fixture(scope="module")
+def walker():
+    return load_walker("rabbit5")
+
+
+@pytest.fixture(scope="module")
+def planner(walker):
+    return StoppingPlanner(walker, gaitstop.load_biped("rabbit5"))
+
+
+@pytest.fixture(scope="module")
+def walking_step(walker):
+    gait = load_gait(SPEED)
+    return gait, simulate_step(gait.controller(walker), gait.fixed_point)
+
+
+def _state_at_phase(gait, step, fraction):
+    n = gait.fixed_point.size // 2
+    phases = np.array([gait.constraints.phase_fraction(x[:n]) for x in step.states])
+    index = int(np.argmin(np.abs(phases - fraction)))
+    return step.times[index], step.states[index]
+
+
+def test_the_stopping_step_lands_the_swing_foot_at_the_stance_foot(walker, planner, walking_step):
+    gait, step = walking_step
+    _, x_c = _state_at_phase(gait, step, 0.2)
+    plan = planner.plan(x_c, gait.constraints)
+    assert plan.feasible, plan.status
+    walking = gait.controller(walker)
+    stopping = HZDController(walker, plan.constraints, gait.gains)
+    # no jump at the stop command: outputs, their rates and the torque continue
+    y, y_rate = plan.constraints.outputs(x_c)
+    np.testing.assert_allclose(y, 0.0, atol=1e-12)
+    np.testing.assert_allclose(y_rate, 0.0, atol=1e-10)
+    np.testing.assert_allclose(stopping(x_c), walking(x_c), atol=0.5)
+    result = simulate_step(stopping, x_c, impact_map=StoppingImpact(walker))
+    x_minus = result.states[-1]
+    # eq. 38: the swing foot at the stance foot, the legs' joints identical
+    assert np.linalg.norm(walker.swing_foot_position(x_minus[:5])) < 1e-6
+    assert planner.legs.mismatch(x_minus).max_angle < 1e-6
+    assert walker.swing_foot_velocity(x_minus[:5], x_minus[5:])[1] < 0.0
+    # eq. 9-10: the impulse strictly inside the cone, no rebound of the feet's contact
+    mu = walker.friction_cone.mu
+    touchdown = result.impact
+    assert touchdown.is_admissible(mu)
+    assert touchdown.distance_inside_cone(mu) > 0.0
+    # single support inside the cone and the torques within limits all the way
+    margins = [
+        walker.friction_cone.margin(walker.grf(x, u)) for x, u in zip(result.states, result.torques)
+    ]
+    assert min(margins) > 0.0
+    assert np.abs(result.torques).max() <= walker.torque_limits.max()
+    # the optimiser's prediction of the hand-over is what the closed loop does
+    handover = planner.legs.to_standing(touchdown.state)
+    np.testing.assert_allclose(handover, plan.standing_state, atol=1e-3)
+
+
+def test_a_mid_step_stop_ends_upright(walker, planner, walking_step):
+    gait, step = walking_step
+    stop_at, _ = _state_at_phase(gait, step, 0.3)
+    stop_at += step.duration  # in the second step
+    result = gaitstop.terminate(
+        walker, SPEED, stop_at, planner=planner, standing_duration=4.0, stop_on_convergence=True
+    )
+    assert result.success, result.outcome
+    assert result.outcome == "upright"
+    assert result.extra_steps == 0
+    kinds = [kind for _, kind, _ in result.events]
+    assert kinds == ["impact", "stop command", "touchdown", "hand-over"]
+    assert result.stop_command_time == pytest.approx(stop_at)
+    assert result.min_cone_margin > 0.0 and result.min_impulse_margin > 0.0
+    assert result.time_to_standstill is not None
+    assert result.time_to_standstill > result.touchdown_time - result.stop_command_time
+    n = walker.n_coordinates
+    count = result.time.size
+    assert result.state.shape == (count, 2 * n) and result.torque.shape == (count, n - 1)
+    assert result.grf.shape == (count, 2) and result.phase.shape == (count,)
+    assert set(result.phase) == {"walk", "stop step"}
+    assert np.all(np.diff(result.time) >= 0.0)
+    # one walking impact: the second leg stands, one step ahead
+    assert not result.stance_is_first_leg[-1] and result.stance_is_first_leg[0]
+    assert result.stance_foot_x[-1] == pytest.approx(result.impacts[0][1].step[0])
+    assert result.leg_mismatch.max_angle < 1e-6
+    np.testing.assert_allclose(result.standing.x[0], result.handover_state)
+
+
+def test_a_late_stop_takes_one_more_step(walker, planner, walking_step):
+    gait, step = walking_step
+    stop_at, _ = _state_at_phase(gait, step, 0.9)
+    result = gaitstop.terminate(walker, SPEED, stop_at, planner=planner, standing_duration=0.2)
+    kinds = [kind for _, kind, _ in result.events]
+    assert kinds == ["stop command", "extra step", "impact", "touchdown", "hand-over"]
+    assert result.extra_steps == 1
+    # the stopping step starts from the next step's start
+    assert result.phase[result.time > result.impacts[0][0]][0] == "stop step"
+
+
+@pytest.mark.parametrize(
+    "request_, error",
+    [
+        ({"stop_at": -0.1}, SettingError),
+        ({"stop_at": float("nan")}, SettingError),
+        ({"stop_at": float("inf")}, SettingError),
+        ({"speed": 0.5}, SettingError),
+        ({"speed": float("nan")}, SettingError),
+        ({"standing_duration": float("nan")}, SettingError),
+        ({"controller": "pid"}, SettingError),
+        ({"walk_steps": -1}, SettingError),
+        ({"walker_or_name": URDF / "acrobot.urdf"}, RobotDescriptionError),
+    ],
+)
+def test_bad_requests_are_typed_errors(request_, error):
+    with pytest.raises(error):
+        gaitstop.terminate(**request_)
+
+
+def test_an_unknown_speed_lists_the_gaits():
+    with pytest.raises(SettingError, match=r"0\.4, 0\.6, 0\.8"):
+        gaitstop.terminate(speed=1.3)
