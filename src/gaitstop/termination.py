@@ -222,7 +222,9 @@ def terminate(
     )
 
     plan, extra, plan_time = planner.plan(x_c, gait.constraints), 0, command_time
+    rejected = []
     while not plan.feasible:
+        rejected.append(plan)
         if extra == max_extra_steps:
             raise StoppingError(
                 plan_time, f"no stopping step after {extra} extra steps ({plan.status})"
@@ -298,6 +300,7 @@ def terminate(
         touchdown_time=touchdown_time,
         extra_steps=extra,
         plan=plan,
+        rejected_plans=rejected,
         leg_mismatch=mismatch,
         handover_state=handover,
         handover_torque=torque,

@@ -74,6 +74,8 @@ class TerminationResult:
         Walking steps taken after the stop command because it came too late.
     plan : StoppingPlan
         The stopping step that was taken (its solve time, predictions).
+    rejected_plans : list of StoppingPlan
+        The attempts that found no stopping step (too late), in order.
     leg_mismatch : LegMismatch
         The legs' difference at t_g⁻ (before the touchdown), rad and rad/s.
     handover_state : numpy.ndarray
@@ -100,6 +102,7 @@ class TerminationResult:
     touchdown_time: float
     extra_steps: int
     plan: StoppingPlan
+    rejected_plans: list
     leg_mismatch: LegMismatch
     handover_state: np.ndarray
     handover_torque: np.ndarray

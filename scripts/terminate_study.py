@@ -1,0 +1,332 @@
+"""Gait termination study: RABBIT walks, is told to stop at 10 phases of a step, and stands.
+
+For each built-in gait speed and each stop command at phase fraction
+s = 0.05, 0.15, …, 0.95 of the walk's second step, :func:`gaitstop.terminate`
+runs the walk and the stopping step (pinned walker) and then the standing
+part with each standing controller ("mpc", the default; "switching", the
+thesis's Algorithm 1), first on the pinned foot, then on MuJoCo's free
+foot. Writes ``scripts/results/terminate.csv`` (one row per run) and
+``terminate.md``.
+
+Usage: python scripts/terminate_study.py [--speeds 0.4 0.6 0.8] [--phases 10] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+import gaitstop
+from gaitstop.errors import GaitstopError
+from gaitstop.walking import load_gait, load_walker, simulate_step
+from gaitstop.walking.stopping_step import StoppingPlanner
+
+RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+CONTROLLERS = ("mpc", "switching")
+PLANTS = ("pinned", "mujoco")
+DISCUSSION = "<!-- discussion: kept when the report is rewritten -->"
+STANDING_DURATION = 10.0
+"""s of standing at most; a run ends once ‖x − x*‖ < 1e-2."""
+FIELDS = (
+    "speed",
+    "phase",
+    "stop_at",
+    "controller",
+    "plant",
+    "success",
+    "outcome",
+    "extra_steps",
+    "stop_phase",
+    "stopping_duration",
+    "time_to_standstill",
+    "min_cone_margin",
+    "min_impulse_margin",
+    "touchdown_impulse_T",
+    "touchdown_impulse_N",
+    "stance_impulse_N",
+    "mismatch_angle",
+    "mismatch_velocity",
+    "capture_offset",
+    "solve_time",
+    "iterations",
+    "rejected_solve_time",
+    "max_slip_mm",
+    "standing_time",
+    "error",
+    "wall_time",
+)
+
+
+@cache
+def _planner() -> StoppingPlanner:
+    """One stopping planner per worker process (building it compiles the NLP)."""
+    return StoppingPlanner(load_walker("rabbit5"), gaitstop.load_biped("rabbit5"))
+
+
+def stop_time(speed: float, phase: float) -> float:
+    """The time of phase fraction ``phase`` in the walk's second step, s from the walk's start.
+
+    The walk starts on the gait's fixed point, so every step is the same; the
+    phase is located on the simulated samples by linear interpolation.
+    """
+    walker = load_walker("rabbit5")
+    gait = load_gait(speed)
+    step = simulate_step(gait.controller(walker), gait.fixed_point)
+    n = walker.n_coordinates
+    phases = np.array([gait.constraints.phase_fraction(x[:n]) for x in step.states])
+    return float(step.duration + np.interp(phase, phases, step.times))
+
+
+def run_case(case: tuple[float, float, float, str, str]) -> dict:
+    """One termination run; a typed gaitstop error is recorded as the outcome."""
+    speed, phase, stop_at, controller, plant = case
+    row = dict.fromkeys(FIELDS, "")
+    row.update(speed=speed, phase=phase, stop_at=stop_at, controller=controller, plant=plant)
+    planner = _planner()
+    started = time.perf_counter()
+    try:
+        result = gaitstop.terminate(
+            planner.walker,
+            speed,
+            stop_at,
+            controller=controller,
+            plant=plant,
+            standing_duration=STANDING_DURATION,
+            stop_on_convergence=True,
+            planner=planner,
+        )
+    except GaitstopError as error:
+        row.update(success=False, outcome=type(error).__name__, error=str(error))
+        row["wall_time"] = time.perf_counter() - started
+        return row
+    touchdown = result.impacts[-1][1]
+    walker = result.walker
+    stop_index = int(np.argmax(result.phase == "stop step"))
+    row.update(
+        success=result.success,
+        outcome=result.outcome,
+        extra_steps=result.extra_steps,
+        stop_phase=load_gait(speed).constraints.phase_fraction(
+            result.state[stop_index][: walker.n_coordinates]
+        ),
+        stopping_duration=result.touchdown_time - result.time[stop_index],
+        time_to_standstill=result.time_to_standstill,
+        min_cone_margin=result.min_cone_margin,
+        min_impulse_margin=result.min_impulse_margin,
+        touchdown_impulse_T=touchdown.total_impulse[0],
+        touchdown_impulse_N=touchdown.total_impulse[1],
+        stance_impulse_N=touchdown.stance_impulse[1],
+        mismatch_angle=result.leg_mismatch.max_angle,
+        mismatch_velocity=result.leg_mismatch.max_velocity,
+        capture_offset=result.plan.capture_offset,
+        solve_time=result.plan.solve_time,
+        iterations=result.plan.iterations,
+        rejected_solve_time=sum(plan.solve_time for plan in result.rejected_plans),
+        max_slip_mm=1e3 * result.standing.max_slip,
+        standing_time=float(result.standing.t[-1]),
+        wall_time=time.perf_counter() - started,
+    )
+    return row
+
+
+def _read(path: Path) -> list[dict]:
+    with path.open() as handle:
+        return list(csv.DictReader(handle))
+
+
+def _rate(rows: list[dict]) -> str:
+    wins = sum(r["success"] == "True" for r in rows)
+    return f"{wins}/{len(rows)} ({100.0 * wins / len(rows):.0f} %)" if rows else "–"
+
+
+def _median(rows: list[dict], field: str, scale: float = 1.0) -> str:
+    values = [float(r[field]) * scale for r in rows if r[field] not in ("", "None")]
+    return f"{np.median(values):.3g}" if values else "–"
+
+
+def _maximum(rows: list[dict], field: str) -> str:
+    values = [float(r[field]) for r in rows if r[field] not in ("", "None")]
+    return f"{max(values):.3g}" if values else "–"
+
+
+def _minimum(rows: list[dict], field: str) -> str:
+    values = [float(r[field]) for r in rows if r[field] not in ("", "None")]
+    return f"{min(values):.3g}" if values else "–"
+
+
+def write_report(rows: list[dict], path: Path, command: str, wall: float, workers: int) -> None:
+    """terminate.md from the table; a discussion below DISCUSSION in the old file is kept."""
+    discussion = ""
+    if path.exists() and DISCUSSION in path.read_text():
+        discussion = path.read_text().split(DISCUSSION, 1)[1]
+    speeds = sorted({float(r["speed"]) for r in rows})
+    lines = [
+        "# Gait termination: RABBIT walks, is told to stop, and stands",
+        "",
+        f"Command: `{command}` ({len(rows)} runs on {workers} worker processes of this"
+        f" 2-core shared machine; the runs' wall times add up to {wall / 60:.1f} min).",
+        "",
+        "Each run: the walk starts on the gait's fixed point (right after an impact); the stop"
+        " command comes at phase fraction s of the walk's second step; the stopping step is"
+        " planned at the command (CasADi + IPOPT over the zero dynamics of its own Bézier"
+        " constraints, `gaitstop.walking.stopping_step`) and run by the HZD controller on the"
+        " pinned walker, the touchdown by the two-feet impact map; the post-touchdown state is"
+        " mapped onto the legs-together model (momentum-consistent) with the walking torques"
+        " carried over, and the standing controller runs for at most"
+        f" {STANDING_DURATION:g} s (ending once ‖x − x*‖ < 1e-2). **The walking part and the"
+        " stopping step always run on the pinned walker;** `plant` is the standing part's:"
+        " Pinocchio's pinned foot or MuJoCo's sphere foot with Coulomb friction (notes §8).",
+        "",
+        "Success: upright at the end (‖x − x*‖ < 1e-2), the GRF strictly inside the cone at"
+        " every instant (walking, stopping step, standing) and at every impact (impulse inside"
+        " the cone, no rebound; at the walking impacts the old stance foot lifts), and on MuJoCo"
+        " a slip under 1 mm. Cone margins: signed distance of the GRF to the boundary of the"
+        " cone truncated at F_max = 700 N (N); impulse margins the same for the impulses"
+        " (N s, no F_max): at the stopping touchdown the smaller of the total impulse's (the"
+        " legs-together contact) and the landing foot's. Time to standstill: from the stop"
+        " command t_c to ‖x − x*‖ < 1e-2 for good. Leg mismatch: stance joint minus its swing"
+        " mirror at t_g⁻ (before the touchdown).",
+        "",
+        "## Success rate (goal: ≥ 90 %)",
+        "",
+        "| controller | plant | " + " | ".join(f"{s:g} m/s" for s in speeds) + " | all |",
+        "|---|---|" + "---:|" * (len(speeds) + 1),
+    ]
+    for controller in CONTROLLERS:
+        for plant in PLANTS:
+            subset = [r for r in rows if r["controller"] == controller and r["plant"] == plant]
+            if not subset:
+                continue
+            cells = [_rate([r for r in subset if float(r["speed"]) == s]) for s in speeds]
+            lines.append(
+                f"| {controller} | {plant} | " + " | ".join(cells) + f" | {_rate(subset)} |"
+            )
+    lines += [
+        "",
+        "## Per run (pinned standing part; MuJoCo success in the last columns)",
+        "",
+        "| speed m/s | s | extra steps | stop from s | stopping step s | ξ cm | solve s"
+        " (rejected) | max \\|Δq\\| rad | max \\|Δq̇\\| rad/s | impulse (F_T, F_N) N s |"
+        " stance share F_N N s | mpc | mpc t_stand s | mpc min margin N | switching |"
+        " switching min margin N | mpc MuJoCo (slip mm) | switching MuJoCo (slip mm) |",
+        "|" + "---:|" * 18,
+    ]
+    keyed = {(r["speed"], r["phase"], r["controller"], r["plant"]): r for r in rows}
+    for speed, phase in sorted(
+        {(r["speed"], r["phase"]) for r in rows}, key=lambda k: tuple(map(float, k))
+    ):
+        mpc = keyed.get((speed, phase, "mpc", "pinned"), {})
+        switching = keyed.get((speed, phase, "switching", "pinned"), {})
+        mpc_mujoco = keyed.get((speed, phase, "mpc", "mujoco"), {})
+        switching_mujoco = keyed.get((speed, phase, "switching", "mujoco"), {})
+        base = mpc or switching or mpc_mujoco or switching_mujoco
+        if base.get("error"):
+            lines.append(f"| {speed} | {phase} | {base['outcome']}: {base['error']} |" + " |" * 16)
+            continue
+
+        def verdict(row):
+            if not row:
+                return "–"
+            return "✓" if row["success"] == "True" else row["outcome"]
+
+        def mujoco(row):
+            if not row:
+                return "–"
+            slip = f" ({float(row['max_slip_mm']):.2f})" if row["max_slip_mm"] else ""
+            return ("✓" if row["success"] == "True" else row["outcome"]) + slip
+
+        def number(row, field, scale=1.0, digits=3):
+            value = row.get(field, "")
+            return f"{float(value) * scale:.{digits}g}" if value not in ("", "None") else "–"
+
+        lines.append(
+            f"| {float(speed):g} | {float(phase):.2f} | {base['extra_steps']} |"
+            f" {number(base, 'stop_phase', digits=2)} | {number(base, 'stopping_duration')} |"
+            f" {number(base, 'capture_offset', 100.0, 2)} |"
+            f" {number(base, 'solve_time', digits=2)}"
+            f" ({number(base, 'rejected_solve_time', digits=2)}) |"
+            f" {number(base, 'mismatch_angle', digits=2)} | {number(base, 'mismatch_velocity')} |"
+            f" ({number(base, 'touchdown_impulse_T')}, {number(base, 'touchdown_impulse_N')}) |"
+            f" {number(base, 'stance_impulse_N')} | {verdict(mpc)} |"
+            f" {number(mpc, 'time_to_standstill')} | {number(mpc, 'min_cone_margin')} |"
+            f" {verdict(switching)} | {number(switching, 'min_cone_margin')} |"
+            f" {mujoco(mpc_mujoco)} | {mujoco(switching_mujoco)} |"
+        )
+    pinned = [r for r in rows if r["plant"] == "pinned" and r["controller"] == "mpc"]
+    lines += [
+        "",
+        "## Figures",
+        "",
+        f"- Stopping-NLP solve time (accepted plans): median {_median(pinned, 'solve_time')} s,"
+        f" max {_maximum(pinned, 'solve_time')} s; a rejected (too-late) attempt adds the time"
+        " in brackets above.",
+        f"- Leg mismatch at t_g⁻: max |Δq| ≤ {_maximum(pinned, 'mismatch_angle')} rad;"
+        f" max |Δq̇| median {_median(pinned, 'mismatch_velocity')} rad/s.",
+        f"- Time to standstill (MPC, pinned, successes): median"
+        f" {_median([r for r in pinned if r['success'] == 'True'], 'time_to_standstill')} s.",
+        f"- Minimum cone margin (MPC, pinned): {_minimum(pinned, 'min_cone_margin')} N;"
+        f" minimum impulse margin {_minimum(pinned, 'min_impulse_margin')} N s.",
+    ]
+    lines += [
+        "",
+        "## Outcomes",
+        "",
+        "| controller | plant | outcome | runs |",
+        "|---|---|---|---:|",
+    ]
+    for controller in CONTROLLERS:
+        for plant in PLANTS:
+            subset = [r for r in rows if r["controller"] == controller and r["plant"] == plant]
+            for outcome in sorted({r["outcome"] for r in subset}):
+                count = sum(r["outcome"] == outcome for r in subset)
+                lines.append(f"| {controller} | {plant} | {outcome} | {count} |")
+    path.write_text("\n".join(lines) + "\n\n" + DISCUSSION + discussion.rstrip("\n") + "\n")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--speeds", type=float, nargs="+", default=[0.4, 0.6, 0.8])
+    parser.add_argument("--phases", type=int, default=10)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--report-only", action="store_true", help="rewrite the .md from the CSV")
+    arguments = parser.parse_args()
+    table = RESULTS / "terminate.csv"
+    command = "python scripts/terminate_study.py " + " ".join(
+        [f"--speeds {' '.join(f'{s:g}' for s in arguments.speeds)}"]
+        + [f"--phases {arguments.phases}", f"--workers {arguments.workers}"]
+    )
+    if not arguments.report_only:
+        phases = (np.arange(arguments.phases) + 0.5) / arguments.phases
+        cases = [
+            (speed, round(float(phase), 3), stop_time(speed, phase), controller, plant)
+            for speed in arguments.speeds
+            for phase in phases
+            for plant in PLANTS
+            for controller in CONTROLLERS
+        ]
+        with ProcessPoolExecutor(arguments.workers) as pool, table.open("w", newline="") as out:
+            writer = csv.DictWriter(out, FIELDS)
+            writer.writeheader()
+            for row in pool.map(run_case, cases):
+                writer.writerow(row)
+                out.flush()
+                print(
+                    f"{row['speed']} {row['phase']} {row['controller']} {row['plant']}:"
+                    f" {row['outcome']} ({float(row['wall_time']):.1f} s)",
+                    flush=True,
+                )
+    rows = _read(table)
+    wall = sum(float(r["wall_time"]) for r in rows)
+    write_report(rows, RESULTS / "terminate.md", command, wall, arguments.workers)
+
+
+if __name__ == "__main__":
+    main()
