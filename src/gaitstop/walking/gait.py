@@ -154,6 +154,10 @@ def builtin_gaits(robot: str = "rabbit5") -> dict[float, Path]:
     }
 
 
+SPEED_TOLERANCE = 1e-6
+"""m/s: a requested speed names a built-in gait when this close to its target (no rounding)."""
+
+
 def load_gait(speed: float, robot: str = "rabbit5") -> Gait:
     """The built-in gait of ``robot`` at target ``speed`` (m/s).
 
@@ -164,7 +168,7 @@ def load_gait(speed: float, robot: str = "rabbit5") -> Gait:
     """
     gaits = builtin_gaits(robot)
     for target, path in gaits.items():
-        if abs(target - speed) < 0.05:
+        if abs(target - speed) < SPEED_TOLERANCE:
             return Gait.load(path)
     raise GaitFileError(
         str(gait_directory() / gait_file_name(robot, speed)),
