@@ -11,7 +11,7 @@ from gaitstop.control.supervisor import SupervisorLog
 from gaitstop.errors import OptionalDependencyError, SettingError
 from gaitstop.model.standing_model import StandingModel, state_error
 
-FALL_CAUSES = ("slip", "lift-off", "overload", "toppled")
+FALL_CAUSES = ("slip", "lift-off", "overload", "toppled", "ground strike")
 SLIP_TOLERANCE = 1e-3
 """m: a run whose foot slipped more than this is not a success (a free foot only)."""
 
@@ -27,7 +27,9 @@ class StabilizeResult:
         "diverged", "stalled" (at rest away from x*) or "timeout".
     fall_cause : str or None
         First cause of a fall: "slip", "lift-off", "overload" (F_N above
-        F_max) or "toppled" (link 0 more than π/2 from upright).
+        F_max), "toppled" (link 0 more than π/2 from upright) or "ground
+        strike" (a joint of the chain below the ground: the plants know no
+        contact but the foot's, so the run would go on through the floor).
     t, x, command, torque, grf, mode, lyapunov : numpy.ndarray
         Time series at the control instants: time (s), the plant's true state,
         commanded and actual torque, GRF (F_T, F_N), active controller, V.

@@ -240,7 +240,7 @@ def simulate(
     started = time.perf_counter()
     record = records.add
 
-    watch = _ContactWatch(x_star, pinned)
+    watch = _ContactWatch(biped, pinned)
     ending = False
     bar = _progress_bar(steps * period, progress)
     for step in range(steps + 1):
@@ -339,8 +339,9 @@ def _progress_bar(duration: float, enabled: bool):
 class _ContactWatch:
     """Follows the plant's contact state: logs losses and recoveries, names a fall's cause."""
 
-    def __init__(self, x_star: np.ndarray, pinned: bool):
-        self.x_star, self.pinned = x_star, pinned
+    def __init__(self, biped, pinned: bool):
+        self.biped, self.pinned = biped, pinned
+        self.x_star = biped.equilibrium
         self.previous = HELD
         self.first_cause: str | None = None
 
@@ -356,10 +357,15 @@ class _ContactWatch:
             )
         self.previous = contact
         cause = None
+        lowest = float(np.min(self.biped.joint_heights(measurement.x[: self.biped.n_links])[1:]))
         if abs(state_error(measurement.x, self.x_star)[0]) > 0.5 * np.pi:
             cause = "toppled"
             if self.first_cause != cause:
                 events.append(f"{moment}: link 0 more than 90 degrees from upright (toppled)")
+        elif lowest < 0.0:
+            cause = "ground strike"
+            if self.first_cause != cause:
+                events.append(f"{moment}: a joint {-lowest:.3f} m below the ground (ground strike)")
         elif contact != HELD and (self.pinned or contact != SLIP):
             cause = contact
         elif contact == SLIP and abs(measurement.slip) > SLIP_LIMIT:

@@ -57,7 +57,8 @@ def level_table(rows: list[dict], initial_torque: str = "zero") -> list[str]:
     lines = [
         "| controller | level (rad/s) | states | infeasible at t = 0 | success (of feasible) "
         + ("| oracle: recoverable | success on recoverable " if has_oracle else "")
-        + "| converged | fell: slip / lift-off / F_max / toppled | diverged | stalled | timeout |",
+        + "| converged | fell: slip / lift-off / F_max / toppled / ground strike "
+        + "| diverged | stalled | timeout |",
         "|---" * (10 + (2 if has_oracle else 0)) + "|",
     ]
     for controller in controllers:
