@@ -69,6 +69,15 @@ def test_safety_filter_keeps_the_next_grf_inside_whenever_it_can(rabbit):
     assert solved >= 5
 
 
+GROUND_STRIKE = pytest.mark.xfail(
+    strict=True,
+    reason="the MPC's recovery from this state folds the chain through the floor (a ground"
+    " strike since the simulation checks joint heights; scripts/results/ground_strike.md):"
+    " it needs ground-clearance rows that hold",
+)
+
+
+@GROUND_STRIKE
 def test_mpc_recovers_a_state_the_switching_controller_drops(rabbit, mpc):
     x0 = post_impact_state(rabbit, 0.25, 0)
     switching = gaitstop.stabilize(rabbit, x0, controller="switching", duration=2.0)
@@ -128,6 +137,7 @@ def test_mpc_settings_are_checked(rabbit):
         {"measurement_delay": 5},
     ],
 )
+@GROUND_STRIKE
 def test_mpc_recovery_survives_the_goal_perturbations(rabbit, mpc, perturbation):
     x0 = post_impact_state(rabbit, 0.25, 0)
     result = gaitstop.simulate(

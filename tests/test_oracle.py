@@ -51,7 +51,10 @@ def test_a_dropped_state_has_a_verified_plan(rabbit, dropped_verdict):
     assert verdict.recoverable and verdict.reason == "found"
     assert verdict.starts[verdict.starts_tried - 1].outcome == "found"
     plan = verdict.plan
-    assert plan.period == 1e-3 and plan.horizon_time == pytest.approx(3.0)
+    factor = OracleSettings().starts[verdict.starts_tried - 1][0]  # the start that verified
+    assert plan.period == 1e-3 and plan.horizon_time == pytest.approx(3.0 * factor)
+    lowest = min(rabbit.joint_heights(x[: rabbit.n_links])[1:].min() for x in plan.states)
+    assert lowest >= -1e-6  # the planned motion keeps every joint above the ground
     np.testing.assert_allclose(plan.states[0], DROPPED)
     np.testing.assert_allclose(plan.torques[0], 0.0)
     np.testing.assert_allclose(plan.states[-1], rabbit.equilibrium, atol=1e-6)

@@ -72,6 +72,7 @@ from gaitstop.contact.admissible_set import is_blocked
 from gaitstop.control.grf_qp import tightened_cone
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.ground_clearance import clearance_expressions
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
 
@@ -112,6 +113,10 @@ class OracleSettings:
     margin : float
         N by which the planned GRF stays inside each face of the cone (at the
         nodes and midpoints); the verification checks the true cone.
+    ground_clearance : float
+        Every joint and the chain's tip stay this fraction of the upright
+        height above the ground (nodes and midpoints); the verification fails
+        a plan whose tracking puts a joint below the ground.
     actuator_bandwidth : float
         a of ``a/(s + a)``, rad/s (finite).
     period : float
@@ -143,6 +148,7 @@ class OracleSettings:
     intervals: int = 60
     grading: float = 6.0
     margin: float = 5.0
+    ground_clearance: float = 0.0
     actuator_bandwidth: float = 30.0
     period: float = 1e-3
     starts: tuple = ((1.0, "braking"), (1.0, "exponential"), (4.0 / 3.0, "previous"))
@@ -361,7 +367,11 @@ class RecoverabilityOracle:
         self._balancing = None
 
     def _model_functions(self) -> tuple[ca.Function, ca.Function]:
-        """``implicit(z, q̈)``: D q̈ + n − Bτ; ``cone(z, q̈)``: tightened cone rows / (m g)."""
+        """``implicit(z, q̈)``: D q̈ + n − Bτ; ``cone(z, q̈)``: rows ≤ 0 of the plan.
+
+        The rows: the tightened cone / (m g), and the joints' and tip's
+        clearance above the ground (:func:`clearance_expressions`).
+        """
         biped, s = self.biped, self.settings
         n, m = biped.n_links, biped.n_inputs
         weight = biped.total_mass * biped.gravity
@@ -377,7 +387,10 @@ class RecoverabilityOracle:
         )
         force = biped.total_mass * com_acceleration + ca.DM([0.0, weight])
         G, h = tightened_cone(biped.friction_cone, s.margin)
-        rows = (ca.mtimes(ca.DM(G), force) - ca.DM(h)) / weight
+        rows = ca.vertcat(
+            (ca.mtimes(ca.DM(G), force) - ca.DM(h)) / weight,
+            s.ground_clearance - clearance_expressions(biped, twin.q),
+        )
         joint = ca.vertcat(twin.q, twin.v)
         implicit = ca.Function(
             "implicit", [z, acceleration], [ca.substitute(residual, joint, z[: 2 * n])]
