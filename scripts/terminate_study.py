@@ -1,12 +1,12 @@
 """Gait termination study: RABBIT walks, is told to stop at 10 phases of a step, and stands.
 
 For each built-in gait speed and each stop command at phase fraction
-s = 0.05, 0.15, …, 0.95 of the walk's second step, :func:`gaitstop.terminate`
-runs the walk and the stopping step (pinned walker) and then the standing
-part with each standing controller ("mpc", the default; "switching", the
-thesis's Algorithm 1), first on the pinned foot, then on MuJoCo's free
-foot. Writes ``scripts/results/terminate.csv`` (one row per run) and
-``terminate.md``.
+s = 0.05, 0.15, …, 0.95 of the walk's second step, :func:`gaitstop.walk_to_stop`
+runs the walk and the stopping step (pinned walker) once; then the standing
+part runs as :func:`gaitstop.terminate` runs it (:func:`gaitstop.stabilize`)
+with each standing controller ("mpc", the default; "switching", the thesis's
+Algorithm 1), on the pinned foot and on MuJoCo's free foot. Writes
+``scripts/results/terminate.csv`` (one row per run) and ``terminate.md``.
 
 Usage: python scripts/terminate_study.py [--speeds 0.4 0.6 0.8] [--phases 10] [--workers 2]
 """
@@ -44,6 +44,7 @@ FIELDS = (
     "success",
     "outcome",
     "extra_steps",
+    "slower_steps",
     "stop_phase",
     "stopping_duration",
     "time_to_standstill",
@@ -85,38 +86,64 @@ def stop_time(speed: float, phase: float) -> float:
     return float(step.duration + np.interp(phase, phases, step.times))
 
 
-def run_case(case: tuple[float, float, float, str, str]) -> dict:
-    """One termination run; a typed gaitstop error is recorded as the outcome."""
-    speed, phase, stop_at, controller, plant = case
-    row = dict.fromkeys(FIELDS, "")
-    row.update(speed=speed, phase=phase, stop_at=stop_at, controller=controller, plant=plant)
+def run_case(case: tuple[float, float, float]) -> list[dict]:
+    """The walk and stopping step of one stop command, then every standing controller and plant.
+
+    A typed gaitstop error is recorded as the outcome of every run it stops.
+    """
+    speed, phase, stop_at = case
     planner = _planner()
+    rows = []
     started = time.perf_counter()
     try:
-        result = gaitstop.terminate(
-            planner.walker,
-            speed,
-            stop_at,
-            controller=controller,
-            plant=plant,
-            standing_duration=STANDING_DURATION,
-            stop_on_convergence=True,
-            planner=planner,
-        )
+        record = gaitstop.walk_to_stop(planner.walker, speed, stop_at, planner=planner)
     except GaitstopError as error:
-        row.update(success=False, outcome=type(error).__name__, error=str(error))
-        row["wall_time"] = time.perf_counter() - started
-        return row
+        wall = time.perf_counter() - started
+        for plant in PLANTS:
+            for controller in CONTROLLERS:
+                row = dict.fromkeys(FIELDS, "")
+                row.update(speed=speed, phase=phase, stop_at=stop_at, controller=controller)
+                row.update(plant=plant, success=False, outcome=type(error).__name__)
+                row.update(error=str(error), wall_time=wall)
+                rows.append(row)
+        return rows
+    walking_wall = time.perf_counter() - started
+    for plant in PLANTS:
+        for controller in CONTROLLERS:
+            started = time.perf_counter()
+            standing = gaitstop.stabilize(
+                record.biped,
+                record.handover_state,
+                controller=controller,
+                plant=plant,
+                duration=STANDING_DURATION,
+                initial_torque=record.handover_torque,
+                stop_on_convergence=True,
+            )
+            result = gaitstop.TerminationResult.from_record(record, standing)
+            row = _row(result, speed, phase, stop_at, controller, plant)
+            row["wall_time"] = walking_wall + time.perf_counter() - started
+            rows.append(row)
+    return rows
+
+
+def _row(result, speed, phase, stop_at, controller, plant) -> dict:
+    """The table row of one run."""
     touchdown = result.impacts[-1][1]
-    walker = result.walker
     stop_index = int(np.argmax(result.phase == "stop step"))
+    speeds = [e for e in result.events if e[1] == "extra step" and "slower gait" in e[2]]
+    row = dict.fromkeys(FIELDS, "")
     row.update(
+        speed=speed,
+        phase=phase,
+        stop_at=stop_at,
+        controller=controller,
+        plant=plant,
         success=result.success,
         outcome=result.outcome,
         extra_steps=result.extra_steps,
-        stop_phase=load_gait(speed).constraints.phase_fraction(
-            result.state[stop_index][: walker.n_coordinates]
-        ),
+        slower_steps=len(speeds),
+        stop_phase=phase if result.extra_steps == 0 else 0.0,
         stopping_duration=result.touchdown_time - result.time[stop_index],
         time_to_standstill=result.time_to_standstill,
         min_cone_margin=result.min_cone_margin,
@@ -132,7 +159,6 @@ def run_case(case: tuple[float, float, float, str, str]) -> dict:
         rejected_solve_time=sum(plan.solve_time for plan in result.rejected_plans),
         max_slip_mm=1e3 * result.standing.max_slip,
         standing_time=float(result.standing.t[-1]),
-        wall_time=time.perf_counter() - started,
     )
     return row
 
@@ -213,8 +239,8 @@ def write_report(rows: list[dict], path: Path, command: str, wall: float, worker
         "",
         "## Per run (pinned standing part; MuJoCo success in the last columns)",
         "",
-        "| speed m/s | s | extra steps | stop from s | stopping step s | ξ cm | solve s"
-        " (rejected) | max \\|Δq\\| rad | max \\|Δq̇\\| rad/s | impulse (F_T, F_N) N s |"
+        "| speed m/s | s | extra steps (slower gait) | stop from s | stopping step s | ξ cm |"
+        " solve s (rejected) | max \\|Δq\\| rad | max \\|Δq̇\\| rad/s | impulse (F_T, F_N) N s |"
         " stance share F_N N s | mpc | mpc t_stand s | mpc min margin N | switching |"
         " switching min margin N | mpc MuJoCo (slip mm) | switching MuJoCo (slip mm) |",
         "|" + "---:|" * 18,
@@ -248,7 +274,8 @@ def write_report(rows: list[dict], path: Path, command: str, wall: float, worker
             return f"{float(value) * scale:.{digits}g}" if value not in ("", "None") else "–"
 
         lines.append(
-            f"| {float(speed):g} | {float(phase):.2f} | {base['extra_steps']} |"
+            f"| {float(speed):g} | {float(phase):.2f} | {base['extra_steps']}"
+            f" ({base['slower_steps']}) |"
             f" {number(base, 'stop_phase', digits=2)} | {number(base, 'stopping_duration')} |"
             f" {number(base, 'capture_offset', 100.0, 2)} |"
             f" {number(base, 'solve_time', digits=2)}"
@@ -306,23 +333,22 @@ def main() -> None:
     if not arguments.report_only:
         phases = (np.arange(arguments.phases) + 0.5) / arguments.phases
         cases = [
-            (speed, round(float(phase), 3), stop_time(speed, phase), controller, plant)
+            (speed, round(float(phase), 3), stop_time(speed, phase))
             for speed in arguments.speeds
             for phase in phases
-            for plant in PLANTS
-            for controller in CONTROLLERS
         ]
         with ProcessPoolExecutor(arguments.workers) as pool, table.open("w", newline="") as out:
             writer = csv.DictWriter(out, FIELDS)
             writer.writeheader()
-            for row in pool.map(run_case, cases):
-                writer.writerow(row)
+            for rows in pool.map(run_case, cases):
+                for row in rows:
+                    writer.writerow(row)
+                    print(
+                        f"{row['speed']} {row['phase']} {row['controller']} {row['plant']}:"
+                        f" {row['outcome']} ({float(row['wall_time']):.1f} s)",
+                        flush=True,
+                    )
                 out.flush()
-                print(
-                    f"{row['speed']} {row['phase']} {row['controller']} {row['plant']}:"
-                    f" {row['outcome']} ({float(row['wall_time']):.1f} s)",
-                    flush=True,
-                )
     rows = _read(table)
     wall = sum(float(r["wall_time"]) for r in rows)
     write_report(rows, RESULTS / "terminate.md", command, wall, arguments.workers)

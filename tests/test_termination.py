@@ -72,12 +72,13 @@ def test_the_stopping_step_lands_the_swing_foot_at_the_stance_foot(walker, plann
     np.testing.assert_allclose(handover, plan.standing_state, atol=1e-3)
 
 
-def test_a_mid_step_stop_ends_upright(walker, planner, walking_step):
-    gait, step = walking_step
+def test_a_mid_step_stop_ends_upright(walker, planner):
+    gait = load_gait(0.4)
+    step = simulate_step(gait.controller(walker), gait.fixed_point)
     stop_at, _ = _state_at_phase(gait, step, 0.3)
     stop_at += step.duration  # in the second step
     result = gaitstop.terminate(
-        walker, SPEED, stop_at, planner=planner, standing_duration=4.0, stop_on_convergence=True
+        walker, 0.4, stop_at, planner=planner, standing_duration=4.0, stop_on_convergence=True
     )
     assert result.success, result.outcome
     assert result.outcome == "upright"

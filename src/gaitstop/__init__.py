@@ -18,8 +18,8 @@ from gaitstop.sim.plant import PinnedFootPlant, Plant, PlantMeasurement
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.sim.simulate import simulate
 from gaitstop.stabilize import stabilize
-from gaitstop.termination import terminate
-from gaitstop.termination_result import TerminationResult
+from gaitstop.termination import terminate, walk_to_stop
+from gaitstop.termination_result import StopRecord, TerminationResult
 
 __all__ = [
     "ActuatorModel",
@@ -36,6 +36,7 @@ __all__ = [
     "ReductionWarning",
     "StabilizeResult",
     "StandingModel",
+    "StopRecord",
     "SwitchingSettings",
     "TerminationResult",
     "admissible_set",
@@ -47,5 +48,6 @@ __all__ = [
     "simulate",
     "stabilize",
     "terminate",
+    "walk_to_stop",
 ]
 __version__ = "0.1.0"

@@ -5,7 +5,9 @@ the HZD controller on the pinned walker. At the stop command t_c the
 stopping step is planned from the measured state
 (:class:`gaitstop.walking.stopping_step.StoppingPlanner`); if none exists
 (too late in this step), the walker finishes the step and plans again from
-the start of the next, up to ``max_extra_steps`` times. The stopping step's
+the start of the next, up to ``max_extra_steps`` times (a walker still too
+fast to stop at the start of a step goes on with the next slower built-in
+gait). The stopping step's
 touchdown at t_g puts the swing foot at the stance foot (eq. 38); the
 post-touchdown state is mapped onto the legs-together standing model
 (:class:`gaitstop.walking.legs_together.LegsTogether`) with the walking
@@ -24,7 +26,7 @@ from gaitstop.errors import SettingError, StoppingError
 from gaitstop.model.loader import load_biped
 from gaitstop.sim.simulate import PLANTS
 from gaitstop.stabilize import stabilize
-from gaitstop.termination_result import TerminationResult
+from gaitstop.termination_result import StopRecord, TerminationResult
 from gaitstop.walking.gait import builtin_gaits, load_gait
 from gaitstop.walking.hybrid_simulation import StepResult, rk4_step, simulate_step
 from gaitstop.walking.hzd_controller import HZDController
@@ -98,21 +100,24 @@ def _state_at(controller: HZDController, step: StepResult, elapsed: float) -> np
     return rk4_step(lambda x: walker.dynamics(x, controller(x)), state, remainder)
 
 
-def _check_request(stop_at, walk_steps, standing_duration, controller, plant, max_extra_steps):
+def _check_walk(stop_at, walk_steps, max_extra_steps) -> None:
     if stop_at is not None and not (np.isfinite(stop_at) and stop_at >= 0.0):
         raise SettingError(
             "stop_at", stop_at, "a finite time ≥ 0 s from the walk's start (or None)"
         )
     if not (isinstance(walk_steps, int | np.integer) and walk_steps >= 0):
         raise SettingError("walk_steps", walk_steps, "a whole number of steps ≥ 0")
+    if not (isinstance(max_extra_steps, int | np.integer) and max_extra_steps >= 0):
+        raise SettingError("max_extra_steps", max_extra_steps, "a whole number ≥ 0")
+
+
+def _check_standing(standing_duration, controller, plant) -> None:
     if not (np.isfinite(standing_duration) and standing_duration > 0.0):
         raise SettingError("standing_duration", standing_duration, "a finite duration > 0 s")
     if controller not in CONTROLLERS:
         raise SettingError("controller", controller, f"one of {CONTROLLERS}")
     if plant not in PLANTS:
         raise SettingError("plant", plant, f"one of {PLANTS}")
-    if not (isinstance(max_extra_steps, int | np.integer) and max_extra_steps >= 0):
-        raise SettingError("max_extra_steps", max_extra_steps, "a whole number ≥ 0")
 
 
 def _gait_speed(robot: str, speed) -> float:
@@ -123,77 +128,32 @@ def _gait_speed(robot: str, speed) -> float:
     return min(speeds, key=lambda s: abs(s - speed))
 
 
-def terminate(
+def walk_to_stop(
     walker_or_name: str | Path | Walker = "rabbit5",
     speed: float = 0.6,
     stop_at: float | None = None,
     *,
-    controller: str = "mpc",
-    plant: str = "pinned",
     walk_steps: int = 2,
-    standing_duration: float = 5.0,
-    max_extra_steps: int = 2,
-    stop_on_convergence: bool = False,
+    max_extra_steps: int = 8,
     planner: StoppingPlanner | None = None,
     time_step: float = 1e-3,
-) -> TerminationResult:
-    """Walk, stop at ``stop_at`` and stand: the whole gait termination.
+) -> StopRecord:
+    """Walk, and stop at ``stop_at``: :func:`terminate` up to the hand-over.
 
-    Parameters
-    ----------
-    walker_or_name : str, pathlib.Path or Walker
-        A built-in walker ("rabbit5"), a walker URDF, or a loaded walker
-        (its standing model is then ``load_biped(walker.name)``).
-    speed : float
-        The built-in gait to walk with, m/s.
-    stop_at : float, optional
-        The stop command t_c, s from the walk's start; default: at the end of
-        ``walk_steps`` steps (right after the walk_steps-th impact).
-    controller : str
-        The standing controller (:func:`gaitstop.stabilize`): "mpc" or
-        "switching" (the thesis's), or any other it knows.
-    plant : str
-        The standing part's plant, "pinned" or "mujoco"; the walking part
-        always runs on the pinned walker.
-    walk_steps : int
-        Steps before the stop when ``stop_at`` is None.
-    standing_duration : float
-        Simulated time of the standing part, s.
-    max_extra_steps : int
-        Walking steps allowed after a stop command that comes too late.
-    stop_on_convergence : bool
-        End the standing part once ‖x − x*‖ < 1e-2 (default: run
-        ``standing_duration``).
-    planner : StoppingPlanner, optional
-        Reuse a built planner (building it compiles the NLP).
-    time_step : float
-        RK4 step of the walking and stopping steps, s.
+    Parameters and errors are :func:`terminate`'s (less the standing part's).
 
     Returns
     -------
-    TerminationResult
-
-    Raises
-    ------
-    SettingError
-        A stop time that is negative or not finite, a speed without a
-        built-in gait (the message lists them), an unknown controller or
-        plant, a bad number of steps or duration.
-    WalkerStructureError
-        The URDF is not a walker (one foot, legs not identical, …).
-    StoppingError
-        No stopping step even after ``max_extra_steps`` more steps.
-    InfeasibleStateError
-        The hand-over state cannot be held on the feet (the standing
-        model's GRF outside the cone).
+    StopRecord
     """
-    _check_request(stop_at, walk_steps, standing_duration, controller, plant, max_extra_steps)
+    _check_walk(stop_at, walk_steps, max_extra_steps)
     if isinstance(walker_or_name, Walker):
         walker, biped = walker_or_name, load_biped(walker_or_name.name)
     else:
         walker, biped = load_walker(walker_or_name), load_biped(walker_or_name)
+    speeds = sorted(builtin_gaits(walker.name))
     gait = load_gait(_gait_speed(walker.name, speed), walker.name)
-    walking = gait.controller(walker)
+    walking, walking_speed = gait.controller(walker), gait.target_speed
     planner = StoppingPlanner(walker, biped) if planner is None else planner
     impact_map = ImpactMap(walker)
     timeline = _Timeline(walker)
@@ -221,26 +181,30 @@ def terminate(
         )
     )
 
-    plan, extra, plan_time = planner.plan(x_c, gait.constraints), 0, command_time
-    rejected = []
+    plan_time, extra, rejected = command_time, 0, []
+    at_step_start = command_time == start
+    plan = planner.plan(x_c, gait.constraints)
     while not plan.feasible:
         rejected.append(plan)
         if extra == max_extra_steps:
             raise StoppingError(
                 plan_time, f"no stopping step after {extra} extra steps ({plan.status})"
             )
-        timeline.events.append(
-            (
-                plan_time,
-                "extra step",
-                f"no stopping step from s = {gait.constraints.phase_fraction(x_c[:n]):.3f} "
-                f"({plan.status}): one more walking step",
-            )
+        detail = (
+            f"no stopping step from s = {gait.constraints.phase_fraction(x_c[:n]):.3f} "
+            f"({plan.status}): one more walking step"
         )
+        slower = [s for s in speeds if s < gait.target_speed - 0.05]
+        if at_step_start and slower and gait.target_speed == walking_speed:
+            gait = load_gait(slower[-1], walker.name)
+            walking = gait.controller(walker)
+            step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
+            detail += f", on the slower gait ({gait.target_speed} m/s)"
+        timeline.events.append((plan_time, "extra step", detail))
         timeline.record(start, step, WALK, since=plan_time)
         start += step.duration
         timeline.walking_impact(start, step.impact)
-        x_c, plan_time, extra = step.impact.state, start, extra + 1
+        x_c, plan_time, extra, at_step_start = step.impact.state, start, extra + 1, True
         step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
         plan = planner.plan(x_c, gait.constraints)
 
@@ -264,29 +228,17 @@ def terminate(
             f"{np.round(touchdown.total_impulse, 3)} N s",
         )
     )
-    handover = legs.to_standing(touchdown.state)
-    torque = legs.torque_to_standing(stopping.torques[-1])
     timeline.events.append(
         (
             touchdown_time,
             "hand-over",
-            f"legs differ by {mismatch.max_angle:.1e} rad, {mismatch.max_velocity:.3f} rad/s;"
-            f" standing controller {controller!r}",
+            f"legs differ by {mismatch.max_angle:.1e} rad, {mismatch.max_velocity:.3f} rad/s",
         )
     )
-    standing = stabilize(
-        biped,
-        handover,
-        controller=controller,
-        plant=plant,
-        duration=standing_duration,
-        initial_torque=torque,
-        stop_on_convergence=stop_on_convergence,
-    )
-    return TerminationResult(
+    return StopRecord(
         walker=walker,
         biped=biped,
-        speed=gait.target_speed,
+        speed=walking_speed,
         time=np.array(timeline.time),
         state=np.array(timeline.state),
         torque=np.array(timeline.torque),
@@ -302,7 +254,95 @@ def terminate(
         plan=plan,
         rejected_plans=rejected,
         leg_mismatch=mismatch,
-        handover_state=handover,
-        handover_torque=torque,
-        standing=standing,
+        handover_state=legs.to_standing(touchdown.state),
+        handover_torque=legs.torque_to_standing(stopping.torques[-1]),
     )
+
+
+def terminate(
+    walker_or_name: str | Path | Walker = "rabbit5",
+    speed: float = 0.6,
+    stop_at: float | None = None,
+    *,
+    controller: str = "mpc",
+    plant: str = "pinned",
+    walk_steps: int = 2,
+    standing_duration: float = 5.0,
+    max_extra_steps: int = 8,
+    stop_on_convergence: bool = False,
+    planner: StoppingPlanner | None = None,
+    time_step: float = 1e-3,
+) -> TerminationResult:
+    """Walk, stop at ``stop_at`` and stand: the whole gait termination.
+
+    Parameters
+    ----------
+    walker_or_name : str, pathlib.Path or Walker
+        A built-in walker ("rabbit5"), a walker URDF, or a loaded walker
+        (its standing model is then ``load_biped(walker.name)``).
+    speed : float
+        The built-in gait to walk with, m/s.
+    stop_at : float, optional
+        The stop command t_c, s from the walk's start; default: at the end of
+        ``walk_steps`` steps (right after the walk_steps-th impact).
+    controller : str
+        The standing controller (:func:`gaitstop.stabilize`): "mpc" or
+        "switching" (the thesis's), or any other it knows.
+    plant : str
+        The standing part's plant, "pinned" or "mujoco"; the walking part
+        always runs on the pinned walker.
+    walk_steps : int
+        Steps before the stop when ``stop_at`` is None.
+    standing_duration : float
+        Simulated time of the standing part, s.
+    max_extra_steps : int
+        Walking steps allowed after a stop command that comes too late. When
+        no stopping step exists even from the start of a step, the walker
+        goes on with the next slower built-in gait (one step down at most: a
+        change of gait is a transient of the HZD controller).
+    stop_on_convergence : bool
+        End the standing part once ‖x − x*‖ < 1e-2 (default: run
+        ``standing_duration``).
+    planner : StoppingPlanner, optional
+        Reuse a built planner (building it compiles the NLP).
+    time_step : float
+        RK4 step of the walking and stopping steps, s.
+
+    Returns
+    -------
+    TerminationResult
+
+    Raises
+    ------
+    SettingError
+        A stop time that is negative or not finite, a speed without a
+        built-in gait (the message lists them), an unknown controller or
+        plant, a bad number of steps or duration.
+    WalkerStructureError
+        The URDF is not a walker (one foot, legs not identical, …).
+    StoppingError
+        No stopping step even after ``max_extra_steps`` more steps.
+    InfeasibleStateError
+        The hand-over state cannot be held on the feet (the standing
+        model's GRF outside the cone).
+    """
+    _check_standing(standing_duration, controller, plant)
+    record = walk_to_stop(
+        walker_or_name,
+        speed,
+        stop_at,
+        walk_steps=walk_steps,
+        max_extra_steps=max_extra_steps,
+        planner=planner,
+        time_step=time_step,
+    )
+    standing = stabilize(
+        record.biped,
+        record.handover_state,
+        controller=controller,
+        plant=plant,
+        duration=standing_duration,
+        initial_torque=record.handover_torque,
+        stop_on_convergence=stop_on_convergence,
+    )
+    return TerminationResult.from_record(record, standing)

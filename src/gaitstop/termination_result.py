@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -32,12 +32,11 @@ def impulse_margin(impact: ImpactResult, mu: float) -> float:
 
 
 @dataclass
-class TerminationResult:
-    """The whole run of :func:`gaitstop.terminate`: walking, the stopping step, standing.
+class StopRecord:
+    """The walk and the stopping step of :func:`gaitstop.walk_to_stop`, up to the hand-over.
 
     Time series run from the walk's start (on the gait's fixed point, right
-    after an impact) to the stopping touchdown t_g inclusive; the standing
-    part is ``standing``, its time from 0 at t_g.
+    after an impact) to the stopping touchdown t_g inclusive.
 
     Attributes
     ----------
@@ -71,7 +70,9 @@ class TerminationResult:
     touchdown_time : float
         t_g, s.
     extra_steps : int
-        Walking steps taken after the stop command because it came too late.
+        Walking steps taken after the stop command because it came too late
+        (when still too fast at the start of a step, on the next slower
+        built-in gait; see ``events``).
     plan : StoppingPlan
         The stopping step that was taken (its solve time, predictions).
     rejected_plans : list of StoppingPlan
@@ -82,8 +83,6 @@ class TerminationResult:
         The standing state at t_g⁺ (2(k + 1),).
     handover_torque : numpy.ndarray
         The actuators' torques carried over to the standing model, N m.
-    standing : StabilizeResult
-        The standing controller's run from ``handover_state``.
     """
 
     walker: Walker
@@ -106,18 +105,12 @@ class TerminationResult:
     leg_mismatch: LegMismatch
     handover_state: np.ndarray
     handover_torque: np.ndarray
-    standing: StabilizeResult
 
     @property
     def cone_margin(self) -> np.ndarray:
         """(N,) signed distance of the GRF to the cone's boundary before the hand-over, N."""
         cone = self.walker.friction_cone
         return np.array([cone.margin(force) for force in self.grf])
-
-    @property
-    def min_cone_margin(self) -> float:
-        """Lowest GRF margin of the whole run (walking, stopping step, standing), N."""
-        return float(min(np.min(self.cone_margin), np.min(self.standing.cone_margin)))
 
     @property
     def min_impulse_margin(self) -> float:
@@ -130,6 +123,32 @@ class TerminationResult:
         """Every impact without slip or rebound (walking: the old stance foot also lifts)."""
         mu = self.walker.friction_cone.mu
         return all(impact.is_admissible(mu) for _, impact in self.impacts)
+
+
+@dataclass
+class TerminationResult(StopRecord):
+    """The whole run of :func:`gaitstop.terminate`: walking, the stopping step, standing.
+
+    The fields of :class:`StopRecord`, and the standing part.
+
+    Attributes
+    ----------
+    standing : StabilizeResult
+        The standing controller's run from ``handover_state``, its time from
+        0 at t_g.
+    """
+
+    standing: StabilizeResult
+
+    @classmethod
+    def from_record(cls, record: StopRecord, standing: StabilizeResult) -> TerminationResult:
+        """The result of a walk to the stop followed by the standing run ``standing``."""
+        return cls(**{f.name: getattr(record, f.name) for f in fields(record)}, standing=standing)
+
+    @property
+    def min_cone_margin(self) -> float:
+        """Lowest GRF margin of the whole run (walking, stopping step, standing), N."""
+        return float(min(np.min(self.cone_margin), np.min(self.standing.cone_margin)))
 
     @property
     def success(self) -> bool:

@@ -69,6 +69,11 @@ class LegsTogether:
         the identical-legs set, ``q̇_w = E q̇_s``.
     stance_joints : numpy.ndarray
         The walker coordinate behind each standing joint 1..k.
+    configuration_matrix, configuration_offset : numpy.ndarray
+        T ((k + 1) × n) and o: the standing configuration of an identical-legs
+        walker configuration is ``o + T q`` (q0 turned to the standing
+        model's reference, each stance joint signed as the standing model
+        counts it).
 
     Raises
     ------
@@ -97,18 +102,22 @@ class LegsTogether:
             )
         n = walker.n_coordinates
         signs = np.ones(legs) if standing.joint_signs is None else standing.joint_signs
-        self._signs = np.asarray(signs, dtype=float)
+        signs = np.asarray(signs, dtype=float)
         postures = np.zeros(legs) if standing.joint_postures is None else standing.joint_postures
-        self._postures = np.asarray(postures, dtype=float)
-        self._reference = float(standing.reference_angle)
+        postures = np.asarray(postures, dtype=float)
+        reference = float(standing.reference_angle)
         directions = chain.joint_directions
         embedding = np.zeros((n, legs + 1))
         embedding[0, 0] = 1.0
         for k, joint in enumerate(self.stance_joints, start=1):
             mirror = chain.mirror_joint(joint)
-            embedding[joint, k] = self._signs[k - 1]
-            embedding[mirror, k] = -directions[joint] / directions[mirror] * self._signs[k - 1]
+            embedding[joint, k] = signs[k - 1]
+            embedding[mirror, k] = -directions[joint] / directions[mirror] * signs[k - 1]
         self.embedding = embedding
+        self.configuration_matrix = np.zeros((legs + 1, n))
+        self.configuration_matrix[0, 0] = 1.0
+        self.configuration_matrix[np.arange(1, legs + 1), self.stance_joints] = signs
+        self.configuration_offset = np.concatenate([[reference], -signs * postures])
 
     def mismatch(self, x: np.ndarray) -> LegMismatch:
         """The legs' difference at the walker state ``x`` (2n,)."""
@@ -148,21 +157,14 @@ class LegsTogether:
         mass = walker.mass_matrix(q)
         embedding = self.embedding
         velocity = np.linalg.solve(embedding.T @ mass @ embedding, embedding.T @ mass @ x[n:])
-        configuration = np.concatenate(
-            [[self._reference + q[0]], self._signs * (q[self.stance_joints] - self._postures)]
-        )
+        configuration = self.configuration_offset + self.configuration_matrix @ q
         return np.concatenate([configuration, velocity])
 
     def to_walker(self, x_standing: np.ndarray) -> np.ndarray:
         """The walker state with identical legs of the standing state ``x_standing``."""
         x_standing = self.biped.check_state(x_standing, "x_standing")
         links = self.biped.n_links
-        angles = np.concatenate(
-            [
-                [x_standing[0] - self._reference],
-                x_standing[1:links] + self._signs * self._postures,
-            ]
-        )
+        angles = x_standing[:links] - self.configuration_offset
         return np.concatenate([self.embedding @ angles, self.embedding @ x_standing[links:]])
 
     def torque_to_standing(self, torque: np.ndarray) -> np.ndarray:

@@ -125,7 +125,7 @@ class StoppingSpec:
     max_duration: float = 1.5
     torso_bounds: tuple[float, float] = (-0.3, 0.3)
     min_knee_bend: float = 0.05
-    end_knee_bend: float = 0.2
+    end_knee_bend: float = 0.3
     max_capture_offset: float = 0.08
     capture_scale: float = 0.1
     state_weight: float = 1.0
@@ -237,9 +237,8 @@ class StoppingPlanner:
             ca.mtimes([embedding.T, inertia, embedding]),
             ca.mtimes([embedding.T, inertia, v_plus]),
         )
-        configuration = ca.vertcat(
-            legs._reference + q[0],
-            ca.DM(legs._signs) * (q[legs.stance_joints.tolist()] - ca.DM(legs._postures)),
+        configuration = ca.DM(legs.configuration_offset) + ca.mtimes(
+            ca.DM(legs.configuration_matrix), q
         )
         standing_torque = ca.mtimes(embedding.T, ca.vertcat(0.0, u))[1:]
         com = functions["com"](q)
