@@ -31,6 +31,13 @@ def walking_step(walker):
     return gait, simulate_step(gait.controller(walker), gait.fixed_point)
 
 
+def _stop_time(gait, step, fraction):
+    """The time of phase fraction ``fraction`` in the walk's second step (every step is alike)."""
+    n = gait.fixed_point.size // 2
+    phases = np.array([gait.constraints.phase_fraction(x[:n]) for x in step.states])
+    return step.duration + float(np.interp(fraction, phases, step.times))
+
+
 def _state_at_phase(gait, step, fraction):
     n = gait.fixed_point.size // 2
     phases = np.array([gait.constraints.phase_fraction(x[:n]) for x in step.states])
@@ -75,8 +82,7 @@ def test_the_stopping_step_lands_the_swing_foot_at_the_stance_foot(walker, plann
 def test_a_mid_step_stop_ends_upright(walker, planner):
     gait = load_gait(0.4)
     step = simulate_step(gait.controller(walker), gait.fixed_point)
-    stop_at, _ = _state_at_phase(gait, step, 0.3)
-    stop_at += step.duration  # in the second step
+    stop_at = _stop_time(gait, step, 0.25)
     result = gaitstop.terminate(
         walker, 0.4, stop_at, planner=planner, standing_duration=4.0, stop_on_convergence=True
     )
@@ -104,13 +110,15 @@ def test_a_mid_step_stop_ends_upright(walker, planner):
 
 def test_a_late_stop_takes_one_more_step(walker, planner, walking_step):
     gait, step = walking_step
-    stop_at, _ = _state_at_phase(gait, step, 0.9)
+    stop_at = _stop_time(gait, step, 0.9)
     result = gaitstop.terminate(walker, SPEED, stop_at, planner=planner, standing_duration=0.2)
     kinds = [kind for _, kind, _ in result.events]
-    assert kinds == ["stop command", "extra step", "impact", "touchdown", "hand-over"]
-    assert result.extra_steps == 1
+    assert kinds == ["impact", "stop command", "extra step", "impact", "touchdown", "hand-over"]
+    assert result.extra_steps == 1 and len(result.rejected_plans) == 1
     # the stopping step starts from the next step's start
-    assert result.phase[result.time > result.impacts[0][0]][0] == "stop step"
+    last_walking_impact = result.impacts[-2][0]
+    assert result.phase[result.time > last_walking_impact][0] == "stop step"
+    assert result.phase[result.time < last_walking_impact][-1] == "walk"
 
 
 @pytest.mark.parametrize(
@@ -119,6 +127,7 @@ def test_a_late_stop_takes_one_more_step(walker, planner, walking_step):
         ({"stop_at": -0.1}, SettingError),
         ({"stop_at": float("nan")}, SettingError),
         ({"stop_at": float("inf")}, SettingError),
+        ({"stop_at": "soon"}, SettingError),
         ({"speed": 0.5}, SettingError),
         ({"speed": float("nan")}, SettingError),
         ({"standing_duration": float("nan")}, SettingError),

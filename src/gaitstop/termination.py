@@ -7,11 +7,11 @@ stopping step is planned from the measured state
 (too late in this step), the walker finishes the step and plans again from
 the start of the next, up to ``max_extra_steps`` times (a walker still too
 fast to stop at the start of a step goes on with the next slower built-in
-gait). The stopping step's
-touchdown at t_g puts the swing foot at the stance foot (eq. 38); the
-post-touchdown state is mapped onto the legs-together standing model
-(:class:`gaitstop.walking.legs_together.LegsTogether`) with the walking
-torques carried over, and :func:`gaitstop.stabilize` takes it to upright.
+gait). The stopping step's touchdown at t_g puts the swing foot at the stance
+foot (eq. 38); the post-touchdown state is mapped onto the legs-together
+standing model (:class:`gaitstop.walking.legs_together.LegsTogether`) with
+the walking torques carried over, and :func:`gaitstop.stabilize` takes it to
+upright.
 """
 
 from __future__ import annotations
@@ -100,8 +100,16 @@ def _state_at(controller: HZDController, step: StepResult, elapsed: float) -> np
     return rk4_step(lambda x: walker.dynamics(x, controller(x)), state, remainder)
 
 
+def _is_finite(value) -> bool:
+    """Whether ``value`` is a finite real number."""
+    try:
+        return bool(np.isfinite(float(value)))
+    except (TypeError, ValueError):
+        return False
+
+
 def _check_walk(stop_at, walk_steps, max_extra_steps) -> None:
-    if stop_at is not None and not (np.isfinite(stop_at) and stop_at >= 0.0):
+    if stop_at is not None and not (_is_finite(stop_at) and float(stop_at) >= 0.0):
         raise SettingError(
             "stop_at", stop_at, "a finite time ≥ 0 s from the walk's start (or None)"
         )
@@ -112,7 +120,7 @@ def _check_walk(stop_at, walk_steps, max_extra_steps) -> None:
 
 
 def _check_standing(standing_duration, controller, plant) -> None:
-    if not (np.isfinite(standing_duration) and standing_duration > 0.0):
+    if not (_is_finite(standing_duration) and float(standing_duration) > 0.0):
         raise SettingError("standing_duration", standing_duration, "a finite duration > 0 s")
     if controller not in CONTROLLERS:
         raise SettingError("controller", controller, f"one of {CONTROLLERS}")
@@ -123,9 +131,9 @@ def _check_standing(standing_duration, controller, plant) -> None:
 def _gait_speed(robot: str, speed) -> float:
     """The built-in gait's speed nearest ``speed``, or :class:`SettingError` listing them."""
     speeds = sorted(builtin_gaits(robot))
-    if not np.isfinite(speed) or all(abs(s - speed) >= 0.05 for s in speeds):
+    if not _is_finite(speed) or all(abs(s - float(speed)) >= 0.05 for s in speeds):
         raise SettingError("speed", speed, f"a built-in gait speed of {robot!r}: {speeds} m/s")
-    return min(speeds, key=lambda s: abs(s - speed))
+    return min(speeds, key=lambda s: abs(s - float(speed)))
 
 
 def walk_to_stop(
