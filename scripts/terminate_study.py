@@ -64,6 +64,8 @@ FIELDS = (
     "error",
     "wall_time",
 )
+"""``wall_time``: the walk to the stop (shared by a stop command's four runs) plus this run's
+standing part, s."""
 
 
 @cache
@@ -188,7 +190,7 @@ def _minimum(rows: list[dict], field: str) -> str:
     return f"{min(values):.3g}" if values else "–"
 
 
-def write_report(rows: list[dict], path: Path, command: str, wall: float, workers: int) -> None:
+def write_report(rows: list[dict], path: Path, command: str, workers: int) -> None:
     """terminate.md from the table; a discussion below DISCUSSION in the old file is kept."""
     discussion = ""
     if path.exists() and DISCUSSION in path.read_text():
@@ -197,8 +199,9 @@ def write_report(rows: list[dict], path: Path, command: str, wall: float, worker
     lines = [
         "# Gait termination: RABBIT walks, is told to stop, and stands",
         "",
-        f"Command: `{command}` ({len(rows)} runs on {workers} worker processes of this"
-        f" 2-core shared machine; the runs' wall times add up to {wall / 60:.1f} min).",
+        f"Command: `{command}` ({len(rows)} runs from"
+        f" {len({(r['speed'], r['phase']) for r in rows})} walks to a stop, on {workers} worker"
+        " processes of this 2-core shared machine).",
         "",
         "Each run: the walk starts on the gait's fixed point (right after an impact); the stop"
         " command comes at phase fraction s of the walk's second step; the stopping step is"
@@ -349,9 +352,7 @@ def main() -> None:
                         flush=True,
                     )
                 out.flush()
-    rows = _read(table)
-    wall = sum(float(r["wall_time"]) for r in rows)
-    write_report(rows, RESULTS / "terminate.md", command, wall, arguments.workers)
+    write_report(_read(table), RESULTS / "terminate.md", command, arguments.workers)
 
 
 if __name__ == "__main__":
