@@ -83,6 +83,25 @@ def import_mujoco():
     return mujoco
 
 
+def contact_settings(
+    cone, friction_coefficient: float | None, foot_radius: float, physics_step: float
+) -> float:
+    """The contact's μ (the cone's unless given), or :class:`SettingError` for bad settings.
+
+    The physics step must divide the control resolution; μ and the foot's
+    radius must be positive.
+    """
+    substeps = TIME_RESOLUTION / physics_step
+    if not (physics_step > 0.0 and abs(substeps - round(substeps)) < 1e-6):
+        raise SettingError("physics_step", physics_step, f"must divide {TIME_RESOLUTION} s")
+    mu = cone.mu if friction_coefficient is None else friction_coefficient
+    if not (mu > 0.0 and foot_radius > 0.0):
+        raise SettingError(
+            "friction_coefficient, foot_radius", (mu, foot_radius), "must be positive"
+        )
+    return float(mu)
+
+
 def mjcf_numbers(*values: float) -> str:
     """Numbers as an MJCF attribute value (space-separated, exact reprs)."""
     return " ".join(repr(float(value)) for value in values)
@@ -226,14 +245,7 @@ class MujocoPlant:
         slip_speed: float = SLIP_SPEED,
     ):
         mujoco = import_mujoco()
-        substeps = TIME_RESOLUTION / physics_step
-        if not (physics_step > 0.0 and abs(substeps - round(substeps)) < 1e-6):
-            raise SettingError("physics_step", physics_step, f"must divide {TIME_RESOLUTION} s")
-        mu = biped.friction_cone.mu if friction_coefficient is None else friction_coefficient
-        if not (mu > 0.0 and foot_radius > 0.0):
-            raise SettingError(
-                "friction_coefficient, foot_radius", (mu, foot_radius), "must be positive"
-            )
+        mu = contact_settings(biped.friction_cone, friction_coefficient, foot_radius, physics_step)
         self.biped = biped
         self.actuators = actuators or ActuatorModel(30.0, biped.torque_limits)
         self.friction_coefficient = float(mu)

@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitstop.errors import SettingError, StateError
-from gaitstop.sim.mujoco_plant import import_mujoco
+from gaitstop.errors import StateError
+from gaitstop.sim.mujoco_plant import contact_settings, import_mujoco
 from gaitstop.sim.plant import TIME_RESOLUTION
 from gaitstop.walking.mujoco_walker_model import (
     ANGLES,
@@ -98,14 +98,7 @@ class MujocoWalker:
         solref: tuple[float, float] = WALKING_SOLREF,
     ):
         mujoco = import_mujoco()
-        substeps = TIME_RESOLUTION / physics_step
-        if not (physics_step > 0.0 and abs(substeps - round(substeps)) < 1e-6):
-            raise SettingError("physics_step", physics_step, f"must divide {TIME_RESOLUTION} s")
-        mu = walker.friction_cone.mu if friction_coefficient is None else friction_coefficient
-        if not (mu > 0.0 and foot_radius > 0.0):
-            raise SettingError(
-                "friction_coefficient, foot_radius", (mu, foot_radius), "must be positive"
-            )
+        mu = contact_settings(walker.friction_cone, friction_coefficient, foot_radius, physics_step)
         self.walker = walker
         self.friction_coefficient = float(mu)
         self.foot_radius = float(foot_radius)
