@@ -25,6 +25,7 @@ import numpy as np
 
 import gaitstop
 from gaitstop.errors import GaitstopError
+from gaitstop.termination import stand_from
 from gaitstop.walking import load_gait, load_walker, simulate_step
 from gaitstop.walking.stopping_step import StoppingPlanner
 
@@ -113,16 +114,7 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
     for plant in PLANTS:
         for controller in CONTROLLERS:
             started = time.perf_counter()
-            standing = gaitstop.stabilize(
-                record.biped,
-                record.handover_state,
-                controller=controller,
-                plant=plant,
-                duration=STANDING_DURATION,
-                initial_torque=record.handover_torque,
-                stop_on_convergence=True,
-            )
-            result = gaitstop.TerminationResult.from_record(record, standing)
+            result = stand_from(record, controller, plant, STANDING_DURATION)
             row = _row(result, speed, phase, stop_at, controller, plant)
             row["wall_time"] = walking_wall + time.perf_counter() - started
             rows.append(row)
@@ -328,6 +320,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--report-only", action="store_true", help="rewrite the .md from the CSV")
     arguments = parser.parse_args()
+    RESULTS.mkdir(parents=True, exist_ok=True)
     table = RESULTS / "terminate.csv"
     command = "python scripts/terminate_study.py " + " ".join(
         [f"--speeds {' '.join(f'{s:g}' for s in arguments.speeds)}"]

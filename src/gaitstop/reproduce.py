@@ -58,6 +58,7 @@ EXPERIMENTS = (
         ["--gaits", "{out}/gaits"],
         "gaits.md",
     ),
+    ("Walk, stop, stand (gait termination)", "terminate_study.py", [], "terminate.md"),
     (
         "Standing-model call times",
         "bench_model.py",
@@ -87,6 +88,7 @@ QUICK_ARGUMENTS = {
     "bench_kd.py": ["--states", "2", "--levels", "0.5", "--duration", "1"],
     "robots_study.py": ["--robots", "bolt,double_pendulum"],
     "optimise_gaits.py": ["--speeds", "0.6", "--gaits", "{out}/gaits"],
+    "terminate_study.py": ["--speeds", "0.4", "--phases", "1", "--workers", "1"],
 }
 
 

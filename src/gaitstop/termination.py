@@ -344,12 +344,28 @@ def terminate(
         planner=planner,
         time_step=time_step,
     )
+    return stand_from(record, controller, plant, standing_duration, stop_on_convergence)
+
+
+def stand_from(
+    record: StopRecord,
+    controller: str,
+    plant: str,
+    duration: float,
+    stop_on_convergence: bool = True,
+) -> TerminationResult:
+    """The standing part after a stop: ``controller`` on ``plant`` from the record's hand-over.
+
+    The actuators start at the walking torques carried over to the
+    legs-together model; the whole run is the record's walk and stop plus
+    this standing run.
+    """
     standing = stabilize(
         record.biped,
         record.handover_state,
         controller=controller,
         plant=plant,
-        duration=standing_duration,
+        duration=duration,
         initial_torque=record.handover_torque,
         stop_on_convergence=stop_on_convergence,
     )
