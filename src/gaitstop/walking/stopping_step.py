@@ -181,6 +181,11 @@ class StoppingPlan:
     impulse: np.ndarray
 
 
+def _bend_sign(q: np.ndarray) -> float:
+    """The sign of the bend of the joint next to the stance foot (−1 when straight)."""
+    return float(np.sign(q[1])) if q[1] != 0.0 else -1.0
+
+
 class StoppingPlanner:
     """The stopping-step NLP of a walker, built once and solved at each stop command.
 
@@ -381,7 +386,7 @@ class StoppingPlanner:
         c = walker.phase_coefficients
         theta, theta_rate = float(c @ q), float(c @ v)
         sigma = float(walker.mass_matrix(q)[0] @ v)
-        knee_sign = float(np.sign(q[1])) if q[1] != 0.0 else -1.0
+        knee_sign = _bend_sign(q)
         return np.concatenate(
             [
                 q[1:],
@@ -404,7 +409,7 @@ class StoppingPlanner:
         end = np.array(self._end_column(ca.DM(stance))).ravel()
         fractions = np.arange(3, degree) / degree
         middle = np.outer(q[1:], 1.0 - fractions) + np.outer(end, fractions)
-        middle[-1] += np.sign(q[1] or -1.0) * 0.6 * np.sin(np.pi * fractions)
+        middle[-1] += _bend_sign(q) * 0.6 * np.sin(np.pi * fractions)
         lift = np.linalg.inv(np.vstack([np.eye(n)[1:], walker.phase_coefficients]))
         phases = np.linspace(-0.6, 0.6, 241)
         com = np.array([walker.com(lift @ np.append(end, t))[0] for t in phases])
