@@ -102,6 +102,34 @@ def contact_settings(
     return float(mu)
 
 
+def mjcf_root(
+    name: str, physics_step: float, gravity: float, friction_coefficient: float, solref: str
+) -> tuple[ET.Element, dict[str, str]]:
+    """An MJCF ``<mujoco>`` root with the compiler and solver options, and the contact's geom
+    attributes (friction μ, the hard-contact ``solref`` given, :data:`CONTACT_SOLIMP`).
+
+    Elliptic cone, ``impratio`` 10, 30 no-slip iterations, gravity along −z.
+    """
+    root = ET.Element("mujoco", model=name)
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false")
+    ET.SubElement(
+        root,
+        "option",
+        timestep=repr(float(physics_step)),
+        gravity=mjcf_numbers(0.0, 0.0, -gravity),
+        cone="elliptic",
+        impratio="10",
+        noslip_iterations="30",
+    )
+    contact = {
+        "friction": mjcf_numbers(friction_coefficient, 0.0, 0.0),
+        "condim": "3",
+        "solref": solref,
+        "solimp": CONTACT_SOLIMP,
+    }
+    return root, contact
+
+
 def mjcf_numbers(*values: float) -> str:
     """Numbers as an MJCF attribute value (space-separated, exact reprs)."""
     return " ".join(repr(float(value)) for value in values)
@@ -141,23 +169,9 @@ def chain_mjcf(
         The model; qpos is (foot x, foot z, q0, …, q_{n−1}).
     """
     chain = biped.chain
-    root = ET.Element("mujoco", model=chain.name)
-    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false")
-    ET.SubElement(
-        root,
-        "option",
-        timestep=repr(float(physics_step)),
-        gravity=mjcf_numbers(0.0, 0.0, -biped.gravity),
-        cone="elliptic",
-        impratio="10",
-        noslip_iterations="30",
+    root, contact = mjcf_root(
+        chain.name, physics_step, biped.gravity, friction_coefficient, CONTACT_SOLREF
     )
-    contact = {
-        "friction": mjcf_numbers(friction_coefficient, 0.0, 0.0),
-        "condim": "3",
-        "solref": CONTACT_SOLREF,
-        "solimp": CONTACT_SOLIMP,
-    }
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "geom", name="ground", type="plane", size="0 0 1", **contact)
     parent = world

@@ -114,6 +114,19 @@ def _finish_time_axes(axes, result) -> None:
         panel.set_xlabel("time (s)")
 
 
+def _finish_time_figure(figure, axes, result, title: str, path: Path, ncol: int, extra=()):
+    """One legend below the panels (the whole-run panel's lines, ``extra``, the controllers)."""
+    handles = axes[0, 0].get_legend_handles_labels()[0] + list(extra)
+    figure.legend(
+        handles=handles + mode_handles(result.mode),
+        loc="outside lower center",
+        ncol=ncol,
+        fontsize=8,
+    )
+    figure.suptitle(title)
+    return save_figure(figure, path)
+
+
 def _coordinate_names(result, n: int) -> list[str]:
     model = getattr(result, "biped", None)
     if model is None or len(model.chain.joint_names) != n - 1:
@@ -138,13 +151,9 @@ def plot_joints(result, path: Path) -> Path:
     axes[0, 0].set_ylabel("angle (rad)")
     axes[1, 0].set_ylabel("velocity (rad/s)")
     _finish_time_axes(axes, result)
-    handles = axes[0, 0].get_legend_handles_labels()[0]
-    handles.append(plt.Line2D([], [], color="grey", linestyle=":", label="upright equilibrium"))
-    figure.legend(
-        handles=handles + mode_handles(result.mode), loc="outside lower center", ncol=4, fontsize=8
-    )
-    figure.suptitle("Joint angles and velocities (thesis Fig. 5.7)")
-    return save_figure(figure, path)
+    equilibrium = plt.Line2D([], [], color="grey", linestyle=":", label="upright equilibrium")
+    title = "Joint angles and velocities (thesis Fig. 5.7)"
+    return _finish_time_figure(figure, axes, result, title, path, ncol=4, extra=[equilibrium])
 
 
 def draw_friction_triangle(axes, cone: FrictionCone, f_max: float, capped: bool) -> None:
@@ -245,12 +254,7 @@ def plot_torques(result, path: Path) -> Path:
                     )
     axes[0, 0].set_ylabel("torque (N m)")
     _finish_time_axes(axes, result)
-    handles = axes[0, 0].get_legend_handles_labels()[0]
-    figure.legend(
-        handles=handles + mode_handles(result.mode), loc="outside lower center", ncol=3, fontsize=8
-    )
-    figure.suptitle("Joint torques (thesis Fig. 5.9)")
-    return save_figure(figure, path)
+    return _finish_time_figure(figure, axes, result, "Joint torques (thesis Fig. 5.9)", path, 3)
 
 
 def plot_lyapunov(result, path: Path) -> Path:
@@ -270,12 +274,8 @@ def plot_lyapunov(result, path: Path) -> Path:
         axes[0, 0].plot([], [], "v", color="k", markersize=4, label="V(t_2i): K_B phase starts")
     axes[0, 0].set_ylabel("V = ηᵀPη")
     _finish_time_axes(axes, result)
-    handles = axes[0, 0].get_legend_handles_labels()[0]
-    figure.legend(
-        handles=handles + mode_handles(result.mode), loc="outside lower center", ncol=4, fontsize=8
-    )
-    figure.suptitle("Lyapunov function and active controller (thesis Fig. 5.5)")
-    return save_figure(figure, path)
+    title = "Lyapunov function and active controller (thesis Fig. 5.5)"
+    return _finish_time_figure(figure, axes, result, title, path, 4)
 
 
 def standard_figures(result, cone: FrictionCone, label: str, directory: Path) -> list[Path]:

@@ -46,7 +46,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from gaitstop.errors import SettingError
-from gaitstop.sim.mujoco_plant import CONTACT_SOLIMP, CONTACT_SOLREF, mjcf_numbers, mjcf_plane_point
+from gaitstop.sim.mujoco_plant import CONTACT_SOLREF, mjcf_numbers, mjcf_plane_point, mjcf_root
 from gaitstop.sim.plant import TIME_RESOLUTION
 from gaitstop.walking.walker_chain import WalkerChain
 
@@ -100,23 +100,9 @@ def walker_mjcf(
         (``leg{ℓ}_motor{j}``, leg 0 first).
     """
     legs, torso = chain.joints_per_leg, chain.torso
-    root = ET.Element("mujoco", model=f"{chain.name}_walker")
-    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false")
-    ET.SubElement(
-        root,
-        "option",
-        timestep=repr(float(physics_step)),
-        gravity=mjcf_numbers(0.0, 0.0, -gravity),
-        cone="elliptic",
-        impratio="10",
-        noslip_iterations="30",
+    root, contact = mjcf_root(
+        f"{chain.name}_walker", physics_step, gravity, friction_coefficient, mjcf_numbers(*solref)
     )
-    contact = {
-        "friction": mjcf_numbers(friction_coefficient, 0.0, 0.0),
-        "condim": "3",
-        "solref": mjcf_numbers(*solref),
-        "solimp": CONTACT_SOLIMP,
-    }
     world = ET.SubElement(root, "worldbody")
     ground = {
         "name": "ground",
