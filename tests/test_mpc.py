@@ -69,15 +69,6 @@ def test_safety_filter_keeps_the_next_grf_inside_whenever_it_can(rabbit):
     assert solved >= 5
 
 
-GROUND_STRIKE = pytest.mark.xfail(
-    strict=True,
-    reason="the MPC's recovery from this state folds the chain through the floor (a ground"
-    " strike since the simulation checks joint heights; scripts/results/ground_strike.md):"
-    " it needs ground-clearance rows that hold",
-)
-
-
-@GROUND_STRIKE
 def test_mpc_recovers_a_state_the_switching_controller_drops(rabbit, mpc):
     x0 = post_impact_state(rabbit, 0.25, 0)
     switching = gaitstop.stabilize(rabbit, x0, controller="switching", duration=2.0)
@@ -86,6 +77,10 @@ def test_mpc_recovers_a_state_the_switching_controller_drops(rabbit, mpc):
     assert result.success, result.summary()
     assert result.settling_time() < 5.0
     assert np.min(result.cone_margin) > 0.0
+    # Without the planner's clearance rows this recovery folded the knee through the floor.
+    n = rabbit.n_links
+    lowest = min(rabbit.joint_heights(x[:n])[1:].min() for x in result.x)
+    assert lowest > 0.1 * rabbit.joint_heights(rabbit.equilibrium[:n])[1]
     assert set(np.unique(result.mode)) <= {"MPC", "filter"}
     activations = result.log.ddp_activations
     assert all(a.iterations == 1 for a in activations)
@@ -127,17 +122,27 @@ def test_mpc_settings_are_checked(rabbit):
         gaitstop.PlannerWeights(barrier=-1.0)
     with pytest.raises(SettingError, match="relaxation"):
         gaitstop.PlannerWeights(relaxation=0.0)
+    with pytest.raises(SettingError, match="clearance_relaxation"):
+        gaitstop.PlannerWeights(clearance_relaxation=-1.0)
+    with pytest.raises(SettingError, match="clearance"):
+        gaitstop.PlannerWeights(clearance=1.0)
+
+
+SLIPS_WITH_CLEARANCE = pytest.mark.xfail(
+    strict=True,
+    reason="the recovery that keeps the joints above the ground slips under this perturbation"
+    " (its earlier success folded the chain through the floor); the sweeps measure the rates",
+)
 
 
 @pytest.mark.parametrize(
     "perturbation",
     [
-        {"mass_scale": 1.1, "inertia_scale": 1.1},
+        pytest.param({"mass_scale": 1.1, "inertia_scale": 1.1}, marks=SLIPS_WITH_CLEARANCE),
         {"friction_coefficient": 0.25},
-        {"measurement_delay": 5},
+        pytest.param({"measurement_delay": 5}, marks=SLIPS_WITH_CLEARANCE),
     ],
 )
-@GROUND_STRIKE
 def test_mpc_recovery_survives_the_goal_perturbations(rabbit, mpc, perturbation):
     x0 = post_impact_state(rabbit, 0.25, 0)
     result = gaitstop.simulate(

@@ -9,7 +9,9 @@ actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
   plus relaxed log barriers (weight ρ) on the tightened cone rows, scaled by
   the weight ``m g``, on the torque limits and on the joint position limits
   within reach (:func:`joint_limit_rows`), recentred so that they have no
-  gradient at x* (the optimum stays at x*);
+  gradient at x* (the optimum stays at x*); and steep ones (their own ρ, δ)
+  keeping every joint and the tip above the ground by a clearance (the
+  plants know no contact but the foot's: a plan through the floor is a fall);
 - terminal: the LQR cost-to-go ``½ δzᵀ P δz`` of the planner's own
   linearisation at ``(z*, u*)`` (discrete Riccati equation), so a finite
   horizon inherits the infinite-horizon regulator near x*, plus the barriers.
@@ -24,9 +26,10 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from gaitstop.control.margins import ConeMargins
-from gaitstop.ddp.casadi_problem import CasadiProblem, gauss_newton_cost, scaled_cost
+from gaitstop.ddp.casadi_problem import CasadiProblem, gauss_newton_cost, scaled_cost, with_barrier
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.ground_clearance import clearance_expressions
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
 
@@ -54,6 +57,15 @@ class PlannerWeights:
         is the terminal cost). With 1 a plan may end in a fast fall at little
         terminal cost, the LQR's control being nearly free
         (``scripts/terminal_cost_study.py`` measures larger factors).
+    clearance : float
+        How high every joint and the chain's tip stay above the foot, as a
+        fraction of the tip's upright height
+        (:func:`~gaitstop.model.ground_clearance.clearance_expressions`).
+    clearance_barrier : float
+        ρ of the clearance rows' barriers.
+    clearance_relaxation : float
+        δ of the clearance rows' barriers (a fraction of the height): small,
+        so that a plan through the floor costs far more than any detour.
     """
 
     angle: float = 400.0
@@ -62,16 +74,23 @@ class PlannerWeights:
     barrier: float = 100.0
     relaxation: float = 0.05
     terminal_command: float = 1.0
+    clearance: float = 0.05
+    clearance_barrier: float = 100.0
+    clearance_relaxation: float = 0.01
 
     def __post_init__(self):
         if not (np.isfinite(self.terminal_command) and self.terminal_command > 0.0):
             raise SettingError("terminal_command", self.terminal_command, "must be finite and > 0")
-        for name in ("angle", "velocity", "command", "barrier"):
+        for name in ("angle", "velocity", "command", "barrier", "clearance_barrier"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise SettingError(name, value, "a planner weight must be finite and >= 0")
-        if not (np.isfinite(self.relaxation) and self.relaxation > 0.0):
-            raise SettingError("relaxation", self.relaxation, "must be finite and > 0")
+        for name in ("relaxation", "clearance_relaxation"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0.0):
+                raise SettingError(name, value, "must be finite and > 0")
+        if not (np.isfinite(self.clearance) and 0.0 <= self.clearance < 1.0):
+            raise SettingError("clearance", self.clearance, "a fraction of the height in [0, 1)")
 
 
 def joint_limit_rows(biped: StandingModel, q: ca.SX) -> ca.SX:
@@ -169,12 +188,21 @@ def standing_problem(
     )
     rows = ca.vertcat(cone_rows, torque_rows, joint_limit_rows(biped, q))
     centre = np.array(ca.Function("rows", [z, u], [rows])(z_star, u_star)).ravel()
-    running = scaled_cost(
+    clearance_rows = clearance_expressions(biped, q) - weights.clearance
+    clearance = (
+        clearance_rows,
+        weights.clearance_barrier,
+        weights.clearance_relaxation,
+        np.array(ca.Function("clearance", [z], [clearance_rows])(z_star)).ravel(),
+    )
+    running_cost = with_barrier(
         gauss_newton_cost(
             [z, u], residuals, running_weights, rows, weights.barrier, weights.relaxation, centre
         ),
-        interval,
+        [z, u],
+        *clearance,
     )
+    running = scaled_cost(running_cost, interval)
     jacobians = ca.Function(
         "AB", [z, u, interval], [ca.jacobian(next_state, z), ca.jacobian(next_state, u)]
     )
@@ -196,6 +224,9 @@ def standing_problem(
         terminal_interval * weights.barrier,
         weights.relaxation,
         centre[: cone_rows.numel()],
+    )
+    terminal = with_barrier(
+        terminal, [z], clearance_rows, terminal_interval * weights.clearance_barrier, *clearance[2:]
     )
     return CasadiProblem(
         z,

@@ -110,16 +110,28 @@ def gauss_newton_cost(
     hessian = [
         [ca.mtimes(Ja.T, ca.mtimes(ca.diag(weights), Jb)) for Jb in jacobians] for Ja in jacobians
     ]
+    cost = (cost, gradient, hessian)
     if rows is not None and rows.numel() and barrier_weight > 0.0:
-        extra, extra_gradient, extra_hessian = barrier_cost(
-            variables, rows, barrier_weight, relaxation, centre
-        )
-        cost += extra
-        for a, block in enumerate(extra_gradient):
-            gradient[a] += block
-            for b, entry in enumerate(extra_hessian[a]):
-                hessian[a][b] += entry
-    return cost, gradient, hessian
+        cost = with_barrier(cost, variables, rows, barrier_weight, relaxation, centre)
+    return cost
+
+
+def with_barrier(
+    cost: tuple,
+    variables: list[ca.SX],
+    rows: ca.SX,
+    weight: float,
+    relaxation: float,
+    centre: np.ndarray | None = None,
+) -> tuple:
+    """A :func:`gauss_newton_cost` result plus ``ρ Σ β(c_j)`` of further rows (their own ρ, δ)."""
+    value, gradient, hessian = cost
+    extra, extra_gradient, extra_hessian = barrier_cost(variables, rows, weight, relaxation, centre)
+    return (
+        value + extra,
+        [g + e for g, e in zip(gradient, extra_gradient)],
+        [[h + e for h, e in zip(row, extra_row)] for row, extra_row in zip(hessian, extra_hessian)],
+    )
 
 
 def scaled_cost(cost: tuple, factor: ca.SX | float) -> tuple:
