@@ -5,7 +5,8 @@ s = 0.05, 0.15, …, 0.95 of the walk's second step, :func:`gaitstop.walk_to_sto
 runs the walk and the stopping step (pinned walker) once; then the standing
 part runs as :func:`gaitstop.terminate` runs it (:func:`gaitstop.stabilize`)
 with each standing controller ("mpc", the default; "switching", the thesis's
-Algorithm 1), on the pinned foot and on MuJoCo's free foot. Writes
+Algorithm 1), on the pinned foot and on MuJoCo's free foot, and the MPC
+without its start plan on the pinned foot. Writes
 ``scripts/results/terminate.csv`` (one row per run) and ``terminate.md``.
 
 Usage: python scripts/terminate_study.py [--speeds 0.4 0.6 0.8] [--phases 10] [--workers 2]
@@ -18,6 +19,7 @@ import csv
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from functools import cache
 from pathlib import Path
 
@@ -32,6 +34,8 @@ from gaitstop.walking.stopping_step import StoppingPlanner
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
 CONTROLLERS = ("mpc", "switching")
+STRAIGHT_START = "mpc, straight start"
+"""The MPC without the standing plan (its first reference a straight line to x*), pinned only."""
 PLANTS = ("pinned", "mujoco")
 DISCUSSION = "<!-- discussion: kept when the report is rewritten -->"
 STANDING_DURATION = 10.0
@@ -58,6 +62,8 @@ FIELDS = (
     "mismatch_velocity",
     "capture_offset",
     "solve_time",
+    "standing_plan_found",
+    "standing_plan_solve_time",
     "iterations",
     "rejected_solve_time",
     "max_slip_mm",
@@ -111,13 +117,14 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
                 rows.append(row)
         return rows
     walking_wall = time.perf_counter() - started
-    for plant in PLANTS:
-        for controller in CONTROLLERS:
-            started = time.perf_counter()
-            result = stand_from(record, controller, plant, STANDING_DURATION)
-            row = _row(result, speed, phase, stop_at, controller, plant)
-            row["wall_time"] = walking_wall + time.perf_counter() - started
-            rows.append(row)
+    runs = [(controller, plant, record) for plant in PLANTS for controller in CONTROLLERS]
+    runs.append((STRAIGHT_START, "pinned", replace(record, standing_plan=None)))
+    for label, plant, start in runs:
+        started = time.perf_counter()
+        result = stand_from(start, label.split(",")[0], plant, STANDING_DURATION)
+        row = _row(result, speed, phase, stop_at, label, plant)
+        row["wall_time"] = walking_wall + time.perf_counter() - started
+        rows.append(row)
     return rows
 
 
@@ -149,6 +156,8 @@ def _row(result, speed, phase, stop_at, controller, plant) -> dict:
         mismatch_velocity=result.leg_mismatch.max_velocity,
         capture_offset=result.plan.capture_offset,
         solve_time=result.plan.solve_time,
+        standing_plan_found=bool(result.standing_plan and result.standing_plan.recoverable),
+        standing_plan_solve_time=result.standing_plan.solve_time if result.standing_plan else "",
         iterations=result.plan.iterations,
         rejected_solve_time=sum(plan.solve_time for plan in result.rejected_plans),
         max_slip_mm=1e3 * result.standing.max_slip,
@@ -205,6 +214,11 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         f" {STANDING_DURATION:g} s (ending once ‖x − x*‖ < 1e-2). **The walking part and the"
         " stopping step always run on the pinned walker;** `plant` is the standing part's:"
         " Pinocchio's pinned foot or MuJoCo's sphere foot with Coulomb friction (notes §8).",
+        " At the stop command the standing recovery is planned too, from the stopping step's"
+        " predicted hand-over (the oracle's collocation with its ground clearance); `mpc` starts"
+        " from that plan, `mpc, straight start` (pinned only) from the straight line to x* as in"
+        " the sweeps; the switching controller is the thesis's, unchanged. From 0.8 m/s a walker"
+        " still too fast at the start of a step goes one built-in gait down per step.",
         "",
         "Success: upright at the end (‖x − x*‖ < 1e-2), the GRF strictly inside the cone at"
         " every instant (walking, stopping step, standing) and at every impact (impulse inside"
@@ -221,7 +235,7 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         "| controller | plant | " + " | ".join(f"{s:g} m/s" for s in speeds) + " | all |",
         "|---|---|" + "---:|" * (len(speeds) + 1),
     ]
-    for controller in CONTROLLERS:
+    for controller in (*CONTROLLERS, STRAIGHT_START):
         for plant in PLANTS:
             subset = [r for r in rows if r["controller"] == controller and r["plant"] == plant]
             if not subset:
@@ -235,10 +249,11 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         "## Per run (pinned standing part; MuJoCo success in the last columns)",
         "",
         "| speed m/s | s | extra steps (slower gait) | stop from s | stopping step s | ξ cm |"
-        " solve s (rejected) | max \\|Δq\\| rad | max \\|Δq̇\\| rad/s | impulse (F_T, F_N) N s |"
+        " solve s (rejected) | standing plan s | max \\|Δq\\| rad | max \\|Δq̇\\| rad/s |"
+        " impulse (F_T, F_N) N s |"
         " stance share F_N N s | mpc | mpc t_stand s | mpc min margin N | switching |"
         " switching min margin N | mpc MuJoCo (slip mm) | switching MuJoCo (slip mm) |",
-        "|" + "---:|" * 18,
+        "|" + "---:|" * 19,
     ]
     keyed = {(r["speed"], r["phase"], r["controller"], r["plant"]): r for r in rows}
     for speed, phase in sorted(
@@ -250,7 +265,7 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         switching_mujoco = keyed.get((speed, phase, "switching", "mujoco"), {})
         base = mpc or switching or mpc_mujoco or switching_mujoco
         if base.get("error"):
-            lines.append(f"| {speed} | {phase} | {base['outcome']}: {base['error']} |" + " |" * 16)
+            lines.append(f"| {speed} | {phase} | {base['outcome']}: {base['error']} |" + " |" * 17)
             continue
 
         def verdict(row):
@@ -264,6 +279,12 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
             slip = f" ({float(row['max_slip_mm']):.2f})" if row["max_slip_mm"] else ""
             return ("✓" if row["success"] == "True" else row["outcome"]) + slip
 
+        def standing_plan(row):
+            if row.get("standing_plan_solve_time", "") in ("", "None"):
+                return "–"
+            found = "" if row["standing_plan_found"] == "True" else " (none)"
+            return f"{float(row['standing_plan_solve_time']):.2g}{found}"
+
         def number(row, field, scale=1.0, digits=3):
             value = row.get(field, "")
             return f"{float(value) * scale:.{digits}g}" if value not in ("", "None") else "–"
@@ -275,6 +296,7 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
             f" {number(base, 'capture_offset', 100.0, 2)} |"
             f" {number(base, 'solve_time', digits=2)}"
             f" ({number(base, 'rejected_solve_time', digits=2)}) |"
+            f" {standing_plan(base)} |"
             f" {number(base, 'mismatch_angle', digits=2)} | {number(base, 'mismatch_velocity')} |"
             f" ({number(base, 'touchdown_impulse_T')}, {number(base, 'touchdown_impulse_N')}) |"
             f" {number(base, 'stance_impulse_N')} | {verdict(mpc)} |"
@@ -290,6 +312,10 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         f"- Stopping-NLP solve time (accepted plans): median {_median(pinned, 'solve_time')} s,"
         f" max {_maximum(pinned, 'solve_time')} s; a rejected (too-late) attempt adds the time"
         " in brackets above.",
+        f"- Standing plan at the stop command: found for"
+        f" {sum(r['standing_plan_found'] == 'True' for r in pinned)}/{len(pinned)} stops, solve"
+        f" time median {_median(pinned, 'standing_plan_solve_time')} s, max"
+        f" {_maximum(pinned, 'standing_plan_solve_time')} s.",
         f"- Leg mismatch at t_g⁻: max |Δq| ≤ {_maximum(pinned, 'mismatch_angle')} rad;"
         f" max |Δq̇| median {_median(pinned, 'mismatch_velocity')} rad/s.",
         f"- Time to standstill (MPC, pinned, successes): median"
@@ -304,7 +330,7 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         "| controller | plant | outcome | runs |",
         "|---|---|---|---:|",
     ]
-    for controller in CONTROLLERS:
+    for controller in (*CONTROLLERS, STRAIGHT_START):
         for plant in PLANTS:
             subset = [r for r in rows if r["controller"] == controller and r["plant"] == plant]
             for outcome in sorted({r["outcome"] for r in subset}):

@@ -9,6 +9,7 @@ from gaitstop.control.mpc import MPCController, MPCSettings, planner_grid
 from gaitstop.control.safety_filter import SafetyFilter
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
+from gaitstop.oracle import recoverability
 from gaitstop.sim.plant import PinnedFootPlant
 from gaitstop.sweep.states import post_impact_state
 
@@ -208,3 +209,28 @@ def test_terminal_command_factor_is_checked_and_prices_the_terminal_lqr():
         return float(problem.terminal_cost(away, 0.04)) - float(problem.terminal_cost(rest, 0.04))
 
     assert terminal(100.0) > 1.2 * terminal(1.0) > 0.0
+
+
+def test_a_start_plan_replaces_the_straight_line_and_leads_the_recovery(rabbit):
+    # From this state the MPC's straight-line start ends in a plan that folds the
+    # chain (a ground strike before the clearance rows); the oracle finds a
+    # recovery, and the MPC started from it follows it to x*.
+    x0 = post_impact_state(rabbit, 0.25, 2)
+    verdict = recoverability(rabbit, x0, np.zeros(rabbit.n_inputs))
+    assert verdict.recoverable
+    plan = verdict.plan
+    mpc = gaitstop.make_controller(rabbit, "mpc")
+    mpc.start_plan = plan
+    mpc.reset(x0, np.zeros(rabbit.n_inputs))
+    z = np.concatenate([x0, np.zeros(rabbit.n_inputs)])
+    xs, us, _ = mpc._reference(0.0, z)
+    k = 10
+    np.testing.assert_array_equal(xs[0], z)
+    expected = [np.interp(mpc.offsets[k], plan.times, column) for column in plan.states.T]
+    np.testing.assert_allclose(xs[k, : 2 * rabbit.n_links], expected)
+    result = gaitstop.stabilize(
+        rabbit, x0, initial_torque=np.zeros(2), start_plan=plan, stop_on_convergence=True
+    )
+    assert result.success, result.summary()
+    with pytest.raises(SettingError, match="start_plan"):
+        gaitstop.stabilize(rabbit, x0, controller="switching", start_plan=plan)

@@ -88,7 +88,7 @@ def test_a_mid_step_stop_stops_in_that_step_inside_the_cone(walker, planner):
     )
     assert result.extra_steps == 0
     kinds = [kind for _, kind, _ in result.events]
-    assert kinds == ["impact", "stop command", "touchdown", "hand-over"]
+    assert kinds == ["impact", "stop command", "standing plan", "touchdown", "hand-over"]
     assert result.stop_command_time == pytest.approx(stop_at)
     assert np.min(result.cone_margin) > 0.0 and result.min_impulse_margin > 0.0
     assert result.impacts_admissible
@@ -105,12 +105,12 @@ def test_a_mid_step_stop_stops_in_that_step_inside_the_cone(walker, planner):
     np.testing.assert_allclose(result.standing.x[0], result.handover_state)
 
 
-def test_a_terminate_run_ends_upright_with_the_oracle_standing(walker, planner, walking_step):
+def test_a_terminate_run_ends_upright_with_the_mpc_standing(walker, planner, walking_step):
     """Walk, stop and stand, every instant inside the cone and no joint through the floor.
 
-    The standing part is the oracle's (collocation plan tracked): from this
-    hand-over state the MPC folds the chain through the floor and the
-    switching controller slips (scripts/results/terminate.md).
+    The MPC starts from the standing plan made at the stop command from the
+    predicted hand-over; without it, from this hand-over state the MPC
+    folded the chain through the floor (scripts/results/terminate.md).
     """
     gait, step = walking_step
     stop_at, _ = _state_at_phase(gait, step, 0.5)
@@ -118,11 +118,13 @@ def test_a_terminate_run_ends_upright_with_the_oracle_standing(walker, planner, 
         walker,
         SPEED,
         stop_at + step.duration,
-        controller="oracle",
+        controller="mpc",
         planner=planner,
         standing_duration=4.0,
         stop_on_convergence=True,
     )
+    assert result.standing_plan.recoverable
+    np.testing.assert_allclose(result.plan.standing_state, result.handover_state, atol=1e-4)
     assert result.success and result.outcome == "upright", result.outcome
     lowest = min(result.biped.joint_heights(x[:3])[1:].min() for x in result.standing.x)
     assert lowest > 0.0
@@ -134,7 +136,15 @@ def test_a_late_stop_takes_one_more_step(walker, planner, walking_step):
     stop_at = _stop_time(gait, step, 0.9)
     result = gaitstop.terminate(walker, SPEED, stop_at, planner=planner, standing_duration=0.2)
     kinds = [kind for _, kind, _ in result.events]
-    assert kinds == ["impact", "stop command", "extra step", "impact", "touchdown", "hand-over"]
+    assert kinds == [
+        "impact",
+        "stop command",
+        "extra step",
+        "impact",
+        "standing plan",
+        "touchdown",
+        "hand-over",
+    ]
     assert result.extra_steps == 1 and len(result.rejected_plans) == 1
     # the stopping step starts from the next step's start
     last_walking_impact = result.impacts[-2][0]

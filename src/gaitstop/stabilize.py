@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +18,9 @@ from gaitstop.model.standing_model import StandingModel
 from gaitstop.sim.perturbation import Perturbation
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.sim.simulate import simulate
+
+if TYPE_CHECKING:
+    from gaitstop.oracle.collocation import Plan
 
 __all__ = ["CONTROLLERS", "StabilizeResult", "check_initial_state", "stabilize"]
 
@@ -96,6 +100,7 @@ def stabilize(
     record_every: int = 1,
     progress: bool = False,
     balancing: BalancingController | None = None,
+    start_plan: Plan | None = None,
 ) -> StabilizeResult:
     """Drive a standing biped from x0 to its upright equilibrium, keeping the foot still.
 
@@ -140,6 +145,10 @@ def stabilize(
         Tuning of the MPC or of the switching controller.
     balancing : BalancingController, optional
         Reuse a built K_B (its construction compiles the symbolic twin).
+    start_plan : Plan, optional
+        For "mpc": a plan to x* from x0 (e.g. the oracle's, computed ahead
+        from a predicted state), the MPC's first reference instead of a
+        straight line.
     record_every : int
         Keep every k-th control instant in the result (long runs).
     progress : bool
@@ -182,9 +191,13 @@ def stabilize(
         if settings is None
         else {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)}
     )
+    if start_plan is not None and controller != "mpc":
+        raise SettingError("start_plan", controller, "a start plan is the MPC's first reference")
     agent = make_controller(
         biped, controller, period=period, actuators=actuators, balancing=balancing, **options
     )
+    if start_plan is not None:
+        agent.start_plan = start_plan
     return simulate(
         biped,
         agent,

@@ -7,8 +7,11 @@ stopping step is planned from the measured state
 (too late in this step), the walker finishes the step and plans again from
 the start of the next, up to ``max_extra_steps`` times (a walker still too
 fast to stop at the start of a step goes on with the next slower built-in
-gait). The stopping step's touchdown at t_g puts the swing foot at the stance
-foot (eq. 38); the post-touchdown state is mapped onto the legs-together
+gait, one gait down per step). At the stop command the standing recovery is
+planned too, from the stopping step's predicted hand-over (the oracle's
+collocation), and the MPC starts from that plan. The stopping step's
+touchdown at t_g puts the swing foot at the stance foot (eq. 38); the
+post-touchdown state is mapped onto the legs-together
 standing model (:class:`gaitstop.walking.legs_together.LegsTogether`) with
 the walking torques carried over, and :func:`gaitstop.stabilize` takes it to
 upright.
@@ -24,6 +27,7 @@ import numpy as np
 from gaitstop.control.factory import CONTROLLERS
 from gaitstop.errors import SettingError, StoppingError
 from gaitstop.model.loader import load_biped
+from gaitstop.oracle import recoverability
 from gaitstop.sim.simulate import PLANTS
 from gaitstop.stabilize import stabilize
 from gaitstop.termination_result import StopRecord, TerminationResult
@@ -145,10 +149,14 @@ def walk_to_stop(
     max_extra_steps: int = 8,
     planner: StoppingPlanner | None = None,
     time_step: float = 1e-3,
+    plan_standing: bool = True,
 ) -> StopRecord:
     """Walk, and stop at ``stop_at``: :func:`terminate` up to the hand-over.
 
-    Parameters and errors are :func:`terminate`'s (less the standing part's).
+    Parameters and errors are :func:`terminate`'s (less the standing part's);
+    with ``plan_standing`` the standing recovery is planned at the stop
+    command too, from the stopping step's predicted hand-over (the oracle's
+    collocation: ``StopRecord.standing_plan``, the MPC's start plan).
 
     Returns
     -------
@@ -203,7 +211,7 @@ def walk_to_stop(
             f"({plan.status}): one more walking step"
         )
         slower = [s for s in speeds if s < gait.target_speed - 0.05]
-        if at_step_start and slower and gait.target_speed == walking_speed:
+        if at_step_start and slower:
             gait = load_gait(slower[-1], walker.name)
             walking = gait.controller(walker)
             step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
@@ -216,6 +224,17 @@ def walk_to_stop(
         step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
         plan = planner.plan(x_c, gait.constraints)
 
+    standing_plan = None
+    if plan_standing:
+        standing_plan = recoverability(biped, plan.standing_state, plan.standing_torque)
+        timeline.events.append(
+            (
+                plan_time,
+                "standing plan",
+                f"from the predicted hand-over: {standing_plan.reason} "
+                f"in {standing_plan.solve_time:.2f} s",
+            )
+        )
     stopping = simulate_step(
         HZDController(walker, plan.constraints, gait.gains),
         x_c,
@@ -264,6 +283,7 @@ def walk_to_stop(
         leg_mismatch=mismatch,
         handover_state=legs.to_standing(touchdown.state),
         handover_torque=legs.torque_to_standing(stopping.torques[-1]),
+        standing_plan=standing_plan,
     )
 
 
@@ -306,8 +326,9 @@ def terminate(
     max_extra_steps : int
         Walking steps allowed after a stop command that comes too late. When
         no stopping step exists even from the start of a step, the walker
-        goes on with the next slower built-in gait (one step down at most: a
-        change of gait is a transient of the HZD controller).
+        goes on with the next slower built-in gait, one gait down per step
+        (from 0.8 m/s: 0.6, then 0.4; a change of gait is a transient of the
+        HZD controller, and a state on that transient may stop no better).
     stop_on_convergence : bool
         End the standing part once ‖x − x*‖ < 1e-2 (default: run
         ``standing_duration``).
@@ -358,8 +379,11 @@ def stand_from(
 
     The actuators start at the walking torques carried over to the
     legs-together model; the whole run is the record's walk and stop plus
-    this standing run.
+    this standing run. The MPC starts from the record's standing plan when
+    one was found.
     """
+    verdict = record.standing_plan
+    start_plan = verdict.plan if controller == "mpc" and verdict is not None else None
     standing = stabilize(
         record.biped,
         record.handover_state,
@@ -368,5 +392,6 @@ def stand_from(
         duration=duration,
         initial_torque=record.handover_torque,
         stop_on_convergence=stop_on_convergence,
+        start_plan=start_plan,
     )
     return TerminationResult.from_record(record, standing)

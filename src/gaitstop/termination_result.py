@@ -8,6 +8,7 @@ import numpy as np
 
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.model.standing_model import StandingModel
+from gaitstop.oracle.collocation import OracleVerdict
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.walking.impact import ImpactResult
 from gaitstop.walking.legs_together import LegMismatch
@@ -64,7 +65,7 @@ class StopRecord:
         touchdown (a :class:`StoppingImpactResult`).
     events : list of (float, str, str)
         (time, kind, detail); kinds "stop command", "extra step", "impact",
-        "touchdown", "hand-over".
+        "standing plan", "touchdown", "hand-over".
     stop_command_time : float
         t_c, s.
     touchdown_time : float
@@ -83,6 +84,10 @@ class StopRecord:
         The standing state at t_g⁺ (2(k + 1),).
     handover_torque : numpy.ndarray
         The actuators' torques carried over to the standing model, N m.
+    standing_plan : OracleVerdict or None
+        The standing recovery planned at the stop command from the stopping
+        step's predicted hand-over (the oracle's collocation), the MPC's
+        start plan; None when not asked for.
     """
 
     walker: Walker
@@ -105,6 +110,7 @@ class StopRecord:
     leg_mismatch: LegMismatch
     handover_state: np.ndarray
     handover_torque: np.ndarray
+    standing_plan: OracleVerdict | None
 
     @property
     def cone_margin(self) -> np.ndarray:

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
@@ -41,6 +42,9 @@ from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.time_scale import speed_ratio
+
+if TYPE_CHECKING:
+    from gaitstop.oracle.collocation import Plan
 
 PLANNER, FILTER = "MPC", "filter"
 MPC_MODES = (PLANNER, FILTER)
@@ -158,9 +162,14 @@ class MPCController:
     period : float
         Control period, s.
     settings : MPCSettings, optional
+    start_plan : Plan, optional
+        A plan to x* from the run's initial state (for instance the oracle's,
+        computed ahead from a predicted state): the first reference of every
+        run instead of the straight line.
 
     Attributes
     ----------
+    start_plan : Plan or None
     margins : ConeMargins
         The tightened cone of the plan and the filter.
     mode : str
@@ -180,8 +189,10 @@ class MPCController:
         actuators: ActuatorModel,
         period: float,
         settings: MPCSettings | None = None,
+        start_plan: Plan | None = None,
     ):
         self.biped, self.actuators, self.period = biped, actuators, period
+        self.start_plan = start_plan
         self.settings = settings = settings or MPCSettings.for_robot(biped)
         if actuators.ideal:
             raise SettingError(
@@ -236,11 +247,15 @@ class MPCController:
     def _reference(self, t: float, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The warm start at time t: the last plan at the new nodes, or a straight line.
 
-        Without a plan: states on the straight line from z to z* over the
-        horizon, u* and the LQR gain (the defects are the solver's to close).
-        Beyond the end of the last plan: its final state, u* and the LQR gain.
+        Without a plan: the start plan at the new nodes when there is one
+        (its end held beyond), else states on the straight line from z to z*
+        over the horizon, u* and the LQR gain (the defects are the solver's
+        to close). Beyond the end of the last plan: its final state, u* and
+        the LQR gain.
         """
         N, u_star = self.settings.horizon, self.biped.equilibrium_input
+        if self.plan is None and self.start_plan is not None:
+            return (*self._start_reference(t + self.offsets, z), np.tile(self.lqr_gain, (N, 1, 1)))
         if self.plan is None:
             share = (self.offsets / self.offsets[-1])[:, None]
             return (
@@ -258,6 +273,17 @@ class MPCController:
         us[beyond] = u_star
         gains[beyond] = self.lqr_gain
         return xs, us, gains
+
+    def _start_reference(self, times: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The start plan's states (with actual torques) and commands at ``times``; z first."""
+        plan = self.start_plan
+
+        def sample(values: np.ndarray, at: np.ndarray) -> np.ndarray:
+            return np.column_stack([np.interp(at, plan.times, column) for column in values.T])
+
+        xs = np.hstack([sample(plan.states, times) + self._turns, sample(plan.torques, times)])
+        xs[0] = z
+        return xs, sample(plan.commands, times[:-1])
 
     def _increase_regularisation(self) -> None:
         if not self.schedule.increase() or self.schedule.value > REGULARISATION_CEILING:

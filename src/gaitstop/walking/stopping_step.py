@@ -166,6 +166,8 @@ class StoppingPlan:
         ξ after the touchdown, m.
     standing_state : numpy.ndarray
         The predicted standing state at t_g⁺ (2(k + 1),).
+    standing_torque : numpy.ndarray
+        The predicted actuator torques carried over to the standing model at t_g, N m.
     impulse : numpy.ndarray
         The predicted total impulse at the feet, (F_T, F_N), N s.
     """
@@ -178,6 +180,7 @@ class StoppingPlan:
     duration: float
     capture_offset: float
     standing_state: np.ndarray
+    standing_torque: np.ndarray
     impulse: np.ndarray
 
 
@@ -375,7 +378,7 @@ class StoppingPlanner:
         self._report = ca.Function(
             "report",
             [decision, all_parameters],
-            [alpha, duration, capture, standing, impulse],
+            [alpha, duration, capture, standing, standing_torque, impulse],
         )
         self._free = free
 
@@ -442,7 +445,7 @@ class StoppingPlanner:
         solve_time = time.perf_counter() - started
         stats = self._solver.stats()
         solution = np.array(result["x"]).ravel()
-        alpha, duration, capture, standing, impulse = (
+        alpha, duration, capture, standing, standing_torque, impulse = (
             np.array(value) for value in self._report(solution, parameters)
         )
         theta_c = float(walker.phase_coefficients @ x_c[: walker.n_coordinates])
@@ -460,5 +463,6 @@ class StoppingPlanner:
             duration=duration.item(),
             capture_offset=capture.item(),
             standing_state=standing.ravel(),
+            standing_torque=standing_torque.ravel(),
             impulse=impulse.ravel(),
         )
