@@ -29,6 +29,7 @@ import gaitstop
 from gaitstop.errors import GaitstopError
 from gaitstop.termination import stand_from
 from gaitstop.walking import load_gait, load_walker, simulate_step
+from gaitstop.walking.mujoco_stop import MujocoStop, stop_on_mujoco
 from gaitstop.walking.stopping_step import StoppingPlanner
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
@@ -38,6 +39,10 @@ STRAIGHT_START = "mpc, straight start"
 """The MPC without the standing plan (its first reference a straight line to x*), pinned only."""
 PLANTS = ("pinned", "mujoco")
 DISCUSSION = "<!-- discussion: kept when the report is rewritten -->"
+STANDING_FIELDS = ("time_to_standstill", "min_cone_margin", "max_slip_mm", "standing_time")
+"""The columns of the standing part (empty when it did not run)."""
+SLIP_BOUND = 1e-3
+"""m: a MuJoCo run whose walk, stopping touchdown or standing part slips more has failed."""
 STANDING_DURATION = 10.0
 """s of standing at most; a run ends once ‖x − x*‖ < 1e-2."""
 FIELDS = (
@@ -67,6 +72,11 @@ FIELDS = (
     "iterations",
     "rejected_solve_time",
     "max_slip_mm",
+    "mujoco_walk_slip_mm",
+    "mujoco_landing_slip_mm",
+    "mujoco_landing_ratio",
+    "mujoco_feet_apart_mm",
+    "mujoco_stance_foot_stayed",
     "standing_time",
     "error",
     "wall_time",
@@ -117,15 +127,54 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
                 rows.append(row)
         return rows
     walking_wall = time.perf_counter() - started
-    runs = [(controller, plant, record) for plant in PLANTS for controller in CONTROLLERS]
+    runs = [(controller, "pinned", record) for controller in CONTROLLERS]
     runs.append((STRAIGHT_START, "pinned", replace(record, standing_plan=None)))
+    started = time.perf_counter()
+    try:
+        on_mujoco = stop_on_mujoco(record)
+    except GaitstopError as error:
+        on_mujoco = error
+    mujoco_wall = time.perf_counter() - started
+    if isinstance(on_mujoco, MujocoStop):
+        handover = replace(
+            record,
+            handover_state=on_mujoco.handover_state,
+            handover_torque=on_mujoco.handover_torque,
+        )
+        runs += [(controller, "mujoco", handover) for controller in CONTROLLERS]
     for label, plant, start in runs:
         started = time.perf_counter()
         result = stand_from(start, label.split(",")[0], plant, STANDING_DURATION)
         row = _row(result, speed, phase, stop_at, label, plant)
         row["wall_time"] = walking_wall + time.perf_counter() - started
+        if plant == "mujoco":
+            row.update(_mujoco_fields(on_mujoco))
+            row["success"] = result.success and _mujoco_walk_holds(on_mujoco)
+            row["wall_time"] += mujoco_wall
         rows.append(row)
+    if not isinstance(on_mujoco, MujocoStop):
+        for controller in CONTROLLERS:
+            row = _row(result, speed, phase, stop_at, controller, "mujoco")
+            row.update(dict.fromkeys(STANDING_FIELDS, ""))
+            row.update(success=False, outcome=f"fell while walking on MuJoCo: {on_mujoco}")
+            rows.append(row)
     return rows
+
+
+def _mujoco_walk_holds(on_mujoco: MujocoStop) -> bool:
+    """The walk and the stopping touchdown on MuJoCo slip less than the success bound."""
+    return max(on_mujoco.max_slip, on_mujoco.touchdown_slip) < SLIP_BOUND
+
+
+def _mujoco_fields(on_mujoco: MujocoStop) -> dict:
+    """The MuJoCo walk's columns of a row."""
+    return {
+        "mujoco_walk_slip_mm": 1e3 * on_mujoco.max_slip,
+        "mujoco_landing_slip_mm": 1e3 * on_mujoco.touchdown_slip,
+        "mujoco_landing_ratio": on_mujoco.max_touchdown_ratio,
+        "mujoco_feet_apart_mm": 1e3 * on_mujoco.feet_apart,
+        "mujoco_stance_foot_stayed": on_mujoco.stance_foot_stayed,
+    }
 
 
 def _row(result, speed, phase, stop_at, controller, plant) -> dict:
@@ -211,9 +260,14 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         " pinned walker, the touchdown by the two-feet impact map; the post-touchdown state is"
         " mapped onto the legs-together model (momentum-consistent) with the walking torques"
         " carried over, and the standing controller runs for at most"
-        f" {STANDING_DURATION:g} s (ending once ‖x − x*‖ < 1e-2). **The walking part and the"
-        " stopping step always run on the pinned walker;** `plant` is the standing part's:"
-        " Pinocchio's pinned foot or MuJoCo's sphere foot with Coulomb friction (notes §8).",
+        f" {STANDING_DURATION:g} s (ending once ‖x − x*‖ < 1e-2). `plant` pinned: the walk and"
+        " the stopping step on the pinned walker, the standing part on Pinocchio's pinned foot."
+        " `plant` mujoco, the whole sequence on MuJoCo: the same walk and stopping step (the"
+        " same controllers, the plan made on the pinned walker) on the MuJoCo walker"
+        " (`gaitstop.walking.mujoco_stop`: two sphere feet, Coulomb friction, the touchdown by"
+        " MuJoCo's contact; from it the legs share the standing torques alike, held over a"
+        " 10 ms window), then the standing part on MuJoCo's standing plant (sphere foot, notes"
+        " §8) from the MuJoCo walker's state mapped onto the legs-together model.",
         " At the stop command the standing recovery is planned too, from the stopping step's"
         " predicted hand-over (the oracle's collocation with its ground clearance); `mpc` starts"
         " from that plan, `mpc, straight start` (pinned only) from the straight line to x* as in"
@@ -223,8 +277,9 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         "Success: upright at the end (‖x − x*‖ < 1e-2), the GRF strictly inside the cone at"
         " every instant (walking, stopping step, standing) and at every impact (impulse inside"
         " the cone, no rebound; at the walking impacts the old stance foot lifts), and on MuJoCo"
-        " a slip under 1 mm. Cone margins: signed distance of the GRF to the boundary of the"
-        " cone truncated at F_max = 700 N (N); impulse margins the same for the impulses"
+        " a slip under 1 mm in the walk, at the stopping touchdown and in the standing part."
+        " Cone margins: signed distance of the GRF to the boundary of the cone truncated at"
+        " F_max = 700 N (N); impulse margins the same for the impulses"
         " (N s, no F_max): at the stopping touchdown the smaller of the total impulse's (the"
         " legs-together contact) and the landing foot's. Time to standstill: from the stop"
         " command t_c to ‖x − x*‖ < 1e-2 for good. Leg mismatch: stance joint minus its swing"
@@ -246,14 +301,15 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
             )
     lines += [
         "",
-        "## Per run (pinned standing part; MuJoCo success in the last columns)",
+        "## Per run (pinned; the whole sequence on MuJoCo in the last columns)",
         "",
         "| speed m/s | s | extra steps (slower gait) | stop from s | stopping step s | ξ cm |"
         " solve s (rejected) | standing plan s | max \\|Δq\\| rad | max \\|Δq̇\\| rad/s |"
         " impulse (F_T, F_N) N s |"
         " stance share F_N N s | mpc | mpc t_stand s | mpc min margin N | switching |"
-        " switching min margin N | mpc MuJoCo (slip mm) | switching MuJoCo (slip mm) |",
-        "|" + "---:|" * 19,
+        " switching min margin N | MuJoCo walk slip mm | MuJoCo landing slip mm (max \\|F_T/F_N\\|)"
+        " | MuJoCo feet apart mm | mpc MuJoCo (slip mm) | switching MuJoCo (slip mm) |",
+        "|" + "---:|" * 22,
     ]
     keyed = {(r["speed"], r["phase"], r["controller"], r["plant"]): r for r in rows}
     for speed, phase in sorted(
@@ -265,7 +321,7 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         switching_mujoco = keyed.get((speed, phase, "switching", "mujoco"), {})
         base = mpc or switching or mpc_mujoco or switching_mujoco
         if base.get("error"):
-            lines.append(f"| {speed} | {phase} | {base['outcome']}: {base['error']} |" + " |" * 17)
+            lines.append(f"| {speed} | {phase} | {base['outcome']}: {base['error']} |" + " |" * 20)
             continue
 
         def verdict(row):
@@ -302,6 +358,10 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
             f" {number(base, 'stance_impulse_N')} | {verdict(mpc)} |"
             f" {number(mpc, 'time_to_standstill')} | {number(mpc, 'min_cone_margin')} |"
             f" {verdict(switching)} | {number(switching, 'min_cone_margin')} |"
+            f" {number(mpc_mujoco, 'mujoco_walk_slip_mm', digits=2)} |"
+            f" {number(mpc_mujoco, 'mujoco_landing_slip_mm', digits=2)}"
+            f" ({number(mpc_mujoco, 'mujoco_landing_ratio', digits=2)}) |"
+            f" {number(mpc_mujoco, 'mujoco_feet_apart_mm', digits=2)} |"
             f" {mujoco(mpc_mujoco)} | {mujoco(switching_mujoco)} |"
         )
     pinned = [r for r in rows if r["plant"] == "pinned" and r["controller"] == "mpc"]

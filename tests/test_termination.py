@@ -8,6 +8,7 @@ import pytest
 import gaitstop
 from gaitstop.errors import RobotDescriptionError, SettingError
 from gaitstop.walking import HZDController, load_gait, load_walker, simulate_step
+from gaitstop.walking.mujoco_stop import stop_on_mujoco
 from gaitstop.walking.stopping_impact import StoppingImpact
 from gaitstop.walking.stopping_step import StoppingPlanner
 
@@ -175,3 +176,21 @@ def test_bad_requests_are_typed_errors(request_, error):
 def test_an_unknown_speed_lists_the_gaits():
     with pytest.raises(SettingError, match=r"0\.4, 0\.6, 0\.8"):
         gaitstop.terminate(speed=1.3)
+
+
+def test_the_stop_replayed_on_mujoco_lands_the_feet_together_without_slipping(walker, planner):
+    """The same controllers on MuJoCo's walker: eq. 38 to millimetres, no slip, a near hand-over."""
+    gait = load_gait(0.4)
+    step = simulate_step(gait.controller(walker), gait.fixed_point)
+    record = gaitstop.walk_to_stop(
+        walker, 0.4, _stop_time(gait, step, 0.25), planner=planner, plan_standing=False
+    )
+    on_mujoco = stop_on_mujoco(record)
+    assert len(on_mujoco.walk.steps) == len(record.step_gaits) == 2
+    assert abs(on_mujoco.feet_apart) < 5e-3
+    assert on_mujoco.max_slip < 1e-3 and on_mujoco.touchdown_slip < 1e-3
+    assert on_mujoco.stopping_step.duration == pytest.approx(
+        record.touchdown_time - step.duration, rel=0.05
+    )
+    n = record.biped.n_links
+    np.testing.assert_allclose(on_mujoco.handover_state[:n], record.handover_state[:n], atol=0.02)

@@ -146,9 +146,9 @@ def stabilize(
     balancing : BalancingController, optional
         Reuse a built K_B (its construction compiles the symbolic twin).
     start_plan : Plan, optional
-        For "mpc": a plan to x* from x0 (e.g. the oracle's, computed ahead
-        from a predicted state), the MPC's first reference instead of a
-        straight line.
+        For "mpc": a plan to x* from (near) x0, e.g. the oracle's computed
+        ahead from a predicted state; the MPC's first replan starts from it
+        and from the straight line and keeps the cheaper.
     record_every : int
         Keep every k-th control instant in the result (long runs).
     progress : bool

@@ -6,10 +6,12 @@ stopping step is planned from the measured state
 (:class:`gaitstop.walking.stopping_step.StoppingPlanner`); if none exists
 (too late in this step), the walker finishes the step and plans again from
 the start of the next, up to ``max_extra_steps`` times (a walker still too
-fast to stop at the start of a step goes on with the next slower built-in
-gait, one gait down per step). At the stop command the standing recovery is
-planned too, from the stopping step's predicted hand-over (the oracle's
-collocation), and the MPC starts from that plan. The stopping step's
+fast to stop at the start of a step goes on towards the next slower
+built-in gait). Each walking step starts its gait's constraints at its own
+post-impact state (:meth:`VirtualConstraints.started_at`). At the stop command
+the standing recovery is planned too, from the stopping step's predicted
+hand-over (the oracle's collocation); a stop whose hand-over has no such
+plan is put off by a step like a late one, and the MPC starts from the plan. The stopping step's
 touchdown at t_g puts the swing foot at the stance foot (eq. 38); the
 post-touchdown state is mapped onto the legs-together
 standing model (:class:`gaitstop.walking.legs_together.LegsTogether`) with
@@ -19,7 +21,7 @@ upright.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +39,7 @@ from gaitstop.walking.hzd_controller import HZDController
 from gaitstop.walking.impact import ImpactMap, ImpactResult
 from gaitstop.walking.stopping_impact import StoppingImpact
 from gaitstop.walking.stopping_step import StoppingPlanner
+from gaitstop.walking.virtual_constraints import VirtualConstraints
 from gaitstop.walking.walker import Walker, load_walker
 
 WALK, STOP_STEP = "walk", "stop step"
@@ -91,6 +94,31 @@ class _Timeline:
         )
         self.stance_foot_x += float(impact.step[0])
         self.stance_is_first_leg = not self.stance_is_first_leg
+
+
+def _blend(
+    faster: VirtualConstraints, slower: VirtualConstraints, share: float = 0.5
+) -> VirtualConstraints:
+    """The constraints ``share`` of the way from ``faster`` to ``slower`` (coefficients, θ⁺, θ⁻).
+
+    A change of gait walks one step on the blend, then the slower gait.
+    """
+    return VirtualConstraints(
+        (1 - share) * faster.coefficients + share * slower.coefficients,
+        (1 - share) * faster.theta_plus + share * slower.theta_plus,
+        (1 - share) * faster.theta_minus + share * slower.theta_minus,
+        faster.phase_coefficients,
+    )
+
+
+def _walking_controller(walker: Walker, gait, x: np.ndarray) -> HZDController:
+    """The gait's HZD controller for a step starting at ``x``, its constraints started there.
+
+    On the gait's orbit these are the gait's own constraints; after a change
+    of gait the step starts on its constraints' surface instead of with a
+    torque transient (:meth:`VirtualConstraints.started_at`).
+    """
+    return HZDController(walker, gait.constraints.started_at(x), gait.gains)
 
 
 def _state_at(controller: HZDController, step: StepResult, elapsed: float) -> np.ndarray:
@@ -169,14 +197,15 @@ def walk_to_stop(
         walker, biped = load_walker(walker_or_name), load_biped(walker_or_name)
     speeds = sorted(builtin_gaits(walker.name))
     gait = load_gait(_gait_speed(walker.name, speed), walker.name)
-    walking, walking_speed = gait.controller(walker), gait.target_speed
+    walking_speed = gait.target_speed
     planner = StoppingPlanner(walker, biped) if planner is None else planner
     impact_map = ImpactMap(walker)
     timeline = _Timeline(walker)
     n = walker.n_coordinates
 
-    x, start, steps = gait.fixed_point.copy(), 0.0, 0
+    x, start, steps, step_gaits = gait.fixed_point.copy(), 0.0, 0, []
     while True:
+        walking = _walking_controller(walker, gait, x)
         step = simulate_step(walking, x, impact_map=impact_map, time_step=time_step)
         reached = steps == walk_steps if stop_at is None else start + step.duration > stop_at
         if reached:
@@ -184,8 +213,10 @@ def walk_to_stop(
         timeline.record(start, step, WALK)
         start += step.duration
         steps += 1
+        step_gaits.append(gait)
         timeline.walking_impact(start, step.impact)
         x = step.impact.state
+    step_gaits.append(gait)
     command_time = start if stop_at is None else float(stop_at)
     x_c = _state_at(walking, step, command_time - start)
     timeline.record(start, step, WALK, until=command_time)
@@ -193,40 +224,46 @@ def walk_to_stop(
         (
             command_time,
             "stop command",
-            f"at s = {gait.constraints.phase_fraction(x_c[:n]):.3f} of step {steps + 1}",
+            f"at s = {walking.constraints.phase_fraction(x_c[:n]):.3f} of step {steps + 1}",
         )
     )
 
     plan_time, extra, rejected = command_time, 0, []
     at_step_start = command_time == start
-    plan = planner.plan(x_c, gait.constraints)
-    while not plan.feasible:
+    while True:
+        plan = planner.plan(x_c, walking.constraints)
+        last_chance = extra == max_extra_steps
+        standing_plan, reason = None, f"no stopping step ({plan.status})"
+        if plan.feasible and plan_standing:
+            standing_plan = recoverability(biped, plan.standing_state, plan.standing_torque)
+            reason = f"no standing recovery from its hand-over ({standing_plan.reason})"
+        if plan.feasible and (standing_plan is None or standing_plan.recoverable or last_chance):
+            break
         rejected.append(plan)
-        if extra == max_extra_steps:
-            raise StoppingError(
-                plan_time, f"no stopping step after {extra} extra steps ({plan.status})"
-            )
+        if last_chance:
+            raise StoppingError(plan_time, f"{reason} after {extra} extra steps")
         detail = (
-            f"no stopping step from s = {gait.constraints.phase_fraction(x_c[:n]):.3f} "
-            f"({plan.status}): one more walking step"
+            f"from s = {walking.constraints.phase_fraction(x_c[:n]):.3f}: {reason}; "
+            "one more walking step"
         )
         slower = [s for s in speeds if s < gait.target_speed - 0.05]
-        if at_step_start and slower:
-            gait = load_gait(slower[-1], walker.name)
-            walking = gait.controller(walker)
+        if at_step_start and slower and gait.target_speed == walking_speed:
+            target = load_gait(slower[-1], walker.name)
+            blend = replace(target, constraints=_blend(gait.constraints, target.constraints))
+            walking = _walking_controller(walker, blend, x_c)
             step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
-            detail += f", on the slower gait ({gait.target_speed} m/s)"
+            step_gaits[-1], gait = blend, target
+            detail += f", towards the slower gait ({gait.target_speed} m/s)"
         timeline.events.append((plan_time, "extra step", detail))
         timeline.record(start, step, WALK, since=plan_time)
         start += step.duration
         timeline.walking_impact(start, step.impact)
         x_c, plan_time, extra, at_step_start = step.impact.state, start, extra + 1, True
+        walking = _walking_controller(walker, gait, x_c)
         step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
-        plan = planner.plan(x_c, gait.constraints)
+        step_gaits.append(gait)
 
-    standing_plan = None
-    if plan_standing:
-        standing_plan = recoverability(biped, plan.standing_state, plan.standing_torque)
+    if standing_plan is not None:
         timeline.events.append(
             (
                 plan_time,
@@ -284,6 +321,7 @@ def walk_to_stop(
         handover_state=legs.to_standing(touchdown.state),
         handover_torque=legs.torque_to_standing(stopping.torques[-1]),
         standing_plan=standing_plan,
+        step_gaits=tuple(step_gaits),
     )
 
 
@@ -326,9 +364,12 @@ def terminate(
     max_extra_steps : int
         Walking steps allowed after a stop command that comes too late. When
         no stopping step exists even from the start of a step, the walker
-        goes on with the next slower built-in gait, one gait down per step
-        (from 0.8 m/s: 0.6, then 0.4; a change of gait is a transient of the
-        HZD controller, and a state on that transient may stop no better).
+        goes on towards the next slower built-in gait, one gait down at most
+        (a step on the blend of the two, then the slower gait; a change of
+        gait is a transient of the HZD controller: from RABBIT's 0.6 m/s
+        transient a step straight onto 0.4 m/s leaves the cone by 82 N). A
+        stopping step counts only when the standing recovery from its
+        predicted hand-over is found too (except on the last extra step).
     stop_on_convergence : bool
         End the standing part once ‖x − x*‖ < 1e-2 (default: run
         ``standing_duration``).

@@ -88,6 +88,10 @@ class StopRecord:
         The standing recovery planned at the stop command from the stopping
         step's predicted hand-over (the oracle's collocation), the MPC's
         start plan; None when not asked for.
+    step_gaits : tuple of Gait
+        The gait of each step from the walk's start, the stopping step last
+        (the gait it was commanded in: its walking part before t_c and its
+        HZD gains); a step that changes gait walks a blend of the two.
     """
 
     walker: Walker
@@ -111,6 +115,7 @@ class StopRecord:
     handover_state: np.ndarray
     handover_torque: np.ndarray
     standing_plan: OracleVerdict | None
+    step_gaits: tuple
 
     @property
     def cone_margin(self) -> np.ndarray:

@@ -25,6 +25,7 @@ actuator model after every command; the controller never reads the plant.
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
@@ -163,9 +164,11 @@ class MPCController:
         Control period, s.
     settings : MPCSettings, optional
     start_plan : Plan, optional
-        A plan to x* from the run's initial state (for instance the oracle's,
-        computed ahead from a predicted state): the first reference of every
-        run instead of the straight line.
+        A plan to x* from (near) the run's initial state, for instance the
+        oracle's computed ahead from a predicted state: the first replan of a
+        run improves it and the straight line alike and keeps the cheaper (a
+        plan from a prediction the run's state has left can be the worse
+        start).
 
     Attributes
     ----------
@@ -248,21 +251,15 @@ class MPCController:
         """The warm start at time t: the last plan at the new nodes, or a straight line.
 
         Without a plan: the start plan at the new nodes when there is one
-        (its end held beyond), else states on the straight line from z to z*
-        over the horizon, u* and the LQR gain (the defects are the solver's
-        to close). Beyond the end of the last plan: its final state, u* and
-        the LQR gain.
+        (its end held beyond), else the straight line (:meth:`_straight_line`;
+        the defects are the solver's to close). Beyond the end of the last
+        plan: its final state, u* and the LQR gain.
         """
         N, u_star = self.settings.horizon, self.biped.equilibrium_input
         if self.plan is None and self.start_plan is not None:
             return (*self._start_reference(t + self.offsets, z), np.tile(self.lqr_gain, (N, 1, 1)))
         if self.plan is None:
-            share = (self.offsets / self.offsets[-1])[:, None]
-            return (
-                (1.0 - share) * z + share * self.z_star,
-                np.tile(u_star, (N, 1)),
-                np.tile(self.lqr_gain, (N, 1, 1)),
-            )
+            return self._straight_line(z)
         plan = self.plan
         times = t + self.offsets
         j, fraction = plan.locate(times)
@@ -273,6 +270,16 @@ class MPCController:
         us[beyond] = u_star
         gains[beyond] = self.lqr_gain
         return xs, us, gains
+
+    def _straight_line(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """States on the straight line from z to z* over the horizon, u* and the LQR gain."""
+        N = self.settings.horizon
+        share = (self.offsets / self.offsets[-1])[:, None]
+        return (
+            (1.0 - share) * z + share * self.z_star,
+            np.tile(self.biped.equilibrium_input, (N, 1)),
+            np.tile(self.lqr_gain, (N, 1, 1)),
+        )
 
     def _start_reference(self, times: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The start plan's states (with actual torques) and commands at ``times``; z first."""
@@ -291,12 +298,33 @@ class MPCController:
 
     def _replan(self, t: float, z: np.ndarray) -> None:
         started = time.perf_counter()
-        reference = self._reference(t, z)
-        xs, us, gains = reference
-        iterations = self.settings.iterations
         self._startup_left = max(self._startup_left - 1, 0)
+        references = [self._reference(t, z)]
+        if self.plan is None and self.start_plan is not None:
+            references.append(self._straight_line(z))
+        schedule = copy.copy(self.schedule)
+        best = None
+        for reference in references:
+            self.schedule = copy.copy(schedule)
+            candidate = (*self._improve(z, reference), self.schedule)
+            if best is None or candidate[3] < best[3]:
+                best = candidate
+        xs, us, gains, cost, self.schedule = best
+        self.plan = _Plan(t + self.offsets, xs, us, gains)
+        self.log.ddp_activations.append(
+            DDPActivation(
+                t, self.settings.iterations, time.perf_counter() - started, "planned", cost
+            )
+        )
+
+    def _improve(self, z: np.ndarray, reference: tuple) -> tuple:
+        """``(xs, us, gains, cost)`` after the settings' iterations from ``reference``.
+
+        A plan that is not finite falls back to the reference (cost ∞).
+        """
+        xs, us, gains = reference
         cost = np.nan
-        for _ in range(iterations):
+        for _ in range(self.settings.iterations):
             result = self.solver.iterate(
                 z, xs, us, gains, self.schedule.value, self.parameters, multiple_shooting=True
             )
@@ -314,12 +342,9 @@ class MPCController:
                 self.schedule.decrease()
                 xs, us, cost = result.candidates[accepted]
         if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(us)) and np.all(np.isfinite(gains))):
-            xs, us, gains = reference
             self._increase_regularisation()
-        self.plan = _Plan(t + self.offsets, xs, us, gains)
-        self.log.ddp_activations.append(
-            DDPActivation(t, iterations, time.perf_counter() - started, "planned", cost)
-        )
+            return (*reference, np.inf)
+        return xs, us, gains, cost if np.isfinite(cost) else np.inf
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The torque command at time t for the measured state x, N m."""

@@ -91,3 +91,25 @@ class VirtualConstraints:
         q = self._lift @ np.append(self.desired(theta), theta)
         v = self._lift @ np.append(self.desired(theta, 1), 1.0) * theta_rate
         return np.concatenate([q, v])
+
+    def started_at(self, x: np.ndarray) -> VirtualConstraints:
+        """These constraints for a step that starts at ``x``: y = ẏ = 0 there.
+
+        θ⁺ becomes θ(x); α_0 and α_1 are set from x's actuated angles and
+        their phase slope (``α_1 = α_0 + (θ⁻ − θ⁺) q̇[1:] / (M θ̇)``), the rest
+        kept, so the correction fades over the first part of the step. On the
+        gait's orbit this returns the constraints themselves (to rounding);
+        after a change of gait, or any state off the constraints' surface, it
+        removes the jump in the outputs that would otherwise be corrected by
+        a torque transient at the step's start.
+        """
+        n = self.phase_coefficients.shape[0]
+        q, v = x[:n], x[n:]
+        theta, theta_rate = self.phase_coefficients @ q, self.phase_coefficients @ v
+        coefficients = self.coefficients.copy()
+        coefficients[:, 0] = q[1:]
+        span = self.theta_minus - theta
+        coefficients[:, 1] = q[1:] + span * v[1:] / (self.degree * theta_rate)
+        return VirtualConstraints(
+            coefficients, float(theta), self.theta_minus, self.phase_coefficients
+        )
