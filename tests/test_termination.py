@@ -194,3 +194,27 @@ def test_the_stop_replayed_on_mujoco_lands_the_feet_together_without_slipping(wa
     )
     n = record.biped.n_links
     np.testing.assert_allclose(on_mujoco.handover_state[:n], record.handover_state[:n], atol=0.02)
+
+
+def test_a_stop_without_a_standing_plan_is_put_off_by_a_step(walker, planner, monkeypatch):
+    """The stop counts only when the stand from its predicted hand-over is planned too."""
+    from gaitstop import termination
+    from gaitstop.oracle import OracleVerdict
+
+    asked = []
+
+    def first_refused(biped, x0, torque0):
+        asked.append(np.array(x0))
+        if len(asked) == 1:
+            return OracleVerdict(False, None, "refused by the test", 1, 0.0, np.inf)
+        return termination_recoverability(biped, x0, torque0)
+
+    termination_recoverability = termination.recoverability
+    monkeypatch.setattr(termination, "recoverability", first_refused)
+    gait = load_gait(0.4)
+    step = simulate_step(gait.controller(walker), gait.fixed_point)
+    record = gaitstop.walk_to_stop(walker, 0.4, _stop_time(gait, step, 0.25), planner=planner)
+    assert record.extra_steps == 1 and len(asked) == 2
+    assert "no standing recovery" in next(d for _, k, d in record.events if k == "extra step")
+    assert record.standing_plan.recoverable
+    np.testing.assert_allclose(record.plan.standing_state, asked[-1])
