@@ -203,11 +203,11 @@ def test_a_stop_without_a_standing_plan_is_put_off_by_a_step(walker, planner, mo
 
     asked = []
 
-    def first_refused(biped, x0, torque0):
+    def first_refused(biped, x0, torque0, settings=None):
         asked.append(np.array(x0))
         if len(asked) == 1:
             return OracleVerdict(False, None, "refused by the test", 1, 0.0, np.inf)
-        return termination_recoverability(biped, x0, torque0)
+        return termination_recoverability(biped, x0, torque0, settings=settings)
 
     termination_recoverability = termination.recoverability
     monkeypatch.setattr(termination, "recoverability", first_refused)

@@ -27,9 +27,12 @@ from pathlib import Path
 import numpy as np
 
 from gaitstop.control.factory import CONTROLLERS
+from gaitstop.control.margins import uncertainty_margins
+from gaitstop.control.mpc import MPCSettings
 from gaitstop.errors import SettingError, StoppingError
 from gaitstop.model.loader import load_biped
-from gaitstop.oracle import recoverability
+from gaitstop.model.standing_model import StandingModel
+from gaitstop.oracle import OracleSettings, recoverability
 from gaitstop.sim.simulate import PLANTS
 from gaitstop.stabilize import stabilize
 from gaitstop.termination_result import StopRecord, TerminationResult
@@ -94,6 +97,18 @@ class _Timeline:
         )
         self.stance_foot_x += float(impact.step[0])
         self.stance_is_first_leg = not self.stance_is_first_leg
+
+
+def standing_plan_settings(biped: StandingModel) -> OracleSettings:
+    """The oracle's settings for the MPC's start plan: inside the MPC's own tightened cone.
+
+    With the oracle's default 5 N face margin the plan runs outside the cone
+    the MPC keeps (μ_c, the normal-force floor), and the MPC started from it
+    slipped from one of eight hand-overs it recovers from with its own.
+    """
+    mpc = MPCSettings.for_robot(biped)
+    margins = uncertainty_margins(biped, mpc.mass_uncertainty, mpc.friction_uncertainty)
+    return OracleSettings(cone_margins=margins)
 
 
 def _blend(
@@ -184,7 +199,8 @@ def walk_to_stop(
     Parameters and errors are :func:`terminate`'s (less the standing part's);
     with ``plan_standing`` the standing recovery is planned at the stop
     command too, from the stopping step's predicted hand-over (the oracle's
-    collocation: ``StopRecord.standing_plan``, the MPC's start plan).
+    collocation in the MPC's own tightened cone, :func:`standing_plan_settings`:
+    ``StopRecord.standing_plan``, the MPC's start plan).
 
     Returns
     -------
@@ -228,6 +244,7 @@ def walk_to_stop(
         )
     )
 
+    standing_settings = standing_plan_settings(biped) if plan_standing else None
     plan_time, extra, rejected = command_time, 0, []
     at_step_start = command_time == start
     while True:
@@ -235,7 +252,9 @@ def walk_to_stop(
         last_chance = extra == max_extra_steps
         standing_plan, reason = None, f"no stopping step ({plan.status})"
         if plan.feasible and plan_standing:
-            standing_plan = recoverability(biped, plan.standing_state, plan.standing_torque)
+            standing_plan = recoverability(
+                biped, plan.standing_state, plan.standing_torque, settings=standing_settings
+            )
             reason = f"no standing recovery from its hand-over ({standing_plan.reason})"
         if plan.feasible and (standing_plan is None or standing_plan.recoverable or last_chance):
             break

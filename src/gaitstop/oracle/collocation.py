@@ -70,6 +70,7 @@ import numpy as np
 
 from gaitstop.contact.admissible_set import is_blocked
 from gaitstop.control.grf_qp import tightened_cone
+from gaitstop.control.margins import ConeMargins
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
@@ -113,6 +114,10 @@ class OracleSettings:
     margin : float
         N by which the planned GRF stays inside each face of the cone (at the
         nodes and midpoints); the verification checks the true cone.
+    cone_margins : ConeMargins, optional
+        Plan inside this tightened cone instead (``margin`` unused): a
+        controller's own, so that it can keep the plan (the MPC's, for its
+        start plan).
     ground_clearance : float
         Every joint and the chain's tip stay this fraction of the upright
         height above the ground (nodes and midpoints); the verification fails
@@ -148,6 +153,7 @@ class OracleSettings:
     intervals: int = 60
     grading: float = 6.0
     margin: float = 5.0
+    cone_margins: ConeMargins | None = None
     ground_clearance: float = 0.0
     actuator_bandwidth: float = 30.0
     period: float = 1e-3
@@ -386,7 +392,11 @@ class RecoverabilityOracle:
             ca.jacobian(twin.com, twin.q), acceleration
         )
         force = biped.total_mass * com_acceleration + ca.DM([0.0, weight])
-        G, h = tightened_cone(biped.friction_cone, s.margin)
+        G, h = (
+            tightened_cone(biped.friction_cone, s.margin)
+            if s.cone_margins is None
+            else s.cone_margins.inequalities(biped.friction_cone)
+        )
         rows = ca.vertcat(
             (ca.mtimes(ca.DM(G), force) - ca.DM(h)) / weight,
             s.ground_clearance - clearance_expressions(biped, twin.q),
