@@ -375,7 +375,8 @@ def terminate(
         "switching" (the thesis's), or any other it knows.
     plant : str
         The standing part's plant, "pinned" or "mujoco"; the walking part
-        always runs on the pinned walker.
+        runs on the pinned walker (:func:`gaitstop.walking.mujoco_stop.stop_on_mujoco`
+        replays it on the MuJoCo walker and gives the hand-over there).
     walk_steps : int
         Steps before the stop when ``stop_at`` is None.
     standing_duration : float
