@@ -157,6 +157,7 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
             row = _row(result, speed, phase, stop_at, controller, "mujoco")
             row.update(dict.fromkeys(STANDING_FIELDS, ""))
             row.update(success=False, outcome=f"fell while walking on MuJoCo: {on_mujoco}")
+            row["wall_time"] = walking_wall + mujoco_wall
             rows.append(row)
     return rows
 

@@ -37,6 +37,7 @@ from gaitstop.walking.mujoco_walking import (
     MujocoWalk,
     simulate_walk_mujoco,
 )
+from gaitstop.walking.virtual_constraints import VirtualConstraints
 from gaitstop.walking.walker import Walker
 
 LANDING_FRACTION = 0.5
@@ -98,18 +99,44 @@ class _StartedAtStep:
 
 
 class _FromPhase:
-    """The walking controller until the phase reaches θ_c, the stopping controller after."""
+    """The walking controller until the phase reaches θ_c, then the stopping constraints.
 
-    def __init__(self, walking, stopping: HZDController, theta_c: float):
-        self.walking, self.stopping, self.theta_c = walking, stopping, theta_c
-        self.stopped = False
-        self.last = None
+    The stopping constraints are started at the state where they take over
+    (:meth:`VirtualConstraints.started_at`: the identity on the pinned walker,
+    where that state is the plan's x_c; on MuJoCo it removes the outputs' jump
+    that the plant's own x_c would otherwise ask the HZD controller to correct).
+    """
+
+    def __init__(self, walking, stopping: VirtualConstraints, gains, walker: Walker):
+        self.walking, self.constraints, self.gains, self.walker = walking, stopping, gains, walker
+        self.stopping: HZDController | None = None
+        self.held, self.last = False, None
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        walker = self.stopping.walker
-        self.stopped = self.stopped or walker.phase(x[: walker.n_coordinates]) >= self.theta_c
-        self.last = (self.stopping if self.stopped else self.walking)(x)
+        theta = self.walker.phase(x[: self.walker.n_coordinates])
+        if self.stopping is None and theta >= self.constraints.theta_plus:
+            started = self.constraints.started_at(x)
+            self.stopping = HZDController(self.walker, started, self.gains)
+        elif self.stopping is not None and not self.held and theta >= self.constraints.theta_minus:
+            self.stopping = HZDController(self.walker, _held(self.stopping.constraints), self.gains)
+            self.held = True
+        self.last = (self.walking if self.stopping is None else self.stopping)(x)
         return self.last
+
+
+def _held(constraints: VirtualConstraints) -> VirtualConstraints:
+    """Constraints holding the posture at θ⁻: the legs identical, the swing foot at the stance foot.
+
+    On MuJoCo the sphere feet touch down a little after θ_g; past it the
+    stopping step's polynomial would go on, so the posture is held until the
+    contact comes.
+    """
+    end = constraints.desired(constraints.theta_minus)
+    coefficients = np.tile(end[:, None], (1, 4))
+    theta = constraints.theta_minus
+    return VirtualConstraints(
+        coefficients, theta, theta + constraints.span, constraints.phase_coefficients
+    )
 
 
 def _shared(legs: LegsTogether, torque: np.ndarray) -> np.ndarray:
@@ -155,11 +182,7 @@ def stop_on_mujoco(record: StopRecord, plant: MujocoWalker | None = None) -> Muj
     gaits = record.step_gaits
     controllers = [_StartedAtStep(walker, gait) for gait in gaits]
     constraints = record.plan.constraints
-    stopping = _FromPhase(
-        controllers[-1],
-        HZDController(walker, constraints, gaits[-1].gains),
-        constraints.theta_plus,
-    )
+    stopping = _FromPhase(controllers[-1], constraints, gaits[-1].gains, walker)
     steps = len(controllers)
     legs = LegsTogether(walker, record.biped)
     first_leg = 0 if record.stance_is_first_leg[0] else 1
