@@ -102,13 +102,17 @@ class _Timeline:
 def standing_plan_settings(biped: StandingModel) -> OracleSettings:
     """The oracle's settings for the MPC's start plan: inside the MPC's own tightened cone.
 
-    With the oracle's default 5 N face margin the plan runs outside the cone
-    the MPC keeps (μ_c, the normal-force floor), and the MPC started from it
-    slipped from one of eight hand-overs it recovers from with its own.
+    The plan keeps each face of the cone the MPC plans with (μ_c, the
+    normal-force floor) by the width of the MPC's barrier relaxation
+    (δ m g), where the MPC's barrier turns quadratic and would bend its plan
+    away: with the oracle's own 5 N margin on the true cone the plan ran
+    outside the MPC's cone, and on its boundary the MPC started from it
+    slipped from two of the first four 0.4 m/s hand-overs.
     """
     mpc = MPCSettings.for_robot(biped)
     margins = uncertainty_margins(biped, mpc.mass_uncertainty, mpc.friction_uncertainty)
-    return OracleSettings(cone_margins=margins)
+    band = mpc.weights.relaxation * biped.total_mass * biped.gravity
+    return OracleSettings(cone_margins=margins, margin=band)
 
 
 def _blend(

@@ -115,9 +115,9 @@ class OracleSettings:
         N by which the planned GRF stays inside each face of the cone (at the
         nodes and midpoints); the verification checks the true cone.
     cone_margins : ConeMargins, optional
-        Plan inside this tightened cone instead (``margin`` unused): a
-        controller's own, so that it can keep the plan (the MPC's, for its
-        start plan).
+        Plan ``margin`` N inside each face of this tightened cone instead of
+        the true cone's: a controller's own, so that it can keep the plan
+        (the MPC's, for its start plan).
     ground_clearance : float
         Every joint and the chain's tip stay this fraction of the upright
         height above the ground (nodes and midpoints); the verification fails
@@ -392,11 +392,11 @@ class RecoverabilityOracle:
             ca.jacobian(twin.com, twin.q), acceleration
         )
         force = biped.total_mass * com_acceleration + ca.DM([0.0, weight])
-        G, h = (
-            tightened_cone(biped.friction_cone, s.margin)
-            if s.cone_margins is None
-            else s.cone_margins.inequalities(biped.friction_cone)
-        )
+        if s.cone_margins is None:
+            G, h = tightened_cone(biped.friction_cone, s.margin)
+        else:
+            G, h = s.cone_margins.inequalities(biped.friction_cone)
+            h = h - s.margin * np.linalg.norm(G, axis=1)
         rows = ca.vertcat(
             (ca.mtimes(ca.DM(G), force) - ca.DM(h)) / weight,
             s.ground_clearance - clearance_expressions(biped, twin.q),
