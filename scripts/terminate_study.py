@@ -142,9 +142,20 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
             handover_torque=on_mujoco.handover_torque,
         )
         runs += [(controller, "mujoco", handover) for controller in CONTROLLERS]
+    result = None
     for label, plant, start in runs:
         started = time.perf_counter()
-        result = stand_from(start, label.split(",")[0], plant, STANDING_DURATION)
+        try:
+            result = stand_from(start, label.split(",")[0], plant, STANDING_DURATION)
+        except GaitstopError as error:
+            row = dict.fromkeys(FIELDS, "")
+            row.update(speed=speed, phase=phase, stop_at=stop_at, controller=label, plant=plant)
+            row.update(success=False, outcome=f"{type(error).__name__}: {error}"[:160])
+            row["wall_time"] = walking_wall + time.perf_counter() - started
+            if plant == "mujoco":
+                row.update(_mujoco_fields(on_mujoco))
+            rows.append(row)
+            continue
         row = _row(result, speed, phase, stop_at, label, plant)
         row["wall_time"] = walking_wall + time.perf_counter() - started
         if plant == "mujoco":
@@ -154,8 +165,12 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
         rows.append(row)
     if not isinstance(on_mujoco, MujocoStop):
         for controller in CONTROLLERS:
-            row = _row(result, speed, phase, stop_at, controller, "mujoco")
-            row.update(dict.fromkeys(STANDING_FIELDS, ""))
+            row = dict.fromkeys(FIELDS, "")
+            if result is not None:
+                row = _row(result, speed, phase, stop_at, controller, "mujoco")
+                row.update(dict.fromkeys(STANDING_FIELDS, ""))
+            row.update(speed=speed, phase=phase, stop_at=stop_at, controller=controller)
+            row["plant"] = "mujoco"
             row.update(success=False, outcome=f"fell while walking on MuJoCo: {on_mujoco}")
             row["wall_time"] = walking_wall + mujoco_wall
             rows.append(row)

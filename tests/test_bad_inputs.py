@@ -134,3 +134,20 @@ def test_cli_errors_are_one_line_with_exit_2(arguments, message):
     lines = completed.stderr.strip().splitlines()
     assert "Traceback" not in completed.stderr
     assert message in lines[-1]
+
+
+def test_errors_cross_process_boundaries_with_their_message_and_attributes():
+    import pickle
+
+    from gaitstop import errors
+
+    raised = [
+        errors.InfeasibleStateError(np.zeros(2), "GRF outside the cone", grf=np.ones(2)),
+        errors.SettingError("period", -1.0, "must be > 0"),
+        errors.StateError("x0", "NaN in entry 3"),
+        errors.JointAxisError("knee", (0.0, 1.0, 0.0), "not the chain's axis"),
+    ]
+    for error in raised:
+        copy = pickle.loads(pickle.dumps(error))
+        assert type(copy) is type(error) and str(copy) == str(error)
+        assert copy.__dict__.keys() == error.__dict__.keys()

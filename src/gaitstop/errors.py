@@ -10,8 +10,24 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 
+def _restore(cls: type, args: tuple, state: dict) -> GaitstopError:
+    """An error rebuilt from its message and attributes (see :meth:`GaitstopError.__reduce__`)."""
+    error = cls.__new__(cls)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
+
+
 class GaitstopError(Exception):
-    """Root of every error gaitstop raises on purpose."""
+    """Root of every error gaitstop raises on purpose.
+
+    Errors pickle with their message and attributes, whatever their
+    constructor takes, so that they cross process boundaries (a sweep's or a
+    study's workers report them instead of breaking the pool).
+    """
+
+    def __reduce__(self):
+        return (_restore, (type(self), self.args, self.__dict__))
 
 
 class RobotDescriptionError(GaitstopError):
