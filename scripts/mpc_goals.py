@@ -26,20 +26,19 @@ LEVELS = ("0.25", "0.5", "1.0", "1.5", "2.0")
 ROBUSTNESS_GOALS = ("mass-10", "mass+10", "delay-5", "mu-0.25", "noise-1e-3", "latency-measured")
 ANALYSIS = """## Why the misses, and what would close them
 
-- **How the basin goal was reached.** Replanning every 5 ms (one iLQR
-  iteration each) the MPC recovered 96%, 95%, 80%, 93%, 100% of RABBIT's
-  oracle-recoverable states; the 9 it dropped fell by slip or F_max within
-  0.05-1.7 s, and 8 of them recovered with three iterations per replan (none
-  with the friction margin removed): the plan was short of iterations. The
-  default now replans every 3 ms, still one iteration per step, so no
-  control step does more work, and the rates are those in the table.
-- **+10% mass and inertia (RABBIT).** A fraction of a state short of 90%
-  (52 of 58, 53 needed); the lost runs slip or exceed F_max within 0.1-1.9 s:
-  the margins allow for ±10% per link at the 95th percentile of sampled
-  states, so the worst uniform corner lies at their edge.
-- **MuJoCo (RABBIT).** One pinned success (2 rad/s) converges in MuJoCo but
-  its foot creeps 4.7 mm on the way: the 5 mm sphere foot rolls, which the
-  planner's pinned model does not know.
+- **The basin since the ground-strike check.** The sweeps are rerun with
+  runs that put a joint below the ground counted as falls and the MPC's
+  planner keeping every joint above it (barrier rows). Before, the basin
+  goal looked met on RABBIT (96-100%) because a recovery could fold the
+  chain through the floor; now 77 of the MPC's 300 nominal RABBIT runs still
+  end in a ground strike (the barriers are not hard constraints: from the
+  straight-line start the plan folds the chain and the one-iteration
+  replans follow it), and on chain4 most runs slip. What would close it:
+  hard clearance in the plan (an oracle-like start plan, as the gait
+  termination uses, or constraint rows the iLQR keeps).
+- **MuJoCo (RABBIT).** 9 of the 107 pinned successes slip more than 1 mm
+  or fall in MuJoCo: the 5 mm sphere foot rolls, which the planner's pinned
+  model does not know.
 - **Other robots.** The acrobot and chain4 run with RABBIT's weights, grid
   and start-up; their misses (the acrobot's by F_N > F_max, chain4's by
   slip) and their weak robustness ask for per-robot weights, time scales
