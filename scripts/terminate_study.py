@@ -285,10 +285,12 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         " 10 ms window), then the standing part on MuJoCo's standing plant (sphere foot, notes"
         " §8) from the MuJoCo walker's state mapped onto the legs-together model.",
         " At the stop command the standing recovery is planned too, from the stopping step's"
-        " predicted hand-over (the oracle's collocation with its ground clearance); `mpc` starts"
-        " from that plan, `mpc, straight start` (pinned only) from the straight line to x* as in"
-        " the sweeps; the switching controller is the thesis's, unchanged. From 0.8 m/s a walker"
-        " still too fast at the start of a step goes one built-in gait down per step.",
+        " predicted hand-over (the oracle's collocation, every joint above the ground, inside"
+        " the MPC's own tightened cone by its barrier band), and a stop counts only with it;"
+        " `mpc` starts from that plan, `mpc, straight start` (pinned only) from the straight"
+        " line to x* as in the sweeps; the switching controller is the thesis's, unchanged."
+        " From 0.8 m/s a walker still too fast at the start of a step slows to the 0.6 m/s"
+        " gait over one blended step.",
         "",
         "Success: upright at the end (‖x − x*‖ < 1e-2), the GRF strictly inside the cone at"
         " every instant (walking, stopping step, standing) and at every impact (impulse inside"
