@@ -36,9 +36,9 @@ ANALYSIS = """## Why the misses, and what would close them
   replans follow it), and on chain4 most runs slip. What would close it:
   hard clearance in the plan (an oracle-like start plan, as the gait
   termination uses, or constraint rows the iLQR keeps).
-- **MuJoCo (RABBIT).** 9 of the 107 pinned successes slip more than 1 mm
-  or fall in MuJoCo: the 5 mm sphere foot rolls, which the planner's pinned
-  model does not know.
+- **MuJoCo (RABBIT).** 9 of the 107 pinned successes fail in MuJoCo: 6 by
+  ground strike, 2 by lift-off, 1 stalls (the 5 mm sphere foot rolls and the
+  plan, made for the pinned point, passes close to the ground and the cone).
 - **Other robots.** The acrobot and chain4 run with RABBIT's weights, grid
   and start-up; their misses (the acrobot's by F_N > F_max, chain4's by
   slip) and their weak robustness ask for per-robot weights, time scales
