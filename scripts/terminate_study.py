@@ -120,9 +120,7 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
         wall = time.perf_counter() - started
         for plant in PLANTS:
             for controller in CONTROLLERS:
-                row = dict.fromkeys(FIELDS, "")
-                row.update(speed=speed, phase=phase, stop_at=stop_at, controller=controller)
-                row.update(plant=plant, success=False, outcome=type(error).__name__)
+                row = _failed_row(speed, phase, stop_at, controller, plant, type(error).__name__)
                 row.update(error=str(error), wall_time=wall)
                 rows.append(row)
         return rows
@@ -148,9 +146,8 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
         try:
             result = stand_from(start, label.split(",")[0], plant, STANDING_DURATION)
         except GaitstopError as error:
-            row = dict.fromkeys(FIELDS, "")
-            row.update(speed=speed, phase=phase, stop_at=stop_at, controller=label, plant=plant)
-            row.update(success=False, outcome=f"{type(error).__name__}: {error}"[:160])
+            outcome = f"{type(error).__name__}: {error}"[:160]
+            row = _failed_row(speed, phase, stop_at, label, plant, outcome)
             row["wall_time"] = walking_wall + time.perf_counter() - started
             if plant == "mujoco":
                 row.update(_mujoco_fields(on_mujoco))
@@ -165,16 +162,23 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
         rows.append(row)
     if not isinstance(on_mujoco, MujocoStop):
         for controller in CONTROLLERS:
-            row = dict.fromkeys(FIELDS, "")
+            outcome = f"fell while walking on MuJoCo: {on_mujoco}"
+            row = _failed_row(speed, phase, stop_at, controller, "mujoco", outcome)
             if result is not None:
-                row = _row(result, speed, phase, stop_at, controller, "mujoco")
-                row.update(dict.fromkeys(STANDING_FIELDS, ""))
-            row.update(speed=speed, phase=phase, stop_at=stop_at, controller=controller)
-            row["plant"] = "mujoco"
-            row.update(success=False, outcome=f"fell while walking on MuJoCo: {on_mujoco}")
+                walking = _row(result, speed, phase, stop_at, controller, "mujoco")
+                walking.update(dict.fromkeys(STANDING_FIELDS, ""), success=False, outcome=outcome)
+                row = walking
             row["wall_time"] = walking_wall + mujoco_wall
             rows.append(row)
     return rows
+
+
+def _failed_row(speed, phase, stop_at, controller, plant, outcome: str) -> dict:
+    """A row with only the run's identity and its failure filled in."""
+    row = dict.fromkeys(FIELDS, "")
+    row.update(speed=speed, phase=phase, stop_at=stop_at, controller=controller, plant=plant)
+    row.update(success=False, outcome=outcome)
+    return row
 
 
 def _mujoco_walk_holds(on_mujoco: MujocoStop) -> bool:
