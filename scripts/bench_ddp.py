@@ -40,7 +40,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import ddp_peers  # noqa: E402
+import gaitstop.ddp.peers as ddp_peers  # noqa: E402
 from gaitstop.ddp import ConstrainedDDP, SolverOptions, StateConstraint  # noqa: E402
 from gaitstop.ddp.benchmark_problems import (  # noqa: E402
     car_one_obstacle,

@@ -420,7 +420,7 @@ def compare_ddp(problem, torque: np.ndarray, repeats: int) -> list:
         Per solver: iterations, cost, max cone violation, median time (ms).
         The crocoddyl row is left out when crocoddyl is not installed.
     """
-    import ddp_peers
+    import gaitstop.ddp.peers as ddp_peers
 
     try:
         import crocoddyl  # noqa: F401

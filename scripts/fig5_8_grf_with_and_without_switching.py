@@ -3,7 +3,7 @@
 Reproduces Fig. 5.8's comparison on RABBIT from the ``hard`` scenario (the
 thesis used its §5.4 state; with gaitstop's RABBIT parameters K_B alone keeps
 the GRF inside the cone there, so that state shows no difference, see
-``gaitstop.scenarios``). Both runs keep the foot pinned after a contact loss
+``gaitstop.recovery.scenarios``). Both runs keep the foot pinned after a contact loss
 (``stop_on_contact_loss=False``) so the K_B-only force path can be drawn.
 
 Writes scripts/results/figures/fig5_8_grf.png and scripts/results/fig5_8.md.

@@ -1,11 +1,11 @@
 """Optimise RABBIT's periodic HZD walking gaits and check each on the closed loop.
 
 For each target speed: IPOPT over the hybrid zero dynamics
-(:func:`gaitstop.walking.gait_optimisation.optimise_gait`), then, on the
+(:func:`gaitstop.walking.hzd.gait_optimisation.optimise_gait`), then, on the
 Pinocchio plant under the HZD controller, the Poincaré return map's fixed
 point (Newton), the eigenvalues of its numerical Jacobian, the torques, the
 single-support GRF and the impact impulse
-(:func:`gaitstop.walking.gait_check.check_gait`).
+(:func:`gaitstop.walking.hzd.gait_check.check_gait`).
 
 Writes robots/gaits/rabbit5_<speed>.json (the gaits gaitstop loads with
 ``gaitstop.walking.load_gait``) and scripts/results/gaits.md.
@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitstop.walking import Gait, GaitSpec, check_gait, load_walker, optimise_gait
-from gaitstop.walking.gait import gait_directory, gait_file_name
-from gaitstop.walking.hzd_controller import HZDController, HZDGains
+from gaitstop.walking.hzd.controller import HZDController, HZDGains
+from gaitstop.walking.hzd.gait import gait_directory, gait_file_name
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""

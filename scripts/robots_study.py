@@ -1,6 +1,6 @@
 """Every legged robot of example-robot-data: how it loads, its chain, and a standard push.
 
-For each robot of :data:`gaitstop.example_robots.EXAMPLE_ROBOTS`: the one call
+For each robot of :data:`gaitstop.model.example_robots.EXAMPLE_ROBOTS`: the one call
 that loads it, the reduced chain (links, mass, kept and locked joints), and
 the outcome of the default controller (``mpc``) and of the thesis's
 switching controller from the standard push (x* with the top joint turning
@@ -21,8 +21,8 @@ import time
 from pathlib import Path
 
 from gaitstop.errors import GaitstopError
-from gaitstop.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
-from gaitstop.stabilize import check_initial_state
+from gaitstop.model.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
+from gaitstop.recovery.stabilize import check_initial_state
 from gaitstop.sweep import ORACLE, SweepCase, run_sweep
 from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX
 from gaitstop.sweep.states import standard_push

@@ -22,9 +22,9 @@ from pathlib import Path
 
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.errors import InfeasibleStateError
-from gaitstop.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
+from gaitstop.model.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
 from gaitstop.model.loader import load_biped
-from gaitstop.stabilize import stabilize
+from gaitstop.recovery.stabilize import stabilize
 from gaitstop.sweep.states import post_impact_state, standard_push
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))

@@ -27,10 +27,10 @@ import numpy as np
 
 import gaitstop
 from gaitstop.errors import GaitstopError
-from gaitstop.termination import stand_from
+from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco
+from gaitstop.termination.stopping_step import StoppingPlanner
+from gaitstop.termination.terminate import stand_from
 from gaitstop.walking import load_gait, load_walker, simulate_step
-from gaitstop.walking.mujoco_stop import MujocoStop, stop_on_mujoco
-from gaitstop.walking.stopping_step import StoppingPlanner
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
@@ -276,7 +276,7 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         "Each run: the walk starts on the gait's fixed point (right after an impact); the stop"
         " command comes at phase fraction s of the walk's second step; the stopping step is"
         " planned at the command (CasADi + IPOPT over the zero dynamics of its own Bézier"
-        " constraints, `gaitstop.walking.stopping_step`) and run by the HZD controller on the"
+        " constraints, `gaitstop.termination.stopping_step`) and run by the HZD controller on the"
         " pinned walker, the touchdown by the two-feet impact map; the post-touchdown state is"
         " mapped onto the legs-together model (momentum-consistent) with the walking torques"
         " carried over, and the standing controller runs for at most"
@@ -284,7 +284,7 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         " the stopping step on the pinned walker, the standing part on Pinocchio's pinned foot."
         " `plant` mujoco, the whole sequence on MuJoCo: the same walk and stopping step (the"
         " same controllers, the plan made on the pinned walker) on the MuJoCo walker"
-        " (`gaitstop.walking.mujoco_stop`: two sphere feet, Coulomb friction, the touchdown by"
+        " (`gaitstop.termination.mujoco_stop`: two sphere feet, Coulomb friction, the touchdown by"
         " MuJoCo's contact; from it the legs share the standing torques alike, held over a"
         " 10 ms window), then the standing part on MuJoCo's standing plant (sphere foot, notes"
         " §8) from the MuJoCo walker's state mapped onto the legs-together model.",

@@ -1,7 +1,7 @@
 """RABBIT's gaits walked on the MuJoCo walker and on the pinned Pinocchio walker, step by step.
 
 For each built-in gait, ``--steps`` steps from its fixed point under its HZD
-controller: on :class:`~gaitstop.walking.mujoco_walker.MujocoWalker` (1 kHz
+controller: on :class:`~gaitstop.walking.mujoco.walker.MujocoWalker` (1 kHz
 zero-order-hold control, 0.1 ms physics, no impact map: MuJoCo's contact
 lands the swing foot) and on :func:`~gaitstop.walking.simulate_walk` (pinned
 stance foot, RK4 at 1 ms, rigid impact map). Each step's duration and length
@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from gaitstop.walking import ImpactMap, load_gait, load_walker, simulate_walk
-from gaitstop.walking.mujoco_walker import MujocoWalker
-from gaitstop.walking.mujoco_walker_model import STANDING_SOLREF, WALKING_SOLREF
-from gaitstop.walking.mujoco_walking import MujocoWalk, simulate_walk_mujoco
+from gaitstop.walking.mujoco.closed_loop import MujocoWalk, simulate_walk_mujoco
+from gaitstop.walking.mujoco.walker import MujocoWalker
+from gaitstop.walking.mujoco.walker_mjcf import STANDING_SOLREF, WALKING_SOLREF
 
 RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
 """Where results go: scripts/results/, or $GAITSTOP_RESULTS."""

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
+
+REPOSITORY = Path(__file__).resolve().parents[1]
+"""The checkout's root (tests/ is one level below it)."""
 
 ROBOT_NAMES = ("acrobot", "rabbit", "chain4", "rabbit5", "bolt")
 

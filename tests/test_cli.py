@@ -10,7 +10,7 @@ import pytest
 import umsgpack
 
 from gaitstop.cli import main
-from gaitstop.example_robots import example_robot_urdf
+from gaitstop.model.example_robots import example_robot_urdf
 
 
 def test_help_lists_the_commands(capsys):

@@ -24,8 +24,8 @@ def test_pyproject_lists_every_package_of_the_source_tree():
 
 PROBE = """
 import numpy as np, gaitstop
-from gaitstop.robots import data_directory
-from gaitstop.reproduce import SCRIPTS
+from gaitstop.model.catalogue import data_directory
+from gaitstop.studies.reproduce import SCRIPTS
 root = gaitstop.__file__.rsplit("/", 1)[0]
 assert data_directory("urdf").is_relative_to(root), data_directory("urdf")
 assert (SCRIPTS / "sweep_study.py").is_file() and SCRIPTS.is_relative_to(root)

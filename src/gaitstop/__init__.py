@@ -2,24 +2,24 @@
 
 from gaitstop.contact import FrictionCone, admissible_set, is_blocked
 from gaitstop.control.balancing import BalancingGains
-from gaitstop.control.factory import make_controller
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.mpc_problem import PlannerWeights
-from gaitstop.control.protocol import Controller
 from gaitstop.control.supervisor import SwitchingSettings
-from gaitstop.example_robots import load_example_robot
 from gaitstop.model import StandingModel, load_biped
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.example_robots import load_example_robot
 from gaitstop.model.joint_selection import ReductionWarning
-from gaitstop.scenarios import scenario_state
+from gaitstop.model.perturbation import Perturbation
+from gaitstop.protocols import Controller, Plant, PlantMeasurement
+from gaitstop.recovery.factory import make_controller
+from gaitstop.recovery.scenarios import scenario_state
+from gaitstop.recovery.stabilize import stabilize
 from gaitstop.sim.mujoco_plant import MujocoPlant
-from gaitstop.sim.perturbation import Perturbation
-from gaitstop.sim.plant import PinnedFootPlant, Plant, PlantMeasurement
+from gaitstop.sim.plant import PinnedFootPlant
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.sim.simulate import simulate
-from gaitstop.stabilize import stabilize
-from gaitstop.termination import terminate, walk_to_stop
-from gaitstop.termination_result import StopRecord, TerminationResult
+from gaitstop.termination.result import StopRecord, TerminationResult
+from gaitstop.termination.terminate import terminate, walk_to_stop
 
 __all__ = [
     "ActuatorModel",

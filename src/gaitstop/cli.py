@@ -16,12 +16,12 @@ import numpy as np
 
 from gaitstop import __version__
 from gaitstop.errors import GaitstopError, SettingError
-from gaitstop.example_robots import load_example_robot
+from gaitstop.model.example_robots import load_example_robot
 from gaitstop.model.loader import load_biped
-from gaitstop.report import write_report
-from gaitstop.scenarios import SCENARIOS, scenario_state
+from gaitstop.recovery.report import write_report
+from gaitstop.recovery.scenarios import SCENARIOS, scenario_state
+from gaitstop.recovery.stabilize import CONTROLLERS, stabilize
 from gaitstop.sim.simulate import PLANTS
-from gaitstop.stabilize import CONTROLLERS, stabilize
 from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, INITIAL_TORQUES
 from gaitstop.sweep.states import FAMILIES
 
@@ -181,8 +181,8 @@ def _stabilize_command(arguments: argparse.Namespace) -> int:
 
 
 def _terminate_command(arguments: argparse.Namespace) -> int:
-    from gaitstop.termination import terminate
-    from gaitstop.termination_report import write_termination_report
+    from gaitstop.termination.report import write_termination_report
+    from gaitstop.termination.terminate import terminate
     from gaitstop.viz.video import check_video_path
 
     writable_directory(Path(arguments.out))
@@ -263,7 +263,7 @@ def _view_command(arguments: argparse.Namespace) -> int:
 
 
 def _reproduce_command(arguments: argparse.Namespace) -> int:
-    from gaitstop.reproduce import reproduce
+    from gaitstop.studies.reproduce import reproduce
 
     out = writable_directory(Path(arguments.out))
     print(f"report: {reproduce(out, quick=arguments.quick)}")
@@ -271,16 +271,16 @@ def _reproduce_command(arguments: argparse.Namespace) -> int:
 
 
 def _cache_command(arguments: argparse.Namespace) -> int:
-    from gaitstop.control import compiled
+    from gaitstop import codegen
 
     if arguments.action == "clear":
         print(
-            f"removed {compiled.clear_cache()} compiled libraries from {compiled.cache_directory()}"
+            f"removed {codegen.clear_cache()} compiled libraries from {codegen.cache_directory()}"
         )
         return 0
-    entries = compiled.cache_entries()
+    entries = codegen.cache_entries()
     size = sum(entry.stat().st_size for entry in entries)
-    print(f"{compiled.cache_directory()}: {len(entries)} compiled libraries, {size / 1e6:.1f} MB")
+    print(f"{codegen.cache_directory()}: {len(entries)} compiled libraries, {size / 1e6:.1f} MB")
     return 0
 
 

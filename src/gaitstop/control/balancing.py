@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from gaitstop.control.compiled import BufferedFunction, compile_function
+from gaitstop.codegen import BufferedFunction, compile_function
 from gaitstop.control.lyapunov import QuadraticLyapunov, lyapunov_matrix, output_dynamics_matrix
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
@@ -95,7 +95,7 @@ class BalancingController:
         Weight of ``V̇ = −ηᵀQη`` (default identity, as in §5.4).
     compiled : bool
         Evaluate through C compiled from the expressions
-        (:mod:`gaitstop.control.compiled`); False keeps CasADi's VM.
+        (:mod:`gaitstop.codegen`); False keeps CasADi's VM.
     """
 
     def __init__(

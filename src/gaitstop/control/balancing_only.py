@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from gaitstop.control.balancing import BalancingController
-from gaitstop.control.supervisor import BALANCING, ControllerMemory, SupervisorLog
+from gaitstop.control.supervisor import ControllerMemory
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.protocols import BALANCING, ControllerLog
 
 
 class BalancingOnly:
@@ -34,7 +35,7 @@ class BalancingOnly:
         self.memory.reset(torque0)
         self.mode = BALANCING
         self.lyapunov = np.nan
-        self.log = SupervisorLog()
+        self.log = ControllerLog()
         self._started = False
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:

@@ -8,18 +8,12 @@ import numpy as np
 
 from gaitstop.control.balancing import BalancingController
 from gaitstop.control.robot_ddp import ConeRows, fallback_problem
-from gaitstop.control.supervisor import (
-    BALANCING,
-    DDP,
-    ControllerMemory,
-    DDPActivation,
-    SupervisorLog,
-    Switch,
-)
+from gaitstop.control.supervisor import ControllerMemory
 from gaitstop.ddp import ConstrainedDDP, SolverOptions
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
+from gaitstop.protocols import BALANCING, DDP, ControllerLog, DDPActivation, Switch
 
 
 class DDPOnly:
@@ -74,7 +68,7 @@ class DDPOnly:
         self._turns = self.model.turns(x0)
         self.memory.reset(torque0)
         self.lyapunov = np.nan
-        self.log = SupervisorLog()
+        self.log = ControllerLog()
         self.mode = DDP
         self.plan = None
         self.step_index = 0

@@ -34,8 +34,8 @@ import numpy as np
 
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import SettingError
+from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.sim.perturbation import Perturbation
 
 CONFIGURATION_SPREAD = 0.15
 VELOCITY_SPREAD = 0.5

@@ -28,24 +28,21 @@ from __future__ import annotations
 import copy
 import time
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from gaitstop.control.margins import ConeMargins, uncertainty_margins
 from gaitstop.control.mpc_problem import PlannerWeights, standing_problem
+from gaitstop.control.plan import Plan
 from gaitstop.control.safety_filter import SafetyFilter
-from gaitstop.control.supervisor import DDPActivation, SupervisorLog, Switch
 from gaitstop.ddp.compiled_ilqr import CompiledILQR
 from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.time_scale import speed_ratio
-
-if TYPE_CHECKING:
-    from gaitstop.oracle.collocation import Plan
+from gaitstop.protocols import ControllerLog, DDPActivation, Switch
 
 PLANNER, FILTER = "MPC", "filter"
 MPC_MODES = (PLANNER, FILTER)
@@ -177,7 +174,7 @@ class MPCController:
         The tightened cone of the plan and the filter.
     mode : str
         ``"MPC"``, or ``"filter"`` when the filter changed the command.
-    log : SupervisorLog
+    log : ControllerLog
         Mode switches, and every replan as an activation (iterations, time, cost).
 
     Raises
@@ -243,7 +240,7 @@ class MPCController:
         self.schedule = RegularisationSchedule(self.options)
         self.mode = PLANNER
         self.lyapunov = np.nan
-        self.log = SupervisorLog(activations={mode: 0 for mode in MPC_MODES})
+        self.log = ControllerLog(activations={mode: 0 for mode in MPC_MODES})
         self.log.activations[PLANNER] = 1
         self._startup_left = self.settings.startup_iterations
 

@@ -23,7 +23,7 @@ fails it (model mismatch) is projected by the cone-only QP.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -35,9 +35,7 @@ from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.time_scale import speed_ratio
-
-BALANCING, GRF, DDP = "K_B", "K_G", "K_D"
-MODES = (BALANCING, GRF, DDP)
+from gaitstop.protocols import BALANCING, DDP, GRF, ControllerLog, DDPActivation, Switch
 
 
 @dataclass(frozen=True)
@@ -120,46 +118,6 @@ class SwitchingSettings:
         """
         scaled = replace(cls(), max_grf_duration=cls().max_grf_duration / speed_ratio(model))
         return replace(scaled, **given)
-
-
-@dataclass
-class Switch:
-    """A change of controller."""
-
-    time: float
-    source: str
-    target: str
-    reason: str
-
-
-@dataclass
-class DDPActivation:
-    """One K_D solve."""
-
-    time: float
-    iterations: int
-    solve_time: float
-    status: str
-    cost: float
-
-
-@dataclass
-class SupervisorLog:
-    """What Theorem 4 and the user need to see of a run."""
-
-    switches: list = field(default_factory=list)
-    balancing_starts: list = field(default_factory=list)
-    ddp_activations: list = field(default_factory=list)
-    activations: dict = field(default_factory=lambda: {mode: 0 for mode in MODES})
-
-    def lyapunov_at_balancing_starts(self) -> np.ndarray:
-        """V(t_2i), i = 0, 1, …"""
-        return np.array([v for _, v in self.balancing_starts])
-
-    def theorem4_holds(self) -> bool:
-        """Whether V(t_2i+2) < V(t_2i) at every balancing-phase start (eq. 88)."""
-        values = self.lyapunov_at_balancing_starts()
-        return bool(np.all(np.diff(values) < 0.0)) if values.size > 1 else True
 
 
 class ControllerMemory:
@@ -245,7 +203,7 @@ class SwitchingController:
         self.memory.reset(torque0)
         self.mode = BALANCING
         self.lyapunov = np.nan
-        self.log = SupervisorLog()
+        self.log = ControllerLog()
         self._phase_start = 0.0
         self._budget = 0.0
         self._ddp = None

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from gaitstop.control.compiled import BufferedFunction, compile_function
+from gaitstop.codegen import BufferedFunction, compile_function
 from gaitstop.ddp.casadi_problem import CasadiProblem
 from gaitstop.ddp.result import DDPResult, Status
 from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions

@@ -12,12 +12,12 @@ from pathlib import Path
 
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import NotUrdfError, SettingError
+from gaitstop.model.catalogue import StandingOptions, builtin_robot, builtin_robots
 from gaitstop.model.joint_selection import choose_feet, select_joints
 from gaitstop.model.posture import parse_up_axis, resolve_posture
 from gaitstop.model.reduction import reduce_to_planar_chain
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.urdf_tree import parse_urdf
-from gaitstop.robots import StandingOptions, builtin_robot, builtin_robots
 
 ENCODING_DECLARATION = re.compile(rb"""^\s*<\?xml[^>]*encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""")
 OPTIONS_ELEMENT = "gaitstop"

@@ -1,9 +1,9 @@
 """The recoverability oracle: trajectory optimisation to x* and a tracker of its plans."""
 
+from gaitstop.control.plan import Plan
 from gaitstop.oracle.collocation import (
     OracleSettings,
     OracleVerdict,
-    Plan,
     RecoverabilityOracle,
     recoverability,
 )

@@ -71,6 +71,7 @@ import numpy as np
 from gaitstop.contact.admissible_set import is_blocked
 from gaitstop.control.grf_qp import tightened_cone
 from gaitstop.control.margins import ConeMargins
+from gaitstop.control.plan import Plan
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
@@ -212,44 +213,6 @@ class OracleSettings:
         N = self.intervals
         raw = self.grading ** (np.arange(N) / max(N - 1, 1))
         return raw / raw.sum()
-
-
-@dataclass(frozen=True)
-class Plan:
-    """A trajectory to x*, sampled at the control period, whose tracking was verified.
-
-    The samples interpolate the collocation solution: states and torques by
-    the cubic Hermite interpolant of Hermite–Simpson (node values and rates),
-    commands linear over each interval, taken at the middle of each period.
-
-    Attributes
-    ----------
-    times : numpy.ndarray
-        (K + 1,), s, from 0 to the horizon.
-    states : numpy.ndarray
-        (K + 1, 2n): x = (q, q̇).
-    torques : numpy.ndarray
-        (K + 1, n − 1): planned actual joint torques τ, N m.
-    commands : numpy.ndarray
-        (K + 1, n − 1): commands u, held over each period, N m (the last one
-        is the holding torque u*).
-    grf : numpy.ndarray
-        (K + 1, 2): (F_T, F_N) from ``biped.grf`` at the samples, N.
-    period : float
-        The control period the samples are spaced by, s.
-    """
-
-    times: np.ndarray
-    states: np.ndarray
-    torques: np.ndarray
-    commands: np.ndarray
-    grf: np.ndarray
-    period: float
-
-    @property
-    def horizon_time(self) -> float:
-        """T, s."""
-        return float(self.times[-1])
 
 
 @dataclass(frozen=True)

@@ -27,11 +27,13 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from gaitstop.control.balancing import BalancingController
-from gaitstop.control.supervisor import BALANCING, ControllerMemory, SupervisorLog, Switch
+from gaitstop.control.plan import Plan
+from gaitstop.control.supervisor import ControllerMemory
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.oracle.collocation import OracleSettings, OracleVerdict, Plan, oracle_for
+from gaitstop.oracle.collocation import OracleSettings, OracleVerdict, oracle_for
+from gaitstop.protocols import BALANCING, ControllerLog, Switch
 
 PLAN = "plan"
 """Mode name while a plan is tracked."""
@@ -144,7 +146,7 @@ class PlanTracker:
         ``"plan"`` while tracking, then ``"K_B"``.
     lyapunov : float
         K_B's V at the last command (``nan`` while tracking).
-    log : SupervisorLog
+    log : ControllerLog
         Activations counted under ``"plan"`` and ``"K_B"``, the hand-over as a switch.
 
     Raises
@@ -194,7 +196,7 @@ class PlanTracker:
         self.memory.reset(np.asarray(torque0, dtype=float))
         self.mode = PLAN if self.plan is not None else BALANCING
         self.lyapunov = np.nan
-        self.log = SupervisorLog()
+        self.log = ControllerLog()
         self.log.activations[PLAN] = 0
         self._started = False
 
@@ -287,7 +289,7 @@ class OracleController:
         return self._tracker.lyapunov
 
     @property
-    def log(self) -> SupervisorLog:
+    def log(self) -> ControllerLog:
         """The tracker's log; without a plan its first switch says why."""
         return self._tracker.log
 

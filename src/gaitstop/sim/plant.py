@@ -1,4 +1,4 @@
-"""The plant protocol and the pinned-foot plant.
+"""The pinned-foot plant (the plant protocol is in :mod:`gaitstop.protocols`).
 
 A plant is the simulated robot the controller acts on. It has
 
@@ -22,64 +22,13 @@ decides whether that ends the run).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
-
 import numpy as np
 
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.contact_dynamics import PointContactChain
 from gaitstop.model.standing_model import StandingModel
-
-TIME_RESOLUTION = 1e-4
-"""s: every plant honours step durations that are multiples of this."""
-
-HELD, SLIP, LIFT_OFF, OVERLOAD = "held", "slip", "lift-off", "overload"
-
-
-@dataclass
-class PlantMeasurement:
-    """What a plant reports at one instant.
-
-    Attributes
-    ----------
-    time : float
-        s since the reset.
-    x : numpy.ndarray
-        Standing state (q, q̇), 2n; q0 the absolute angle of link 0.
-    torque : numpy.ndarray
-        Actual joint torques τ (n − 1,), N m.
-    grf : numpy.ndarray
-        Ground reaction force (F_T, F_N), N.
-    contact : str
-        ``"held"`` (foot still, GRF in the cone), ``"slip"``, ``"lift-off"``
-        or ``"overload"`` (F_N above F_max).
-    slip : float
-        Horizontal drift of the contact point since the reset, m (rolling
-        removed; 0 for a pinned foot).
-    """
-
-    time: float
-    x: np.ndarray
-    torque: np.ndarray
-    grf: np.ndarray
-    contact: str = HELD
-    slip: float = 0.0
-
-
-@runtime_checkable
-class Plant(Protocol):
-    """A simulated standing biped (see the module docstring)."""
-
-    biped: StandingModel
-    pinned: bool
-
-    def reset(self, x0: np.ndarray, torque0: np.ndarray) -> PlantMeasurement:
-        """Start at x0 with actual torques torque0."""
-
-    def step(self, command: np.ndarray, duration: float) -> PlantMeasurement:
-        """Hold ``command`` for ``duration`` s and report the state reached."""
+from gaitstop.protocols import HELD, LIFT_OFF, OVERLOAD, SLIP, PlantMeasurement
 
 
 def cone_contact_state(cone: FrictionCone, grf: np.ndarray, tolerance: float = 1e-9) -> str:

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitstop.control.supervisor import SupervisorLog
 from gaitstop.errors import OptionalDependencyError, SettingError
 from gaitstop.model.standing_model import StandingModel, state_error
+from gaitstop.protocols import ControllerLog
 
 FALL_CAUSES = ("slip", "lift-off", "overload", "toppled", "ground strike")
 SLIP_TOLERANCE = 1e-3
@@ -35,7 +35,7 @@ class StabilizeResult:
         commanded and actual torque, GRF (F_T, F_N), active controller, V.
     events : list of str
         Contact losses and other notable moments, in order.
-    log : SupervisorLog
+    log : ControllerLog
         Switches, V(t_2i), activation counts and DDP activations.
     step_times : numpy.ndarray
         Compute time of each controller call, s (one per instant with a
@@ -65,7 +65,7 @@ class StabilizeResult:
     mode: np.ndarray
     lyapunov: np.ndarray
     events: list
-    log: SupervisorLog
+    log: ControllerLog
     step_times: np.ndarray
     equilibrium: np.ndarray
     cone_margin: np.ndarray

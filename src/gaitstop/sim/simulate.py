@@ -15,9 +15,10 @@ import numpy as np
 
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
+from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, state_error
-from gaitstop.sim.perturbation import Perturbation
-from gaitstop.sim.plant import HELD, SLIP, TIME_RESOLUTION, PinnedFootPlant, Plant
+from gaitstop.protocols import HELD, SLIP, TIME_RESOLUTION, Plant
+from gaitstop.sim.plant import PinnedFootPlant
 from gaitstop.sim.result import StabilizeResult
 
 PLANTS = ("pinned", "mujoco")
@@ -164,7 +165,7 @@ def simulate(
     biped : StandingModel
         The nominal robot; the plant simulates ``perturbation.plant_model(biped)``.
     controller : Controller
-        Anything honouring :class:`gaitstop.control.protocol.Controller`
+        Anything honouring :class:`gaitstop.protocols.Controller`
         (see :func:`gaitstop.make_controller`); it is reset here.
     x0 : numpy.ndarray
         Initial state (q, q̇), shape (2n,).

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 from gaitstop.errors import SettingError
-from gaitstop.sim.perturbation import Perturbation
+from gaitstop.model.perturbation import Perturbation
 
 PERTURBATIONS: dict[str, tuple[Perturbation, float | str]] = {
     "nominal": (Perturbation(), 0.0),
@@ -43,7 +43,7 @@ INITIAL_TORQUES = ("zero", "balancing", "hold")
 robot's default (its holding torques u* when they are not zero)."""
 EXAMPLE_ROBOT_PREFIX = "erd:"
 """A case's robot ``erd:<name>`` is example-robot-data's ``<name>`` loaded with its
-catalogue call (:mod:`gaitstop.example_robots`)."""
+catalogue call (:mod:`gaitstop.model.example_robots`)."""
 
 
 @dataclass(frozen=True, order=True)

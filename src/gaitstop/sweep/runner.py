@@ -64,7 +64,7 @@ def _models(robot: str) -> dict:
     cache = _THREAD.__dict__.setdefault("models", {})
     if robot not in cache:
         from gaitstop.control.balancing import BalancingController
-        from gaitstop.example_robots import load_example_robot
+        from gaitstop.model.example_robots import load_example_robot
         from gaitstop.model.loader import load_biped
 
         if robot.startswith(EXAMPLE_ROBOT_PREFIX):
@@ -116,7 +116,7 @@ def _oracle_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict)
 
 
 def _run_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict, duration) -> dict:
-    from gaitstop.control.factory import make_controller
+    from gaitstop.recovery.factory import make_controller
     from gaitstop.sim.simulate import simulate
 
     biped = _biped(case.robot)

@@ -21,8 +21,8 @@ import meshcat.animation as animation
 import meshcat.geometry as geometry
 import numpy as np
 
+from gaitstop.model.catalogue import example_robot_data_file
 from gaitstop.model.standing_model import state_error
-from gaitstop.robots import example_robot_data_file
 from gaitstop.viz.figures import MODE_COLOURS
 from gaitstop.viz.meshcat_nodes import Y_TO_Z, rotation_y, segment_transform, translation
 from gaitstop.viz.playback import FRAMES_PER_SECOND, frame_times

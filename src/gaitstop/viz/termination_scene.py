@@ -151,7 +151,7 @@ def write_termination_html(result, path: Path, camera: str = DEFAULT_CAMERA) -> 
 
     Parameters
     ----------
-    result : gaitstop.termination.TerminationResult
+    result : gaitstop.termination.terminate.TerminationResult
     path : pathlib.Path
     camera : str
         The first view, one of :data:`~gaitstop.viz.scene_parts.CAMERA_PRESETS`.

@@ -1,7 +1,7 @@
 """A whole gait-termination run as one time series: walk, stopping step, standing.
 
 :func:`termination_track` joins the walking samples of a
-:class:`~gaitstop.termination.TerminationResult` (walker states, stance-foot
+:class:`~gaitstop.termination.terminate.TerminationResult` (walker states, stance-foot
 GRF) and its standing recovery (the legs-together model's run, from the
 touchdown t_g on) into one :class:`TerminationTrack`: both legs and the
 torso (:class:`~gaitstop.viz.skeleton.Skeleton`), the GRF, where the feet

@@ -8,17 +8,17 @@ checked by the Poincaré return map; and an independent MuJoCo walker, both
 feet free on a friction plane, to walk the gaits without the pin.
 """
 
-from gaitstop.walking.gait import Gait, builtin_gaits, load_gait
-from gaitstop.walking.gait_check import GaitCheck, check_gait
-from gaitstop.walking.gait_optimisation import GaitSolution, GaitSpec, optimise_gait
-from gaitstop.walking.hybrid_simulation import StepResult, simulate_step, simulate_walk
-from gaitstop.walking.hzd_controller import HZDController, HZDGains
-from gaitstop.walking.impact import ImpactMap, ImpactResult
-from gaitstop.walking.mujoco_walker import MujocoWalker
-from gaitstop.walking.mujoco_walking import MujocoStep, MujocoWalk, simulate_walk_mujoco
-from gaitstop.walking.poincare import ReturnMap
-from gaitstop.walking.virtual_constraints import VirtualConstraints
-from gaitstop.walking.walker import Walker, load_walker
+from gaitstop.walking.hzd.controller import HZDController, HZDGains
+from gaitstop.walking.hzd.gait import Gait, builtin_gaits, load_gait
+from gaitstop.walking.hzd.gait_check import GaitCheck, check_gait
+from gaitstop.walking.hzd.gait_optimisation import GaitSolution, GaitSpec, optimise_gait
+from gaitstop.walking.hzd.hybrid_simulation import StepResult, simulate_step, simulate_walk
+from gaitstop.walking.hzd.poincare import ReturnMap
+from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
+from gaitstop.walking.model.impact import ImpactMap, ImpactResult
+from gaitstop.walking.model.walker import Walker, load_walker
+from gaitstop.walking.mujoco.closed_loop import MujocoStep, MujocoWalk, simulate_walk_mujoco
+from gaitstop.walking.mujoco.walker import MujocoWalker
 
 __all__ = [
     "Gait",

@@ -1,0 +1,114 @@
+"""``make_controller``: every controller of gaitstop by name, behind the Controller protocol."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from gaitstop.control.balancing import BalancingController
+from gaitstop.control.balancing_only import BalancingOnly
+from gaitstop.control.ddp_only import DDPOnly
+from gaitstop.control.supervisor import SwitchingController, SwitchingSettings
+from gaitstop.errors import SettingError
+from gaitstop.model.actuator import ActuatorModel, default_actuators
+from gaitstop.model.standing_model import StandingModel
+
+CONTROLLERS = ("mpc", "switching", "balancing", "ddp", "oracle")
+"""Names accepted by :func:`make_controller`."""
+
+_DDP_ONLY_SETTINGS = ("horizon", "alpha", "max_iterations", "control_weight", "margin")
+
+
+def check_period(period: float) -> float:
+    """``period`` as a float, or :class:`SettingError` unless it is finite and positive."""
+    value = float(period)
+    if not (np.isfinite(value) and value > 0.0):
+        raise SettingError("period", period, "the control period must be finite and > 0 s")
+    return value
+
+
+def _unknown(name: str, given: dict, allowed) -> None:
+    unknown = sorted(set(given) - set(allowed))
+    if unknown:
+        raise SettingError(
+            f"{name} settings", unknown, f"unknown; the {name} controller takes {sorted(allowed)}"
+        )
+
+
+def make_controller(
+    biped: StandingModel,
+    name: str,
+    *,
+    period: float = 1e-3,
+    actuators: ActuatorModel | None = None,
+    balancing: BalancingController | None = None,
+    **settings,
+):
+    """A controller of ``biped`` by name, ready for :func:`gaitstop.simulate`.
+
+    Parameters
+    ----------
+    biped : StandingModel
+        The controller's model (a plant may simulate another).
+    name : str
+        ``"mpc"`` (receding-horizon compiled iLQR with a proxsuite safety
+        filter, :class:`~gaitstop.control.mpc.MPCController`),
+        ``"switching"`` (the thesis's Algorithm 1 over K_B, K_G, K_D),
+        ``"balancing"`` (K_B alone), ``"ddp"`` (one DDP to x*, then K_B) or
+        ``"oracle"`` (at reset, the recoverability oracle's plan to x*,
+        tracked by a time-varying LQR, then K_B; K_B alone without a plan).
+    period : float
+        Control period, s.
+    actuators : ActuatorModel, optional
+        The controller's actuator model; default 30/(s + 30) with the biped's limits.
+    balancing : BalancingController, optional
+        Reuse a built K_B (its construction compiles the symbolic twin).
+    **settings
+        Fields of :class:`~gaitstop.control.mpc.MPCSettings` for ``"mpc"``;
+        fields of :class:`~gaitstop.control.supervisor.SwitchingSettings` for
+        ``"switching"`` (both on top of the robot's own defaults, ``for_robot``);
+        ``horizon``, ``alpha``, ``max_iterations``,
+        ``control_weight``, ``margin`` for ``"ddp"``; fields of
+        :class:`~gaitstop.oracle.collocation.OracleSettings` for ``"oracle"``;
+        none for ``"balancing"``.
+
+    Returns
+    -------
+    Controller
+        An object honouring :class:`gaitstop.protocols.Controller`.
+
+    Raises
+    ------
+    SettingError
+        An unknown name or setting, or a period that is not positive.
+    """
+    if name not in CONTROLLERS:
+        raise SettingError("controller", name, f"choose from {CONTROLLERS}")
+    period = check_period(period)
+    actuators = actuators or default_actuators(biped)
+    if name == "mpc":
+        from gaitstop.control.mpc import MPCController, MPCSettings
+
+        _unknown(name, settings, [f.name for f in dataclasses.fields(MPCSettings)])
+        return MPCController(biped, actuators, period, MPCSettings.for_robot(biped, **settings))
+    if balancing is not None and balancing.model is not biped:
+        raise SettingError(
+            "balancing", balancing.model.name, f"K_B was built for another model than {biped.name}"
+        )
+    balancing = balancing or BalancingController(biped)
+    if name == "balancing":
+        _unknown(name, settings, ())
+        return BalancingOnly(balancing, actuators, period)
+    if name == "switching":
+        _unknown(name, settings, [f.name for f in dataclasses.fields(SwitchingSettings)])
+        return SwitchingController(
+            biped, actuators, period, SwitchingSettings.for_robot(biped, **settings), balancing
+        )
+    if name == "oracle":
+        from gaitstop.oracle import OracleController, OracleSettings
+
+        _unknown(name, settings, [f.name for f in dataclasses.fields(OracleSettings)])
+        return OracleController(biped, OracleSettings(**settings), actuators, period, balancing)
+    _unknown(name, settings, _DDP_ONLY_SETTINGS)
+    return DDPOnly(biped, actuators, period, balancing, **settings)

@@ -1,0 +1,462 @@
+"""``terminate()``: a walker walks, is told to stop, and stands (thesis §3.3, Fig. 3.2).
+
+The walk starts on the gait's fixed point (right after an impact) and runs
+the HZD controller on the pinned walker. At the stop command t_c the
+stopping step is planned from the measured state
+(:class:`gaitstop.termination.stopping_step.StoppingPlanner`); if none exists
+(too late in this step), the walker finishes the step and plans again from
+the start of the next, up to ``max_extra_steps`` times (a walker still too
+fast to stop at the start of a step goes on towards the next slower
+built-in gait). Each walking step starts its gait's constraints at its own
+post-impact state (:meth:`VirtualConstraints.started_at`). At the stop command
+the standing recovery is planned too, from the stopping step's predicted
+hand-over (the oracle's collocation); a stop whose hand-over has no such
+plan is put off by a step like a late one, and the MPC starts from the plan. The stopping step's
+touchdown at t_g puts the swing foot at the stance foot (eq. 38); the
+post-touchdown state is mapped onto the legs-together
+standing model (:class:`gaitstop.termination.legs_together.LegsTogether`) with
+the walking torques carried over, and :func:`gaitstop.stabilize` takes it to
+upright.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from gaitstop.control.margins import uncertainty_margins
+from gaitstop.control.mpc import MPCSettings
+from gaitstop.errors import SettingError, StoppingError
+from gaitstop.model.loader import load_biped
+from gaitstop.model.standing_model import StandingModel
+from gaitstop.oracle import OracleSettings, recoverability
+from gaitstop.recovery.factory import CONTROLLERS
+from gaitstop.recovery.stabilize import stabilize
+from gaitstop.sim.simulate import PLANTS
+from gaitstop.termination.result import StopRecord, TerminationResult
+from gaitstop.termination.stopping_impact import StoppingImpact
+from gaitstop.termination.stopping_step import StoppingPlanner
+from gaitstop.walking.hzd.controller import HZDController
+from gaitstop.walking.hzd.gait import SPEED_TOLERANCE, builtin_gaits, load_gait
+from gaitstop.walking.hzd.hybrid_simulation import StepResult, rk4_step, simulate_step
+from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
+from gaitstop.walking.model.impact import ImpactMap, ImpactResult
+from gaitstop.walking.model.walker import Walker, load_walker
+
+WALK, STOP_STEP = "walk", "stop step"
+
+
+@dataclass
+class _Timeline:
+    """The samples of the walk and the stopping step as they are simulated."""
+
+    walker: Walker
+    time: list = field(default_factory=list)
+    state: list = field(default_factory=list)
+    torque: list = field(default_factory=list)
+    grf: list = field(default_factory=list)
+    foot: list = field(default_factory=list)
+    first_leg: list = field(default_factory=list)
+    phase: list = field(default_factory=list)
+    impacts: list = field(default_factory=list)
+    events: list = field(default_factory=list)
+    stance_foot_x: float = 0.0
+    stance_is_first_leg: bool = True
+
+    def record(
+        self,
+        start: float,
+        step: StepResult,
+        phase: str,
+        since: float = -np.inf,
+        until: float = np.inf,
+    ) -> None:
+        """Append the samples of ``step`` (its times from ``start``) in [since, until)."""
+        for t, x, u in zip(step.times, step.states, step.torques):
+            if not since <= start + t < until:
+                continue
+            self.time.append(start + t)
+            self.state.append(x)
+            self.torque.append(u)
+            self.grf.append(self.walker.grf(x, u))
+            self.foot.append(self.stance_foot_x)
+            self.first_leg.append(self.stance_is_first_leg)
+            self.phase.append(phase)
+
+    def walking_impact(self, time: float, impact: ImpactResult) -> None:
+        """A walking impact: the legs swap roles, the stance foot moves on."""
+        self.impacts.append((time, impact))
+        self.events.append(
+            (
+                time,
+                "impact",
+                f"step of {impact.step[0]:.3f} m, impulse {np.round(impact.impulse, 2)} N s",
+            )
+        )
+        self.stance_foot_x += float(impact.step[0])
+        self.stance_is_first_leg = not self.stance_is_first_leg
+
+
+def standing_plan_settings(biped: StandingModel) -> OracleSettings:
+    """The oracle's settings for the MPC's start plan: inside the MPC's own tightened cone.
+
+    The plan keeps each face of the cone the MPC plans with (μ_c, the
+    normal-force floor) by the width of the MPC's barrier relaxation
+    (δ m g), where the MPC's barrier turns quadratic and would bend its plan
+    away: with the oracle's own 5 N margin on the true cone the plan ran
+    outside the MPC's cone, and on its boundary the MPC started from it
+    slipped from two of the first four 0.4 m/s hand-overs.
+    """
+    mpc = MPCSettings.for_robot(biped)
+    margins = uncertainty_margins(biped, mpc.mass_uncertainty, mpc.friction_uncertainty)
+    band = mpc.weights.relaxation * biped.total_mass * biped.gravity
+    return OracleSettings(cone_margins=margins, margin=band)
+
+
+def _blend(
+    faster: VirtualConstraints, slower: VirtualConstraints, share: float = 0.5
+) -> VirtualConstraints:
+    """The constraints ``share`` of the way from ``faster`` to ``slower`` (coefficients, θ⁺, θ⁻).
+
+    A change of gait walks one step on the blend, then the slower gait.
+    """
+    return VirtualConstraints(
+        (1 - share) * faster.coefficients + share * slower.coefficients,
+        (1 - share) * faster.theta_plus + share * slower.theta_plus,
+        (1 - share) * faster.theta_minus + share * slower.theta_minus,
+        faster.phase_coefficients,
+    )
+
+
+def _walking_controller(walker: Walker, gait, x: np.ndarray) -> HZDController:
+    """The gait's HZD controller for a step starting at ``x``, its constraints started there.
+
+    On the gait's orbit these are the gait's own constraints; after a change
+    of gait the step starts on its constraints' surface instead of with a
+    torque transient (:meth:`VirtualConstraints.started_at`).
+    """
+    return HZDController(walker, gait.constraints.started_at(x), gait.gains)
+
+
+def _state_at(controller: HZDController, step: StepResult, elapsed: float) -> np.ndarray:
+    """The closed-loop state ``elapsed`` s into ``step`` (before its touchdown)."""
+    index = int(np.searchsorted(step.times, elapsed, side="right")) - 1
+    remainder = elapsed - float(step.times[index])
+    state = step.states[index]
+    if remainder <= 0.0:
+        return state.copy()
+    walker = controller.walker
+    return rk4_step(lambda x: walker.dynamics(x, controller(x)), state, remainder)
+
+
+def _is_finite(value) -> bool:
+    """Whether ``value`` is a finite real number."""
+    try:
+        return bool(np.isfinite(float(value)))
+    except (TypeError, ValueError):
+        return False
+
+
+def _check_walk(stop_at, walk_steps, max_extra_steps) -> None:
+    if stop_at is not None and not (_is_finite(stop_at) and float(stop_at) >= 0.0):
+        raise SettingError(
+            "stop_at", stop_at, "a finite time ≥ 0 s from the walk's start (or None)"
+        )
+    if not (isinstance(walk_steps, int | np.integer) and walk_steps >= 0):
+        raise SettingError("walk_steps", walk_steps, "a whole number of steps ≥ 0")
+    if not (isinstance(max_extra_steps, int | np.integer) and max_extra_steps >= 0):
+        raise SettingError("max_extra_steps", max_extra_steps, "a whole number ≥ 0")
+
+
+def _check_standing(standing_duration, controller, plant) -> None:
+    if not (_is_finite(standing_duration) and float(standing_duration) > 0.0):
+        raise SettingError("standing_duration", standing_duration, "a finite duration > 0 s")
+    if controller not in CONTROLLERS:
+        raise SettingError("controller", controller, f"one of {CONTROLLERS}")
+    if plant not in PLANTS:
+        raise SettingError("plant", plant, f"one of {PLANTS}")
+
+
+def _gait_speed(robot: str, speed) -> float:
+    """The built-in gait's speed equal to ``speed``, or :class:`SettingError` listing them."""
+    speeds = sorted(builtin_gaits(robot))
+    if not _is_finite(speed) or all(abs(s - float(speed)) >= SPEED_TOLERANCE for s in speeds):
+        raise SettingError("speed", speed, f"a built-in gait speed of {robot!r}: {speeds} m/s")
+    return min(speeds, key=lambda s: abs(s - float(speed)))
+
+
+def walk_to_stop(
+    walker_or_name: str | Path | Walker = "rabbit5",
+    speed: float = 0.6,
+    stop_at: float | None = None,
+    *,
+    walk_steps: int = 2,
+    max_extra_steps: int = 8,
+    planner: StoppingPlanner | None = None,
+    time_step: float = 1e-3,
+    plan_standing: bool = True,
+) -> StopRecord:
+    """Walk, and stop at ``stop_at``: :func:`terminate` up to the hand-over.
+
+    Parameters and errors are :func:`terminate`'s (less the standing part's);
+    with ``plan_standing`` the standing recovery is planned at the stop
+    command too, from the stopping step's predicted hand-over (the oracle's
+    collocation in the MPC's own tightened cone, :func:`standing_plan_settings`:
+    ``StopRecord.standing_plan``, the MPC's start plan).
+
+    Returns
+    -------
+    StopRecord
+    """
+    _check_walk(stop_at, walk_steps, max_extra_steps)
+    if isinstance(walker_or_name, Walker):
+        walker, biped = walker_or_name, load_biped(walker_or_name.name)
+    else:
+        walker, biped = load_walker(walker_or_name), load_biped(walker_or_name)
+    speeds = sorted(builtin_gaits(walker.name))
+    gait = load_gait(_gait_speed(walker.name, speed), walker.name)
+    walking_speed = gait.target_speed
+    planner = StoppingPlanner(walker, biped) if planner is None else planner
+    impact_map = ImpactMap(walker)
+    timeline = _Timeline(walker)
+    n = walker.n_coordinates
+
+    x, start, steps, step_gaits = gait.fixed_point.copy(), 0.0, 0, []
+    while True:
+        walking = _walking_controller(walker, gait, x)
+        step = simulate_step(walking, x, impact_map=impact_map, time_step=time_step)
+        reached = steps == walk_steps if stop_at is None else start + step.duration > stop_at
+        if reached:
+            break
+        timeline.record(start, step, WALK)
+        start += step.duration
+        steps += 1
+        step_gaits.append(gait)
+        timeline.walking_impact(start, step.impact)
+        x = step.impact.state
+    step_gaits.append(gait)
+    command_time = start if stop_at is None else float(stop_at)
+    x_c = _state_at(walking, step, command_time - start)
+    timeline.record(start, step, WALK, until=command_time)
+    timeline.events.append(
+        (
+            command_time,
+            "stop command",
+            f"at s = {walking.constraints.phase_fraction(x_c[:n]):.3f} of step {steps + 1}",
+        )
+    )
+
+    standing_settings = standing_plan_settings(biped) if plan_standing else None
+    plan_time, extra, rejected = command_time, 0, []
+    at_step_start = command_time == start
+    while True:
+        plan = planner.plan(x_c, walking.constraints)
+        last_chance = extra == max_extra_steps
+        standing_plan, reason = None, f"no stopping step ({plan.status})"
+        if plan.feasible and plan_standing:
+            standing_plan = recoverability(
+                biped, plan.standing_state, plan.standing_torque, settings=standing_settings
+            )
+            reason = f"no standing recovery from its hand-over ({standing_plan.reason})"
+        if plan.feasible and (standing_plan is None or standing_plan.recoverable or last_chance):
+            break
+        rejected.append(plan)
+        if last_chance:
+            raise StoppingError(plan_time, f"{reason} after {extra} extra steps")
+        detail = (
+            f"from s = {walking.constraints.phase_fraction(x_c[:n]):.3f}: {reason}; "
+            "one more walking step"
+        )
+        slower = [s for s in speeds if s < gait.target_speed - 0.05]
+        if at_step_start and slower and gait.target_speed == walking_speed:
+            target = load_gait(slower[-1], walker.name)
+            blend = replace(target, constraints=_blend(gait.constraints, target.constraints))
+            walking = _walking_controller(walker, blend, x_c)
+            step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
+            step_gaits[-1], gait = blend, target
+            detail += f", towards the slower gait ({gait.target_speed} m/s)"
+        timeline.events.append((plan_time, "extra step", detail))
+        timeline.record(start, step, WALK, since=plan_time)
+        start += step.duration
+        timeline.walking_impact(start, step.impact)
+        x_c, plan_time, extra, at_step_start = step.impact.state, start, extra + 1, True
+        walking = _walking_controller(walker, gait, x_c)
+        step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
+        step_gaits.append(gait)
+
+    if standing_plan is not None:
+        timeline.events.append(
+            (
+                plan_time,
+                "standing plan",
+                f"from the predicted hand-over: {standing_plan.reason} "
+                f"in {standing_plan.solve_time:.2f} s",
+            )
+        )
+    stopping = simulate_step(
+        HZDController(walker, plan.constraints, gait.gains),
+        x_c,
+        impact_map=StoppingImpact(walker),
+        time_step=time_step,
+    )
+    timeline.record(plan_time, stopping, STOP_STEP)
+    touchdown_time = plan_time + stopping.duration
+    touchdown = stopping.impact
+    timeline.impacts.append((touchdown_time, touchdown))
+    legs = planner.legs
+    mismatch = legs.mismatch(stopping.states[-1])
+    timeline.events.append(
+        (
+            touchdown_time,
+            "touchdown",
+            f"swing foot at {np.round(touchdown.step, 9)} m from the stance foot, total impulse "
+            f"{np.round(touchdown.total_impulse, 3)} N s",
+        )
+    )
+    timeline.events.append(
+        (
+            touchdown_time,
+            "hand-over",
+            f"legs differ by {mismatch.max_angle:.1e} rad, {mismatch.max_velocity:.3f} rad/s",
+        )
+    )
+    return StopRecord(
+        walker=walker,
+        biped=biped,
+        speed=walking_speed,
+        time=np.array(timeline.time),
+        state=np.array(timeline.state),
+        torque=np.array(timeline.torque),
+        grf=np.array(timeline.grf),
+        stance_foot_x=np.array(timeline.foot),
+        stance_is_first_leg=np.array(timeline.first_leg, dtype=bool),
+        phase=np.array(timeline.phase),
+        impacts=timeline.impacts,
+        events=sorted(timeline.events, key=lambda event: event[0]),
+        stop_command_time=command_time,
+        touchdown_time=touchdown_time,
+        extra_steps=extra,
+        plan=plan,
+        rejected_plans=rejected,
+        leg_mismatch=mismatch,
+        handover_state=legs.to_standing(touchdown.state),
+        handover_torque=legs.torque_to_standing(stopping.torques[-1]),
+        standing_plan=standing_plan,
+        step_gaits=tuple(step_gaits),
+    )
+
+
+def terminate(
+    walker_or_name: str | Path | Walker = "rabbit5",
+    speed: float = 0.6,
+    stop_at: float | None = None,
+    *,
+    controller: str = "mpc",
+    plant: str = "pinned",
+    walk_steps: int = 2,
+    standing_duration: float = 5.0,
+    max_extra_steps: int = 8,
+    stop_on_convergence: bool = False,
+    planner: StoppingPlanner | None = None,
+    time_step: float = 1e-3,
+) -> TerminationResult:
+    """Walk, stop at ``stop_at`` and stand: the whole gait termination.
+
+    Parameters
+    ----------
+    walker_or_name : str, pathlib.Path or Walker
+        A built-in walker ("rabbit5"), a walker URDF, or a loaded walker
+        (its standing model is then ``load_biped(walker.name)``).
+    speed : float
+        The built-in gait to walk with, m/s.
+    stop_at : float, optional
+        The stop command t_c, s from the walk's start; default: at the end of
+        ``walk_steps`` steps (right after the walk_steps-th impact).
+    controller : str
+        The standing controller (:func:`gaitstop.stabilize`): "mpc" or
+        "switching" (the thesis's), or any other it knows.
+    plant : str
+        The standing part's plant, "pinned" or "mujoco"; the walking part
+        runs on the pinned walker (:func:`gaitstop.termination.mujoco_stop.stop_on_mujoco`
+        replays it on the MuJoCo walker and gives the hand-over there).
+    walk_steps : int
+        Steps before the stop when ``stop_at`` is None.
+    standing_duration : float
+        Simulated time of the standing part, s.
+    max_extra_steps : int
+        Walking steps allowed after a stop command that comes too late. When
+        no stopping step exists even from the start of a step, the walker
+        goes on towards the next slower built-in gait, one gait down at most
+        (a step on the blend of the two, then the slower gait; a change of
+        gait is a transient of the HZD controller: from RABBIT's 0.6 m/s
+        transient a step straight onto 0.4 m/s leaves the cone by 82 N). A
+        stopping step counts only when the standing recovery from its
+        predicted hand-over is found too (except on the last extra step).
+    stop_on_convergence : bool
+        End the standing part once ‖x − x*‖ < 1e-2 (default: run
+        ``standing_duration``).
+    planner : StoppingPlanner, optional
+        Reuse a built planner (building it compiles the NLP).
+    time_step : float
+        RK4 step of the walking and stopping steps, s.
+
+    Returns
+    -------
+    TerminationResult
+
+    Raises
+    ------
+    SettingError
+        A stop time that is negative or not finite, a speed without a
+        built-in gait (the message lists them), an unknown controller or
+        plant, a bad number of steps or duration.
+    WalkerStructureError
+        The URDF is not a walker (one foot, legs not identical, …).
+    StoppingError
+        No stopping step even after ``max_extra_steps`` more steps.
+    InfeasibleStateError
+        The hand-over state cannot be held on the feet (the standing
+        model's GRF outside the cone).
+    """
+    _check_standing(standing_duration, controller, plant)
+    record = walk_to_stop(
+        walker_or_name,
+        speed,
+        stop_at,
+        walk_steps=walk_steps,
+        max_extra_steps=max_extra_steps,
+        planner=planner,
+        time_step=time_step,
+    )
+    return stand_from(record, controller, plant, standing_duration, stop_on_convergence)
+
+
+def stand_from(
+    record: StopRecord,
+    controller: str,
+    plant: str,
+    duration: float,
+    stop_on_convergence: bool = True,
+) -> TerminationResult:
+    """The standing part after a stop: ``controller`` on ``plant`` from the record's hand-over.
+
+    The actuators start at the walking torques carried over to the
+    legs-together model; the whole run is the record's walk and stop plus
+    this standing run. The MPC starts from the record's standing plan when
+    one was found.
+    """
+    verdict = record.standing_plan
+    start_plan = verdict.plan if controller == "mpc" and verdict is not None else None
+    standing = stabilize(
+        record.biped,
+        record.handover_state,
+        controller=controller,
+        plant=plant,
+        duration=duration,
+        initial_torque=record.handover_torque,
+        stop_on_convergence=stop_on_convergence,
+        start_plan=start_plan,
+    )
+    return TerminationResult.from_record(record, standing)

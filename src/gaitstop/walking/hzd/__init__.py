@@ -1,0 +1,1 @@
+"""HZD walking: virtual constraints, their controller, the zero dynamics and periodic gaits."""

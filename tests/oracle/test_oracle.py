@@ -1,0 +1,166 @@
+"""The recoverability oracle: verdicts, verified plans, and tracking them in the pinned plant."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gaitstop
+from gaitstop.control.balancing import BalancingController
+from gaitstop.errors import SettingError, StateError
+from gaitstop.model.actuator import ActuatorModel
+from gaitstop.oracle import OracleController, OracleSettings, PlanTracker, recoverability
+from gaitstop.oracle.tracking import augmented_jacobian, discrete_linearisation
+from gaitstop.protocols import Controller
+from helpers import assert_jacobian_matches
+
+# Draw 1 of np.random.default_rng(2026) from the post-impact box (q0 ∈ [1.3, 1.7],
+# q1 ∈ [−0.2, 0.6], q2 ∈ [−0.8, 0.3], then a level ∈ [0.5, 1] rad/s, then each
+# velocity ±level with random signs; not blocked, GRF inside the cone at zero torque):
+# gaitstop.stabilize(rabbit, x0, controller="switching", duration=3) falls.
+DROPPED = np.array([1.66205753, -0.05811745, -0.08193672, 0.64915138, -0.64915138, 0.64915138])
+# Draw 5 of np.random.default_rng(7) from the same box with velocities ±3 rad/s:
+# the first with U(x) = ∅.
+BLOCKED = np.array([1.3175768, -0.17145578, -0.2336223, 3.0, 3.0, -3.0])
+
+
+@pytest.fixture(scope="module")
+def rabbit():
+    return gaitstop.load_biped("rabbit")
+
+
+@pytest.fixture(scope="module")
+def balancing(rabbit):
+    return BalancingController(rabbit)
+
+
+@pytest.fixture(scope="module")
+def dropped_verdict(rabbit):
+    return recoverability(rabbit, DROPPED)
+
+
+def test_the_switching_controller_drops_the_test_state(rabbit, balancing):
+    result = gaitstop.stabilize(
+        rabbit, DROPPED, controller="switching", duration=3, balancing=balancing
+    )
+    assert result.outcome == "fell"
+
+
+def test_a_dropped_state_has_a_verified_plan(rabbit, dropped_verdict):
+    verdict = dropped_verdict
+    assert verdict.recoverable and verdict.reason == "found"
+    assert verdict.starts[verdict.starts_tried - 1].outcome == "found"
+    plan = verdict.plan
+    factor = OracleSettings().starts[verdict.starts_tried - 1][0]  # the start that verified
+    assert plan.period == 1e-3 and plan.horizon_time == pytest.approx(3.0 * factor)
+    lowest = min(rabbit.joint_heights(x[: rabbit.n_links])[1:].min() for x in plan.states)
+    assert lowest >= -1e-6  # the planned motion keeps every joint above the ground
+    np.testing.assert_allclose(plan.states[0], DROPPED)
+    np.testing.assert_allclose(plan.torques[0], 0.0)
+    np.testing.assert_allclose(plan.states[-1], rabbit.equilibrium, atol=1e-6)
+    np.testing.assert_allclose(plan.torques[-1], rabbit.equilibrium_input, atol=1e-6)
+    assert np.all(np.abs(plan.commands) <= rabbit.torque_limits + 1e-9)
+    for x, torque, force in zip(plan.states[::50], plan.torques[::50], plan.grf[::50]):
+        np.testing.assert_allclose(rabbit.grf(x, torque), force, atol=1e-9)
+    # The verifying closed-loop run settled before the plan's horizon ended.
+    assert 0.0 < verdict.settling_time < plan.horizon_time
+
+
+def test_the_plan_interpolant_is_consistent_with_its_rates(rabbit, dropped_verdict):
+    # The cubic Hermite samples: their finite-difference slope of q is the sampled q̇
+    # (to the collocation error, largest on the long last intervals), and the sampled
+    # τ follows the actuator filter τ̇ = a (u − τ) of the commands.
+    plan, n = dropped_verdict.plan, rabbit.n_links
+    slope = np.diff(plan.states[:, :n], axis=0) / plan.period
+    middle = 0.5 * (plan.states[1:, n:] + plan.states[:-1, n:])
+    assert np.max(np.abs(slope - middle)) < 0.1 and np.median(np.abs(slope - middle)) < 5e-3
+    torque_slope = np.diff(plan.torques, axis=0) / plan.period
+    filtered = 30.0 * (plan.commands[:-1] - 0.5 * (plan.torques[1:] + plan.torques[:-1]))
+    assert np.median(np.abs(torque_slope - filtered)) < 1.0
+
+
+def test_tracking_the_plan_converges_inside_the_cone(rabbit, balancing, dropped_verdict):
+    tracker = PlanTracker(rabbit, dropped_verdict.plan, balancing=balancing)
+    result = gaitstop.simulate(rabbit, tracker, DROPPED, duration=4.0, stop_on_convergence=True)
+    assert result.outcome == "converged"
+    assert np.linalg.norm(result.x[-1] - rabbit.equilibrium) < 1e-2
+    assert result.t[-1] == pytest.approx(dropped_verdict.settling_time)
+    assert np.all(result.cone_margin >= 0.0)
+    assert tracker.log.activations["plan"] == 1
+
+
+def test_a_failed_search_says_what_each_start_did(rabbit):
+    settings = OracleSettings(max_iterations=2, starts=((1.0, "braking"), (1.0, "linear")))
+    verdict = recoverability(rabbit, DROPPED, settings=settings)
+    assert not verdict.recoverable and verdict.plan is None and verdict.starts_tried == 2
+    assert [start.status for start in verdict.starts] == ["Maximum_Iterations_Exceeded"] * 2
+    assert verdict.reason == "no plan found in 2 starts (iteration limit, iteration limit)"
+    assert np.isnan(verdict.cost) and np.isnan(verdict.settling_time)
+
+
+def test_a_blocked_state_is_not_recoverable(rabbit, balancing):
+    assert gaitstop.is_blocked(rabbit, BLOCKED)
+    verdict = recoverability(rabbit, BLOCKED)
+    assert not verdict.recoverable and verdict.plan is None
+    assert verdict.reason == "blocked at start" and verdict.starts_tried == 0
+    controller = OracleController(rabbit, balancing=balancing)
+    controller.reset(BLOCKED, np.zeros(2))
+    assert controller.verdict.reason == "blocked at start"
+    assert controller.mode == "K_B"
+    assert "no plan found" in controller.log.switches[0].reason
+
+
+def test_a_grf_outside_the_cone_at_start_is_not_recoverable(rabbit):
+    torque0 = np.array([200.0, 200.0])
+    assert not rabbit.friction_cone.contains(rabbit.grf(rabbit.equilibrium, torque0))
+    verdict = recoverability(rabbit, rabbit.equilibrium, torque0)
+    assert not verdict.recoverable and verdict.reason == "GRF outside the cone at start"
+
+
+def test_trackers_honour_the_controller_protocol(rabbit, balancing):
+    assert isinstance(PlanTracker(rabbit, None, balancing=balancing), Controller)
+    assert isinstance(OracleController(rabbit, balancing=balancing), Controller)
+
+
+@pytest.mark.parametrize("name", ["acrobot", "rabbit", "chain4"])
+def test_augmented_jacobian_matches_finite_differences(name):
+    biped = gaitstop.load_biped(name)
+    actuators = ActuatorModel(30.0, biped.torque_limits)
+    rng = np.random.default_rng(3)
+    n, m = biped.n_links, biped.n_inputs
+    x = biped.equilibrium + np.r_[0.3 * rng.standard_normal(n), rng.standard_normal(n)]
+    torque, command = 20.0 * rng.standard_normal(m), 20.0 * rng.standard_normal(m)
+    z = np.r_[x, torque]
+
+    def field(point, u=command):
+        return np.r_[biped.dynamics(point[: 2 * n], point[2 * n :]), 30.0 * (u - point[2 * n :])]
+
+    state, control = augmented_jacobian(biped, actuators, x, torque)
+    assert_jacobian_matches(field, state, z)
+    assert_jacobian_matches(lambda u: field(z, u), control, command)
+
+    period = 1e-3
+
+    def one_period(point, u=command):
+        for _ in range(10):
+            point = point + period / 10 * field(point, u)
+        return point
+
+    A, B = discrete_linearisation(biped, actuators, x, torque, period)
+    assert_jacobian_matches(one_period, A, z, tolerance=1e-3)
+    assert_jacobian_matches(lambda u: one_period(z, u), B, command, tolerance=1e-3)
+
+
+def test_bad_settings_and_states_raise_typed_errors(rabbit):
+    with pytest.raises(SettingError):
+        OracleSettings(intervals=1)
+    with pytest.raises(SettingError):
+        OracleSettings(starts=((1.0, "random"),))
+    with pytest.raises(SettingError):
+        OracleSettings(margin=-1.0)
+    with pytest.raises(SettingError):
+        OracleSettings(hessian="bfgs")
+    with pytest.raises(SettingError):
+        OracleSettings(settle_rate=-1.0)
+    with pytest.raises(StateError):
+        recoverability(rabbit, np.zeros(5))

@@ -1,0 +1,194 @@
+"""Sweeps: seeded states, Dask against serial, resumability, the report and the CLI."""
+
+import numpy as np
+import pytest
+
+from gaitstop.cli import main
+from gaitstop.errors import SettingError
+from gaitstop.sweep import (
+    SweepCase,
+    post_impact_box,
+    post_impact_state,
+    read_table,
+    run_case,
+    run_sweep,
+    runner,
+    sweep_cases,
+)
+from gaitstop.sweep.report import write_report
+from gaitstop.sweep.runner import VOLATILE_COLUMNS
+from gaitstop.sweep.states import SLICE_SIDE
+
+DURATION = 0.3
+
+
+def _stable(rows):
+    return [{k: v for k, v in row.items() if k not in VOLATILE_COLUMNS} for row in rows]
+
+
+def test_post_impact_states_are_seeded_per_index_and_lie_in_the_box(models):
+    rabbit = models["rabbit"]
+    box = post_impact_box(rabbit)
+    states = np.array([post_impact_state(rabbit, 0.5, i) for i in range(20)])
+    np.testing.assert_array_equal(states[7], post_impact_state(rabbit, 0.5, 7))
+    assert not np.array_equal(states[7], post_impact_state(rabbit, 0.5, 7, seed=1))
+    assert np.all(states[:, :3] >= box.lower) and np.all(states[:, :3] <= box.upper)
+    np.testing.assert_allclose(np.abs(states[:, 3:]), 0.5)
+    assert len({tuple(np.sign(s[3:])) for s in states}) > 3
+    corner = post_impact_state(rabbit, 1.0, 0, family="slice")
+    np.testing.assert_allclose(corner[3:], [-1.0, -1.0, 0.0])
+    np.testing.assert_allclose(corner[:3], box.centre)
+    with pytest.raises(SettingError, match="index"):
+        post_impact_state(rabbit, 1.0, SLICE_SIDE**2, family="slice")
+    with pytest.raises(SettingError, match="level"):
+        post_impact_state(rabbit, 0.0, 0)
+    chain = post_impact_state(models["chain4"], 0.5, 0)
+    assert chain.shape == (8,)
+
+
+def test_a_case_is_a_pure_function_of_its_fields():
+    case = SweepCase("acrobot", "balancing", 0.5, 1)
+    first, second = run_case(case, DURATION), run_case(case, DURATION)
+    assert _stable([first]) == _stable([second])
+    assert first["feasibility"] == "feasible" and first["outcome"] in ("timeout", "fell")
+    with pytest.raises(SettingError, match="perturbation"):
+        SweepCase("acrobot", "balancing", 0.5, 1, perturbation="gravity-0")
+
+
+def test_an_infeasible_start_is_counted_apart():
+    row = run_case(SweepCase("rabbit", "switching", 25.0, 0), DURATION)
+    assert row["outcome"] == "infeasible"
+    assert row["feasibility"] in ("blocked", "outside the cone")
+
+
+def test_dask_with_two_workers_gives_the_serial_table(tmp_path):
+    from distributed import LocalCluster
+
+    cases = sweep_cases("acrobot", ["balancing", "switching"], [0.5], 2)
+    cases += sweep_cases("acrobot", ["balancing"], [0.5], 1, perturbations=["mass-10"])
+    options = {"duration": DURATION, "progress": False}
+    serial = run_sweep(cases, tmp_path / "serial.csv", serial=True, **options)
+    parallel = run_sweep(cases, tmp_path / "dask.csv", workers=2, **options)
+    assert _stable(serial) == _stable(parallel)
+    assert sorted(r["key"] for r in read_table(tmp_path / "dask.csv")) == sorted(
+        c.key for c in cases
+    )
+    with LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=True, dashboard_address=":0"
+    ) as cluster:
+        external = run_sweep(
+            cases, tmp_path / "external.csv", scheduler=cluster.scheduler_address, **options
+        )
+    assert _stable(external) == _stable(serial)
+
+
+def test_a_rerun_skips_finished_cases_and_retries_errors(tmp_path, monkeypatch):
+    table = tmp_path / "table.csv"
+    cases = sweep_cases("acrobot", ["balancing"], [0.5], 3)
+    run_sweep(cases[:2], table, serial=True, duration=DURATION, progress=False)
+    calls = []
+    real = runner.run_case
+
+    def counting(case, duration):
+        calls.append(case.key)
+        return real(case, duration)
+
+    monkeypatch.setattr(runner, "run_case", counting)
+    rows = run_sweep(cases, table, serial=True, duration=DURATION, progress=False)
+    assert calls == [cases[2].key]
+    assert [r["key"] for r in rows] == [c.key for c in cases]
+    broken = dict(rows[0], outcome="error", note="RuntimeError: x")
+    with open(table, "a") as stream:
+        stream.write(",".join(str(broken[c]) for c in runner.COLUMNS) + "\n")
+    calls.clear()
+    run_sweep(cases, table, serial=True, duration=DURATION, progress=False)
+    assert calls == []  # the finished row of the same key wins over the later error
+    lines = table.read_text().splitlines()
+    assert len(lines) == 1 + len(cases) + 1
+
+
+def test_report_and_cli(tmp_path):
+    code = main(
+        [
+            "sweep",
+            "--robot",
+            "acrobot",
+            "--levels",
+            "0.5",
+            "--states",
+            "2",
+            "--duration",
+            str(DURATION),
+            "--serial",
+            "--no-progress",
+            "--out",
+            str(tmp_path),
+            "--name",
+            "tiny",
+            "--perturbations",
+            "nominal,delay-1",
+            "--oracle",
+        ]
+    )
+    assert code == 0
+    report = (tmp_path / "tiny.md").read_text()
+    assert "| balancing | 0.5 | 2 |" in report and "| mpc | 0.5 | 2 |" in report
+    assert "delay-1" in report and "kept" in report
+    assert (tmp_path / "figures" / "tiny_rates.png").stat().st_size > 1000
+    rows = read_table(tmp_path / "tiny.csv")
+    assert len(rows) == 14  # 3 controllers x 2 states x 2 perturbations, and 2 verdicts
+    assert "| 0.5 | 2 |" in report.split("Recoverability oracle")[1]
+    write_report(rows, tmp_path / "again.md", title="again", preamble=[])
+    assert "Robustness" in (tmp_path / "again.md").read_text()
+    assert main(["sweep", "--robot", "acrobot", "--states", "0", "--serial"]) == 2
+
+
+def test_mujoco_and_oracle_cases_fill_their_columns():
+    mujoco = run_case(SweepCase("acrobot", "balancing", 0.25, 0, plant="mujoco"), DURATION)
+    assert mujoco["outcome"] in ("timeout", "fell") and mujoco["max_slip_mm"] != ""
+    pinned = run_case(SweepCase("acrobot", "balancing", 0.25, 0), DURATION)
+    assert float(pinned["max_slip_mm"]) == 0.0
+    verdict = run_case(SweepCase("acrobot", runner.ORACLE, 0.25, 0), DURATION)
+    assert verdict["outcome"] in ("recoverable", "not found")
+    assert (verdict["outcome"] == "recoverable") == verdict["success"]
+    assert verdict["note"]
+
+
+def test_a_start_outside_the_plants_own_cone_is_infeasible(models, monkeypatch):
+    from gaitstop.model.perturbation import Perturbation
+    from gaitstop.sweep import cases
+
+    rabbit = models["rabbit"]
+    ratios = [
+        abs(np.divide(*rabbit.grf(post_impact_state(rabbit, 0.5, i), np.zeros(2))))
+        for i in range(20)
+    ]
+    index = int(np.argmax(ratios))
+    mu = 0.5 * (ratios[index] + 0.1)
+    assert ratios[index] > mu + 0.01
+    monkeypatch.setitem(
+        cases.PERTURBATIONS, "slippery", (Perturbation(friction_coefficient=mu), 0.0)
+    )
+    nominal = run_case(SweepCase("rabbit", "balancing", 0.5, index), DURATION)
+    slippery = run_case(
+        SweepCase("rabbit", "balancing", 0.5, index, perturbation="slippery"), DURATION
+    )
+    assert nominal["feasibility"] == "feasible"
+    assert slippery["feasibility"] == "outside the cone" and slippery["outcome"] == "infeasible"
+
+
+def test_standard_push_moves_the_centre_of_mass_at_the_asked_speed_per_metre():
+    from gaitstop.model.example_robots import load_example_robot
+    from gaitstop.model.loader import load_biped
+    from gaitstop.sweep.states import post_impact_state, standard_push
+
+    for biped in (load_biped("rabbit"), load_example_robot("solo12")):
+        n = biped.n_links
+        x0 = standard_push(biped, 0.1)
+        np.testing.assert_array_equal(x0[: 2 * n - 1], biped.equilibrium[: 2 * n - 1])
+        com_velocity = biped.com_jacobian(x0[:n]) @ x0[n:]
+        height = biped.com(x0[:n])[1]
+        assert com_velocity[0] == pytest.approx(0.1 * height)
+        np.testing.assert_array_equal(post_impact_state(biped, 0.1, 0, family="push"), x0)
+    with pytest.raises(SettingError, match="one state"):
+        post_impact_state(biped, 0.1, 1, family="push")

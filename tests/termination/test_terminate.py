@@ -1,0 +1,220 @@
+"""Gait termination: the stopping step (eq. 38), the too-late rule, terminate() and bad requests."""
+
+
+import numpy as np
+import pytest
+
+import gaitstop
+from gaitstop.errors import RobotDescriptionError, SettingError
+from gaitstop.termination.mujoco_stop import stop_on_mujoco
+from gaitstop.termination.stopping_impact import StoppingImpact
+from gaitstop.termination.stopping_step import StoppingPlanner
+from gaitstop.walking import HZDController, load_gait, load_walker, simulate_step
+from helpers import REPOSITORY
+
+URDF = REPOSITORY / "urdf"
+SPEED = 0.6
+
+
+@pytest.fixture(scope="module")
+def walker():
+    return load_walker("rabbit5")
+
+
+@pytest.fixture(scope="module")
+def planner(walker):
+    return StoppingPlanner(walker, gaitstop.load_biped("rabbit5"))
+
+
+@pytest.fixture(scope="module")
+def walking_step(walker):
+    gait = load_gait(SPEED)
+    return gait, simulate_step(gait.controller(walker), gait.fixed_point)
+
+
+def _stop_time(gait, step, fraction):
+    """The time of phase fraction ``fraction`` in the walk's second step (every step is alike)."""
+    n = gait.fixed_point.size // 2
+    phases = np.array([gait.constraints.phase_fraction(x[:n]) for x in step.states])
+    return step.duration + float(np.interp(fraction, phases, step.times))
+
+
+def _state_at_phase(gait, step, fraction):
+    n = gait.fixed_point.size // 2
+    phases = np.array([gait.constraints.phase_fraction(x[:n]) for x in step.states])
+    index = int(np.argmin(np.abs(phases - fraction)))
+    return step.times[index], step.states[index]
+
+
+def test_the_stopping_step_lands_the_swing_foot_at_the_stance_foot(walker, planner, walking_step):
+    gait, step = walking_step
+    _, x_c = _state_at_phase(gait, step, 0.2)
+    plan = planner.plan(x_c, gait.constraints)
+    assert plan.feasible, plan.status
+    walking = gait.controller(walker)
+    stopping = HZDController(walker, plan.constraints, gait.gains)
+    # no jump at the stop command: outputs, their rates and the torque continue
+    y, y_rate = plan.constraints.outputs(x_c)
+    np.testing.assert_allclose(y, 0.0, atol=1e-12)
+    np.testing.assert_allclose(y_rate, 0.0, atol=1e-10)
+    np.testing.assert_allclose(stopping(x_c), walking(x_c), atol=0.5)
+    result = simulate_step(stopping, x_c, impact_map=StoppingImpact(walker))
+    x_minus = result.states[-1]
+    # eq. 38: the swing foot at the stance foot, the legs' joints identical
+    assert np.linalg.norm(walker.swing_foot_position(x_minus[:5])) < 1e-6
+    assert planner.legs.mismatch(x_minus).max_angle < 1e-6
+    assert walker.swing_foot_velocity(x_minus[:5], x_minus[5:])[1] < 0.0
+    # eq. 9-10: the impulse strictly inside the cone, no rebound of the feet's contact
+    mu = walker.friction_cone.mu
+    touchdown = result.impact
+    assert touchdown.is_admissible(mu)
+    assert touchdown.distance_inside_cone(mu) > 0.0
+    # single support inside the cone and the torques within limits all the way
+    margins = [
+        walker.friction_cone.margin(walker.grf(x, u)) for x, u in zip(result.states, result.torques)
+    ]
+    assert min(margins) > 0.0
+    assert np.abs(result.torques).max() <= walker.torque_limits.max()
+    # the optimiser's prediction of the hand-over is what the closed loop does
+    handover = planner.legs.to_standing(touchdown.state)
+    np.testing.assert_allclose(handover, plan.standing_state, atol=1e-3)
+
+
+def test_a_mid_step_stop_stops_in_that_step_inside_the_cone(walker, planner):
+    gait = load_gait(0.4)
+    step = simulate_step(gait.controller(walker), gait.fixed_point)
+    stop_at = _stop_time(gait, step, 0.25)
+    result = gaitstop.terminate(
+        walker, 0.4, stop_at, planner=planner, standing_duration=1.0, stop_on_convergence=True
+    )
+    assert result.extra_steps == 0
+    kinds = [kind for _, kind, _ in result.events]
+    assert kinds == ["impact", "stop command", "standing plan", "touchdown", "hand-over"]
+    assert result.stop_command_time == pytest.approx(stop_at)
+    assert np.min(result.cone_margin) > 0.0 and result.min_impulse_margin > 0.0
+    assert result.impacts_admissible
+    n = walker.n_coordinates
+    count = result.time.size
+    assert result.state.shape == (count, 2 * n) and result.torque.shape == (count, n - 1)
+    assert result.grf.shape == (count, 2) and result.phase.shape == (count,)
+    assert set(result.phase) == {"walk", "stop step"}
+    assert np.all(np.diff(result.time) >= 0.0)
+    # one walking impact: the second leg stands, one step ahead
+    assert not result.stance_is_first_leg[-1] and result.stance_is_first_leg[0]
+    assert result.stance_foot_x[-1] == pytest.approx(result.impacts[0][1].step[0])
+    assert result.leg_mismatch.max_angle < 1e-6
+    np.testing.assert_allclose(result.standing.x[0], result.handover_state)
+
+
+def test_a_terminate_run_ends_upright_with_the_mpc_standing(walker, planner, walking_step):
+    """Walk, stop and stand, every instant inside the cone and no joint through the floor.
+
+    The MPC starts from the standing plan made at the stop command from the
+    predicted hand-over; without it, from this hand-over state the MPC
+    folded the chain through the floor (scripts/results/terminate.md).
+    """
+    gait, step = walking_step
+    stop_at, _ = _state_at_phase(gait, step, 0.5)
+    result = gaitstop.terminate(
+        walker,
+        SPEED,
+        stop_at + step.duration,
+        controller="mpc",
+        planner=planner,
+        standing_duration=4.0,
+        stop_on_convergence=True,
+    )
+    assert result.standing_plan.recoverable
+    np.testing.assert_allclose(result.plan.standing_state, result.handover_state, atol=1e-4)
+    assert result.success and result.outcome == "upright", result.outcome
+    lowest = min(result.biped.joint_heights(x[:3])[1:].min() for x in result.standing.x)
+    assert lowest > 0.0
+    assert result.time_to_standstill > result.touchdown_time - result.stop_command_time
+
+
+def test_a_late_stop_takes_one_more_step(walker, planner, walking_step):
+    gait, step = walking_step
+    stop_at = _stop_time(gait, step, 0.9)
+    result = gaitstop.terminate(walker, SPEED, stop_at, planner=planner, standing_duration=0.2)
+    kinds = [kind for _, kind, _ in result.events]
+    assert kinds == [
+        "impact",
+        "stop command",
+        "extra step",
+        "impact",
+        "standing plan",
+        "touchdown",
+        "hand-over",
+    ]
+    assert result.extra_steps == 1 and len(result.rejected_plans) == 1
+    # the stopping step starts from the next step's start
+    last_walking_impact = result.impacts[-2][0]
+    assert result.phase[result.time > last_walking_impact][0] == "stop step"
+    assert result.phase[result.time < last_walking_impact][-1] == "walk"
+
+
+@pytest.mark.parametrize(
+    "request_, error",
+    [
+        ({"stop_at": -0.1}, SettingError),
+        ({"stop_at": float("nan")}, SettingError),
+        ({"stop_at": float("inf")}, SettingError),
+        ({"stop_at": "soon"}, SettingError),
+        ({"speed": 0.5}, SettingError),
+        ({"speed": float("nan")}, SettingError),
+        ({"standing_duration": float("nan")}, SettingError),
+        ({"controller": "pid"}, SettingError),
+        ({"walk_steps": -1}, SettingError),
+        ({"walker_or_name": URDF / "acrobot.urdf"}, RobotDescriptionError),
+    ],
+)
+def test_bad_requests_are_typed_errors(request_, error):
+    with pytest.raises(error):
+        gaitstop.terminate(**request_)
+
+
+def test_an_unknown_speed_lists_the_gaits():
+    with pytest.raises(SettingError, match=r"0\.4, 0\.6, 0\.8"):
+        gaitstop.terminate(speed=1.3)
+
+
+def test_the_stop_replayed_on_mujoco_lands_the_feet_together_without_slipping(walker, planner):
+    """The same controllers on MuJoCo's walker: eq. 38 to millimetres, no slip, a near hand-over."""
+    gait = load_gait(0.4)
+    step = simulate_step(gait.controller(walker), gait.fixed_point)
+    record = gaitstop.walk_to_stop(
+        walker, 0.4, _stop_time(gait, step, 0.25), planner=planner, plan_standing=False
+    )
+    on_mujoco = stop_on_mujoco(record)
+    assert len(on_mujoco.walk.steps) == len(record.step_gaits) == 2
+    assert abs(on_mujoco.feet_apart) < 5e-3
+    assert on_mujoco.max_slip < 1e-3 and on_mujoco.touchdown_slip < 1e-3
+    assert on_mujoco.stopping_step.duration == pytest.approx(
+        record.touchdown_time - step.duration, rel=0.05
+    )
+    n = record.biped.n_links
+    np.testing.assert_allclose(on_mujoco.handover_state[:n], record.handover_state[:n], atol=0.02)
+
+
+def test_a_stop_without_a_standing_plan_is_put_off_by_a_step(walker, planner, monkeypatch):
+    """The stop counts only when the stand from its predicted hand-over is planned too."""
+    from gaitstop import termination
+    from gaitstop.oracle import OracleVerdict
+
+    asked = []
+
+    def first_refused(biped, x0, torque0, settings=None):
+        asked.append(np.array(x0))
+        if len(asked) == 1:
+            return OracleVerdict(False, None, "refused by the test", 1, 0.0, np.inf)
+        return termination_recoverability(biped, x0, torque0, settings=settings)
+
+    termination_recoverability = termination.recoverability
+    monkeypatch.setattr(termination, "recoverability", first_refused)
+    gait = load_gait(0.4)
+    step = simulate_step(gait.controller(walker), gait.fixed_point)
+    record = gaitstop.walk_to_stop(walker, 0.4, _stop_time(gait, step, 0.25), planner=planner)
+    assert record.extra_steps == 1 and len(asked) == 2
+    assert "no standing recovery" in next(d for _, k, d in record.events if k == "extra step")
+    assert record.standing_plan.recoverable
+    np.testing.assert_allclose(record.plan.standing_state, asked[-1])

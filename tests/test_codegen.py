@@ -1,0 +1,81 @@
+"""The compiled-function cache: atomic builds, content checks, rebuilds, fallbacks, clearing."""
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from gaitstop import codegen
+from gaitstop.cli import main
+
+POINT = np.array([0.3, -1.2])
+
+
+@pytest.fixture
+def function():
+    x = ca.SX.sym("x", 2)
+    return ca.Function("cache_probe", [x], [ca.sumsqr(x) + ca.cos(x[1])])
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("GAITSTOP_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+def _library(cache: Path) -> Path:
+    (library,) = cache.glob("cache_probe_*.so")
+    return library
+
+
+def _agrees(loaded, function) -> bool:
+    return float(loaded(POINT)) == pytest.approx(float(function(POINT)), rel=1e-14)
+
+
+def test_builds_inside_the_cache_and_renames_atomically(cache, function, monkeypatch):
+    renames = []
+    real = codegen.os.replace
+
+    def recording(source, target):
+        renames.append((Path(source), Path(target)))
+        real(source, target)
+
+    monkeypatch.setattr(codegen.os, "replace", recording)
+    loaded = codegen.compile_function(function)
+    assert loaded is not function and _agrees(loaded, function)
+    assert renames and all(source.parent.parent == cache for source, _ in renames)
+    assert not list(cache.glob(".build-*"))
+    assert _library(cache).with_suffix(".sha256").is_file()
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage"])
+def test_a_damaged_library_is_rebuilt_before_loading(cache, function, damage):
+    codegen.compile_function(function)
+    library = _library(cache)
+    good = library.read_bytes()
+    if damage == "truncate":
+        library.write_bytes(good[: len(good) // 3])
+    else:
+        library.write_bytes(np.random.default_rng(3).bytes(len(good)))
+    loaded = codegen.compile_function(function)
+    assert loaded is not function and _agrees(loaded, function)
+    assert _library(cache).stat().st_size == len(good)
+
+
+def test_an_unusable_cache_warns_and_falls_back_to_the_vm(tmp_path, function, monkeypatch):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory")
+    monkeypatch.setenv("GAITSTOP_CACHE", str(blocker / "cache"))
+    with pytest.warns(UserWarning, match="cannot be used"):
+        assert codegen.compile_function(function) is function
+
+
+def test_cache_info_and_clear(cache, function, capsys):
+    codegen.compile_function(function)
+    assert main(["cache", "info"]) == 0
+    assert "1 compiled libraries" in capsys.readouterr().out
+    assert main(["cache", "clear"]) == 0
+    assert "removed 1" in capsys.readouterr().out
+    assert codegen.cache_entries() == []
+    assert not list(cache.glob("*.sha256"))
