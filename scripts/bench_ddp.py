@@ -26,12 +26,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
-import sys
 import time
 import warnings
-from pathlib import Path
 
 import matplotlib
 
@@ -39,7 +36,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 import gaitstop.ddp.peers as ddp_peers  # noqa: E402
 from gaitstop.ddp import ConstrainedDDP, SolverOptions, StateConstraint  # noqa: E402
 from gaitstop.ddp.benchmark_problems import (  # noqa: E402
@@ -48,9 +44,9 @@ from gaitstop.ddp.benchmark_problems import (  # noqa: E402
     initial_controls,
     inverted_pendulum,
 )
+from gaitstop.studies.results import results_directory  # noqa: E402
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 FIGURES = RESULTS / "figures"
 PROBLEMS = {
     "pendulum": (inverted_pendulum, "fig4_3_pendulum.png", "Fig. 4.3"),

@@ -16,19 +16,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
 import time
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 
 import gaitstop
+from gaitstop.studies.results import results_directory
 from gaitstop.sweep.states import post_impact_state
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 SOLVERS = ("python", "compiled")
 GOAL_MS = 5.0
 

@@ -12,10 +12,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
 import time
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -23,9 +21,9 @@ import pinocchio as pin
 import gaitstop
 from gaitstop.contact import admissible_set
 from gaitstop.model.symbolic_twin import SymbolicTwin
+from gaitstop.studies.results import results_directory
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 ROBOTS = {2: "acrobot", 3: "rabbit", 4: "chain4"}
 
 

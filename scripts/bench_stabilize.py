@@ -42,14 +42,11 @@ import argparse
 import json
 import os
 import platform
-import sys
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import gaitstop  # noqa: E402
 from gaitstop.control.balancing import BalancingController  # noqa: E402
@@ -60,9 +57,9 @@ from gaitstop.ddp import ConstrainedDDP, SolverOptions  # noqa: E402
 from gaitstop.model.actuator import ActuatorModel  # noqa: E402
 from gaitstop.model.standing_model import StandingModel  # noqa: E402
 from gaitstop.sim.result import StabilizeResult  # noqa: E402
+from gaitstop.studies.results import results_directory  # noqa: E402
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 PERIOD = 1e-3
 THESIS_TABLE_5_1 = "iterations 14, 15, 18, 10, 9; times 0.65, 0.32, 0.59, 0.31, 0.25 s"
 SCENARIOS = ("hard", "thesis")

@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitstop.studies.results import results_directory
 from gaitstop.sweep import run_sweep, sweep_cases
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 DURATION = 3.0
 
 
@@ -54,6 +54,9 @@ def main() -> None:
     )
     lines = [
         "# Sweep throughput (scripts/bench_sweep.py)",
+        "",
+        f"Command: `python scripts/bench_sweep.py --states {arguments.states} "
+        f"--repeats {arguments.repeats}`",
         "",
         f"{len(cases)} cases (RABBIT, K_B and switching, 0.5 rad/s, {DURATION:g} s simulated "
         f"each), {arguments.repeats} repeats, medians; {os.cpu_count()} cores, shared machine. "

@@ -14,9 +14,7 @@ Usage: python scripts/fig3_3_blocked_regions.py [--points 41] [--speed 8]
 from __future__ import annotations
 
 import argparse
-import os
 import time
-from pathlib import Path
 
 import matplotlib
 
@@ -26,10 +24,10 @@ import numpy as np  # noqa: E402
 
 import gaitstop  # noqa: E402
 from gaitstop.analysis import blocked_regions  # noqa: E402
+from gaitstop.studies.results import results_directory  # noqa: E402
 from gaitstop.viz.stick_figure import draw_configuration  # noqa: E402
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 
 
 def grid(points: int, speed: float, dimension: int) -> tuple[np.ndarray, np.ndarray]:

@@ -13,18 +13,16 @@ Usage: python scripts/fig5_8_grf_with_and_without_switching.py [--duration 3]
 from __future__ import annotations
 
 import argparse
-import os
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 import gaitstop
 from gaitstop.control.balancing import BalancingController
+from gaitstop.studies.results import results_directory
 from gaitstop.viz.figures import plot_grf_path
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 
 
 def main():

@@ -15,13 +15,13 @@ Usage: python scripts/ground_strike_check.py [--states 12] [--controllers mpc,sw
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from pathlib import Path
 
+from gaitstop.studies.results import results_directory
 from gaitstop.sweep import read_table, run_sweep, sweep_cases
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+RESULTS = results_directory(__file__)
 COMMITTED = Path(__file__).resolve().parent / "results" / "sweep_rabbit.csv"
 LEVELS = (0.25, 0.5, 1.0, 1.5, 2.0)
 

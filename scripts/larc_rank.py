@@ -11,17 +11,15 @@ Writes scripts/results/larc.md. Usage: python scripts/larc_rank.py [--states 200
 from __future__ import annotations
 
 import argparse
-import os
 import time
-from pathlib import Path
 
 import numpy as np
 
 import gaitstop
 from gaitstop.analysis.larc import standing_distribution
+from gaitstop.studies.results import results_directory
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 
 
 def main():

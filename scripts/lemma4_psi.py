@@ -9,18 +9,15 @@ Writes scripts/results/lemma4.md. Usage: python scripts/lemma4_psi.py
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
 
 import gaitstop
 from gaitstop.analysis import lemma4
 from gaitstop.control.balancing import BalancingController
 from gaitstop.control.lyapunov import output_dynamics_matrix, thesis_lyapunov_matrix
+from gaitstop.studies.results import results_directory
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 RADIUS = 84.67
 
 

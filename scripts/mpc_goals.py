@@ -14,14 +14,12 @@ Usage: python scripts/mpc_goals.py
 from __future__ import annotations
 
 import json
-import os
 import statistics
-from pathlib import Path
 
+from gaitstop.studies.results import results_directory
 from gaitstop.sweep import ORACLE, read_table
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results are read and written: scripts/results/, or $GAITSTOP_RESULTS."""
+RESULTS = results_directory(__file__)
 LEVELS = ("0.25", "0.5", "1.0", "1.5", "2.0")
 ROBUSTNESS_GOALS = ("mass-10", "mass+10", "delay-5", "mu-0.25", "noise-1e-3", "latency-measured")
 ANALYSIS = """## Why the misses, and what would close them

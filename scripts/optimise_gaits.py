@@ -16,18 +16,17 @@ Usage: python scripts/optimise_gaits.py [--speeds 0.4 0.6 0.8] [--gaits DIR]
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 
+from gaitstop.studies.results import results_directory
 from gaitstop.walking import Gait, GaitSpec, check_gait, load_walker, optimise_gait
 from gaitstop.walking.hzd.controller import HZDController, HZDGains
 from gaitstop.walking.hzd.gait import gait_directory, gait_file_name
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 KNEE = (-1.3, -0.05)
 """RABBIT's knees (q[1] and q[4]) bend backwards: negative angles, never straight."""
 HIP = (-np.pi, np.pi)

@@ -16,18 +16,17 @@ Usage: python scripts/robots_study.py [--workers 2]
 from __future__ import annotations
 
 import argparse
-import os
 import time
-from pathlib import Path
 
 from gaitstop.errors import GaitstopError
 from gaitstop.model.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
 from gaitstop.recovery.stabilize import check_initial_state
+from gaitstop.studies.results import results_directory
 from gaitstop.sweep import ORACLE, SweepCase, run_sweep
 from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX
 from gaitstop.sweep.states import standard_push
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+RESULTS = results_directory(__file__)
 PUSH = 0.1
 """m/s of centre of mass speed per metre of its height."""
 DURATION = 10.0

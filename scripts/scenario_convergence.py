@@ -11,16 +11,14 @@ Writes scripts/results/scenarios.md. Usage: python scripts/scenario_convergence.
 
 from __future__ import annotations
 
-import os
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 import gaitstop
+from gaitstop.studies.results import results_directory
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 RUNS = (
     ("rabbit", "thesis", "switching"),
     ("rabbit", "thesis", "balancing"),

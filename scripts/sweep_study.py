@@ -27,8 +27,8 @@ import argparse
 import json
 import os
 import time
-from pathlib import Path
 
+from gaitstop.studies.results import results_directory
 from gaitstop.sweep import (
     ORACLE,
     PERTURBATIONS,
@@ -40,8 +40,7 @@ from gaitstop.sweep import (
 from gaitstop.sweep.report import write_report
 from gaitstop.sweep.states import SLICE_SIDE
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 LEVELS = (0.25, 0.5, 1.0, 1.5, 2.0)
 CONTROLLERS = ("mpc", "balancing", "switching")
 ROBUSTNESS = tuple(name for name in PERTURBATIONS if name != "nominal")

@@ -16,18 +16,17 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 import time
-from pathlib import Path
 
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.errors import InfeasibleStateError
 from gaitstop.model.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.stabilize import stabilize
+from gaitstop.studies.results import results_directory
 from gaitstop.sweep.states import post_impact_state, standard_push
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
+RESULTS = results_directory(__file__)
 FACTORS = (1.0, 100.0, 10000.0)
 LEVELS = (0.5, 1.0)
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
@@ -27,13 +26,13 @@ import numpy as np
 
 import gaitstop
 from gaitstop.errors import GaitstopError
+from gaitstop.studies.results import results_directory
 from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco
 from gaitstop.termination.stopping_step import StoppingPlanner
 from gaitstop.termination.terminate import stand_from
 from gaitstop.walking import load_gait, load_walker, simulate_step
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS (gaitstop reproduce sets it)."""
+RESULTS = results_directory(__file__)
 CONTROLLERS = ("mpc", "switching")
 STRAIGHT_START = "mpc, straight start"
 """The MPC without the standing plan (its first reference a straight line to x*), pinned only."""

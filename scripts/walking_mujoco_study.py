@@ -17,20 +17,18 @@ Usage: python scripts/walking_mujoco_study.py [--steps 10]
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from gaitstop.studies.results import results_directory
 from gaitstop.walking import ImpactMap, load_gait, load_walker, simulate_walk
 from gaitstop.walking.mujoco.closed_loop import MujocoWalk, simulate_walk_mujoco
 from gaitstop.walking.mujoco.walker import MujocoWalker
 from gaitstop.walking.mujoco.walker_mjcf import STANDING_SOLREF, WALKING_SOLREF
 
-RESULTS = Path(os.environ.get("GAITSTOP_RESULTS", Path(__file__).resolve().parent / "results"))
-"""Where results go: scripts/results/, or $GAITSTOP_RESULTS."""
+RESULTS = results_directory(__file__)
 SPEEDS = (0.4, 0.6, 0.8)
 
 

@@ -266,7 +266,8 @@ def _reproduce_command(arguments: argparse.Namespace) -> int:
     from gaitstop.studies.reproduce import reproduce
 
     out = writable_directory(Path(arguments.out))
-    print(f"report: {reproduce(out, quick=arguments.quick)}")
+    only = arguments.only.split(",") if arguments.only else None
+    print(f"report: {reproduce(out, quick=arguments.quick, only=only)}")
     return 0
 
 
@@ -501,6 +502,10 @@ def build_parser() -> argparse.ArgumentParser:
     experiments.add_argument("--out", default="out/reproduce", help="report directory")
     experiments.add_argument(
         "--quick", action="store_true", help="short versions (fewer repeats, shorter runs)"
+    )
+    experiments.add_argument(
+        "--only",
+        help="comma-separated results to rerun (their file names without .md, e.g. lemma4,fig5_8)",
     )
     experiments.set_defaults(run=_reproduce_command)
     return parser

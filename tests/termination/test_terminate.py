@@ -1,6 +1,5 @@
 """Gait termination: the stopping step (eq. 38), the too-late rule, terminate() and bad requests."""
 
-
 import numpy as np
 import pytest
 

@@ -14,115 +14,224 @@ import os
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from gaitstop.errors import GaitstopError
+from gaitstop.errors import GaitstopError, SettingError
 from gaitstop.model.catalogue import data_directory
+from gaitstop.studies.results import RESULTS_VARIABLE
 
 SCRIPTS = data_directory("scripts")
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One scripted experiment and the committed result it writes.
+
+    Attributes
+    ----------
+    title : str
+        The report's heading for it.
+    script : str
+        File name in ``scripts/``.
+    arguments : tuple of str
+        The arguments of the committed result's command (its "Command:" line).
+    result : str
+        The Markdown file it writes in the results directory.
+    quick : tuple of str or None
+        Arguments of a short version (``--quick``); None runs ``arguments``.
+    """
+
+    title: str
+    script: str
+    arguments: tuple[str, ...]
+    result: str
+    quick: tuple[str, ...] | None = None
+
+    @property
+    def name(self) -> str:
+        """The result's name without ``.md`` (what ``--only`` selects)."""
+        return self.result.removesuffix(".md")
+
+
+def _sweep(robot: str, states: int, robust_states: int) -> Experiment:
+    return Experiment(
+        f"Recovery sweep ({robot}, {states} states per level)",
+        "sweep_study.py",
+        ("--robot", robot, "--states", str(states), "--robust-states", str(robust_states)),
+        f"sweep_{robot}.md",
+        (
+            *("--robot", robot, "--states", "2", "--levels", "0.25,1", "--robust-states", "1"),
+            *("--stages", "nominal,oracle,robustness,mujoco"),
+        ),
+    )
+
+
 EXPERIMENTS = (
-    ("Thesis Fig. 3.3: blocked regions", "fig3_3_blocked_regions.py", [], "fig3_3.md"),
-    ("Thesis §3.5: LARC", "larc_rank.py", [], "larc.md"),
-    ("Thesis Lemma 4: ψ", "lemma4_psi.py", [], "lemma4.md"),
-    ("Thesis §5.4: scenario convergence", "scenario_convergence.py", [], "scenarios.md"),
-    (
+    Experiment(
+        "Thesis Fig. 3.3: blocked regions",
+        "fig3_3_blocked_regions.py",
+        ("--points", "41", "--speed", "8.0"),
+        "fig3_3.md",
+        ("--points", "21"),
+    ),
+    Experiment(
+        "Thesis §3.5: LARC", "larc_rank.py", ("--states", "200"), "larc.md", ("--states", "20")
+    ),
+    Experiment("Thesis Lemma 4: ψ", "lemma4_psi.py", (), "lemma4.md"),
+    Experiment("Thesis §5.4: scenario convergence", "scenario_convergence.py", (), "scenarios.md"),
+    Experiment(
         "Thesis Fig. 5.8: GRF with and without switching",
         "fig5_8_grf_with_and_without_switching.py",
-        [],
+        ("--duration", "3.0"),
         "fig5_8.md",
+        ("--duration", "1"),
     ),
-    (
+    Experiment(
         "Thesis §5.4 and Table 5.1: compute cost",
         "bench_stabilize.py",
-        ["--repeats", "1", "--ddp-horizon", "200"],
+        ("--duration", "10", "--repeats", "5", "--ddp-horizon", "800"),
         "bench_stabilize.md",
+        ("--duration", "2", "--repeats", "1", "--ddp-horizon", "100"),
     ),
-    (
+    Experiment(
         "Thesis §4.4, Figs. 4.3-4.5: constrained DDP",
         "bench_ddp.py",
-        ["--repeats", "1"],
+        ("--repeats", "5"),
         "bench_ddp.md",
+        ("--repeats", "1", "--problems", "pendulum"),
     ),
-    (
-        "Recovery sweep (RABBIT, 12 states per level; the committed one has 60)",
-        "sweep_study.py",
-        ["--robot", "rabbit", "--states", "12", "--robust-states", "3"],
-        "sweep_rabbit.md",
+    _sweep("rabbit", 60, 30),
+    _sweep("acrobot", 20, 4),
+    _sweep("chain4", 20, 4),
+    Experiment(
+        "Sweep throughput on Dask",
+        "bench_sweep.py",
+        ("--states", "8", "--repeats", "3"),
+        "bench_sweep.md",
+        ("--states", "2", "--repeats", "1"),
     ),
-    ("Sweep throughput on Dask", "bench_sweep.py", ["--repeats", "1"], "bench_sweep.md"),
-    ("K_D activation times, Python and compiled", "bench_kd.py", [], "bench_kd.md"),
-    ("Every legged robot of example-robot-data", "robots_study.py", [], "robots.md"),
-    (
+    Experiment(
+        "K_D activation times, Python and compiled",
+        "bench_kd.py",
+        ("--states", "10", "--levels", "0.25,0.5,1", "--duration", "2.0"),
+        "bench_kd.md",
+        ("--states", "2", "--levels", "0.5", "--duration", "1"),
+    ),
+    Experiment(
+        "Every legged robot of example-robot-data",
+        "robots_study.py",
+        ("--workers", "2"),
+        "robots.md",
+        ("--robots", "bolt,double_pendulum"),
+    ),
+    Experiment(
+        "The terminal LQR's command weight",
+        "terminal_cost_study.py",
+        ("--rabbit-states", "10"),
+        "terminal_cost.md",
+        ("--rabbit-states", "1"),
+    ),
+    Experiment(
+        "Ground strikes: does a recovered run go through the floor?",
+        "ground_strike_check.py",
+        ("--states", "12", "--controllers", "mpc,switching", "--workers", "1"),
+        "ground_strike.md",
+        ("--states", "1", "--controllers", "mpc", "--workers", "1"),
+    ),
+    Experiment(
         "RABBIT's walking gaits (HZD, Poincaré check)",
         "optimise_gaits.py",
-        ["--gaits", "{out}/gaits"],
+        ("--speeds", "0.4", "0.6", "0.8"),
         "gaits.md",
+        ("--speeds", "0.6", "--gaits", "{out}/gaits"),
     ),
-    ("Walk, stop, stand (gait termination)", "terminate_study.py", [], "terminate.md"),
-    (
+    Experiment(
+        "Walking in MuJoCo",
+        "walking_mujoco_study.py",
+        ("--steps", "10"),
+        "walking_mujoco.md",
+        ("--steps", "2"),
+    ),
+    Experiment(
+        "Walk, stop, stand (gait termination)",
+        "terminate_study.py",
+        ("--speeds", "0.4", "0.6", "0.8", "--phases", "10", "--workers", "2"),
+        "terminate.md",
+        ("--speeds", "0.4", "--phases", "1", "--workers", "1"),
+    ),
+    Experiment(
         "Standing-model call times",
         "bench_model.py",
-        ["--blocks", "10", "--calls", "100"],
+        ("--blocks", "30", "--calls", "200"),
         "bench_model.md",
+        ("--blocks", "10", "--calls", "100"),
     ),
+    Experiment("The MPC's goals, measured", "mpc_goals.py", (), "mpc_goals.md"),
 )
-QUICK_ARGUMENTS = {
-    "bench_stabilize.py": ["--duration", "2", "--repeats", "1", "--ddp-horizon", "100"],
-    "bench_ddp.py": ["--repeats", "1", "--problems", "pendulum"],
-    "fig5_8_grf_with_and_without_switching.py": ["--duration", "1"],
-    "fig3_3_blocked_regions.py": ["--points", "21"],
-    "larc_rank.py": ["--states", "20"],
-    "sweep_study.py": [
-        "--robot",
-        "rabbit",
-        "--states",
-        "2",
-        "--levels",
-        "0.25,1",
-        "--robust-states",
-        "1",
-        "--stages",
-        "nominal,oracle,robustness,mujoco",
-    ],
-    "bench_sweep.py": ["--states", "2", "--repeats", "1"],
-    "bench_kd.py": ["--states", "2", "--levels", "0.5", "--duration", "1"],
-    "robots_study.py": ["--robots", "bolt,double_pendulum"],
-    "optimise_gaits.py": ["--speeds", "0.6", "--gaits", "{out}/gaits"],
-    "terminate_study.py": ["--speeds", "0.4", "--phases", "1", "--workers", "1"],
-}
+"""Every experiment whose result is committed in ``scripts/results/``, in the order they run
+(``mpc_goals`` reads the sweeps' and benchmarks' files, so it runs last)."""
 
 
-def reproduce(directory: Path, quick: bool = False) -> Path:
+def experiment_names() -> list[str]:
+    """The names ``--only`` accepts, in running order."""
+    return [experiment.name for experiment in EXPERIMENTS]
+
+
+def reproduce(directory: Path, quick: bool = False, only: list[str] | None = None) -> Path:
     """Run the experiments and write ``directory/report.md``; returns its path.
+
+    Parameters
+    ----------
+    directory : pathlib.Path
+        Where the results, figures and the report go (``$GAITSTOP_RESULTS``).
+    quick : bool
+        Run each experiment's short version (a smoke check of the pipeline,
+        not the committed figures).
+    only : list of str, optional
+        Names (see :func:`experiment_names`) of the experiments to run; all by default.
 
     Raises
     ------
+    SettingError
+        ``only`` names an experiment there is not.
     GaitstopError
         The scripts are not there (an installed package without its checkout),
         or one of them failed.
     """
+    names = experiment_names()
+    unknown = sorted(set(only or ()) - set(names))
+    if unknown:
+        raise SettingError("only", unknown, f"no experiment named so; choose from {names}")
     if not SCRIPTS.is_dir():
         raise GaitstopError(f"the experiment scripts are not in {SCRIPTS}; run from a checkout")
+    chosen = [e for e in EXPERIMENTS if only is None or e.name in only]
     directory = directory.resolve()
     directory.mkdir(parents=True, exist_ok=True)
-    environment = {**os.environ, "GAITSTOP_RESULTS": str(directory)}
+    environment = {**os.environ, RESULTS_VARIABLE: str(directory)}
     sections = ["# gaitstop: the thesis's experiments reproduced", ""]
-    for index, (title, script, arguments, result) in enumerate(EXPERIMENTS, start=1):
-        if quick:
-            arguments = QUICK_ARGUMENTS.get(script, arguments)
-        print(f"[{index}/{len(EXPERIMENTS)}] {title} ({script}) ...", flush=True)
+    for index, experiment in enumerate(chosen, start=1):
+        arguments = (
+            experiment.quick if quick and experiment.quick is not None else experiment.arguments
+        )
+        print(f"[{index}/{len(chosen)}] {experiment.title} ({experiment.script}) ...", flush=True)
         started = time.perf_counter()
         completed = subprocess.run(
-            [sys.executable, str(SCRIPTS / script), *(a.format(out=directory) for a in arguments)],
+            [
+                sys.executable,
+                str(SCRIPTS / experiment.script),
+                *(argument.format(out=directory) for argument in arguments),
+            ],
             capture_output=True,
             text=True,
             env=environment,
         )
         elapsed = time.perf_counter() - started
         if completed.returncode != 0:
-            raise GaitstopError(f"{script} failed: {completed.stderr.strip().splitlines()[-1:]}")
+            last = completed.stderr.strip().splitlines()[-1:]
+            raise GaitstopError(f"{experiment.script} failed: {last}")
         print(f"      done in {elapsed:.0f} s", flush=True)
-        sections += [f"## {title}", "", (directory / result).read_text(), ""]
+        sections += [f"## {experiment.title}", "", (directory / experiment.result).read_text(), ""]
     report = directory / "report.md"
     report.write_text("\n".join(sections))
     return report

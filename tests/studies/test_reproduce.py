@@ -1,0 +1,63 @@
+"""``gaitstop reproduce`` reruns every committed result with the command that made it."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from gaitstop.errors import SettingError
+from gaitstop.studies.reproduce import EXPERIMENTS, SCRIPTS, experiment_names, reproduce
+from gaitstop.studies.results import RESULTS_VARIABLE, results_directory
+
+COMMITTED = SCRIPTS / "results"
+COMMAND = re.compile(r"`python scripts/(\S+\.py)((?: [^`]+)?)`")
+
+
+def test_every_committed_result_has_one_experiment():
+    results = sorted(path.name for path in COMMITTED.glob("*.md"))
+    assert sorted(experiment.result for experiment in EXPERIMENTS) == results
+
+
+def test_each_experiment_runs_the_command_its_committed_result_names():
+    for experiment in EXPERIMENTS:
+        command = COMMAND.search((COMMITTED / experiment.result).read_text())
+        assert command is not None, f"{experiment.result} names no command"
+        script, arguments = command.group(1), command.group(2).split()
+        assert (script, arguments) == (experiment.script, list(experiment.arguments))
+
+
+def test_every_script_that_writes_results_is_an_experiment():
+    writers = {
+        path.name for path in SCRIPTS.glob("*.py") if "results_directory(" in path.read_text()
+    }
+    assert writers == {experiment.script for experiment in EXPERIMENTS}
+
+
+def test_experiment_names_are_unique_and_mpc_goals_runs_after_what_it_reads():
+    names = experiment_names()
+    assert len(set(names)) == len(names)
+    reads = ("sweep_rabbit", "sweep_acrobot", "sweep_chain4", "bench_stabilize", "bench_kd")
+    assert all(names.index(name) < names.index("mpc_goals") for name in reads)
+
+
+def test_an_unknown_experiment_is_a_setting_error(tmp_path):
+    with pytest.raises(SettingError, match="fig9_9.*no experiment named so"):
+        reproduce(tmp_path, only=["fig9_9"])
+
+
+def test_results_go_where_the_variable_says(tmp_path, monkeypatch):
+    monkeypatch.setenv(RESULTS_VARIABLE, str(tmp_path / "elsewhere"))
+    assert results_directory(SCRIPTS / "lemma4_psi.py") == tmp_path / "elsewhere"
+    assert (tmp_path / "elsewhere").is_dir()
+    monkeypatch.delenv(RESULTS_VARIABLE)
+    assert results_directory(SCRIPTS / "lemma4_psi.py") == COMMITTED
+
+
+def test_reproduce_runs_a_script_into_its_own_directory(tmp_path):
+    """A real run: the script writes under the report's directory, not the committed one."""
+    before = (COMMITTED / "lemma4.md").stat().st_mtime_ns
+    report = reproduce(tmp_path, quick=True, only=["lemma4"])
+    assert (tmp_path / "lemma4.md").read_text() in report.read_text()
+    assert "## Thesis Lemma 4" in report.read_text()
+    assert (COMMITTED / "lemma4.md").stat().st_mtime_ns == before
