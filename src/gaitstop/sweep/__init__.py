@@ -3,17 +3,20 @@
 from gaitstop.contact.admissible_set import initial_feasibility
 from gaitstop.sweep.cases import PERTURBATIONS, SweepCase
 from gaitstop.sweep.runner import ORACLE, read_table, run_case, run_sweep, sweep_cases
+from gaitstop.sweep.stages import SweepProtocol, run_stages
 from gaitstop.sweep.states import post_impact_box, post_impact_state
 
 __all__ = [
     "ORACLE",
     "PERTURBATIONS",
     "SweepCase",
+    "SweepProtocol",
     "initial_feasibility",
     "post_impact_box",
     "post_impact_state",
     "read_table",
     "run_case",
+    "run_stages",
     "run_sweep",
     "sweep_cases",
 ]

@@ -1,0 +1,86 @@
+"""The staged sweep protocol: each stage picks its cases from what the earlier stages found."""
+
+from __future__ import annotations
+
+import pytest
+
+from gaitstop.errors import SettingError
+from gaitstop.sweep import ORACLE, PERTURBATIONS, runner
+from gaitstop.sweep.stages import (
+    STAGES,
+    SweepProtocol,
+    finished_rows,
+    run_stages,
+    stage_cases,
+    wall_lines,
+)
+
+PROTOCOL = SweepProtocol(
+    "acrobot", states=4, robust_states=2, levels=(0.25, 0.5, 1.0), torque_states=1
+)
+RECOVERABLE = {(0.25, 1), (0.25, 3), (0.5, 0), (1.0, 2)}
+"""(level, index) pairs the fake oracle finds a plan for."""
+
+
+def _fake_row(case, duration):
+    """A row as run_case writes it: the oracle recovers RECOVERABLE, K_B succeeds on index 0."""
+    row = dict.fromkeys(runner.COLUMNS, "")
+    row.update(key=case.key, **{name: getattr(case, name) for name in runner.CASE_COLUMNS})
+    if case.controller == ORACLE:
+        success = (case.level, case.index) in RECOVERABLE
+    else:
+        success = case.index == 0 and case.plant == "pinned"
+    row.update(outcome="converged" if success else "fell", success=success, wall_s=1.0)
+    return row
+
+
+@pytest.fixture
+def fake_runs(monkeypatch):
+    monkeypatch.setattr(runner, "run_case", _fake_row)
+
+
+def test_robustness_perturbs_only_oracle_recoverable_states_of_the_two_lowest_levels(
+    tmp_path, fake_runs
+):
+    table = tmp_path / "sweep.csv"
+    rows = run_stages(PROTOCOL, table, ("nominal", "oracle", "robustness"), serial=True)
+    robust = [r for r in rows if r["perturbation"] != "nominal"]
+    states = {(float(r["level"]), int(r["index"])) for r in robust}
+    assert states == {(0.25, 1), (0.25, 3), (0.5, 0)}
+    assert {r["perturbation"] for r in robust} == set(PERTURBATIONS) - {"nominal"}
+    per_state = len(PROTOCOL.controllers) * (len(PERTURBATIONS) - 1)
+    assert len(robust) == per_state * len(states)
+
+
+def test_mujoco_reruns_every_nominal_pinned_success_and_nothing_else(tmp_path, fake_runs):
+    table = tmp_path / "sweep.csv"
+    rows = run_stages(PROTOCOL, table, ("nominal", "oracle", "mujoco"), serial=True)
+    on_mujoco = [r for r in rows if r["plant"] == "mujoco"]
+    successes = [
+        r
+        for r in rows
+        if r["success"] == "True" and r["controller"] != ORACLE and r["plant"] == "pinned"
+    ]
+    assert sorted((r["controller"], r["level"], r["index"]) for r in on_mujoco) == sorted(
+        (r["controller"], r["level"], r["index"]) for r in successes
+    )
+    assert len(on_mujoco) == len(PROTOCOL.controllers) * len(PROTOCOL.levels)
+
+
+def test_a_rerun_runs_nothing_new_and_the_walls_count_each_run_once(tmp_path, fake_runs):
+    table = tmp_path / "sweep.csv"
+    first = run_stages(PROTOCOL, table, STAGES, serial=True)
+    lines = wall_lines(table)
+    again = run_stages(PROTOCOL, table, STAGES, serial=True)
+    assert len(again) == len(first) == len(finished_rows(table))
+    assert wall_lines(table) == lines
+    assert lines[-1].startswith(f"- the table's {len(first)} cases took {len(first)} s")
+
+
+def test_a_stage_that_is_not_there_is_a_setting_error(tmp_path):
+    with pytest.raises(SettingError, match="stages"):
+        run_stages(PROTOCOL, tmp_path / "sweep.csv", ("nominal", "warmup"))
+    with pytest.raises(SettingError, match="stage"):
+        stage_cases(PROTOCOL, "warmup", [])
+    with pytest.raises(SettingError, match="states"):
+        SweepProtocol("acrobot", states=0)
