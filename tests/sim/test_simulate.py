@@ -95,7 +95,7 @@ def test_a_perturbation_changes_the_plant_and_not_the_controller(models, rabbit_
     for p in (None, perturbation):
         controller = gaitstop.make_controller(rabbit, "balancing", balancing=rabbit_balancing)
         runs.append(gaitstop.simulate(rabbit, controller, x0, duration=0.2, perturbation=p))
-        assert controller.balancing.model is rabbit
+        assert controller.balancing.biped is rabbit
     nominal, lighter = runs
     assert np.max(np.abs(nominal.x - lighter.x)) > 1e-3
     # the lighter robot's GRF carries its own weight, not the model's

@@ -21,12 +21,12 @@ from gaitstop.model.standing_model import StandingModel
 TOLERANCE = 1e-9
 
 
-def grf_offset_quadratic_form(model: StandingModel, q: np.ndarray):
+def grf_offset_quadratic_form(biped: StandingModel, q: np.ndarray):
     """``(b0, M)`` with ``b(q, q̇) = b0 + [q̇ᵀ M_k q̇]_k`` at configuration q (exact)."""
-    n = model.n_links
+    n = biped.n_links
 
     def offset(v):
-        return model.grf_affine(np.concatenate([q, v]))[1]
+        return biped.grf_affine(np.concatenate([q, v]))[1]
 
     b0 = offset(np.zeros(n))
     M = np.zeros((2, n, n))
@@ -52,12 +52,12 @@ def _nonempty_polygons(G: np.ndarray, H: np.ndarray) -> np.ndarray:
     return found
 
 
-def blocked_regions(model: StandingModel, q: np.ndarray, velocity_grid: np.ndarray) -> np.ndarray:
+def blocked_regions(biped: StandingModel, q: np.ndarray, velocity_grid: np.ndarray) -> np.ndarray:
     """Which velocities at configuration q admit no torque keeping the GRF in the cone.
 
     Parameters
     ----------
-    model : StandingModel
+    biped : StandingModel
     q : numpy.ndarray
         Configuration, shape (n,).
     velocity_grid : numpy.ndarray
@@ -70,16 +70,16 @@ def blocked_regions(model: StandingModel, q: np.ndarray, velocity_grid: np.ndarr
     """
     q = np.asarray(q, dtype=float)
     velocities = np.atleast_2d(np.asarray(velocity_grid, dtype=float))
-    if model.n_inputs != 2:
-        return np.array([is_blocked(model, np.concatenate([q, v])) for v in velocities])
-    A, b0 = model.grf_affine(np.concatenate([q, np.zeros(model.n_links)]))
-    _, M = grf_offset_quadratic_form(model, q)
+    if biped.n_inputs != 2:
+        return np.array([is_blocked(biped, np.concatenate([q, v])) for v in velocities])
+    A, b0 = biped.grf_affine(np.concatenate([q, np.zeros(biped.n_links)]))
+    _, M = grf_offset_quadratic_form(biped, q)
     offsets = b0 + np.einsum("pi,kij,pj->pk", velocities, M, velocities)
-    G, _ = torque_space_inequalities(A, np.zeros(2), model.friction_cone, model.torque_limits)
-    cone_matrix, cone_bound = model.friction_cone.inequalities()
+    G, _ = torque_space_inequalities(A, np.zeros(2), biped.friction_cone, biped.torque_limits)
+    cone_matrix, cone_bound = biped.friction_cone.inequalities()
     n_cone = cone_matrix.shape[0]
     bounds = np.empty((velocities.shape[0], G.shape[0]))
     bounds[:, :n_cone] = cone_bound - offsets @ cone_matrix.T
-    finite = model.torque_limits[np.isfinite(model.torque_limits)]
+    finite = biped.torque_limits[np.isfinite(biped.torque_limits)]
     bounds[:, n_cone:] = np.concatenate([finite, finite])
     return ~_nonempty_polygons(G, bounds)

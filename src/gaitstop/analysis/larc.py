@@ -86,10 +86,10 @@ class BracketDistribution:
         return LarcResult(rank, self.dimension, singular, self.field_names)
 
 
-def standing_distribution(model: StandingModel, order: int) -> BracketDistribution:
+def standing_distribution(biped: StandingModel, order: int) -> BracketDistribution:
     """The bracket distribution of a standing model's ``ẋ = f(x) + g(x) u`` (eq. 5)."""
-    twin = SymbolicTwin(model.pin_model)
-    n = model.n_links
+    twin = SymbolicTwin(biped.pin_model)
+    n = biped.n_links
     state = ca.vertcat(twin.q, twin.v)
     drift = ca.vertcat(twin.v, ca.solve(twin.D, -twin.n))
     selection = ca.DM(np.vstack([np.zeros((1, n - 1)), np.eye(n - 1)]))

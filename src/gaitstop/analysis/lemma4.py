@@ -46,7 +46,7 @@ def balancing_grf(controller: BalancingController) -> ca.SX:
     com = twin.com
     com_rate = ca.jtimes(com, q, v)
     com_acceleration = ca.jtimes(com_rate, q, v) + ca.mtimes(ca.jacobian(com, q), accelerations)
-    model = controller.model
+    model = controller.biped
     return model.total_mass * com_acceleration + ca.DM([0.0, model.total_mass * model.gravity])
 
 
@@ -75,7 +75,7 @@ def lemma4(
         Seeded random starts of IPOPT.
     seed : int
     """
-    model = controller.model
+    model = controller.biped
     X = controller.symbols["X"]
     eta = ca.vertcat(
         controller.expressions["y"], controller.expressions["y1"], controller.expressions["y2"]

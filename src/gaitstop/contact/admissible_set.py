@@ -154,12 +154,12 @@ def polytope(G: np.ndarray, h: np.ndarray) -> AdmissibleSet:
     return AdmissibleSet(G, h, not _linear_programme_is_feasible(G, h), None)
 
 
-def admissible_set(model, x: np.ndarray, cone: FrictionCone | None = None) -> AdmissibleSet:
+def admissible_set(biped, x: np.ndarray, cone: FrictionCone | None = None) -> AdmissibleSet:
     """U(x): torques that keep the GRF in the cone, under F_max and the torque limits.
 
     Parameters
     ----------
-    model : StandingModel
+    biped : StandingModel
     x : numpy.ndarray
         State (q, q̇), shape (2n,).
     cone : FrictionCone, optional
@@ -169,20 +169,20 @@ def admissible_set(model, x: np.ndarray, cone: FrictionCone | None = None) -> Ad
     -------
     AdmissibleSet
     """
-    A, b = model.grf_affine(model.check_state(x))
-    G, h = torque_space_inequalities(A, b, cone or model.friction_cone, model.torque_limits)
+    A, b = biped.grf_affine(biped.check_state(x))
+    G, h = torque_space_inequalities(A, b, cone or biped.friction_cone, biped.torque_limits)
     return polytope(G, h)
 
 
-def is_blocked(model, x: np.ndarray, cone: FrictionCone | None = None) -> bool:
+def is_blocked(biped, x: np.ndarray, cone: FrictionCone | None = None) -> bool:
     """Whether U(x) = ∅: no admissible torque keeps the foot from slipping or lifting."""
-    return admissible_set(model, x, cone).is_empty
+    return admissible_set(biped, x, cone).is_empty
 
 
 FEASIBLE, BLOCKED, OUTSIDE_THE_CONE = "feasible", "blocked", "outside the cone"
 
 
-def initial_feasibility(model, x0: np.ndarray, torque0: np.ndarray) -> str:
+def initial_feasibility(biped, x0: np.ndarray, torque0: np.ndarray) -> str:
     """Whether the foot can be held from x0 with actual torques torque0.
 
     Returns
@@ -191,6 +191,6 @@ def initial_feasibility(model, x0: np.ndarray, torque0: np.ndarray) -> str:
         ``"feasible"``; ``"blocked"`` (U(x0) = ∅: no torque keeps the GRF in
         the cone); or ``"outside the cone"`` (the GRF under torque0 already is).
     """
-    if is_blocked(model, x0):
+    if is_blocked(biped, x0):
         return BLOCKED
-    return FEASIBLE if model.friction_cone.contains(model.grf(x0, torque0)) else OUTSIDE_THE_CONE
+    return FEASIBLE if biped.friction_cone.contains(biped.grf(x0, torque0)) else OUTSIDE_THE_CONE

@@ -47,14 +47,14 @@ class BalancingGains:
     k: float = 6.0
 
     @classmethod
-    def for_robot(cls, model: StandingModel) -> BalancingGains:
-        """These gains carried to ``model``'s time scale: every pole times λ.
+    def for_robot(cls, biped: StandingModel) -> BalancingGains:
+        """These gains carried to ``biped``'s time scale: every pole times λ.
 
         λ = T_RABBIT / T (:func:`gaitstop.model.time_scale.speed_ratio`), so
         the closed loop has the same poles in units of the robot's own
         √(ℓ/g); on RABBIT λ = 1 exactly.
         """
-        rate = speed_ratio(model)
+        rate = speed_ratio(biped)
         tuned = cls()
         return cls(
             k0=tuned.k0 * rate**3, k1=tuned.k1 * rate**2, k2=tuned.k2 * rate, k=tuned.k * rate
@@ -88,9 +88,9 @@ class BalancingController:
 
     Parameters
     ----------
-    model : StandingModel
+    biped : StandingModel
     gains : BalancingGains, optional
-        Default :meth:`BalancingGains.for_robot` of ``model``.
+        Default :meth:`BalancingGains.for_robot` of ``biped``.
     Q : numpy.ndarray, optional
         Weight of ``V̇ = −ηᵀQη`` (default identity, as in §5.4).
     compiled : bool
@@ -100,18 +100,18 @@ class BalancingController:
 
     def __init__(
         self,
-        model: StandingModel,
+        biped: StandingModel,
         gains: BalancingGains | None = None,
         Q: np.ndarray | None = None,
         compiled: bool = True,
     ):
         self.compiled = compiled
-        self.model = model
-        self.gains = gains or BalancingGains.for_robot(model)
-        n = model.n_links
+        self.biped = biped
+        self.gains = gains or BalancingGains.for_robot(biped)
+        n = biped.n_links
         self.n_outputs = n - 1
         self.n_extension = n - 2
-        twin = SymbolicTwin(model.pin_model)
+        twin = SymbolicTwin(biped.pin_model)
         self.twin = twin
         self.lyapunov = self._lyapunov(Q)
         self._build(twin)
@@ -124,7 +124,7 @@ class BalancingController:
 
     def _build(self, twin: SymbolicTwin) -> None:
         g = self.gains
-        n = self.model.n_links
+        n = self.biped.n_links
         q, v = twin.q, twin.v
         xi = ca.SX.sym("xi", self.n_extension)
         X = ca.vertcat(q, v, xi)
@@ -144,7 +144,7 @@ class BalancingController:
         for j in range(self.n_extension):
             input_field[2 * n + j, 1 + j] = 1.0
 
-        q_star = self.model.equilibrium[:n]
+        q_star = self.biped.equilibrium[:n]
         integral = self._partial_integral(D, q)
         integral_star = float(ca.Function("h", [q], [integral])(q_star))
         sigma = ca.mtimes(D[0, :], v)

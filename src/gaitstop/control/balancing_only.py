@@ -27,11 +27,11 @@ class BalancingOnly:
         self.balancing = balancing
         self.actuators = actuators
         self.memory = ControllerMemory(balancing.n_extension, actuators, period)
-        self.reset(balancing.model.equilibrium, np.zeros(actuators.torque_limits.size))
+        self.reset(balancing.biped.equilibrium, np.zeros(actuators.torque_limits.size))
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Start a run at x0 with actual torques torque0 (ξ = 0)."""
-        self._turns = self.balancing.model.turns(x0)
+        self._turns = self.balancing.biped.turns(x0)
         self.memory.reset(torque0)
         self.mode = BALANCING
         self.lyapunov = np.nan

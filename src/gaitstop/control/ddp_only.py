@@ -24,7 +24,7 @@ class DDPOnly:
 
     Parameters
     ----------
-    model : StandingModel
+    biped : StandingModel
     actuators : ActuatorModel
     period : float
     balancing : BalancingController
@@ -36,7 +36,7 @@ class DDPOnly:
 
     def __init__(
         self,
-        model: StandingModel,
+        biped: StandingModel,
         actuators: ActuatorModel,
         period: float,
         balancing: BalancingController,
@@ -54,18 +54,18 @@ class DDPOnly:
         for name, value in (("control_weight", control_weight), ("margin", margin)):
             if not (np.isfinite(value) and value >= 0.0):
                 raise SettingError(name, value, "must be finite and >= 0")
-        self.model, self.actuators, self.period = model, actuators, period
+        self.biped, self.actuators, self.period = biped, actuators, period
         self.balancing = balancing
         self.horizon, self.alpha = horizon, alpha
         self.options = SolverOptions(max_iterations=max_iterations)
         self.control_weight = control_weight
-        self.cone_rows = ConeRows(model, margin)
+        self.cone_rows = ConeRows(biped, margin)
         self.memory = ControllerMemory(balancing.n_extension, actuators, period)
-        self.reset(model.equilibrium, np.zeros(model.n_inputs))
+        self.reset(biped.equilibrium, np.zeros(biped.n_inputs))
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Start a run at x0 with actual torques torque0; the first command solves the DDP."""
-        self._turns = self.model.turns(x0)
+        self._turns = self.biped.turns(x0)
         self.memory.reset(torque0)
         self.lyapunov = np.nan
         self.log = ControllerLog()
@@ -76,11 +76,11 @@ class DDPOnly:
     def _plan(self, t: float, x: np.ndarray) -> None:
         z0 = self.memory.ddp_state(x)
         problem = fallback_problem(
-            self.model,
+            self.biped,
             self.actuators,
             self.period,
             z0,
-            self.model.equilibrium,
+            self.biped.equilibrium,
             self.horizon,
             self.cone_rows,
             self.alpha,
@@ -102,9 +102,9 @@ class DDPOnly:
 
     def _balancing_rollout(self, problem, x: np.ndarray) -> np.ndarray:
         """Initial controls: K_B's commands along its own closed loop on the DDP's model."""
-        n = self.model.n_links
+        n = self.biped.n_links
         z, xi = problem.x0.copy(), self.memory.xi.copy()
-        controls = np.empty((self.horizon, self.model.n_inputs))
+        controls = np.empty((self.horizon, self.biped.n_inputs))
         for k in range(self.horizon):
             step = self.balancing.step(z[: 2 * n], xi)
             controls[k] = self.actuators.saturate(step.torque)

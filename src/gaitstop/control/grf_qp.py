@@ -50,15 +50,15 @@ class ConePrediction:
 
 
 def predict_grf(
-    model: StandingModel, actuators: ActuatorModel, x: np.ndarray, torque: np.ndarray, period: float
+    biped: StandingModel, actuators: ActuatorModel, x: np.ndarray, torque: np.ndarray, period: float
 ) -> ConePrediction:
     """Affine prediction of the GRF one period ahead (and now, for ideal actuators)."""
     blend = actuators.blend(period)
-    x_next = x + period * model.dynamics(x, torque)
-    A, b = model.grf_affine(x_next)
+    x_next = x + period * biped.dynamics(x, torque)
+    A, b = biped.grf_affine(x_next)
     prediction_c = A @ ((1.0 - blend) * torque) + b
     if actuators.ideal:
-        now_A, now_b = model.grf_affine(x)
+        now_A, now_b = biped.grf_affine(x)
         return ConePrediction(blend * A, prediction_c, now_A, now_b)
     return ConePrediction(blend * A, prediction_c, None, None)
 
@@ -83,7 +83,7 @@ class GRFController:
 
     Parameters
     ----------
-    model : StandingModel
+    biped : StandingModel
     actuators : ActuatorModel
     period : float
         Control period, s.
@@ -92,12 +92,12 @@ class GRFController:
     """
 
     def __init__(
-        self, model: StandingModel, actuators: ActuatorModel, period: float, margin: float
+        self, biped: StandingModel, actuators: ActuatorModel, period: float, margin: float
     ):
-        self.model, self.actuators, self.period, self.margin = model, actuators, period, margin
+        self.biped, self.actuators, self.period, self.margin = biped, actuators, period, margin
         self.blend = actuators.blend(period)
-        self.G, self.h = tightened_cone(model.friction_cone, margin)
-        m = model.n_inputs
+        self.G, self.h = tightened_cone(biped.friction_cone, margin)
+        m = biped.n_inputs
         faces = self.G.shape[0] * (2 if actuators.ideal else 1)
         self.n_rows = faces + 1 + m
         self.qp = proxsuite.proxqp.dense.QP(m, 0, self.n_rows)
@@ -106,7 +106,7 @@ class GRFController:
         self.qp.settings.max_iter = 200
         self.initialised = False
         self.identity = np.eye(m)
-        self.limits = model.torque_limits
+        self.limits = biped.torque_limits
 
     def rows(self, prediction: ConePrediction, torque, lyapunov_rate, lyapunov, growth):
         """``(C, upper)`` of every inequality ``C u ≤ upper`` of the QP."""

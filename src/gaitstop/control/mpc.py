@@ -115,8 +115,8 @@ class MPCSettings:
         return len(self.intervals)
 
     @classmethod
-    def for_robot(cls, model: StandingModel, **given) -> MPCSettings:
-        """The default settings carried to ``model``'s time scale, then ``given`` fields.
+    def for_robot(cls, biped: StandingModel, **given) -> MPCSettings:
+        """The default settings carried to ``biped``'s time scale, then ``given`` fields.
 
         With λ = T_RABBIT / T (:func:`gaitstop.model.time_scale.speed_ratio`):
         the planner's intervals are divided by λ (the same horizon in units of
@@ -125,7 +125,7 @@ class MPCSettings:
         already come from the robot (:func:`~gaitstop.control.margins.uncertainty_margins`).
         On RABBIT λ = 1 exactly and these are the defaults.
         """
-        rate = speed_ratio(model)
+        rate = speed_ratio(biped)
         tuned = cls()
         scaled = cls(
             intervals=tuple(interval / rate for interval in tuned.intervals),

@@ -39,14 +39,14 @@ def chain_weights(thesis: np.ndarray, n_links: int) -> np.ndarray:
 class RobotStep:
     """RK4 over one period of ``ż = (q̇, q̈(q, q̇, τ), a (u − τ))`` with its Jacobians."""
 
-    def __init__(self, model: StandingModel, actuators: ActuatorModel, period: float):
-        self.model, self.actuators, self.time_step = model, actuators, period
-        self.n = model.n_links
-        self.m = model.n_inputs
+    def __init__(self, biped: StandingModel, actuators: ActuatorModel, period: float):
+        self.biped, self.actuators, self.time_step = biped, actuators, period
+        self.n = biped.n_links
+        self.m = biped.n_inputs
         self.filtered = not actuators.ideal
         self.state_dimension = 2 * self.n + (self.m if self.filtered else 0)
         self.control_dimension = self.m
-        self._data = model.pin_model.createData()
+        self._data = biped.pin_model.createData()
         self._tau = np.zeros(self.n)
         nz, n, m = self.state_dimension, self.n, self.m
         self._fz_template = np.zeros((nz, nz))
@@ -62,7 +62,7 @@ class RobotStep:
         torque = z[2 * n :] if self.filtered else u
         tau = self._tau
         tau[1:] = torque
-        pin_model = self.model.pin_model
+        pin_model = self.biped.pin_model
         if not with_jacobian:
             a = pin.aba(pin_model, self._data, q, v, tau)
             if self.filtered:
@@ -164,21 +164,21 @@ class ConeRows:
     Pinocchio's analytic centroidal-dynamics and ABA derivatives.
     """
 
-    def __init__(self, model: StandingModel, margin: float = 0.0):
-        G, h = model.friction_cone.inequalities()
+    def __init__(self, biped: StandingModel, margin: float = 0.0):
+        G, h = biped.friction_cone.inequalities()
         self.G = G
         self.h = h - margin * np.linalg.norm(G, axis=1)
-        self.model = model
-        self._data = model.pin_model.createData()
-        self._tau = np.zeros(model.n_links)
+        self.biped = biped
+        self._data = biped.pin_model.createData()
+        self._tau = np.zeros(biped.n_links)
 
     def values(self, q, v, torque) -> np.ndarray:
         """h at (q, q̇, τ)."""
-        return self.h - self.G @ self.model.grf(np.concatenate([q, v]), torque)
+        return self.h - self.G @ self.biped.grf(np.concatenate([q, v]), torque)
 
     def jacobians(self, q, v, torque) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(∂h/∂q, ∂h/∂q̇, ∂h/∂τ)``."""
-        pin_model, data = self.model.pin_model, self._data
+        pin_model, data = self.biped.pin_model, self._data
         self._tau[1:] = torque
         ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(pin_model, data, q, v, self._tau)
         a = data.ddq.copy()
@@ -194,7 +194,7 @@ class ConeRows:
 
 
 def fallback_problem(
-    model: StandingModel,
+    biped: StandingModel,
     actuators: ActuatorModel,
     period: float,
     z0: np.ndarray,
@@ -205,13 +205,13 @@ def fallback_problem(
     control_weight: float,
 ) -> ShootingProblem:
     """K_D's problem: from z0 to the target x_f over ``horizon`` periods (eq. 113-115, 120-123)."""
-    n = model.n_links
-    dynamics = RobotStep(model, actuators, period)
+    n = biped.n_links
+    dynamics = RobotStep(biped, actuators, period)
     running = HuberCost(
         chain_weights(THESIS_RUNNING_WEIGHTS, n), np.full(2 * n, 0.1), target, control_weight
     )
     terminal = HuberCost(chain_weights(THESIS_TERMINAL_WEIGHTS, n), np.full(2 * n, 0.01), target)
-    limits = model.torque_limits
+    limits = biped.torque_limits
     constraints = [ControlBounds(-limits, limits)]
     if dynamics.filtered:
 

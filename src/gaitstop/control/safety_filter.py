@@ -56,7 +56,7 @@ class SafetyFilter:
 
     Parameters
     ----------
-    model : StandingModel
+    biped : StandingModel
     actuators : ActuatorModel
     period : float
         Control period, s.
@@ -66,14 +66,14 @@ class SafetyFilter:
 
     def __init__(
         self,
-        model: StandingModel,
+        biped: StandingModel,
         actuators: ActuatorModel,
         period: float,
         cone: tuple[np.ndarray, np.ndarray],
     ):
-        self.model, self.actuators, self.period = model, actuators, period
+        self.biped, self.actuators, self.period = biped, actuators, period
         self.G, self.h = cone
-        m = model.n_inputs
+        m = biped.n_inputs
         self.m = m
         faces = self.G.shape[0] * (2 if actuators.ideal else 1)
         self.qp = proxsuite.proxqp.dense.QP(m + 1, 0, faces + 1 + m)
@@ -89,7 +89,7 @@ class SafetyFilter:
     def filter(self, x: np.ndarray, torque: np.ndarray, command: np.ndarray) -> FilteredCommand:
         """Filter the planner's ``command`` at state ``x``, estimated actual torques ``torque``."""
         command = self.actuators.saturate(command)
-        prediction = predict_grf(self.model, self.actuators, x, torque, self.period)
+        prediction = predict_grf(self.biped, self.actuators, x, torque, self.period)
         matrices = [prediction.M]
         offsets = [prediction.c]
         if prediction.now_matrix is not None:

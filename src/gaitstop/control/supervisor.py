@@ -105,8 +105,8 @@ class SwitchingSettings:
             raise SettingError("ddp_solver", self.ddp_solver, "'python' or 'compiled'")
 
     @classmethod
-    def for_robot(cls, model: StandingModel, **given) -> SwitchingSettings:
-        """The default settings carried to ``model``, then ``given`` fields.
+    def for_robot(cls, biped: StandingModel, **given) -> SwitchingSettings:
+        """The default settings carried to ``biped``, then ``given`` fields.
 
         ΔT (a duration) is divided by λ = T_RABBIT / T
         (:mod:`gaitstop.model.time_scale`; exactly 1 on RABBIT). The cone
@@ -116,7 +116,7 @@ class SwitchingSettings:
         MPC's margins come from the robot's uncertainty instead,
         :func:`~gaitstop.control.margins.uncertainty_margins`).
         """
-        scaled = replace(cls(), max_grf_duration=cls().max_grf_duration / speed_ratio(model))
+        scaled = replace(cls(), max_grf_duration=cls().max_grf_duration / speed_ratio(biped))
         return replace(scaled, **given)
 
 
@@ -148,7 +148,7 @@ class SwitchingController:
 
     Parameters
     ----------
-    model : StandingModel
+    biped : StandingModel
     actuators : ActuatorModel
     period : float
         Control period, s.
@@ -159,18 +159,18 @@ class SwitchingController:
 
     def __init__(
         self,
-        model: StandingModel,
+        biped: StandingModel,
         actuators: ActuatorModel,
         period: float,
         settings: SwitchingSettings | None = None,
         balancing: BalancingController | None = None,
     ):
-        self.model, self.actuators, self.period = model, actuators, period
-        self.settings = settings or SwitchingSettings.for_robot(model)
-        self.balancing = balancing or BalancingController(model)
-        self.grf = GRFController(model, actuators, period, self.settings.margin)
-        self.safety = GRFController(model, actuators, period, self.settings.safety_margin)
-        self.cone_rows = ConeRows(model, self.settings.ddp_margin)
+        self.biped, self.actuators, self.period = biped, actuators, period
+        self.settings = settings or SwitchingSettings.for_robot(biped)
+        self.balancing = balancing or BalancingController(biped)
+        self.grf = GRFController(biped, actuators, period, self.settings.margin)
+        self.safety = GRFController(biped, actuators, period, self.settings.safety_margin)
+        self.cone_rows = ConeRows(biped, self.settings.ddp_margin)
         self.memory = ControllerMemory(self.balancing.n_extension, actuators, period)
         self.ddp_options = SolverOptions(
             variant=self.settings.ddp_variant, max_iterations=self.settings.ddp_max_iterations
@@ -184,7 +184,7 @@ class SwitchingController:
             from gaitstop.control.compiled_fallback import CompiledFallback
 
             self._compiled = CompiledFallback(
-                model,
+                biped,
                 actuators,
                 period,
                 self.settings.ddp_horizon,
@@ -192,14 +192,14 @@ class SwitchingController:
                 self.settings.ddp_control_weight,
                 self.settings.ddp_max_iterations,
             )
-        self._enter = tightened_cone(model.friction_cone, self.settings.margin)
-        self._exit = tightened_cone(model.friction_cone, self.settings.exit_margin)
-        self._cone = tightened_cone(model.friction_cone, self.settings.safety_margin)
-        self.reset(model.equilibrium, np.zeros(model.n_inputs))
+        self._enter = tightened_cone(biped.friction_cone, self.settings.margin)
+        self._exit = tightened_cone(biped.friction_cone, self.settings.exit_margin)
+        self._cone = tightened_cone(biped.friction_cone, self.settings.safety_margin)
+        self.reset(biped.equilibrium, np.zeros(biped.n_inputs))
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Start a run at x0 with actual torques torque0: K_B active, empty log."""
-        self._turns = self.model.turns(x0)
+        self._turns = self.biped.turns(x0)
         self.memory.reset(torque0)
         self.mode = BALANCING
         self.lyapunov = np.nan
@@ -229,7 +229,7 @@ class SwitchingController:
     def _solve_ddp(self, t: float, x: np.ndarray, balancing_torque: np.ndarray) -> None:
         settings = self.settings
         horizon_time = settings.ddp_horizon * self.period
-        target = x + horizon_time * self.model.dynamics(x, balancing_torque)
+        target = x + horizon_time * self.biped.dynamics(x, balancing_torque)
         z0 = self.memory.ddp_state(x)
         initial = np.tile(self.memory.torque, (settings.ddp_horizon, 1))
         started = time.perf_counter()
@@ -237,7 +237,7 @@ class SwitchingController:
             result = self._compiled.solve(z0, target, initial)
         else:
             problem = fallback_problem(
-                self.model,
+                self.biped,
                 self.actuators,
                 self.period,
                 z0,
@@ -277,7 +277,7 @@ class SwitchingController:
             self._started = True
             self.log.balancing_starts.append((t, lyapunov))
             self.log.activations[BALANCING] += 1
-        prediction = predict_grf(self.model, self.actuators, x, self.memory.torque, self.period)
+        prediction = predict_grf(self.biped, self.actuators, x, self.memory.torque, self.period)
         command = self._select(t, x, u_b, lyapunov, prediction)
         if not prediction.satisfies(command, *self._cone):
             rate = self.balancing.lyapunov_rate(x, self.memory.xi)

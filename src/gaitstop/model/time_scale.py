@@ -18,12 +18,12 @@ REFERENCE_TIME_SCALE = float.fromhex("0x1.11b32fa83e028p-2")
 """RABBIT's √(ℓ/g), s: ℓ = 0.700125 m centre-of-mass height at x*, g = 9.8 m/s²."""
 
 
-def time_scale(model: StandingModel) -> float:
+def time_scale(biped: StandingModel) -> float:
     """T = √(ℓ/g), s, with ℓ the centre of mass height at the upright equilibrium."""
-    height = float(model.com(model.equilibrium[: model.n_links])[1])
-    return math.sqrt(height / model.gravity)
+    height = float(biped.com(biped.equilibrium[: biped.n_links])[1])
+    return math.sqrt(height / biped.gravity)
 
 
-def speed_ratio(model: StandingModel) -> float:
+def speed_ratio(biped: StandingModel) -> float:
     """λ = T_RABBIT / T: how much faster the robot's own dynamics are than RABBIT's."""
-    return REFERENCE_TIME_SCALE / time_scale(model)
+    return REFERENCE_TIME_SCALE / time_scale(biped)

@@ -92,9 +92,9 @@ def make_controller(
 
         _unknown(name, settings, [f.name for f in dataclasses.fields(MPCSettings)])
         return MPCController(biped, actuators, period, MPCSettings.for_robot(biped, **settings))
-    if balancing is not None and balancing.model is not biped:
+    if balancing is not None and balancing.biped is not biped:
         raise SettingError(
-            "balancing", balancing.model.name, f"K_B was built for another model than {biped.name}"
+            "balancing", balancing.biped.name, f"K_B was built for another model than {biped.name}"
         )
     balancing = balancing or BalancingController(biped)
     if name == "balancing":

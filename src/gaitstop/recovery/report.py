@@ -12,11 +12,11 @@ from gaitstop.viz.scene import write_animation_html
 from gaitstop.viz.scene_parts import DEFAULT_CAMERA
 
 
-def summary_dict(result, model) -> dict:
+def summary_dict(result, biped) -> dict:
     """The run's summary as plain data."""
     settle = result.settling_time()
     return {
-        "robot": model.name,
+        "robot": biped.name,
         "outcome": result.outcome,
         "success": result.success,
         "simulated_s": float(result.t[-1]),
@@ -78,7 +78,7 @@ def write_time_series(result, path: Path) -> Path:
     return path
 
 
-def write_report(result, model, directory: Path, camera: str = DEFAULT_CAMERA) -> list[Path]:
+def write_report(result, biped, directory: Path, camera: str = DEFAULT_CAMERA) -> list[Path]:
     """Write every file of a run into ``directory``; returns their paths.
 
     ``camera`` is the animation's first view (one of
@@ -87,10 +87,10 @@ def write_report(result, model, directory: Path, camera: str = DEFAULT_CAMERA) -
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     summary = directory / "summary.json"
-    summary.write_text(json.dumps(summary_dict(result, model), indent=2))
+    summary.write_text(json.dumps(summary_dict(result, biped), indent=2))
     return [
         summary,
         write_time_series(result, directory / "time_series.csv"),
-        *standard_figures(result, model.friction_cone, model.name, directory),
-        write_animation_html(result, model, directory / "animation.html", camera),
+        *standard_figures(result, biped.friction_cone, biped.name, directory),
+        write_animation_html(result, biped, directory / "animation.html", camera),
     ]

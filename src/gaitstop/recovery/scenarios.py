@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitstop.errors import SettingError
 from gaitstop.model.standing_model import StandingModel
 
 THESIS_STATE = np.array([1.39, 0.52, -0.69, 0.5, -0.8, -1.2])
@@ -25,8 +26,8 @@ SCENARIOS = ("thesis", "hard", "mild", "push")
 PUSH_SPEEDS = {"mild": 0.3, "push": 0.6}
 
 
-def scenario_state(name: str, model: StandingModel) -> np.ndarray:
-    """The initial state of scenario ``name`` for ``model``.
+def scenario_state(name: str, biped: StandingModel) -> np.ndarray:
+    """The initial state of scenario ``name`` for ``biped``.
 
     ``thesis`` and ``hard`` are RABBIT's (3 links); ``mild`` and ``push`` add
     ±0.3 or ±0.6 rad/s (alternating) to the joint velocities and −0.05 rad to
@@ -34,19 +35,20 @@ def scenario_state(name: str, model: StandingModel) -> np.ndarray:
 
     Raises
     ------
-    ValueError
-        Unknown name, or a RABBIT scenario asked of a chain with another link count.
+    SettingError
+        Unknown name, or a RABBIT scenario asked of a chain with another link count
+        (a ``ValueError`` too).
     """
     if name not in SCENARIOS:
-        raise ValueError(f"unknown scenario {name!r}; choose from {SCENARIOS}")
+        raise SettingError("scenario", name, f"one of {SCENARIOS}")
     if name in PUSH_SPEEDS:
-        n = model.n_links
+        n = biped.n_links
         offset = np.zeros(2 * n)
         offset[0] = -0.05
         offset[n:] = PUSH_SPEEDS[name] * (-1.0) ** np.arange(n)
-        return model.equilibrium + offset
-    if model.n_links != 3:
-        raise ValueError(
-            f"scenario {name!r} is a 3-link RABBIT state; {model.name} has {model.n_links}"
+        return biped.equilibrium + offset
+    if biped.n_links != 3:
+        raise SettingError(
+            "scenario", name, f"a 3-link RABBIT state; {biped.name} has {biped.n_links} links"
         )
     return (THESIS_STATE if name == "thesis" else HARD_STATE).copy()

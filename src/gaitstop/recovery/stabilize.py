@@ -22,7 +22,7 @@ from gaitstop.sim.simulate import simulate
 __all__ = ["CONTROLLERS", "StabilizeResult", "check_initial_state", "stabilize"]
 
 
-def check_initial_state(model: StandingModel, x0: np.ndarray, torque0: np.ndarray) -> None:
+def check_initial_state(biped: StandingModel, x0: np.ndarray, torque0: np.ndarray) -> None:
     """Raise :class:`InfeasibleStateError` unless the foot can be held at x0.
 
     x0 is infeasible when a joint is beyond its position or velocity limits,
@@ -32,38 +32,38 @@ def check_initial_state(model: StandingModel, x0: np.ndarray, torque0: np.ndarra
     already outside; initial torques beyond the limits are a
     :class:`SettingError` naming them.
     """
-    limits = model.torque_limits
+    limits = biped.torque_limits
     if np.any(np.abs(torque0) > limits + 1e-9):
         raise SettingError(
             "initial_torque", torque0.tolist(), f"beyond the torque limits ±{limits.tolist()} N m"
         )
-    q = x0[: model.n_links]
-    _check_joint_limits(model, x0)
-    heights = model.joint_heights(q)
-    com_height = float(model.com(q)[1])
+    q = x0[: biped.n_links]
+    _check_joint_limits(biped, x0)
+    heights = biped.joint_heights(q)
+    com_height = float(biped.com(q)[1])
     if com_height <= 0.0 or np.min(heights) < -1e-9:
         raise InfeasibleStateError(
             x0,
             f"the robot is below the ground (centre of mass at {com_height:.3g} m, lowest joint"
             f" at {np.min(heights):.3g} m)",
         )
-    feasibility = initial_feasibility(model, x0, torque0)
+    feasibility = initial_feasibility(biped, x0, torque0)
     if feasibility == BLOCKED:
         raise InfeasibleStateError(x0, "blocked: no torque keeps the GRF in the friction cone")
     if feasibility == OUTSIDE_THE_CONE:
         raise InfeasibleStateError(
             x0,
             "the GRF with the initial actuator torques is outside the friction cone",
-            model.grf(x0, torque0),
+            biped.grf(x0, torque0),
         )
 
 
-def _check_joint_limits(model: StandingModel, x0: np.ndarray) -> None:
+def _check_joint_limits(biped: StandingModel, x0: np.ndarray) -> None:
     """Raise :class:`InfeasibleStateError` naming the first joint of x0 beyond its limits."""
-    n = model.n_links
+    n = biped.n_links
     angles, speeds = x0[1:n], x0[n + 1 :]
-    names = model.chain.joint_names
-    for k, ((low, high), speed) in enumerate(zip(model.position_limits, model.velocity_limits)):
+    names = biped.chain.joint_names
+    for k, ((low, high), speed) in enumerate(zip(biped.position_limits, biped.velocity_limits)):
         if not low - 1e-9 <= angles[k] <= high + 1e-9:
             raise InfeasibleStateError(
                 x0,

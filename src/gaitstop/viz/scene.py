@@ -43,16 +43,16 @@ from gaitstop.viz.stick_figure import chain_points
 class RecoveryScene:
     """Builds the scene of a standing model on a meshcat visualizer and animates a run."""
 
-    def __init__(self, visualizer: meshcat.Visualizer, model):
-        self.vis, self.model = visualizer, model
+    def __init__(self, visualizer: meshcat.Visualizer, biped):
+        self.vis, self.biped = visualizer, biped
         self.root = visualizer["gaitstop"]
-        rest = chain_points(model, model.equilibrium[: model.n_links])
+        rest = chain_points(biped, biped.equilibrium[: biped.n_links])
         longest = float(np.max(np.linalg.norm(np.diff(rest, axis=0), axis=1)))
         self.radius = 0.08 * max(longest, 0.05)
         self._build()
 
     def _build(self) -> None:
-        vis, model = self.root, self.model
+        vis, model = self.root, self.biped
         rest = chain_points(model, model.equilibrium[: model.n_links])
         height = float(rest[-1, 1])
         self.height = height
@@ -77,7 +77,7 @@ class RecoveryScene:
     def _draw_visuals(self) -> bool:
         """The source's visuals, each fixed in its chain link's frame; False if none drew."""
         count = 0
-        for i, pairs in enumerate(self.model.chain.visuals):
+        for i, pairs in enumerate(self.biped.chain.visuals):
             for k, (visual, pose) in enumerate(pairs):
                 shape = _visual_geometry(visual)
                 if shape is None:
@@ -99,7 +99,7 @@ class RecoveryScene:
 
     def _draw_segments(self, rest: np.ndarray) -> None:
         """Cylinders from each joint to the next (when the source has no visuals)."""
-        for i in range(self.model.n_links):
+        for i in range(self.biped.n_links):
             length = float(np.linalg.norm(rest[i + 1] - rest[i]))
             node = self.root[f"robot/link{i}/segment"]
             node.set_object(
@@ -111,16 +111,16 @@ class RecoveryScene:
 
     def _link_frame_point(self, i: int, rest: np.ndarray) -> np.ndarray:
         """The end of link i's segment in link i's own frame."""
-        angle = float(np.sum(self.model.equilibrium[: i + 1]))
+        angle = float(np.sum(self.biped.equilibrium[: i + 1]))
         c, s = np.cos(angle), np.sin(angle)
         offset = rest[i + 1] - rest[i]
         return np.array([c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1]])
 
     def pose(self, q, grf, mode, target) -> None:
         """Pose links, GRF arrow and mode marker on ``target`` (a visualizer or a frame)."""
-        points = chain_points(self.model, q)
+        points = chain_points(self.biped, q)
         angles = np.cumsum(q)
-        for i in range(self.model.n_links):
+        for i in range(self.biped.n_links):
             frame = rotation_y(-float(angles[i]))
             frame[:3, 3] = [points[i, 0], 0.0, points[i, 1]]
             target[f"robot/link{i}"].set_transform(frame)
@@ -134,7 +134,7 @@ class RecoveryScene:
         the first second slowed down.
         """
         clip = animation.Animation(default_framerate=frames_per_second)
-        n = self.model.n_links
+        n = self.biped.n_links
         self.pose(result.x[0, :n], result.grf[0], str(result.mode[0]), self.root)
         times, window = frame_times(float(result.t[-1]), frames_per_second)
         indices = np.searchsorted(result.t, times).clip(0, result.t.size - 1)
@@ -186,23 +186,23 @@ def _visual_geometry(visual):
     return None if loader is None else loader.from_file(str(path))
 
 
-def write_animation_html(result, model, path: Path, camera: str = DEFAULT_CAMERA) -> Path:
+def write_animation_html(result, biped, path: Path, camera: str = DEFAULT_CAMERA) -> Path:
     """The run as a self-contained HTML animation (no server, no network).
 
     Parameters
     ----------
     result : SimulationResult
-    model : StandingModel
+    biped : StandingModel
     path : pathlib.Path
     camera : str
         The first view, one of :data:`~gaitstop.viz.scene_parts.CAMERA_PRESETS` (the
         page switches between them).
     """
     window = RecordingWindow()
-    scene = RecoveryScene(meshcat.Visualizer(window=window), model)
+    scene = RecoveryScene(meshcat.Visualizer(window=window), biped)
     scene.set_camera(camera)
     timeline = scene.animate(result)
-    title = f"{model.name} standing recovery"
+    title = f"{biped.name} standing recovery"
     return write_page(
-        window, path, timeline, scene.height, model.friction_cone, MODE_COLOURS, title
+        window, path, timeline, scene.height, biped.friction_cone, MODE_COLOURS, title
     )

@@ -5,18 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 
-def chain_points(model, q: np.ndarray) -> np.ndarray:
+def chain_points(biped, q: np.ndarray) -> np.ndarray:
     """Plane positions of the foot, every joint and the chain's tip, shape (n + 1, 2).
 
     Parameters
     ----------
-    model : StandingModel
+    biped : StandingModel
         The chain (link lengths from its joint positions; the last link's
         length is twice its centre-of-mass offset).
     q : numpy.ndarray
         Link 0's angle from the horizontal, then the relative joint angles (rad).
     """
-    chain = model.chain
+    chain = biped.chain
     points = [np.zeros(2)]
     angle = 0.0
     for i in range(chain.n_links):
@@ -33,14 +33,14 @@ def chain_points(model, q: np.ndarray) -> np.ndarray:
     return np.array(points)
 
 
-def draw_configuration(axes, model, q: np.ndarray, title: str = "configuration") -> None:
+def draw_configuration(axes, biped, q: np.ndarray, title: str = "configuration") -> None:
     """Draw the chain at ``q`` (links, joints, foot, ground) on a matplotlib ``axes``.
 
     The upright equilibrium is drawn faintly behind it, and each joint is
     labelled with its coordinate (q0 at the foot: link 0 from the horizontal).
     """
-    upright = chain_points(model, model.equilibrium[: model.n_links])
-    points = chain_points(model, q)
+    upright = chain_points(biped, biped.equilibrium[: biped.n_links])
+    points = chain_points(biped, q)
     reach = float(np.max(np.abs(np.concatenate([upright, points])))) * 1.15
     axes.axhline(0.0, color="#8c8c8c", linewidth=2.0)
     axes.plot(*upright.T, color="#bbbbbb", linewidth=3.0, solid_capstyle="round", label="upright")
