@@ -151,3 +151,21 @@ def test_errors_cross_process_boundaries_with_their_message_and_attributes():
         copy = pickle.loads(pickle.dumps(error))
         assert type(copy) is type(error) and str(copy) == str(error)
         assert copy.__dict__.keys() == error.__dict__.keys()
+
+
+def test_one_except_clause_catches_every_gaitstop_error():
+    """``except gaitstop.GaitstopError`` catches each typed error the package raises."""
+    import inspect
+
+    from gaitstop import errors
+
+    raised = [
+        value
+        for value in vars(errors).values()
+        if inspect.isclass(value)
+        and issubclass(value, Exception)
+        and value.__module__ == errors.__name__
+    ]
+    assert len(raised) > 5
+    assert all(issubclass(error, gaitstop.GaitstopError) for error in raised)
+    assert "GaitstopError" in gaitstop.__all__

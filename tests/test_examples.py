@@ -6,6 +6,7 @@ from pathlib import Path
 
 import nbclient
 import nbformat
+import pytest
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -45,6 +46,7 @@ def test_the_sweep_example_writes_a_table_and_its_rates(tmp_path):
     assert "| mpc | 0.25 | 1 |" in output and "| switching | 0.25 | 1 |" in output
 
 
+@pytest.mark.slow  # a Jupyter kernel runs the whole notebook: ~45 s
 def test_the_notebook_executes_and_shows_the_viewer_and_figures(tmp_path):
     notebook = nbformat.read(EXAMPLES / "gaitstop_tour.ipynb", as_version=4)
     client = nbclient.NotebookClient(

@@ -5,6 +5,7 @@ from gaitstop.control.balancing import BalancingGains
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.mpc_problem import PlannerWeights
 from gaitstop.control.supervisor import SwitchingSettings
+from gaitstop.errors import GaitstopError
 from gaitstop.model import StandingModel, load_biped
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.example_robots import load_example_robot
@@ -26,6 +27,7 @@ __all__ = [
     "BalancingGains",
     "Controller",
     "FrictionCone",
+    "GaitstopError",
     "MPCSettings",
     "MujocoPlant",
     "Perturbation",

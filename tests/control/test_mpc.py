@@ -98,7 +98,10 @@ def test_mpc_holds_the_equilibrium_without_moving(rabbit, mpc):
     assert np.max(np.linalg.norm(result.x - rabbit.equilibrium, axis=1)) < 1e-6
 
 
-@pytest.mark.parametrize("name", ["acrobot", "chain4"])
+@pytest.mark.parametrize(
+    "name",
+    ["acrobot", pytest.param("chain4", marks=pytest.mark.slow)],  # chain4's C compile: ~80 s
+)
 def test_mpc_recovers_other_robots_from_a_mild_push(models, name):
     model = models[name]
     x0 = gaitstop.scenario_state("mild", model)
