@@ -17,7 +17,7 @@ from gaitstop.model.joint_selection import choose_feet, select_joints
 from gaitstop.model.posture import parse_up_axis, resolve_posture
 from gaitstop.model.reduction import reduce_to_planar_chain
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.model.urdf_tree import parse_urdf
+from gaitstop.model.urdf_tree import KinematicTree, parse_urdf
 
 ENCODING_DECLARATION = re.compile(rb"""^\s*<\?xml[^>]*encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""")
 OPTIONS_ELEMENT = "gaitstop"
@@ -204,12 +204,42 @@ def load_biped(
     )
     planar, zeroed = selection.planar_posture(joint_values)
     tree = parse_urdf(given.text, given.label, planar, up) if planar else nominal
-    chain = reduce_to_planar_chain(tree, feet, selection, zeroed)
     cone = FrictionCone(
         mu=defaults.friction_coefficient if friction_coefficient is None else friction_coefficient,
         f_max=defaults.max_normal_force if max_normal_force is None else max_normal_force,
     )
-    return StandingModel(chain, defaults.gravity if gravity is None else gravity, cone)
+    return StandingModel(
+        reduce_to_planar_chain(tree, feet, selection, zeroed),
+        defaults.gravity if gravity is None else gravity,
+        cone,
+    )
+
+
+def standing_model_from_tree(
+    tree: KinematicTree, gravity: float, friction_cone: FrictionCone
+) -> StandingModel:
+    """The standing model of an already parsed robot, as :func:`load_biped` makes it by default.
+
+    The feet are found by name, the automatic joint selection applies and
+    the posture is the URDF's zero: what ``load_biped(source)`` gives with no
+    options, without reading or parsing the description again (a walker's
+    legs-together model, :meth:`gaitstop.walking.Walker.standing_model`).
+
+    Parameters
+    ----------
+    tree : KinematicTree
+        From :func:`~gaitstop.model.urdf_tree.parse_urdf`.
+    gravity : float
+        m/s².
+    friction_cone : FrictionCone
+
+    Returns
+    -------
+    StandingModel
+    """
+    feet = choose_feet(tree, None, None)
+    selection = select_joints(tree, feet, (), None)
+    return StandingModel(reduce_to_planar_chain(tree, feet, selection, {}), gravity, friction_cone)
 
 
 def _names(name: str, joints: Sequence[str] | None) -> list[str] | None:

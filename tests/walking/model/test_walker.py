@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import gaitstop
 from gaitstop import errors
 from gaitstop.model.catalogue import data_directory
 from gaitstop.walking import load_walker
@@ -145,3 +146,26 @@ def test_heavier_swing_tibia_is_named():
     with pytest.raises(errors.WalkerStructureError, match="mirrored") as caught:
         load_walker(heavier)
     assert set(caught.value.names) == {"stance_tibia", "swing_tibia"}
+
+
+def test_the_walkers_standing_model_is_load_bipeds_without_a_second_parse(walker, monkeypatch):
+    """The legs-together model comes from the walker's own parsed tree: the same model
+    as ``load_biped`` of the same URDF (masses, cone, equilibrium, GRF map), no URDF read."""
+    from gaitstop.model import loader
+
+    expected = gaitstop.load_biped("rabbit5")
+
+    def refused(*arguments, **keywords):
+        raise AssertionError("the URDF was parsed again")
+
+    monkeypatch.setattr(loader, "parse_urdf", refused)
+    monkeypatch.setattr(loader, "read_source", refused)
+    standing = walker.standing_model()
+    assert (standing.n_links, standing.gravity) == (expected.n_links, expected.gravity)
+    assert standing.friction_cone == expected.friction_cone
+    np.testing.assert_allclose(standing.equilibrium, expected.equilibrium, atol=1e-12)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        x = expected.equilibrium + rng.uniform(-0.3, 0.3, expected.equilibrium.size)
+        for got, want in zip(standing.grf_affine(x), expected.grf_affine(x)):
+            np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-9)

@@ -16,8 +16,9 @@ import pinocchio as pin
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import StateError, WalkerStructureError
 from gaitstop.model.joint_selection import choose_feet, select_joints
-from gaitstop.model.loader import declared_options, read_source
-from gaitstop.model.urdf_tree import parse_urdf
+from gaitstop.model.loader import declared_options, read_source, standing_model_from_tree
+from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.urdf_tree import KinematicTree, parse_urdf
 from gaitstop.walking.model.walker_chain import WalkerChain, reduce_to_walker
 from gaitstop.walking.model.walker_models import build_walker_model
 
@@ -36,6 +37,9 @@ class Walker:
         m/s².
     friction_cone : FrictionCone
         The ground contact's friction pyramid (μ, F_max).
+    tree : KinematicTree
+        The parsed description the chain was reduced from (its standing model
+        is built from it: :meth:`standing_model`).
 
     Attributes
     ----------
@@ -58,8 +62,15 @@ class Walker:
         c (n,): the phase variable θ = c q (see :meth:`phase`).
     """
 
-    def __init__(self, chain: WalkerChain, gravity: float, friction_cone: FrictionCone):
+    def __init__(
+        self,
+        chain: WalkerChain,
+        gravity: float,
+        friction_cone: FrictionCone,
+        tree: KinematicTree,
+    ):
         self.chain = chain
+        self.tree = tree
         self.gravity = float(gravity)
         self.friction_cone = friction_cone
         self.pin_model = build_walker_model(chain, self.gravity, "pinned")
@@ -80,6 +91,15 @@ class Walker:
     def name(self) -> str:
         """The robot's name."""
         return self.chain.name
+
+    def standing_model(self) -> StandingModel:
+        """The legs-together standing model of this walker, from its own parsed description.
+
+        What ``gaitstop.load_biped(source)`` gives for the walker's URDF (feet
+        found by name, the legs merged), with the walker's gravity and cone,
+        and without reading or parsing the URDF again.
+        """
+        return standing_model_from_tree(self.tree, self.gravity, self.friction_cone)
 
     def check_state(self, x: np.ndarray, name: str = "x") -> np.ndarray:
         """``x`` as a float array of shape (2n,), or :class:`StateError`."""
@@ -268,4 +288,4 @@ def load_walker(
         mu=options.friction_coefficient if friction_coefficient is None else friction_coefficient,
         f_max=options.max_normal_force,
     )
-    return Walker(chain, options.gravity if gravity is None else gravity, cone)
+    return Walker(chain, options.gravity if gravity is None else gravity, cone, tree)
