@@ -1,1 +1,1 @@
-"""Simulation: the plant protocol and plants, perturbations, and the closed loop."""
+"""Simulation: the plants (a pinned foot, MuJoCo's free foot), the closed loop, its record."""

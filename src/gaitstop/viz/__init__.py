@@ -1,1 +1,1 @@
-"""Figures of a recovery (PNG files; headless)."""
+"""Seeing a run: figures (PNG, headless), the meshcat scene, its offline page and video."""
