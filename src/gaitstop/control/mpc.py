@@ -1,4 +1,4 @@
-"""The deployable recovery controller: receding-horizon iLQR with a safety filter (issue 10).
+"""The deployable recovery controller: receding-horizon iLQR with a safety filter.
 
 Every replanning period (3 ms by default) the plan is moved to the new
 grid (:func:`planner_grid`, fine first, 0.72 s long) and improved by one

@@ -1,4 +1,4 @@
-"""The safety filter: K_G's QP as the last step of every command (issue 10).
+"""The safety filter: K_G's QP as the last step of every command.
 
     minimise   ½ ‖u − u_p‖² + w s
     subject to G (M u + c) − s ‖G_j‖ ≤ h,   s ≥ 0,   |u| ≤ u_max

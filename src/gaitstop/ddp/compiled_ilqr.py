@@ -1,4 +1,4 @@
-"""A compiled iLQR: one whole DDP iteration generated as C (issue 10).
+"""A compiled iLQR: one whole DDP iteration generated as C.
 
 Why this route. The Python DDP spends ~93 % of a K_D solve in its own loop,
 not in Pinocchio, so only a compiled solver loop helps. crocoddyl and
