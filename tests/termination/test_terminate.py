@@ -197,8 +197,8 @@ def test_the_stop_replayed_on_mujoco_lands_the_feet_together_without_slipping(wa
 
 def test_a_stop_without_a_standing_plan_is_put_off_by_a_step(walker, planner, monkeypatch):
     """The stop counts only when the stand from its predicted hand-over is planned too."""
-    from gaitstop import termination
     from gaitstop.oracle import OracleVerdict
+    from gaitstop.termination import terminate as termination
 
     asked = []
 
