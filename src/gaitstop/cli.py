@@ -191,7 +191,9 @@ def _terminate_command(arguments: argparse.Namespace) -> int:
     print(
         f"{arguments.robot}: walking at {arguments.speed} m/s, stop command at "
         + ("the end of the walk" if arguments.stop_at is None else f"t = {arguments.stop_at} s")
-        + f", then standing with the {arguments.controller} controller ...",
+        + f", then standing with the {arguments.controller} controller"
+        + (" (the whole sequence on MuJoCo)" if arguments.plant == "mujoco" else "")
+        + " ...",
         flush=True,
     )
     result = terminate(
@@ -454,7 +456,14 @@ def build_parser() -> argparse.ArgumentParser:
     stop.add_argument(
         "--controller", default="mpc", choices=CONTROLLERS, help="standing controller"
     )
-    stop.add_argument("--plant", default="pinned", choices=PLANTS, help="the standing part's plant")
+    stop.add_argument(
+        "--plant",
+        default="pinned",
+        choices=PLANTS,
+        help="pinned: walk, stop and stand on the pinned foot; mujoco: the walk and stop (planned"
+        " pinned) replayed on MuJoCo's walker, then standing there from its hand-over (success"
+        " also needs < 1 mm slip in the walk and landing; a fall while walking is an error)",
+    )
     stop.add_argument("--standing-duration", type=float, default=5.0, help="simulated s")
     stop.add_argument(
         "--stop-on-convergence", action="store_true", help="end once ||x - x*|| < 1e-2"

@@ -1,10 +1,10 @@
-"""Gait termination: the stopping step (eq. 38), the too-late rule, terminate() and bad requests."""
+"""Gait termination: the stopping step (eq. 38), the too-late rule, terminate() on both plants."""
 
 import numpy as np
 import pytest
 
 import gaitstop
-from gaitstop.errors import RobotDescriptionError, SettingError
+from gaitstop.errors import RobotDescriptionError, SettingError, StepFailureError
 from gaitstop.termination.mujoco_stop import stop_on_mujoco
 from gaitstop.termination.stopping_impact import StoppingImpact
 from gaitstop.termination.stopping_step import StoppingPlanner
@@ -103,6 +103,43 @@ def test_a_mid_step_stop_stops_in_that_step_inside_the_cone(walker, planner):
     assert result.stance_foot_x[-1] == pytest.approx(result.impacts[0][1].step[0])
     assert result.leg_mismatch.max_angle < 1e-6
     np.testing.assert_allclose(result.standing.x[0], result.handover_state)
+    assert result.mujoco_stop is None
+
+
+def test_the_mujoco_plant_walks_stops_and_stands_on_mujoco(walker, planner):
+    """plant="mujoco": the walk replayed on MuJoCo, the standing part from MuJoCo's hand-over."""
+    gait = load_gait(0.4)
+    step = simulate_step(gait.controller(walker), gait.fixed_point)
+    result = gaitstop.terminate(
+        walker,
+        0.4,
+        _stop_time(gait, step, 0.25),
+        controller="switching",
+        plant="mujoco",
+        planner=planner,
+        standing_duration=0.05,
+    )
+    on_mujoco = result.mujoco_stop
+    assert len(on_mujoco.walk.steps) == len(result.step_gaits)
+    np.testing.assert_allclose(result.handover_state, on_mujoco.handover_state)
+    np.testing.assert_allclose(result.standing.x[0], on_mujoco.handover_state, atol=1e-9)
+    assert not result.standing.foot_pinned
+    assert result.success <= on_mujoco.within_slip_bound
+    assert "on MuJoCo" in result.summary()
+
+
+def test_a_fall_while_walking_on_mujoco_is_a_step_failure_that_says_so(monkeypatch):
+    """No hand-over to stand from: a typed error naming the MuJoCo walker, not a result."""
+    from gaitstop.termination import terminate as termination
+
+    def falls(record):
+        raise StepFailureError(0.21, "the hip fell below half its standing height")
+
+    monkeypatch.setattr(termination, "walk_to_stop", lambda *arguments, **options: None)
+    monkeypatch.setattr(termination, "stop_on_mujoco", falls)
+    with pytest.raises(StepFailureError, match="on the MuJoCo walker, the hip fell") as caught:
+        gaitstop.terminate(plant="mujoco")
+    assert caught.value.time == pytest.approx(0.21)
 
 
 def test_a_terminate_run_ends_upright_with_the_mpc_standing(walker, planner, walking_step):

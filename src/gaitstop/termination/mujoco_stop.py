@@ -1,4 +1,4 @@
-"""The walk and the stopping step of a stop record replayed on the MuJoCo walker (issue 7's check).
+"""The walk and the stopping step of a stop record replayed on the MuJoCo walker.
 
 :func:`stop_on_mujoco` walks the record's steps on
 :class:`~gaitstop.walking.mujoco.walker.MujocoWalker` with the same
@@ -17,15 +17,19 @@ ratio over the window, whether the old stance foot stays down (it must: both
 feet end on the ground), and where the landing foot ends relative to the
 stance foot (eq. 38 is ``0``). The state at the window's end, mapped onto the
 legs-together model, is the hand-over for a standing run on MuJoCo's
-standing plant.
+standing plant (:func:`with_mujoco_handover`). :func:`gaitstop.terminate` with
+``plant="mujoco"`` stands from there, and counts the run only when the walk and
+the stopping touchdown on MuJoCo slip less than :data:`SLIP_BOUND`
+(:attr:`MujocoStop.within_slip_bound`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from gaitstop.sim.result import SLIP_TOLERANCE
 from gaitstop.termination.legs_together import LegsTogether
 from gaitstop.termination.result import StopRecord
 from gaitstop.walking.hzd.controller import HZDController
@@ -43,6 +47,9 @@ from gaitstop.walking.mujoco.walker import MujocoWalker
 LANDING_FRACTION = 0.5
 """A swing-foot contact in the stopping step counts as its touchdown past this fraction of
 [θ_c, θ_g] (a contact earlier is the lifting foot still touching)."""
+SLIP_BOUND = SLIP_TOLERANCE
+"""m: a run on MuJoCo whose walk or stopping touchdown slips this much or more has failed (the
+standing part's own bound, :data:`gaitstop.sim.result.SLIP_TOLERANCE`)."""
 
 
 @dataclass(frozen=True)
@@ -83,6 +90,16 @@ class MujocoStop:
     def stopping_step(self) -> MujocoStep:
         """The stopping step's record."""
         return self.walk.steps[-1]
+
+    @property
+    def slip(self) -> float:
+        """The larger of the walk's slip and the stopping touchdown's, m."""
+        return max(self.max_slip, self.touchdown_slip)
+
+    @property
+    def within_slip_bound(self) -> bool:
+        """The walk and the stopping touchdown slipped less than :data:`SLIP_BOUND`."""
+        return bool(self.slip < SLIP_BOUND)
 
 
 class _StartedAtStep:
@@ -218,4 +235,19 @@ def stop_on_mujoco(record: StopRecord, plant: MujocoWalker | None = None) -> Muj
         stance_foot_stayed=last.lift_off_delay >= IMPACT_WINDOW - 0.5 * plant.physics_step,
         handover_state=legs.to_standing(state),
         handover_torque=legs.torque_to_standing(stopping.last),
+    )
+
+
+def with_mujoco_handover(record: StopRecord, on_mujoco: MujocoStop) -> StopRecord:
+    """``record`` handing over where the MuJoCo walker ended: its standing state and torques.
+
+    The walk's samples stay the pinned walker's (the plan the controllers
+    followed); a standing run from the returned record starts from the MuJoCo
+    walker's state at the impact window's end, mapped onto the legs-together
+    model, with the torques held over the window.
+    """
+    return replace(
+        record,
+        handover_state=on_mujoco.handover_state,
+        handover_torque=on_mujoco.handover_torque,
     )

@@ -32,9 +32,24 @@ def termination_summary(result) -> dict:
         "leg_mismatch_rad_per_s": result.leg_mismatch.max_velocity,
         "stopping_step_solve_s": result.plan.solve_time,
         "standing_outcome": result.standing.outcome,
+        "mujoco_walk": _mujoco_walk_summary(result.mujoco_stop),
         "events": [
             {"time_s": time, "kind": kind, "detail": detail} for time, kind, detail in result.events
         ],
+    }
+
+
+def _mujoco_walk_summary(on_mujoco) -> dict | None:
+    """The MuJoCo walk's slips and landing, None on the pinned plant."""
+    if on_mujoco is None:
+        return None
+    return {
+        "walk_slip_mm": 1e3 * float(on_mujoco.max_slip),
+        "landing_slip_mm": 1e3 * float(on_mujoco.touchdown_slip),
+        "landing_friction_ratio": float(on_mujoco.max_touchdown_ratio),
+        "feet_apart_mm": 1e3 * float(on_mujoco.feet_apart),
+        "stance_foot_stayed": bool(on_mujoco.stance_foot_stayed),
+        "within_slip_bound": on_mujoco.within_slip_bound,
     }
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -15,6 +16,9 @@ from gaitstop.termination.stopping_impact import StoppingImpactResult
 from gaitstop.termination.stopping_step import StoppingPlan
 from gaitstop.walking.model.impact import ImpactResult
 from gaitstop.walking.model.walker import Walker
+
+if TYPE_CHECKING:  # mujoco_stop imports StopRecord from here
+    from gaitstop.termination.mujoco_stop import MujocoStop
 
 STANDSTILL_TOLERANCE = 1e-2
 """‖x − x*‖ of the standing state below which the robot stands still."""
@@ -140,21 +144,38 @@ class StopRecord:
 class TerminationResult(StopRecord):
     """The whole run of :func:`gaitstop.terminate`: walking, the stopping step, standing.
 
-    The fields of :class:`StopRecord`, and the standing part.
+    The fields of :class:`StopRecord`, and the standing part. On MuJoCo
+    (``mujoco_stop`` set) the walk's samples are still the pinned walker's
+    (the plan the controllers followed there), the hand-over is the MuJoCo
+    walker's (:func:`gaitstop.termination.mujoco_stop.with_mujoco_handover`)
+    and the MuJoCo walk itself is ``mujoco_stop``.
 
     Attributes
     ----------
     standing : StabilizeResult
         The standing controller's run from ``handover_state``, its time from
         0 at t_g.
+    mujoco_stop : MujocoStop or None
+        The walk and the stopping step replayed on the MuJoCo walker, whose
+        hand-over the standing part started from; None on the pinned plant.
     """
 
     standing: StabilizeResult
+    mujoco_stop: MujocoStop | None = None
 
     @classmethod
-    def from_record(cls, record: StopRecord, standing: StabilizeResult) -> TerminationResult:
+    def from_record(
+        cls,
+        record: StopRecord,
+        standing: StabilizeResult,
+        mujoco_stop: MujocoStop | None = None,
+    ) -> TerminationResult:
         """The result of a walk to the stop followed by the standing run ``standing``."""
-        return cls(**{f.name: getattr(record, f.name) for f in fields(record)}, standing=standing)
+        return cls(
+            **{f.name: getattr(record, f.name) for f in fields(StopRecord)},
+            standing=standing,
+            mujoco_stop=mujoco_stop,
+        )
 
     @property
     def min_cone_margin(self) -> float:
@@ -162,18 +183,26 @@ class TerminationResult(StopRecord):
         return float(min(np.min(self.cone_margin), np.min(self.standing.cone_margin)))
 
     @property
+    def mujoco_walk_slipped(self) -> bool:
+        """The MuJoCo walk or its stopping touchdown slipped 1 mm or more (False when pinned)."""
+        return self.mujoco_stop is not None and not self.mujoco_stop.within_slip_bound
+
+    @property
     def success(self) -> bool:
         """Upright at the end, the GRF in the cone at every instant and at every impact.
 
         The standing part's own success (converged, contact held, slip under
         1 mm on a free foot), every walking and stopping-step GRF strictly
-        inside the cone, every impact admissible.
+        inside the cone, every impact admissible; on MuJoCo also the walk and
+        the stopping touchdown there slipping less than 1 mm
+        (:data:`gaitstop.termination.mujoco_stop.SLIP_BOUND`).
         """
         return bool(
             self.standing.success
             and np.min(self.cone_margin) > 0.0
             and self.impacts_admissible
             and self.min_impulse_margin > 0.0
+            and not self.mujoco_walk_slipped
         )
 
     @property
@@ -184,6 +213,8 @@ class TerminationResult(StopRecord):
             return f"GRF outside the cone before the hand-over (t = {first:.3f} s)"
         if not self.impacts_admissible or self.min_impulse_margin <= 0.0:
             return "an impact outside the cone"
+        if self.mujoco_walk_slipped:
+            return f"slipped {1e3 * self.mujoco_stop.slip:.2f} mm walking or landing on MuJoCo"
         standing = self.standing
         if standing.success:
             return "upright"
@@ -219,4 +250,12 @@ class TerminationResult(StopRecord):
             "time to standstill: "
             + ("not reached" if standstill is None else f"{standstill:.3f} s"),
         ]
+        on_mujoco = self.mujoco_stop
+        if on_mujoco is not None:
+            lines.append(
+                f"on MuJoCo: stance foot slipped {1e3 * on_mujoco.max_slip:.2f} mm walking, the"
+                f" landing foot {1e3 * on_mujoco.touchdown_slip:.2f} mm (max |F_T/F_N|"
+                f" {on_mujoco.max_touchdown_ratio:.2f}), feet {1e3 * on_mujoco.feet_apart:.1f} mm"
+                " apart at the touchdown"
+            )
         return "\n".join(lines)

@@ -17,6 +17,15 @@ post-touchdown state is mapped onto the legs-together
 standing model (:class:`gaitstop.termination.legs_together.LegsTogether`) with
 the walking torques carried over, and :func:`gaitstop.stabilize` takes it to
 upright.
+
+With ``plant="mujoco"`` the whole sequence runs on MuJoCo: the walk and the
+stopping step planned on the pinned walker (:func:`walk_to_stop`) are
+replayed there with the same controllers
+(:func:`gaitstop.termination.mujoco_stop.stop_on_mujoco`), and the standing
+part starts on MuJoCo's standing plant from the MuJoCo walker's hand-over
+(:func:`stand_on_mujoco`); the run counts only when the MuJoCo walk and its
+stopping touchdown slip less than 1 mm as well. A study that stands several
+controllers after one stop calls the three pieces itself.
 """
 
 from __future__ import annotations
@@ -28,13 +37,15 @@ import numpy as np
 
 from gaitstop.control.margins import uncertainty_margins
 from gaitstop.control.mpc import MPCSettings
-from gaitstop.errors import SettingError, StoppingError
+from gaitstop.errors import SettingError, StepFailureError, StoppingError
 from gaitstop.model.loader import load_biped
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.oracle import OracleSettings, recoverability
 from gaitstop.recovery.factory import CONTROLLERS
 from gaitstop.recovery.stabilize import stabilize
+from gaitstop.sim.result import StabilizeResult
 from gaitstop.sim.simulate import PLANTS
+from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco, with_mujoco_handover
 from gaitstop.termination.result import StopRecord, TerminationResult
 from gaitstop.termination.stopping_impact import StoppingImpact
 from gaitstop.termination.stopping_step import StoppingPlanner
@@ -378,9 +389,14 @@ def terminate(
         The standing controller (:func:`gaitstop.stabilize`): "mpc" or
         "switching" (the thesis's), or any other it knows.
     plant : str
-        The standing part's plant, "pinned" or "mujoco"; the walking part
-        runs on the pinned walker (:func:`gaitstop.termination.mujoco_stop.stop_on_mujoco`
-        replays it on the MuJoCo walker and gives the hand-over there).
+        "pinned": the walk and the stopping step on the pinned walker, the
+        standing part on Pinocchio's pinned foot. "mujoco": the whole
+        sequence on MuJoCo: the walk and the stopping step planned on the
+        pinned walker and replayed on the MuJoCo walker
+        (:func:`gaitstop.termination.mujoco_stop.stop_on_mujoco`), the
+        standing part on MuJoCo's free foot from that walker's hand-over
+        (``result.mujoco_stop`` holds the MuJoCo walk; the run's ``success``
+        also asks that it and its stopping touchdown slip less than 1 mm).
     walk_steps : int
         Steps before the stop when ``stop_at`` is None.
     standing_duration : float
@@ -416,6 +432,11 @@ def terminate(
         The URDF is not a walker (one foot, legs not identical, …).
     StoppingError
         No stopping step even after ``max_extra_steps`` more steps.
+    StepFailureError
+        On MuJoCo: the walk or the stopping step falls there (MuJoCo
+        diverges, the hip falls, a step never touches down); the message
+        says it was on the MuJoCo walker. There is no hand-over to stand
+        from, so no result: like a stop that cannot be planned, a failed run.
     InfeasibleStateError
         The hand-over state cannot be held on the feet (the standing
         model's GRF outside the cone).
@@ -430,6 +451,14 @@ def terminate(
         planner=planner,
         time_step=time_step,
     )
+    if plant == "mujoco":
+        try:
+            on_mujoco = stop_on_mujoco(record)
+        except StepFailureError as error:
+            raise StepFailureError(error.time, f"on the MuJoCo walker, {error.reason}") from error
+        return stand_on_mujoco(
+            record, on_mujoco, controller, standing_duration, stop_on_convergence
+        )
     return stand_from(record, controller, plant, standing_duration, stop_on_convergence)
 
 
@@ -445,11 +474,57 @@ def stand_from(
     The actuators start at the walking torques carried over to the
     legs-together model; the whole run is the record's walk and stop plus
     this standing run. The MPC starts from the record's standing plan when
-    one was found.
+    one was found. The walk itself stays the record's (pinned); for the
+    whole sequence on MuJoCo see :func:`stand_on_mujoco`.
     """
+    return TerminationResult.from_record(
+        record, _standing_run(record, controller, plant, duration, stop_on_convergence)
+    )
+
+
+def stand_on_mujoco(
+    record: StopRecord,
+    on_mujoco: MujocoStop,
+    controller: str,
+    duration: float,
+    stop_on_convergence: bool = True,
+) -> TerminationResult:
+    """The standing part on MuJoCo after the record's walk and stop replayed there.
+
+    Parameters
+    ----------
+    record : StopRecord
+        From :func:`walk_to_stop`.
+    on_mujoco : MujocoStop
+        ``stop_on_mujoco(record)``: one replay serves every standing run
+        after the same stop.
+    controller : str
+        The standing controller (:func:`gaitstop.stabilize`).
+    duration : float
+        Simulated time of the standing part, s.
+    stop_on_convergence : bool
+        End once ‖x − x*‖ < 1e-2.
+
+    Returns
+    -------
+    TerminationResult
+        From the MuJoCo walker's hand-over
+        (:func:`~gaitstop.termination.mujoco_stop.with_mujoco_handover`),
+        ``mujoco_stop`` set: its ``success`` asks that the MuJoCo walk and
+        stopping touchdown slip less than 1 mm too.
+    """
+    start = with_mujoco_handover(record, on_mujoco)
+    standing = _standing_run(start, controller, "mujoco", duration, stop_on_convergence)
+    return TerminationResult.from_record(start, standing, on_mujoco)
+
+
+def _standing_run(
+    record: StopRecord, controller: str, plant: str, duration: float, stop_on_convergence: bool
+) -> StabilizeResult:
+    """:func:`gaitstop.stabilize` from the record's hand-over, the MPC from its standing plan."""
     verdict = record.standing_plan
     start_plan = verdict.plan if controller == "mpc" and verdict is not None else None
-    standing = stabilize(
+    return stabilize(
         record.biped,
         record.handover_state,
         controller=controller,
@@ -459,4 +534,3 @@ def stand_from(
         stop_on_convergence=stop_on_convergence,
         start_plan=start_plan,
     )
-    return TerminationResult.from_record(record, standing)
