@@ -2,12 +2,17 @@
 
 For each built-in gait speed and each stop command at phase fraction
 s = 0.05, 0.15, …, 0.95 of the walk's second step, :func:`gaitstop.walk_to_stop`
-runs the walk and the stopping step (pinned walker) once; then the standing
-part runs as :func:`gaitstop.terminate` runs it (:func:`gaitstop.stabilize`)
-with each standing controller ("mpc", the default; "switching", the thesis's
-Algorithm 1), on the pinned foot and on MuJoCo's free foot, and the MPC
-without its start plan on the pinned foot. Writes
-``scripts/results/terminate.csv`` (one row per run) and ``terminate.md``.
+runs the walk and the stopping step (pinned walker) once and
+:func:`~gaitstop.termination.mujoco_stop.stop_on_mujoco` replays them on the
+MuJoCo walker once; then the standing part runs as :func:`gaitstop.terminate`
+runs it with each standing controller ("mpc", the default; "switching", the
+thesis's Algorithm 1): on the pinned foot
+(:func:`~gaitstop.termination.terminate.stand_from`) and, from the MuJoCo
+walker's hand-over, on MuJoCo's free foot
+(:func:`~gaitstop.termination.terminate.stand_on_mujoco`: ``terminate(...,
+plant="mujoco")``'s sequence and success rule), and the MPC without its start
+plan on the pinned foot. Writes ``scripts/results/terminate.csv`` (one row per
+run) and ``terminate.md``.
 
 Usage: python scripts/terminate_study.py [--speeds 0.4 0.6 0.8] [--phases 10] [--workers 2]
 """
@@ -28,8 +33,9 @@ import gaitstop
 from gaitstop.errors import GaitstopError
 from gaitstop.studies.results import results_directory
 from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco
+from gaitstop.termination.result import StopRecord, TerminationResult
 from gaitstop.termination.stopping_step import StoppingPlanner
-from gaitstop.termination.terminate import stand_from
+from gaitstop.termination.terminate import stand_from, stand_on_mujoco
 from gaitstop.walking import load_gait, load_walker, simulate_step
 
 RESULTS = results_directory(__file__)
@@ -38,10 +44,6 @@ STRAIGHT_START = "mpc, straight start"
 """The MPC without the standing plan (its first reference a straight line to x*), pinned only."""
 PLANTS = ("pinned", "mujoco")
 DISCUSSION = "<!-- discussion: kept when the report is rewritten -->"
-STANDING_FIELDS = ("time_to_standstill", "min_cone_margin", "max_slip_mm", "standing_time")
-"""The columns of the standing part (empty when it did not run)."""
-SLIP_BOUND = 1e-3
-"""m: a MuJoCo run whose walk, stopping touchdown or standing part slips more has failed."""
 STANDING_DURATION = 10.0
 """s of standing at most; a run ends once ‖x − x*‖ < 1e-2."""
 FIELDS = (
@@ -80,8 +82,8 @@ FIELDS = (
     "error",
     "wall_time",
 )
-"""``wall_time``: the walk to the stop (shared by a stop command's four runs) plus this run's
-standing part, s."""
+"""``wall_time``: the walk to the stop (shared by a stop command's five runs; on MuJoCo with the
+replay there) plus this run's standing part, s."""
 
 
 @cache
@@ -107,7 +109,11 @@ def stop_time(speed: float, phase: float) -> float:
 def run_case(case: tuple[float, float, float]) -> list[dict]:
     """The walk and stopping step of one stop command, then every standing controller and plant.
 
-    A typed gaitstop error is recorded as the outcome of every run it stops.
+    One :func:`gaitstop.walk_to_stop` and one MuJoCo replay serve the stop
+    command's five runs (:func:`stand_from` on the pinned foot,
+    :func:`stand_on_mujoco` on MuJoCo, which also applies the MuJoCo walk's slip
+    bound to ``success``). A typed gaitstop error is recorded as the outcome of
+    every run it stops.
     """
     speed, phase, stop_at = case
     planner = _planner()
@@ -133,17 +139,15 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
         on_mujoco = error
     mujoco_wall = time.perf_counter() - started
     if isinstance(on_mujoco, MujocoStop):
-        handover = replace(
-            record,
-            handover_state=on_mujoco.handover_state,
-            handover_torque=on_mujoco.handover_torque,
-        )
-        runs += [(controller, "mujoco", handover) for controller in CONTROLLERS]
-    result = None
+        runs += [(controller, "mujoco", record) for controller in CONTROLLERS]
     for label, plant, start in runs:
+        controller = label.split(",")[0]
         started = time.perf_counter()
         try:
-            result = stand_from(start, label.split(",")[0], plant, STANDING_DURATION)
+            if plant == "mujoco":
+                result = stand_on_mujoco(start, on_mujoco, controller, STANDING_DURATION)
+            else:
+                result = stand_from(start, controller, plant, STANDING_DURATION)
         except GaitstopError as error:
             outcome = f"{type(error).__name__}: {error}"[:160]
             row = _failed_row(speed, phase, stop_at, label, plant, outcome)
@@ -155,19 +159,14 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
         row = _row(result, speed, phase, stop_at, label, plant)
         row["wall_time"] = walking_wall + time.perf_counter() - started
         if plant == "mujoco":
-            row.update(_mujoco_fields(on_mujoco))
-            row["success"] = result.success and _mujoco_walk_holds(on_mujoco)
+            row.update(_mujoco_fields(result.mujoco_stop))
             row["wall_time"] += mujoco_wall
         rows.append(row)
     if not isinstance(on_mujoco, MujocoStop):
         for controller in CONTROLLERS:
             outcome = f"fell while walking on MuJoCo: {on_mujoco}"
             row = _failed_row(speed, phase, stop_at, controller, "mujoco", outcome)
-            if result is not None:
-                walking = _row(result, speed, phase, stop_at, controller, "mujoco")
-                walking.update(dict.fromkeys(STANDING_FIELDS, ""), success=False, outcome=outcome)
-                row = walking
-            row["wall_time"] = walking_wall + mujoco_wall
+            row.update(_walk_fields(record, phase), wall_time=walking_wall + mujoco_wall)
             rows.append(row)
     return rows
 
@@ -178,11 +177,6 @@ def _failed_row(speed, phase, stop_at, controller, plant, outcome: str) -> dict:
     row.update(speed=speed, phase=phase, stop_at=stop_at, controller=controller, plant=plant)
     row.update(success=False, outcome=outcome)
     return row
-
-
-def _mujoco_walk_holds(on_mujoco: MujocoStop) -> bool:
-    """The walk and the stopping touchdown on MuJoCo slip less than the success bound."""
-    return max(on_mujoco.max_slip, on_mujoco.touchdown_slip) < SLIP_BOUND
 
 
 def _mujoco_fields(on_mujoco: MujocoStop) -> dict:
@@ -196,11 +190,34 @@ def _mujoco_fields(on_mujoco: MujocoStop) -> dict:
     }
 
 
-def _row(result, speed, phase, stop_at, controller, plant) -> dict:
-    """The table row of one run."""
-    touchdown = result.impacts[-1][1]
-    stop_index = int(np.argmax(result.phase == "stop step"))
-    speeds = [e for e in result.events if e[1] == "extra step" and "slower gait" in e[2]]
+def _walk_fields(record: StopRecord, phase: float) -> dict:
+    """The columns of the walk and the stopping step (pinned walker): the same for a stop's runs."""
+    touchdown = record.impacts[-1][1]
+    stop_index = int(np.argmax(record.phase == "stop step"))
+    speeds = [e for e in record.events if e[1] == "extra step" and "slower gait" in e[2]]
+    standing_plan = record.standing_plan
+    return dict(
+        extra_steps=record.extra_steps,
+        slower_steps=len(speeds),
+        stop_phase=phase if record.extra_steps == 0 else 0.0,
+        stopping_duration=record.touchdown_time - record.time[stop_index],
+        min_impulse_margin=record.min_impulse_margin,
+        touchdown_impulse_T=touchdown.total_impulse[0],
+        touchdown_impulse_N=touchdown.total_impulse[1],
+        stance_impulse_N=touchdown.stance_impulse[1],
+        mismatch_angle=record.leg_mismatch.max_angle,
+        mismatch_velocity=record.leg_mismatch.max_velocity,
+        capture_offset=record.plan.capture_offset,
+        solve_time=record.plan.solve_time,
+        standing_plan_found=bool(standing_plan and standing_plan.recoverable),
+        standing_plan_solve_time=standing_plan.solve_time if standing_plan else "",
+        iterations=record.plan.iterations,
+        rejected_solve_time=sum(plan.solve_time for plan in record.rejected_plans),
+    )
+
+
+def _row(result: TerminationResult, speed, phase, stop_at, controller, plant) -> dict:
+    """The table row of one run (its ``success`` the library's rule, MuJoCo's walk included)."""
     row = dict.fromkeys(FIELDS, "")
     row.update(
         speed=speed,
@@ -210,27 +227,12 @@ def _row(result, speed, phase, stop_at, controller, plant) -> dict:
         plant=plant,
         success=result.success,
         outcome=result.outcome,
-        extra_steps=result.extra_steps,
-        slower_steps=len(speeds),
-        stop_phase=phase if result.extra_steps == 0 else 0.0,
-        stopping_duration=result.touchdown_time - result.time[stop_index],
         time_to_standstill=result.time_to_standstill,
         min_cone_margin=result.min_cone_margin,
-        min_impulse_margin=result.min_impulse_margin,
-        touchdown_impulse_T=touchdown.total_impulse[0],
-        touchdown_impulse_N=touchdown.total_impulse[1],
-        stance_impulse_N=touchdown.stance_impulse[1],
-        mismatch_angle=result.leg_mismatch.max_angle,
-        mismatch_velocity=result.leg_mismatch.max_velocity,
-        capture_offset=result.plan.capture_offset,
-        solve_time=result.plan.solve_time,
-        standing_plan_found=bool(result.standing_plan and result.standing_plan.recoverable),
-        standing_plan_solve_time=result.standing_plan.solve_time if result.standing_plan else "",
-        iterations=result.plan.iterations,
-        rejected_solve_time=sum(plan.solve_time for plan in result.rejected_plans),
         max_slip_mm=1e3 * result.standing.max_slip,
         standing_time=float(result.standing.t[-1]),
     )
+    row.update(_walk_fields(result, phase))
     return row
 
 
