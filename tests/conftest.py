@@ -1,9 +1,11 @@
+import os
 import sys
 from pathlib import Path
 
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
+os.environ.setdefault("GAITSTOP_FAST_BUILD", "1")  # -O0 builds: same numbers, built 10x faster
 
 import gaitstop  # noqa: E402
 from helpers import ROBOT_NAMES  # noqa: E402

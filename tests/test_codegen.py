@@ -79,3 +79,25 @@ def test_cache_info_and_clear(cache, function, capsys):
     assert "removed 1" in capsys.readouterr().out
     assert codegen.cache_entries() == []
     assert not list(cache.glob("*.sha256"))
+
+
+def test_a_fast_build_is_unoptimised_and_gives_the_same_numbers(cache, monkeypatch):
+    """``$GAITSTOP_FAST_BUILD`` turns -O2 into -O0; the compiled numbers do not change."""
+    import gaitstop
+    from gaitstop.model.symbolic_twin import SymbolicTwin
+
+    optimised = ("-O2", "-shared", "-fPIC")
+    monkeypatch.setenv(codegen.FAST_BUILD_VARIABLE, "0")
+    assert codegen.build_flags(optimised) == optimised
+    monkeypatch.setenv(codegen.FAST_BUILD_VARIABLE, "1")
+    assert codegen.build_flags(optimised) == ("-O0", "-shared", "-fPIC")
+    dynamics = SymbolicTwin(gaitstop.load_biped("rabbit").pin_model).functions["grf"]
+    fast = codegen.compile_function(dynamics, optimised)
+    monkeypatch.setenv(codegen.FAST_BUILD_VARIABLE, "0")
+    full = codegen.compile_function(dynamics, optimised)
+    assert len(codegen.cache_entries()) == 2
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        arguments = [rng.standard_normal(dynamics.size1_in(i)) for i in range(dynamics.n_in())]
+        for got, want in zip(fast.call(arguments), full.call(arguments)):
+            assert np.array_equal(np.asarray(got), np.asarray(want))

@@ -14,6 +14,11 @@ before it is loaded, and one that still fails to load is dropped. Without a
 C compiler, or when the cache cannot be created or written, the function
 runs in CasADi's VM with a warning. ``gaitstop cache info`` / ``clear``
 inspect and empty it.
+
+``$GAITSTOP_FAST_BUILD=1`` builds every function with ``-O0``, also those
+asked for optimised (the MPC's iteration: a 4-link chain's takes ~7 s to
+build instead of ~70 s, and runs ~2× slower). Without fast-math the
+numbers are the same bit for bit; the test suite sets it.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 COMPILER_FLAGS = ("-O0", "-shared", "-fPIC")
+FAST_BUILD_VARIABLE = "GAITSTOP_FAST_BUILD"
 LIBRARY_SUFFIX = ".so"
 DIGEST_SUFFIX = ".sha256"
 
@@ -45,6 +51,13 @@ def compiler() -> str | None:
     if candidate and shutil.which(candidate):
         return candidate
     return shutil.which("gcc") or shutil.which("cc")
+
+
+def build_flags(flags: tuple) -> tuple:
+    """``flags`` with every optimisation level ``-O0`` when ``$GAITSTOP_FAST_BUILD`` is set."""
+    if os.environ.get(FAST_BUILD_VARIABLE, "0") in ("", "0"):
+        return tuple(flags)
+    return tuple("-O0" if flag.startswith("-O") else flag for flag in flags)
 
 
 def _digest(path: Path) -> str:
@@ -106,6 +119,7 @@ def compile_function(function: ca.Function, flags: tuple = COMPILER_FLAGS) -> ca
     command = compiler()
     if command is None:
         return function
+    flags = build_flags(flags)
     key = hashlib.sha256((function.serialize() + " ".join(flags)).encode()).hexdigest()[:20]
     name = function.name()
     library = cache_directory() / f"{name}_{key}{LIBRARY_SUFFIX}"
