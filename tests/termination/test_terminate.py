@@ -254,3 +254,24 @@ def test_a_stop_without_a_standing_plan_is_put_off_by_a_step(walker, planner, mo
     assert "no standing recovery" in next(d for _, k, d in record.events if k == "extra step")
     assert record.standing_plan.recoverable
     np.testing.assert_allclose(record.plan.standing_state, asked[-1])
+
+
+def test_the_robot_argument_is_read_and_parsed_once(monkeypatch):
+    """``terminate("rabbit5", …)`` builds the walker and its standing model from one parse."""
+    import importlib
+
+    from gaitstop.errors import SettingError
+
+    calls = []
+    for name in ("gaitstop.model.loader", "gaitstop.walking.model.walker"):
+        module = importlib.import_module(name)
+        real = module.parse_urdf
+
+        def counting(*arguments, real=real, **keywords):
+            calls.append(arguments[1])
+            return real(*arguments, **keywords)
+
+        monkeypatch.setattr(module, "parse_urdf", counting)
+    with pytest.raises(SettingError, match="speed"):  # after the robot is loaded, before walking
+        gaitstop.walk_to_stop("rabbit5", speed=0.5)
+    assert len(calls) == 1

@@ -38,7 +38,6 @@ import numpy as np
 from gaitstop.control.margins import uncertainty_margins
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.errors import SettingError, StepFailureError, StoppingError
-from gaitstop.model.loader import load_biped
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.oracle import OracleSettings, recoverability
 from gaitstop.recovery.factory import CONTROLLERS
@@ -222,10 +221,8 @@ def walk_to_stop(
     StopRecord
     """
     _check_walk(stop_at, walk_steps, max_extra_steps)
-    if isinstance(walker_or_name, Walker):
-        walker, biped = walker_or_name, load_biped(walker_or_name.name)
-    else:
-        walker, biped = load_walker(walker_or_name), load_biped(walker_or_name)
+    walker = walker_or_name if isinstance(walker_or_name, Walker) else load_walker(walker_or_name)
+    biped = walker.standing_model()
     speeds = sorted(builtin_gaits(walker.name))
     gait = load_gait(_gait_speed(walker.name, speed), walker.name)
     walking_speed = gait.target_speed
@@ -379,7 +376,8 @@ def terminate(
     ----------
     walker_or_name : str, pathlib.Path or Walker
         A built-in walker ("rabbit5"), a walker URDF, or a loaded walker
-        (its standing model is then ``load_biped(walker.name)``).
+        (its URDF is parsed once: the standing model is
+        :meth:`~gaitstop.walking.Walker.standing_model`).
     speed : float
         The built-in gait to walk with, m/s.
     stop_at : float, optional
