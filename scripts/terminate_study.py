@@ -101,7 +101,7 @@ def stop_time(speed: float, phase: float) -> float:
     walker = load_walker("rabbit5")
     gait = load_gait(speed)
     step = simulate_step(gait.controller(walker), gait.fixed_point)
-    n = walker.n_coordinates
+    n = walker.n_links
     phases = np.array([gait.constraints.phase_fraction(x[:n]) for x in step.states])
     return float(step.duration + np.interp(phase, phases, step.times))
 

@@ -37,7 +37,7 @@ def _standing_points(biped, x):
 
 
 def _walker_points(walker, x):
-    n = walker.n_coordinates
+    n = walker.n_links
     model, data = walker.pin_model, walker.pin_model.createData()
     pin.forwardKinematics(model, data, x[:n], x[n:])
     pin.updateFramePlacements(model, data)

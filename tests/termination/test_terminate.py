@@ -92,7 +92,7 @@ def test_a_mid_step_stop_stops_in_that_step_inside_the_cone(walker, planner):
     assert result.stop_command_time == pytest.approx(stop_at)
     assert np.min(result.cone_margin) > 0.0 and result.min_impulse_margin > 0.0
     assert result.impacts_admissible
-    n = walker.n_coordinates
+    n = walker.n_links
     count = result.time.size
     assert result.state.shape == (count, 2 * n) and result.torque.shape == (count, n - 1)
     assert result.grf.shape == (count, 2) and result.phase.shape == (count,)

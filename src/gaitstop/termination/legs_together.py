@@ -100,7 +100,7 @@ class LegsTogether:
                 "the standing model's joints must be the walker's stance-leg joints",
                 standing.joint_names,
             )
-        n = walker.n_coordinates
+        n = walker.n_links
         signs = np.ones(legs) if standing.joint_signs is None else standing.joint_signs
         signs = np.asarray(signs, dtype=float)
         postures = np.zeros(legs) if standing.joint_postures is None else standing.joint_postures
@@ -123,7 +123,7 @@ class LegsTogether:
         """The legs' difference at the walker state ``x`` (2n,)."""
         walker = self.walker
         x = walker.check_state(x)
-        n, joints = walker.n_coordinates, self.stance_joints
+        n, joints = walker.n_links, self.stance_joints
         difference = x - walker.relabel(x)
         return LegMismatch(angles=difference[joints], velocities=difference[n + joints])
 
@@ -151,7 +151,7 @@ class LegsTogether:
         """
         walker = self.walker
         x = walker.check_state(x)
-        n = walker.n_coordinates
+        n = walker.n_links
         average = 0.5 * (x + walker.relabel(x))
         q = average[:n]
         mass = walker.mass_matrix(q)

@@ -130,7 +130,7 @@ class _FromPhase:
         self.held, self.last = False, None
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        theta = self.walker.phase(x[: self.walker.n_coordinates])
+        theta = self.walker.phase(x[: self.walker.n_links])
         if self.stopping is None and theta >= self.constraints.theta_plus:
             started = self.constraints.started_at(x)
             self.stopping = HZDController(self.walker, started, self.gains)

@@ -90,7 +90,7 @@ class StoppingImpact:
         """The touchdown at the pre-impact state ``x_minus`` (2n, stance foot at rest)."""
         walker = self.walker
         x_minus = walker.check_state(x_minus, "x_minus")
-        n = walker.n_coordinates
+        n = walker.n_links
         q, v = x_minus[:n], x_minus[n:]
         mass = self._walking.extended_mass_matrix(q)
         contacts = np.vstack(

@@ -226,7 +226,7 @@ class StoppingPlanner:
     def _touchdown(self) -> ca.Function:
         """(q⁻, q̇⁻, u⁻) → (total impulse, swing impulse, swing-foot velocity, x_s⁺, u_s, ξ)."""
         walker, legs = self.walker, self.legs
-        n = walker.n_coordinates
+        n = walker.n_links
         functions = self._dynamics.twin.functions
         q, v, u = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("u", n - 1)
         mass = functions["extended_mass_matrix"](q)
@@ -268,7 +268,7 @@ class StoppingPlanner:
     def _build(self) -> None:
         walker, biped, spec = self.walker, self.biped, self.spec
         chain = walker.chain
-        n, legs, degree = walker.n_coordinates, chain.joints_per_leg, spec.degree
+        n, legs, degree = walker.n_links, chain.joints_per_leg, spec.degree
         self._dynamics = ZeroDynamics(walker, degree)
         touchdown = self._touchdown()
         grf_standing = SymbolicTwin(biped.pin_model).functions["grf"]
@@ -384,7 +384,7 @@ class StoppingPlanner:
 
     def _parameters(self, x_c: np.ndarray, walking: VirtualConstraints) -> np.ndarray:
         walker = self.walker
-        n = walker.n_coordinates
+        n = walker.n_links
         q, v = x_c[:n], x_c[n:]
         c = walker.phase_coefficients
         theta, theta_rate = float(c @ q), float(c @ v)
@@ -406,7 +406,7 @@ class StoppingPlanner:
         above the stance foot.
         """
         walker, spec = self.walker, self.spec
-        n, degree = walker.n_coordinates, spec.degree
+        n, degree = walker.n_links, spec.degree
         q = x_c[:n]
         stance = q[1 : walker.chain.joints_per_leg + 1]
         end = np.array(self._end_column(ca.DM(stance))).ravel()
@@ -448,7 +448,7 @@ class StoppingPlanner:
         alpha, duration, capture, standing, standing_torque, impulse = (
             np.array(value) for value in self._report(solution, parameters)
         )
-        theta_c = float(walker.phase_coefficients @ x_c[: walker.n_coordinates])
+        theta_c = float(walker.phase_coefficients @ x_c[: walker.n_links])
         return StoppingPlan(
             constraints=VirtualConstraints(
                 coefficients=alpha,

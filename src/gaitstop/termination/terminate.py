@@ -229,7 +229,7 @@ def walk_to_stop(
     planner = StoppingPlanner(walker, biped) if planner is None else planner
     impact_map = ImpactMap(walker)
     timeline = _Timeline(walker)
-    n = walker.n_coordinates
+    n = walker.n_links
 
     x, start, steps, step_gaits = gait.fixed_point.copy(), 0.0, 0, []
     while True:

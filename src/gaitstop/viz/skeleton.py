@@ -93,7 +93,7 @@ def walker_skeleton(
     """
     chain, model = walker.chain, walker.pin_model
     data = model.createData()
-    k, n = chain.joints_per_leg, chain.n_bodies
+    k, n = chain.joints_per_leg, chain.n_links
     swing_foot = model.getFrameId("swing_foot")
     top = 2.0 * (chain.coms[chain.torso] - chain.joint_points[chain.torso])
     top_local = np.array([top[0], 0.0, top[1]])

@@ -12,7 +12,7 @@ RNG_SEED = 11
 def _touchdown_states(walker, count, seed):
     """Random states with random velocities (the map is defined for any configuration)."""
     rng = np.random.default_rng(seed)
-    n = walker.n_coordinates
+    n = walker.n_links
     return np.hstack([rng.uniform(-0.8, 0.8, (count, n)), 2.0 * rng.standard_normal((count, n))])
 
 
@@ -28,7 +28,7 @@ def test_impact_matches_pinocchio_impulse_dynamics(walker):
 
 def test_impact_stops_the_swing_foot_and_conserves_momentum_about_it(walker):
     impact = ImpactMap(walker)
-    n = walker.n_coordinates
+    n = walker.n_links
     for x in _touchdown_states(walker, 10, RNG_SEED + 1):
         result = impact(x)
         q_plus = result.state[:n]
@@ -46,7 +46,7 @@ def test_impact_stops_the_swing_foot_and_conserves_momentum_about_it(walker):
 
 def test_impact_dissipates_kinetic_energy(walker):
     impact = ImpactMap(walker)
-    n = walker.n_coordinates
+    n = walker.n_links
     for x in _touchdown_states(walker, 10, RNG_SEED + 2):
         result = impact(x)
         before = 0.5 * x[n:] @ walker.mass_matrix(x[:n]) @ x[n:]

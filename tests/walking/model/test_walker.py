@@ -14,7 +14,7 @@ RNG_SEED = 7
 
 def _random_states(walker, count, seed, speed=2.0):
     rng = np.random.default_rng(seed)
-    n = walker.n_coordinates
+    n = walker.n_links
     angles = rng.uniform(-1.0, 1.0, size=(count, n))
     return np.hstack([angles, speed * rng.standard_normal((count, n))])
 

@@ -51,7 +51,7 @@ class HZDController:
     def unsaturated(self, x: np.ndarray) -> np.ndarray:
         """The linearising torque before clipping, N m."""
         walker, constraints = self.walker, self.constraints
-        n = walker.n_coordinates
+        n = walker.n_links
         q, v = x[:n], x[n:]
         c = constraints.phase_coefficients
         theta, theta_rate = c @ q, c @ v

@@ -148,7 +148,7 @@ def initial_guess(walker: Walker, spec: GaitSpec) -> np.ndarray:
     that ζ stays above the θ̇ floor through the step after the guess's impact.
     """
     chain = walker.chain
-    n, legs = chain.n_bodies, chain.joints_per_leg
+    n, legs = chain.n_links, chain.joints_per_leg
     leg_length = float(
         np.sum(np.linalg.norm(np.diff(chain.joint_points[: legs + 1], axis=0), axis=1))
     )
@@ -201,7 +201,7 @@ def optimise_gait(
     -------
     GaitSolution
     """
-    n, degree, intervals = walker.n_coordinates, spec.degree, spec.intervals
+    n, degree, intervals = walker.n_links, spec.degree, spec.intervals
     dynamics = ZeroDynamics(walker, degree)
     guess = initial_guess(walker, spec) if guess is None else np.asarray(guess, dtype=float)
     size = (n - 1) * (degree + 1)

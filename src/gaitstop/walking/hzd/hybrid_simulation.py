@@ -95,7 +95,7 @@ def simulate_step(
     """
     walker = controller.walker
     impact_map = ImpactMap(walker) if impact_map is None else impact_map
-    n = walker.n_coordinates
+    n = walker.n_links
     x = walker.check_state(x0, "x0")
     hip_floor = 0.5 * walker.hip_position(np.zeros(n))[1]
 

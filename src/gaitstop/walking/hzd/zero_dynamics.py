@@ -57,7 +57,7 @@ class ZeroDynamics:
         self.degree = degree
         twin = WalkerTwin(walker.pin_model)
         self.twin = twin
-        n = walker.n_coordinates
+        n = walker.n_links
         c = walker.phase_coefficients
         lift = ca.DM(np.linalg.inv(np.vstack([np.eye(n)[1:], c])))
         mass, gravity = walker.total_mass, walker.gravity

@@ -55,7 +55,7 @@ class FloatingWalker:
         The stance body is turned by q[0] about the sagittal axis −y: the
         quaternion (x, y, z, w) = (0, −sin(q0/2), 0, cos(q0/2)).
         """
-        n = self.walker.n_coordinates
+        n = self.walker.n_links
         half = 0.5 * float(x[0])
         q = np.concatenate([np.zeros(3), [0.0, -np.sin(half), 0.0, np.cos(half)], x[1:n]])
         v = np.zeros(self.model.nv)

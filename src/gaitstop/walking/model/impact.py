@@ -104,7 +104,7 @@ class ImpactMap:
         """
         walker = self.walker
         x_minus = walker.check_state(x_minus, "x_minus")
-        n = walker.n_coordinates
+        n = walker.n_links
         q, v = x_minus[:n], x_minus[n:]
         mass = self.extended_mass_matrix(q)
         contact = self.swing_foot_jacobian(q)

@@ -46,8 +46,8 @@ class Walker:
     chain : WalkerChain
     pin_model : pinocchio.Model
         Pinned at the stance foot, joint i + 1 the coordinate q[i].
-    n_coordinates : int
-        n = 2k + 1.
+    n_links : int
+        n = 2k + 1 links, and as many coordinates (the stance foot pinned).
     n_inputs : int
         n − 1.
     total_mass, gravity : float
@@ -75,8 +75,8 @@ class Walker:
         self.friction_cone = friction_cone
         self.pin_model = build_walker_model(chain, self.gravity, "pinned")
         self._data = self.pin_model.createData()
-        self.n_coordinates = chain.n_bodies
-        self.n_inputs = chain.n_bodies - 1
+        self.n_links = chain.n_links
+        self.n_inputs = chain.n_links - 1
         self.total_mass = float(np.sum(chain.masses))
         self.torque_limits = chain.torque_limits.copy()
         self.actuation = np.vstack([np.zeros(self.n_inputs), np.eye(self.n_inputs)])
@@ -84,7 +84,7 @@ class Walker:
         self.phase_coefficients = phase_coefficients(chain)
         self._swing_foot = self.pin_model.getFrameId("swing_foot")
         self._hip = self.pin_model.getFrameId("hip")
-        self._tau = np.zeros(self.n_coordinates)
+        self._tau = np.zeros(self.n_links)
         self._gravity_vector = self.pin_model.gravity.linear[PLANE].copy()
 
     @property
@@ -104,8 +104,8 @@ class Walker:
     def check_state(self, x: np.ndarray, name: str = "x") -> np.ndarray:
         """``x`` as a float array of shape (2n,), or :class:`StateError`."""
         x = np.asarray(x, dtype=float)
-        if x.shape != (2 * self.n_coordinates,):
-            raise StateError(name, f"expected shape ({2 * self.n_coordinates},), got {x.shape}")
+        if x.shape != (2 * self.n_links,):
+            raise StateError(name, f"expected shape ({2 * self.n_links},), got {x.shape}")
         if not np.all(np.isfinite(x)):
             raise StateError(name, "non-finite entries")
         return x
@@ -126,7 +126,7 @@ class Walker:
 
     def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """ẋ = (q̇, q̈) in single support."""
-        n = self.n_coordinates
+        n = self.n_links
         return np.concatenate([x[n:], self.acceleration(x[:n], x[n:], u)])
 
     def phase(self, q: np.ndarray) -> float:
@@ -179,7 +179,7 @@ class Walker:
         Newton's law on the whole body: the pin is the only external force
         besides gravity, so this is the pin's constraint force.
         """
-        n = self.n_coordinates
+        n = self.n_links
         q, v = x[:n], x[n:]
         a = self.acceleration(q, v, u)
         pin.centerOfMass(self.pin_model, self._data, q, v, a)
@@ -187,7 +187,7 @@ class Walker:
 
     def energy(self, x: np.ndarray) -> float:
         """Kinetic plus potential energy, J."""
-        n = self.n_coordinates
+        n = self.n_links
         kinetic = pin.computeKineticEnergy(self.pin_model, self._data, x[:n], x[n:])
         potential = pin.computePotentialEnergy(self.pin_model, self._data, x[:n])
         return float(kinetic + potential)
@@ -197,7 +197,7 @@ class Walker:
 
         From Pinocchio's centroidal momentum: L_point = L_com + (c − point) × m ċ.
         """
-        n = self.n_coordinates
+        n = self.n_links
         momentum = pin.computeCentroidalMomentum(self.pin_model, self._data, x[:n], x[n:])
         lever = self._data.com[0][PLANE] - np.asarray(point, dtype=float)
         linear = momentum.linear[PLANE]
@@ -206,7 +206,7 @@ class Walker:
 
     def relabel(self, x: np.ndarray) -> np.ndarray:
         """The state with the legs' roles swapped, ``(R q, R q̇)`` (an involution)."""
-        n = self.n_coordinates
+        n = self.n_links
         return np.concatenate([self.relabelling @ x[:n], self.relabelling @ x[n:]])
 
 
@@ -217,7 +217,7 @@ def relabelling_matrix(chain: WalkerChain) -> np.ndarray:
     q[0] + Σ ε_i q[i]; new joint i is old joint n − i traversed the other way:
     q'[i] = −(ε_{n−i} / ε_i) q[n − i].
     """
-    n, directions = chain.n_bodies, chain.joint_directions
+    n, directions = chain.n_links, chain.joint_directions
     relabelling = np.zeros((n, n))
     relabelling[0, 0] = 1.0
     relabelling[0, 1:] = directions[1:]
@@ -236,7 +236,7 @@ def phase_coefficients(chain: WalkerChain) -> np.ndarray:
     legs = chain.joints_per_leg
     lengths = np.linalg.norm(np.diff(chain.joint_points[: legs + 1], axis=0), axis=1)
     weights = lengths / lengths.sum()
-    coefficients = np.zeros(chain.n_bodies)
+    coefficients = np.zeros(chain.n_links)
     coefficients[0] = -1.0
     for joint in range(1, legs):
         coefficients[joint] = -chain.joint_directions[joint] * weights[joint:].sum()

@@ -87,14 +87,14 @@ class WalkerChain:
     swing_foot: str
 
     @property
-    def n_bodies(self) -> int:
-        """n, the number of bodies and of coordinates."""
+    def n_links(self) -> int:
+        """n, the number of links (bodies) and of coordinates."""
         return len(self.body_names)
 
     @property
     def joints_per_leg(self) -> int:
         """k, the sagittal joints of one leg (hip included)."""
-        return (self.n_bodies - 1) // 2
+        return (self.n_links - 1) // 2
 
     @property
     def torso(self) -> int:
@@ -103,11 +103,11 @@ class WalkerChain:
 
     def mirror_body(self, index: int) -> int:
         """The body that mirrors body ``index`` on the other leg (n − 1 − index)."""
-        return self.n_bodies - 1 - index
+        return self.n_links - 1 - index
 
     def mirror_joint(self, index: int) -> int:
         """The joint that mirrors joint ``index`` ≥ 1 (between bodies index − 1 and index)."""
-        return self.n_bodies - index
+        return self.n_links - index
 
 
 def reduce_to_walker(

@@ -59,7 +59,7 @@ def build_walker_model(chain: WalkerChain, gravity: float, base: Base = "pinned"
         parent = model.addJoint(parent, pin.JointModelPZ(), pin.SE3.Identity(), "stance_foot_z")
     elif base not in ("pinned", "free_flyer"):
         raise SettingError("base", base, "one of pinned, planar, free_flyer")
-    for index in range(chain.n_bodies):
+    for index in range(chain.n_links):
         offset = chain.joint_points[index] - (chain.joint_points[index - 1] if index else 0.0)
         placement = pin.SE3(np.eye(3), _point(offset))
         if index == 0 and base == "free_flyer":
@@ -85,5 +85,5 @@ def build_walker_model(chain: WalkerChain, gravity: float, base: Base = "pinned"
     model.addFrame(pin.Frame("stance_foot", stance_joint, pin.SE3.Identity(), pin.OP_FRAME))
     model.addFrame(pin.Frame("swing_foot", parent, swing, pin.FrameType.OP_FRAME))
     limits = np.concatenate([[0.0], chain.torque_limits])
-    model.effortLimit = np.concatenate([np.zeros(model.nv - chain.n_bodies), limits])
+    model.effortLimit = np.concatenate([np.zeros(model.nv - chain.n_links), limits])
     return model

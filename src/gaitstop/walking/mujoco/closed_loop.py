@@ -303,7 +303,7 @@ class _Walk:
         self.step = 0
         self.touchdown: _Touchdown | None = None
         self.ended: _StanceRecord | None = None
-        standing_hip = self.walker.hip_position(np.zeros(self.walker.n_coordinates))[1]
+        standing_hip = self.walker.hip_position(np.zeros(self.walker.n_links))[1]
         self.hip_floor = 0.5 * (standing_hip + plant.foot_radius)
 
     @property
@@ -351,7 +351,7 @@ class _Walk:
         """A swing-foot contact past ``min_phase`` is the touchdown; x⁻ is the state before."""
         plant, stance = self.plant, self.stance.leg
         x_minus = plant.walker_state(stance, angles)
-        if self.walker.phase(x_minus[: self.walker.n_coordinates]) < self.min_phase:
+        if self.walker.phase(x_minus[: self.walker.n_links]) < self.min_phase:
             return
         swing = 1 - stance
         self.touchdown = _Touchdown(

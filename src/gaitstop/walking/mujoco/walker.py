@@ -126,9 +126,9 @@ class MujocoWalker:
         self._jacobian = np.zeros((3, self.model.nv))
 
     @property
-    def n_coordinates(self) -> int:
-        """n, the walker's coordinates (MuJoCo has n + 2)."""
-        return self.walker.n_coordinates
+    def n_links(self) -> int:
+        """n, the walker's links and pinned coordinates (MuJoCo's free walker has n + 2)."""
+        return self.walker.n_links
 
     def angle_map(self, stance_leg: int) -> np.ndarray:
         """A_s: qpos[2:] = A_s q with ``stance_leg`` in stance (see :func:`angle_map`)."""
@@ -213,7 +213,7 @@ class MujocoWalker:
         mujoco = self._mujoco
         data = self.data if data is None else data
         x = self.walker.check_state(x, "x")
-        n = self.n_coordinates
+        n = self.n_links
         mapping = self._angle_maps[check_leg(stance_leg)]
         data.qpos[:] = 0.0
         data.qvel[:] = 0.0

@@ -171,7 +171,7 @@ def angle_map(chain: WalkerChain, stance_leg: int) -> np.ndarray:
         ``stance_leg`` is not 0 or 1.
     """
     stance_leg = check_leg(stance_leg)
-    n, legs, torso = chain.n_bodies, chain.joints_per_leg, chain.torso
+    n, legs, torso = chain.n_links, chain.joints_per_leg, chain.torso
     directions = chain.joint_directions
     mapping = np.zeros((n, n))
     mapping[0, : torso + 1] = directions[: torso + 1]
