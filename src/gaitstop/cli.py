@@ -1,4 +1,4 @@
-"""The ``gaitstop`` command line: ``model``, ``stabilize``, ``view``, ``sweep``, ``reproduce``."""
+"""The ``gaitstop`` command line: model, stabilize, view, terminate, sweep, cache, reproduce."""
 
 from __future__ import annotations
 
@@ -74,11 +74,11 @@ def _load(arguments: argparse.Namespace):
     return load_biped(arguments.robot, **given)
 
 
-def describe_state(model, x0: np.ndarray, torque0: np.ndarray) -> str:
+def describe_state(biped, x0: np.ndarray, torque0: np.ndarray) -> str:
     """The initial state with joint names and units, one joint per line."""
-    n = model.n_links
+    n = biped.n_links
     names = ("q0 (link 0 from the horizontal, unactuated)",) + tuple(
-        f"q{k} ({name})" for k, name in enumerate(model.chain.joint_names, start=1)
+        f"q{k} ({name})" for k, name in enumerate(biped.chain.joint_names, start=1)
     )
     lines = [
         f"  {name}: {x0[k]:+.4f} rad, {x0[n + k]:+.4f} rad/s"
@@ -93,45 +93,45 @@ def _model_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
-def _initial_torque(arguments: argparse.Namespace, model) -> np.ndarray:
+def _initial_torque(arguments: argparse.Namespace, biped) -> np.ndarray:
     text = arguments.initial_torque
     if text == "hold":
-        return model.default_initial_torque
+        return biped.default_initial_torque
     if text == "zero":
-        return np.zeros(model.n_inputs)
+        return np.zeros(biped.n_inputs)
     try:
         return np.array([float(v) for v in text.split(",")])
     except ValueError as error:
         raise SettingError("--initial-torque", text, "hold, zero or u1,u2,… in N m") from error
 
 
-def _initial_state(arguments: argparse.Namespace, model) -> np.ndarray:
+def _initial_state(arguments: argparse.Namespace, biped) -> np.ndarray:
     if arguments.x0 is None:
-        return scenario_state(arguments.scenario, model)
+        return scenario_state(arguments.scenario, biped)
     try:
         values = np.array([float(v) for v in arguments.x0.split(",")])
     except ValueError as error:
         raise ValueError(f"--x0 must be comma-separated numbers, got {arguments.x0!r}") from error
-    if values.size != 2 * model.n_links:
+    if values.size != 2 * biped.n_links:
         raise ValueError(
-            f"--x0 needs {2 * model.n_links} numbers (q then q̇) for {model.name}, got {values.size}"
+            f"--x0 needs {2 * biped.n_links} numbers (q then q̇) for {biped.name}, got {values.size}"
         )
     return values
 
 
 def _run(arguments: argparse.Namespace):
-    """Load the robot, simulate, print the summary: ``(model, result)``."""
-    model = _load(arguments)
-    x0 = _initial_state(arguments, model)
-    torque0 = _initial_torque(arguments, model)
-    print(f"{model.name}: {model.n_links} links; initial state", flush=True)
-    print(describe_state(model, x0, torque0), flush=True)
+    """Load the robot, simulate, print the summary: ``(biped, result)``."""
+    biped = _load(arguments)
+    x0 = _initial_state(arguments, biped)
+    torque0 = _initial_torque(arguments, biped)
+    print(f"{biped.name}: {biped.n_links} links; initial state", flush=True)
+    print(describe_state(biped, x0, torque0), flush=True)
     print(
         f"simulating {arguments.duration} s with the {arguments.controller} controller ...",
         flush=True,
     )
     result = stabilize(
-        model,
+        biped,
         x0,
         controller=arguments.controller,
         plant=arguments.plant,
@@ -141,7 +141,7 @@ def _run(arguments: argparse.Namespace):
         progress=sys.stderr.isatty(),
     )
     print(result.summary())
-    return model, result
+    return biped, result
 
 
 def writable_directory(path: Path) -> Path:
@@ -172,8 +172,8 @@ def _stabilize_command(arguments: argparse.Namespace) -> int:
     writable_directory(Path(arguments.out))
     if arguments.video is not None:
         check_video_path(arguments.video)
-    model, result = _run(arguments)
-    paths = write_report(result, model, Path(arguments.out), camera=arguments.camera)
+    biped, result = _run(arguments)
+    paths = write_report(result, biped, Path(arguments.out), camera=arguments.camera)
     print(f"wrote {len(paths)} files to {arguments.out}/: " + ", ".join(p.name for p in paths))
     if arguments.video is not None:
         _record_video(arguments, Path(arguments.out) / "animation.html")
@@ -234,19 +234,19 @@ def _view_command(arguments: argparse.Namespace) -> int:
 
     if arguments.video is not None:
         check_video_path(arguments.video)
-    model, result = _run(arguments)
+    biped, result = _run(arguments)
     if arguments.video is not None:
         with tempfile.TemporaryDirectory() as scratch:
             page = Path(scratch) / "page.html"
-            _record_video(arguments, write_animation_html(result, model, page, arguments.camera))
+            _record_video(arguments, write_animation_html(result, biped, page, arguments.camera))
     # SIGTERM (as from kill or a supervisor) unwinds like Ctrl-C, so the server stops too.
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
     visualizer = meshcat.Visualizer()
     try:
         print(f"meshcat viewer: {visualizer.url()}  (open it in a browser)", flush=True)
-        scene = RecoveryScene(visualizer, model)
+        scene = RecoveryScene(visualizer, biped)
         scene.set_camera(arguments.camera)
-        n = model.n_links
+        n = biped.n_links
         stride = max(1, int(round(1.0 / (FRAMES_PER_SECOND * (result.t[1] - result.t[0])))))
         for k in range(0, result.t.size, stride):
             scene.pose(result.x[k, :n], result.grf[k], str(result.mode[k]), scene.root)
