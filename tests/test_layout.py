@@ -10,6 +10,7 @@ same order.
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 from helpers import REPOSITORY
@@ -135,3 +136,11 @@ def test_scripts_reach_the_package_only_through_its_install():
     """No script edits ``sys.path`` to import a sibling: a library belongs in ``src/``."""
     for script in sorted((REPOSITORY / "scripts").glob("*.py")):
         assert "sys.path.insert" not in script.read_text(), script.name
+
+
+def test_the_readme_names_the_floors_in_order():
+    """The README's layout paragraph climbs the same floors as this test."""
+    text = (REPOSITORY / "README.md").read_text()
+    paragraph = text.split("## Layout", 1)[1].split("```", 1)[0]
+    named = [name for name in re.findall(r"`([a-z_]+)`", paragraph) if name in FLOORS]
+    assert named == [room for room in FLOORS if room != "__init__"]
