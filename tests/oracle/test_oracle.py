@@ -93,6 +93,7 @@ def test_a_failed_search_says_what_each_start_did(rabbit):
     settings = OracleSettings(max_iterations=2, starts=((1.0, "braking"), (1.0, "linear")))
     verdict = recoverability(rabbit, DROPPED, settings=settings)
     assert not verdict.recoverable and verdict.plan is None and verdict.starts_tried == 2
+    assert verdict.status == "unknown"  # a search that finds nothing proves nothing
     assert [start.status for start in verdict.starts] == ["Maximum_Iterations_Exceeded"] * 2
     assert verdict.reason == "no plan found in 2 starts (iteration limit, iteration limit)"
     assert np.isnan(verdict.cost) and np.isnan(verdict.settling_time)
@@ -103,6 +104,7 @@ def test_a_blocked_state_is_not_recoverable(rabbit, balancing):
     verdict = recoverability(rabbit, BLOCKED)
     assert not verdict.recoverable and verdict.plan is None
     assert verdict.reason == "blocked at start" and verdict.starts_tried == 0
+    assert verdict.status == "unrecoverable"  # proved: no admissible torque at t = 0
     controller = OracleController(rabbit, balancing=balancing)
     controller.reset(BLOCKED, np.zeros(2))
     assert controller.verdict.reason == "blocked at start"
@@ -115,6 +117,7 @@ def test_a_grf_outside_the_cone_at_start_is_not_recoverable(rabbit):
     assert not rabbit.friction_cone.contains(rabbit.grf(rabbit.equilibrium, torque0))
     verdict = recoverability(rabbit, rabbit.equilibrium, torque0)
     assert not verdict.recoverable and verdict.reason == "GRF outside the cone at start"
+    assert verdict.status == "unrecoverable"
 
 
 def test_trackers_honour_the_controller_protocol(rabbit, balancing):

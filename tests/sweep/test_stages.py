@@ -84,3 +84,36 @@ def test_a_stage_that_is_not_there_is_a_setting_error(tmp_path):
         stage_cases(PROTOCOL, "warmup", [])
     with pytest.raises(SettingError, match="states"):
         SweepProtocol("acrobot", states=0)
+
+
+def test_the_oracle_table_says_unknown_unless_the_start_proves_it():
+    """No plan is "unknown"; only a start with no admissible torque is "unrecoverable";
+    the witnessed recoverable states are the plans and the controllers' recoveries."""
+    from gaitstop.oracle.collocation import BLOCKED
+    from gaitstop.sweep.report import oracle_table
+
+    def row(controller, index, success, note=""):
+        values = dict.fromkeys(runner.COLUMNS, "")
+        values.update(
+            controller=controller, level="0.5", index=str(index), success=str(success), note=note
+        )
+        values.update(family="box", perturbation="nominal", plant="pinned", initial_torque="zero")
+        return values
+
+    rows = [
+        row(ORACLE, 0, True, "found"),
+        row(ORACLE, 1, False, "no plan found in 3 starts (iteration limit, …)"),
+        row(ORACLE, 2, False, BLOCKED),
+        row(ORACLE, 3, False, "no plan found in 3 starts (tracking fell (slip), …)"),
+        row("mpc", 0, True),
+        row("mpc", 1, True),  # the oracle missed a recoverable state
+        row("mpc", 3, False),
+    ]
+    header, _, line = oracle_table(rows)
+    columns = [cell.strip() for cell in header.split("|")[1:-1]]
+    values = dict(zip(columns, (cell.strip() for cell in line.split("|")[1:-1]), strict=True))
+    assert values["states asked"] == "4" and values["oracle: plan found"] == "1"
+    assert values["unknown (no plan)"] == "2"
+    assert values["unrecoverable (proved at t = 0)"] == "1"
+    assert values["recovered, oracle found none"] == "1"
+    assert values["witnessed recoverable"] == "2"

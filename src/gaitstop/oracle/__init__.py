@@ -2,14 +2,23 @@
 
 from gaitstop.control.plan import Plan
 from gaitstop.oracle.collocation import (
+    RECOVERABLE,
+    STATUSES,
+    UNKNOWN,
+    UNRECOVERABLE,
     OracleSettings,
     OracleVerdict,
     RecoverabilityOracle,
     recoverability,
+    status_of,
 )
 from gaitstop.oracle.tracking import OracleController, PlanTracker
 
 __all__ = [
+    "RECOVERABLE",
+    "STATUSES",
+    "UNKNOWN",
+    "UNRECOVERABLE",
     "OracleController",
     "OracleSettings",
     "OracleVerdict",
@@ -17,4 +26,5 @@ __all__ = [
     "PlanTracker",
     "RecoverabilityOracle",
     "recoverability",
+    "status_of",
 ]

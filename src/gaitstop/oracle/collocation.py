@@ -81,6 +81,11 @@ from gaitstop.model.symbolic_twin import SymbolicTwin
 FOUND = "found"
 BLOCKED = "blocked at start"
 OUTSIDE_CONE = "GRF outside the cone at start"
+PROOFS = (BLOCKED, OUTSIDE_CONE)
+"""Reasons that prove a state unrecoverable: no admissible torque at t = 0, or a foot
+already slipping. A search that finds no plan proves nothing."""
+RECOVERABLE, UNRECOVERABLE, UNKNOWN = "recoverable", "unrecoverable", "unknown"
+STATUSES = (RECOVERABLE, UNRECOVERABLE, UNKNOWN)
 GUESSES = ("braking", "linear", "exponential", "previous")
 """Initial guesses: ``braking`` (the velocities decay with a 0.2 s time constant,
 q follows them, then the remainder to x* decays exponentially), ``linear``
@@ -254,7 +259,8 @@ class OracleVerdict:
     Attributes
     ----------
     recoverable : bool
-        Whether a verified plan to x* was found.
+        Whether a verified plan to x* was found (False is not a proof:
+        :attr:`status` says "unknown" unless the start itself rules it out).
     plan : Plan or None
     reason : str
         "found", "blocked at start", "GRF outside the cone at start" or
@@ -278,6 +284,32 @@ class OracleVerdict:
     cost: float
     settling_time: float = np.nan
     starts: tuple = ()
+
+    @property
+    def status(self) -> str:
+        """What the verdict says: :data:`RECOVERABLE` (a verified plan),
+        :data:`UNRECOVERABLE` (proved: :data:`PROOFS`) or :data:`UNKNOWN` (no plan
+        found: the search may have missed one)."""
+        return status_of(self.recoverable, self.reason)
+
+
+def status_of(recoverable: bool, reason: str) -> str:
+    """The verdict's status from its two fields (also of a results table's row).
+
+    Parameters
+    ----------
+    recoverable : bool
+    reason : str
+        :attr:`OracleVerdict.reason`.
+
+    Returns
+    -------
+    str
+        One of :data:`STATUSES`.
+    """
+    if recoverable:
+        return RECOVERABLE
+    return UNRECOVERABLE if reason in PROOFS else UNKNOWN
 
 
 @dataclass(frozen=True)

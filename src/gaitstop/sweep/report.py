@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitstop.oracle.collocation import RECOVERABLE, UNRECOVERABLE, status_of
 from gaitstop.sim.result import FALL_CAUSES
 from gaitstop.sweep.runner import ORACLE
 from gaitstop.sweep.states import SLICE_SIDE
@@ -100,27 +101,37 @@ def oracle_table(rows: list[dict]) -> list[str]:
     """Markdown: per level, what the oracle found against what the controllers achieved.
 
     A state some controller recovered is recoverable whatever the oracle
-    says: those the oracle missed measure its incompleteness.
+    says: those the oracle missed measure its incompleteness. A state with
+    no plan is "unknown" unless its start proves it unrecoverable
+    (:data:`gaitstop.oracle.collocation.PROOFS`); the witnessed recoverable
+    states are the oracle's plans and the controllers' recoveries together.
     """
     base = _select(
         rows, family="box", perturbation="nominal", plant="pinned", initial_torque="zero"
     )
-    verdicts = {_state(r): _true(r) for r in base if r["controller"] == ORACLE}
+    verdicts = {
+        _state(r): status_of(_true(r), r["note"]) for r in base if r["controller"] == ORACLE
+    }
     if not verdicts:
         return ["(no oracle verdicts)"]
     recovered = {_state(r) for r in base if r["controller"] != ORACLE and _true(r)}
     lines = [
-        "| level (rad/s) | states asked | oracle: plan found | recovered by a controller "
-        "| recovered, oracle found none | plan found, no controller recovered |",
-        "|---|---|---|---|---|---|",
+        "| level (rad/s) | states asked | oracle: plan found | unknown (no plan) "
+        "| unrecoverable (proved at t = 0) | recovered by a controller "
+        "| recovered, oracle found none | plan found, no controller recovered "
+        "| witnessed recoverable |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for level in _levels(base):
         states = [s for s in verdicts if float(s[0]) == level]
-        found = {s for s in states if verdicts[s]}
+        found = {s for s in states if verdicts[s] == RECOVERABLE}
+        proved = {s for s in states if verdicts[s] == UNRECOVERABLE}
         won = {s for s in states if s in recovered}
+        unknown = len(states) - len(found) - len(proved)
         lines.append(
-            f"| {level:g} | {len(states)} | {len(found)} | {len(won)} | {len(won - found)} "
-            f"| {len(found - won)} |"
+            f"| {level:g} | {len(states)} | {len(found)} | {unknown} "
+            f"| {len(proved)} | {len(won)} | {len(won - found)} | {len(found - won)} "
+            f"| {len(found | won)} |"
         )
     return lines
 

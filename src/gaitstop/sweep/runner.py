@@ -108,7 +108,7 @@ def _oracle_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict)
     from gaitstop.oracle import recoverability
 
     verdict = recoverability(_biped(case.robot), x0, torque0)
-    row["outcome"] = "recoverable" if verdict.recoverable else "not found"
+    row["outcome"] = verdict.status
     row["success"] = verdict.recoverable
     row["note"] = verdict.reason
     row["wall_s"] = round(verdict.solve_time, 3)
