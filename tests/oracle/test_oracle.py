@@ -49,7 +49,7 @@ def test_the_switching_controller_drops_the_test_state(rabbit, balancing):
 def test_a_dropped_state_has_a_verified_plan(rabbit, dropped_verdict):
     verdict = dropped_verdict
     assert verdict.recoverable and verdict.reason == "found"
-    assert verdict.starts[verdict.starts_tried - 1].outcome == "found"
+    assert verdict.starts[-1].outcome == "found"
     plan = verdict.plan
     factor = OracleSettings().starts[verdict.starts_tried - 1][0]  # the start that verified
     assert plan.period == 1e-3 and plan.horizon_time == pytest.approx(3.0 * factor)
@@ -167,3 +167,34 @@ def test_bad_settings_and_states_raise_typed_errors(rabbit):
         OracleSettings(settle_rate=-1.0)
     with pytest.raises(StateError):
         recoverability(rabbit, np.zeros(5))
+
+
+def test_a_plan_whose_tracking_fails_is_solved_again_with_a_wider_margin(rabbit, monkeypatch):
+    """A slip of the tracking retries the same start, warm-started, at each retry margin
+    until a solve gives no plan; each wider margin keeps the plan's GRF further inside."""
+    from gaitstop.oracle.collocation import RecoverabilityOracle
+
+    settings = OracleSettings(starts=((1.0, "braking"),), retry_margins=(15.0, 40.0))
+    oracle = RecoverabilityOracle(rabbit, settings)
+    plans = []
+
+    def slipping(plan, x0, torque0):
+        plans.append(plan)
+        return "tracking fell (slip)", np.nan
+
+    monkeypatch.setattr(oracle, "_track", slipping)
+    verdict = oracle.verdict(DROPPED)
+    assert verdict.status == "unknown" and verdict.starts_tried == 1
+    margins = [report.margin for report in verdict.starts]
+    assert margins == [5.0, 15.0, 40.0][: len(margins)] and len(plans) >= 2
+    assert all(report.outcome == "tracking fell (slip)" for report in verdict.starts[: len(plans)])
+    G, h = rabbit.friction_cone.inequalities()
+    slack = [np.min((h - plan.grf @ G.T) / np.linalg.norm(G, axis=1)) for plan in plans]
+    assert all(wider > narrower for narrower, wider in zip(slack, slack[1:]))
+
+
+def test_retry_margins_must_widen_the_margin():
+    with pytest.raises(SettingError, match="retry_margins"):
+        OracleSettings(margin=5.0, retry_margins=(3.0,))
+    with pytest.raises(SettingError, match="retry_margins"):
+        OracleSettings(retry_margins=(np.inf,))

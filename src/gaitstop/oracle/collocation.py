@@ -63,7 +63,7 @@ from __future__ import annotations
 
 import time
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -120,6 +120,12 @@ class OracleSettings:
     margin : float
         N by which the planned GRF stays inside each face of the cone (at the
         nodes and midpoints); the verification checks the true cone.
+    retry_margins : tuple of float
+        When a start's plan is solved but its tracking fails (a slip or an
+        overload: the plan rode the margin between the collocation points),
+        the same start is solved again, warm-started from that plan, with
+        the GRF each of these margins inside the cone, in order, until a
+        plan's tracking holds or a solve gives no plan.
     cone_margins : ConeMargins, optional
         Plan ``margin`` N inside each face of this tightened cone instead of
         the true cone's: a controller's own, so that it can keep the plan
@@ -159,6 +165,7 @@ class OracleSettings:
     intervals: int = 60
     grading: float = 6.0
     margin: float = 5.0
+    retry_margins: tuple = (15.0, 40.0)
     cone_margins: ConeMargins | None = None
     ground_clearance: float = 0.0
     actuator_bandwidth: float = 30.0
@@ -191,6 +198,11 @@ class OracleSettings:
             raise SettingError("intervals", self.intervals, "an integer of at least 2")
         if not (np.isfinite(self.margin) and self.margin >= 0.0):
             raise SettingError("margin", self.margin, "must be non-negative and finite")
+        margins = np.asarray(self.retry_margins, dtype=float)
+        if margins.ndim != 1 or not np.all(np.isfinite(margins) & (margins > self.margin)):
+            raise SettingError(
+                "retry_margins", self.retry_margins, f"finite margins above margin = {self.margin}"
+            )
         if not (np.isfinite(self.settle_rate) and self.settle_rate >= 0.0):
             raise SettingError("settle_rate", self.settle_rate, "must be non-negative and finite")
         if self.hessian not in HESSIANS:
@@ -240,6 +252,10 @@ class StartReport:
         converge"``).
     solve_time, check_time : float
         Wall time of IPOPT and of the tracking check, s.
+    margin : float
+        N the planned GRF kept inside each face of the cone.
+    values : numpy.ndarray
+        The final iterate (scaled variables): the next start's ``previous`` guess.
     """
 
     horizon_time: float
@@ -250,6 +266,8 @@ class StartReport:
     outcome: str
     solve_time: float
     check_time: float
+    margin: float
+    values: np.ndarray = field(repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -368,10 +386,11 @@ class RecoverabilityOracle:
         self._balancing = None
 
     def _model_functions(self) -> tuple[ca.Function, ca.Function]:
-        """``implicit(z, q̈)``: D q̈ + n − Bτ; ``cone(z, q̈)``: rows ≤ 0 of the plan.
+        """``implicit(z, q̈)``: D q̈ + n − Bτ; ``cone(z, q̈, margin)``: rows ≤ 0 of the plan.
 
-        The rows: the tightened cone / (m g), and the joints' and tip's
-        clearance above the ground (:func:`clearance_expressions`).
+        The rows: the cone (or ``cone_margins``' tightened cone) with each face
+        moved in by ``margin`` N, / (m g), and the joints' and tip's clearance
+        above the ground (:func:`clearance_expressions`).
         """
         biped, s = self.biped, self.settings
         n, m = biped.n_links, biped.n_inputs
@@ -388,19 +407,22 @@ class RecoverabilityOracle:
         )
         force = biped.total_mass * com_acceleration + ca.DM([0.0, weight])
         if s.cone_margins is None:
-            G, h = tightened_cone(biped.friction_cone, s.margin)
+            G, h = tightened_cone(biped.friction_cone, 0.0)
         else:
             G, h = s.cone_margins.inequalities(biped.friction_cone)
-            h = h - s.margin * np.linalg.norm(G, axis=1)
+        margin = ca.SX.sym("margin")
         rows = ca.vertcat(
-            (ca.mtimes(ca.DM(G), force) - ca.DM(h)) / weight,
+            (ca.mtimes(ca.DM(G), force) - ca.DM(h) + margin * ca.DM(np.linalg.norm(G, axis=1)))
+            / weight,
             s.ground_clearance - clearance_expressions(biped, twin.q),
         )
         joint = ca.vertcat(twin.q, twin.v)
         implicit = ca.Function(
             "implicit", [z, acceleration], [ca.substitute(residual, joint, z[: 2 * n])]
         )
-        cone = ca.Function("cone", [z, acceleration], [ca.substitute(rows, joint, z[: 2 * n])])
+        cone = ca.Function(
+            "cone", [z, acceleration, margin], [ca.substitute(rows, joint, z[: 2 * n])]
+        )
         return implicit, cone
 
     def _problem(self) -> _Problem:
@@ -412,7 +434,7 @@ class RecoverabilityOracle:
     def _build(self) -> _Problem:
         """The scaled NLP: torques and commands per unit of their limits, rows O(1).
 
-        Parameters of the NLP: ``(z0, T)`` with z0 in physical units.
+        Parameters of the NLP: ``(z0, T, margin)`` with z0 in physical units.
         """
         biped, s = self.biped, self.settings
         n, m = biped.n_links, biped.n_inputs
@@ -427,8 +449,8 @@ class RecoverabilityOracle:
         Zs, Zms = ca.MX.sym("Z", nz, N), ca.MX.sym("Zm", nz, N)
         A, Am = ca.MX.sym("A", n, N + 1), ca.MX.sym("Am", n, N)
         Us = ca.MX.sym("U", m, N + 1)
-        parameters = ca.MX.sym("p", nz + 1)
-        z0, horizon = parameters[:nz], parameters[nz]
+        parameters = ca.MX.sym("p", nz + 2)
+        z0, horizon, margin = parameters[:nz], parameters[nz], parameters[nz + 1]
         Z, Zm = Zs * ca.repmat(unit, 1, N), Zms * ca.repmat(unit, 1, N)
         U = Us * ca.repmat(torque_unit, 1, N + 1)
         Um = 0.5 * (U[:, :N] + U[:, 1:])
@@ -452,7 +474,9 @@ class RecoverabilityOracle:
         dynamics_rows = (
             ca.horzcat(implicit.map(N + 1)(nodes, A), implicit.map(N)(Zm, Am)) / self.dynamics_scale
         )
-        cone_values = cone.map(2 * N)(ca.horzcat(Z, Zm), ca.horzcat(A[:, 1:], Am))
+        cone_values = cone.map(2 * N)(
+            ca.horzcat(Z, Zm), ca.horzcat(A[:, 1:], Am), ca.repmat(margin, 1, 2 * N)
+        )
 
         x_star, u_star = biped.equilibrium, biped.equilibrium_input
         u_star_scaled = ca.DM(u_star / self.torque_scale)
@@ -549,11 +573,11 @@ class RecoverabilityOracle:
             ]
         )
 
-    def _solve(self, z0: np.ndarray, horizon: float, guess: np.ndarray) -> _Solution:
-        """One IPOPT solve from ``guess`` (scaled variables)."""
+    def _solve(self, z0: np.ndarray, horizon: float, guess: np.ndarray, margin: float) -> _Solution:
+        """One IPOPT solve from ``guess`` (scaled variables), the cone ``margin`` N in."""
         problem = self._problem()
         n = self.biped.n_links
-        result = problem.solver(x0=guess, p=np.r_[z0, horizon], **problem.bounds)
+        result = problem.solver(x0=guess, p=np.r_[z0, horizon, margin], **problem.bounds)
         stats = problem.solver.stats()
         values = np.asarray(result["x"]).ravel()
         g = np.asarray(result["g"]).ravel()
@@ -689,32 +713,18 @@ class RecoverabilityOracle:
                 guess = previous
             else:
                 guess = self._guess(z0, horizon, "braking" if kind == "previous" else kind)
-            tick = time.perf_counter()
-            solution = self._solve(z0, horizon, guess)
-            solved = time.perf_counter()
-            previous = solution.values
-            outcome = STATUS_NAMES.get(solution.status, solution.status)
-            settling, plan = np.nan, None
-            if solution.success or solution.infeasibility < s.track_infeasibility:
-                plan = self._plan(solution)
-                outcome, settling = self._track(plan, x0, torque0)
-            reports.append(
-                StartReport(
-                    horizon,
-                    kind,
-                    solution.status,
-                    solution.iterations,
-                    solution.infeasibility,
-                    outcome,
-                    solved - tick,
-                    time.perf_counter() - solved,
-                )
-            )
-            if outcome == FOUND:
-                elapsed = time.perf_counter() - started
-                return OracleVerdict(
-                    True, plan, FOUND, tried, elapsed, solution.cost, settling, tuple(reports)
-                )
+            for margin in (s.margin, *s.retry_margins):
+                report, solution, plan, settling = self._attempt(z0, horizon, guess, kind, margin)
+                reports.append(report)
+                if report.outcome == FOUND:
+                    elapsed = time.perf_counter() - started
+                    return OracleVerdict(
+                        True, plan, FOUND, tried, elapsed, solution.cost, settling, tuple(reports)
+                    )
+                if plan is None:  # no plan to widen the margin of
+                    break
+                guess = solution.values  # the plan was solved; its tracking failed
+            previous = reports[-1].values
         elapsed = time.perf_counter() - started
         tried = len(s.starts)
         outcomes = ", ".join(report.outcome for report in reports)
@@ -728,6 +738,33 @@ class RecoverabilityOracle:
             np.nan,
             tuple(reports),
         )
+
+    def _attempt(
+        self, z0: np.ndarray, horizon: float, guess: np.ndarray, kind: str, margin: float
+    ) -> tuple[StartReport, _Solution, Plan | None, float]:
+        """One solve and its plan's tracking check: (report, solution, plan, settling)."""
+        n = self.biped.n_links
+        tick = time.perf_counter()
+        solution = self._solve(z0, horizon, guess, margin)
+        solved = time.perf_counter()
+        outcome = STATUS_NAMES.get(solution.status, solution.status)
+        settling, plan = np.nan, None
+        if solution.success or solution.infeasibility < self.settings.track_infeasibility:
+            plan = self._plan(solution)
+            outcome, settling = self._track(plan, z0[: 2 * n], z0[2 * n :])
+        report = StartReport(
+            horizon,
+            kind,
+            solution.status,
+            solution.iterations,
+            solution.infeasibility,
+            outcome,
+            solved - tick,
+            time.perf_counter() - solved,
+            margin,
+            solution.values,
+        )
+        return report, solution, plan, settling
 
 
 _ORACLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
