@@ -174,7 +174,7 @@ def test_a_plan_whose_tracking_fails_is_solved_again_with_a_wider_margin(rabbit,
     until a solve gives no plan; each wider margin keeps the plan's GRF further inside."""
     from gaitstop.oracle.collocation import RecoverabilityOracle
 
-    settings = OracleSettings(starts=((1.0, "braking"),), retry_margins=(15.0, 40.0))
+    settings = OracleSettings(starts=((1.0, "braking"),), retry_factors=(3.0, 8.0))
     oracle = RecoverabilityOracle(rabbit, settings)
     plans = []
 
@@ -193,8 +193,10 @@ def test_a_plan_whose_tracking_fails_is_solved_again_with_a_wider_margin(rabbit,
     assert all(wider > narrower for narrower, wider in zip(slack, slack[1:]))
 
 
-def test_retry_margins_must_widen_the_margin():
-    with pytest.raises(SettingError, match="retry_margins"):
-        OracleSettings(margin=5.0, retry_margins=(3.0,))
-    with pytest.raises(SettingError, match="retry_margins"):
-        OracleSettings(retry_margins=(np.inf,))
+def test_retries_widen_the_margin():
+    assert OracleSettings(margin=5.0, retry_factors=(3.0, 8.0)).retry_margins() == (5, 15, 40)
+    assert OracleSettings(margin=0.0).retry_margins() == (0.0,)
+    with pytest.raises(SettingError, match="retry_factors"):
+        OracleSettings(retry_factors=(0.5,))
+    with pytest.raises(SettingError, match="retry_factors"):
+        OracleSettings(retry_factors=(np.inf,))

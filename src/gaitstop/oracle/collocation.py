@@ -77,6 +77,7 @@ from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
+from gaitstop.oracle.shooting import ShootingNLP, build_shooting, shooting_guess, shooting_nodes
 
 FOUND = "found"
 BLOCKED = "blocked at start"
@@ -92,6 +93,8 @@ q follows them, then the remainder to x* decays exponentially), ``linear``
 (x linear in t to x*), ``exponential`` (x* + (x0 − x*) e^{−5t/T}), ``previous``
 (the last start's final iterate, falling back to ``braking`` at the first start)."""
 HESSIANS = ("exact", "limited-memory")
+TRANSCRIPTIONS = ("hermite-simpson", "multiple-shooting")
+"""The NLP's transcriptions: this module's collocation, :mod:`gaitstop.oracle.shooting`'s RK4."""
 STATUS_NAMES = {
     "Solve_Succeeded": "solved",
     "Solved_To_Acceptable_Level": "solved",
@@ -120,12 +123,13 @@ class OracleSettings:
     margin : float
         N by which the planned GRF stays inside each face of the cone (at the
         nodes and midpoints); the verification checks the true cone.
-    retry_margins : tuple of float
+    retry_factors : tuple of float
         When a start's plan is solved but its tracking fails (a slip or an
         overload: the plan rode the margin between the collocation points),
         the same start is solved again, warm-started from that plan, with
-        the GRF each of these margins inside the cone, in order, until a
-        plan's tracking holds or a solve gives no plan.
+        the GRF ``factor × margin`` inside each face of the cone, for each
+        factor in order, until a plan's tracking holds or a solve gives no
+        plan (none with a zero margin).
     cone_margins : ConeMargins, optional
         Plan ``margin`` N inside each face of this tightened cone instead of
         the true cone's: a controller's own, so that it can keep the plan
@@ -147,6 +151,12 @@ class OracleSettings:
     settle_rate : float
         λ of the state weight ``e^{λ t/T}`` (normalised to mean 1): late
         deviations from x* cost more, so the plan settles early.
+    transcription : str
+        ``"hermite-simpson"`` (the graded collocation of this module) or
+        ``"multiple-shooting"`` (RK4 on ``shooting_intervals`` equal intervals,
+        :mod:`gaitstop.oracle.shooting`).
+    shooting_intervals : int
+        N of the multiple-shooting transcription.
     hessian : str
         ``"exact"`` or ``"limited-memory"`` (IPOPT's L-BFGS).
     max_iterations : int
@@ -165,7 +175,7 @@ class OracleSettings:
     intervals: int = 60
     grading: float = 6.0
     margin: float = 5.0
-    retry_margins: tuple = (15.0, 40.0)
+    retry_factors: tuple = (3.0, 8.0)
     cone_margins: ConeMargins | None = None
     ground_clearance: float = 0.0
     actuator_bandwidth: float = 30.0
@@ -175,6 +185,8 @@ class OracleSettings:
     smoothness_weight: float = 1e-2
     state_weight: float = 10.0
     settle_rate: float = 3.0
+    transcription: str = "hermite-simpson"
+    shooting_intervals: int = 200
     hessian: str = "exact"
     max_iterations: int = 150
     tolerance: float = 1e-6
@@ -198,13 +210,17 @@ class OracleSettings:
             raise SettingError("intervals", self.intervals, "an integer of at least 2")
         if not (np.isfinite(self.margin) and self.margin >= 0.0):
             raise SettingError("margin", self.margin, "must be non-negative and finite")
-        margins = np.asarray(self.retry_margins, dtype=float)
-        if margins.ndim != 1 or not np.all(np.isfinite(margins) & (margins > self.margin)):
-            raise SettingError(
-                "retry_margins", self.retry_margins, f"finite margins above margin = {self.margin}"
-            )
+        factors = np.asarray(self.retry_factors, dtype=float)
+        if factors.ndim != 1 or not np.all(np.isfinite(factors) & (factors > 1.0)):
+            raise SettingError("retry_factors", self.retry_factors, "finite factors above 1")
         if not (np.isfinite(self.settle_rate) and self.settle_rate >= 0.0):
             raise SettingError("settle_rate", self.settle_rate, "must be non-negative and finite")
+        if self.transcription not in TRANSCRIPTIONS:
+            raise SettingError("transcription", self.transcription, f"one of {TRANSCRIPTIONS}")
+        if not (isinstance(self.shooting_intervals, int) and self.shooting_intervals >= 2):
+            raise SettingError(
+                "shooting_intervals", self.shooting_intervals, "an integer of at least 2"
+            )
         if self.hessian not in HESSIANS:
             raise SettingError("hessian", self.hessian, f"one of {HESSIANS}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
@@ -220,6 +236,12 @@ class OracleSettings:
                 raise SettingError(
                     "starts", factor, "the horizon must hold at least one period per interval"
                 )
+
+    def retry_margins(self) -> tuple[float, ...]:
+        """The margins a start is solved with, N: ``margin``, then its retries."""
+        if self.margin == 0.0:
+            return (0.0,)
+        return (self.margin, *(factor * self.margin for factor in self.retry_factors))
 
     def horizon_periods(self, factor: float) -> int:
         """The horizon ``factor × horizon_time`` in whole control periods."""
@@ -345,6 +367,8 @@ class _Solution:
     iterations: int
     infeasibility: float
     success: bool
+    hold: bool = False
+    """Commands held over each interval (multiple shooting), else linear between nodes."""
 
 
 @dataclass(frozen=True)
@@ -425,11 +449,33 @@ class RecoverabilityOracle:
         )
         return implicit, cone
 
-    def _problem(self) -> _Problem:
-        """The NLP, built on first use."""
+    def _problem(self) -> _Problem | ShootingNLP:
+        """The NLP of the settings' transcription, built on first use."""
         if self._nlp is None:
-            self._nlp = self._build()
+            if self.settings.transcription == "multiple-shooting":
+                self._nlp = build_shooting(
+                    self.biped,
+                    self.settings,
+                    self._functions[1],
+                    self.torque_scale,
+                    self._ipopt_options(),
+                )
+            else:
+                self._nlp = self._build()
         return self._nlp
+
+    def _ipopt_options(self) -> dict:
+        s = self.settings
+        return {
+            "expand": True,
+            "print_time": False,
+            "ipopt.print_level": s.print_level,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": s.max_iterations,
+            "ipopt.tol": s.tolerance,
+            "ipopt.mu_strategy": "adaptive",
+            "ipopt.hessian_approximation": s.hessian,
+        }
 
     def _build(self) -> _Problem:
         """The scaled NLP: torques and commands per unit of their limits, rows O(1).
@@ -500,17 +546,7 @@ class RecoverabilityOracle:
         variables = ca.vertcat(*(ca.vec(block) for block in (Zs, Zms, A, Am, Us)))
         constraints = ca.vertcat(equalities, ca.vec(cone_values))
         nlp = {"x": variables, "p": parameters, "f": cost, "g": constraints}
-        options = {
-            "expand": True,
-            "print_time": False,
-            "ipopt.print_level": s.print_level,
-            "ipopt.sb": "yes",
-            "ipopt.max_iter": s.max_iterations,
-            "ipopt.tol": s.tolerance,
-            "ipopt.mu_strategy": "adaptive",
-            "ipopt.hessian_approximation": s.hessian,
-        }
-        solver = ca.nlpsol("recoverability", "ipopt", nlp, options)
+        solver = ca.nlpsol("recoverability", "ipopt", nlp, self._ipopt_options())
         limits = np.where(np.isfinite(biped.torque_limits), 1.0, np.inf)
         z_bound = np.concatenate([np.full(2 * n, np.inf), limits])
         upper = np.concatenate(
@@ -530,32 +566,42 @@ class RecoverabilityOracle:
         blocks = ((nz, N), (nz, N), (n, N + 1), (n, N), (m, N + 1))
         return _Problem(solver, bounds, blocks, n_equal + n_cone)
 
-    def _guess(self, z0: np.ndarray, horizon: float, kind: str) -> np.ndarray:
-        """Initial guess (scaled) of the states, accelerations and commands."""
+    def _guess_states(
+        self, z0: np.ndarray, horizon: float, kind: str, fractions: np.ndarray
+    ) -> np.ndarray:
+        """The guessed ``z`` at the given fractions of the horizon, shape (len, nz)."""
         biped, n = self.biped, self.biped.n_links
         z_star = np.concatenate([biped.equilibrium, biped.equilibrium_input])
+        t = fractions[:, None] * horizon
+        if kind == "linear":
+            return z0 + fractions[:, None] * (z_star - z0)
+        if kind == "exponential":
+            return z_star + np.exp(-5.0 * fractions)[:, None] * (z0 - z_star)
+        # braking: q̇ decays with time constant c; q moves by c q̇0 (1 − e^{−t/c}),
+        # then the rest of the way to q* with time constant 0.15 T.
+        c, slow = 0.2, 0.15 * horizon
+        v0, q0 = z0[n : 2 * n], z0[:n]
+        brake = np.exp(-t / c)
+        settle = np.exp(-t / slow)
+        offset = q0 + c * v0 - z_star[:n]
+        q = z_star[:n] + offset * settle - c * v0 * brake
+        v = -offset * settle / slow + v0 * brake
+        torque = z_star[2 * n :] + (z0[2 * n :] - z_star[2 * n :]) * np.exp(-t / c)
+        return np.hstack([q, v, torque])
+
+    def _guess(self, z0: np.ndarray, horizon: float, kind: str) -> np.ndarray:
+        """Initial guess (scaled) of the transcription's variables."""
+        biped, n = self.biped, self.biped.n_links
+        z_star = np.concatenate([biped.equilibrium, biped.equilibrium_input])
+        if self.settings.transcription == "multiple-shooting":
+            N = self.settings.shooting_intervals
+            nodes = self._guess_states(z0, horizon, kind, np.arange(N + 1) / N)
+            nodes[-1] = z_star
+            return shooting_guess(nodes, self.torque_scale, n)
         node_fractions = np.r_[0.0, np.cumsum(self.fractions)]
         mid_fractions = 0.5 * (node_fractions[:-1] + node_fractions[1:])
-
-        def states(fractions: np.ndarray) -> np.ndarray:
-            t = fractions[:, None] * horizon
-            if kind == "linear":
-                return z0 + fractions[:, None] * (z_star - z0)
-            if kind == "exponential":
-                return z_star + np.exp(-5.0 * fractions)[:, None] * (z0 - z_star)
-            # braking: q̇ decays with time constant c; q moves by c q̇0 (1 − e^{−t/c}),
-            # then the rest of the way to q* with time constant 0.15 T.
-            c, slow = 0.2, 0.15 * horizon
-            v0, q0 = z0[n : 2 * n], z0[:n]
-            brake = np.exp(-t / c)
-            settle = np.exp(-t / slow)
-            offset = q0 + c * v0 - z_star[:n]
-            q = z_star[:n] + offset * settle - c * v0 * brake
-            v = -offset * settle / slow + v0 * brake
-            torque = z_star[2 * n :] + (z0[2 * n :] - z_star[2 * n :]) * np.exp(-t / c)
-            return np.hstack([q, v, torque])
-
-        nodes, mids = states(node_fractions), states(mid_fractions)
+        nodes = self._guess_states(z0, horizon, kind, node_fractions)
+        mids = self._guess_states(z0, horizon, kind, mid_fractions)
         nodes[-1] = z_star
         dt = np.diff(node_fractions) * horizon
         velocities = nodes[:, n : 2 * n]
@@ -583,6 +629,22 @@ class RecoverabilityOracle:
         g = np.asarray(result["g"]).ravel()
         lbg, ubg = problem.bounds["lbg"], problem.bounds["ubg"]
         infeasibility = float(np.max(np.r_[np.maximum(g - ubg, 0.0), np.maximum(lbg - g, 0.0)]))
+        if isinstance(problem, ShootingNLP):
+            nodes, rates, commands = shooting_nodes(problem, values, z0, self.torque_scale, n)
+            return _Solution(
+                horizon_time=horizon,
+                node_times=horizon * np.arange(problem.intervals + 1) / problem.intervals,
+                nodes=nodes,
+                node_rates=rates,
+                node_commands=commands,
+                cost=float(result["f"]),
+                values=values,
+                status=str(stats["return_status"]),
+                iterations=int(stats["iter_count"]),
+                infeasibility=infeasibility,
+                success=bool(stats["success"]),
+                hold=True,
+            )
         sizes = np.cumsum([rows * columns for rows, columns in problem.blocks])[:-1]
         Z, _, A, _, U = (
             block.reshape(columns, rows)
@@ -614,7 +676,8 @@ class RecoverabilityOracle:
         )
 
     def _plan(self, solution: _Solution) -> Plan:
-        """The solution sampled at the control period (cubic Hermite states, linear commands)."""
+        """The solution sampled at the control period: cubic Hermite states, the commands
+        linear between nodes (collocation) or held over each interval (shooting)."""
         biped, period = self.biped, self.settings.period
         n = biped.n_links
         count = int(round(solution.horizon_time / period))
@@ -633,10 +696,13 @@ class RecoverabilityOracle:
             + (s**3 - s**2) * hh * f_right
         )
         z[-1] = solution.nodes[-1]
-        mid_times = np.minimum(times + 0.5 * period, node_times[-1])
-        commands = np.column_stack(
-            [np.interp(mid_times, node_times, u) for u in solution.node_commands.T]
-        )
+        if solution.hold:
+            commands = solution.node_commands[k].copy()
+        else:
+            mid_times = np.minimum(times + 0.5 * period, node_times[-1])
+            commands = np.column_stack(
+                [np.interp(mid_times, node_times, u) for u in solution.node_commands.T]
+            )
         commands[-1] = solution.node_commands[-1]
         commands = self.actuators.saturate(commands)
         states, torques = z[:, : 2 * n], z[:, 2 * n :]
@@ -713,7 +779,7 @@ class RecoverabilityOracle:
                 guess = previous
             else:
                 guess = self._guess(z0, horizon, "braking" if kind == "previous" else kind)
-            for margin in (s.margin, *s.retry_margins):
+            for margin in s.retry_margins():
                 report, solution, plan, settling = self._attempt(z0, horizon, guess, kind, margin)
                 reports.append(report)
                 if report.outcome == FOUND:
