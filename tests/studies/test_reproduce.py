@@ -34,11 +34,12 @@ def test_every_script_that_writes_results_is_an_experiment():
     assert writers == {experiment.script for experiment in EXPERIMENTS}
 
 
-def test_experiment_names_are_unique_and_mpc_goals_runs_after_what_it_reads():
+def test_experiment_names_are_unique_and_each_runs_after_what_it_reads():
     names = experiment_names()
     assert len(set(names)) == len(names)
     reads = ("sweep_rabbit", "sweep_acrobot", "sweep_chain4", "bench_stabilize", "bench_kd")
     assert all(names.index(name) < names.index("mpc_goals") for name in reads)
+    assert names.index("sweep_rabbit") < names.index("oracle_strength_rabbit")
 
 
 def test_an_unknown_experiment_is_a_setting_error(tmp_path):

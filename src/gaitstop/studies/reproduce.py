@@ -102,6 +102,13 @@ EXPERIMENTS = (
         ("--repeats", "1", "--problems", "pendulum"),
     ),
     _sweep("rabbit", 60, 30),
+    Experiment(
+        "The oracle again on the states the sweep's oracle missed",
+        "oracle_strength.py",
+        ("--robot", "rabbit", "--per-level", "8", "--workers", "2"),
+        "oracle_strength_rabbit.md",
+        ("--robot", "rabbit", "--per-level", "1", "--workers", "1"),
+    ),
     _sweep("acrobot", 20, 4),
     _sweep("chain4", 20, 4),
     Experiment(

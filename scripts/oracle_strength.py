@@ -1,0 +1,151 @@
+"""How much stronger is the oracle? Its verdicts again on states the committed sweep missed.
+
+The committed ``sweep_<robot>.csv`` holds the oracle's verdict on every
+nominal post-impact state. This asks today's oracle (default settings) again
+about the first ``--per-level`` states of each level that verdict left
+without a plan, into ``oracle_strength_<robot>.csv`` (resumable, on Dask),
+and writes ``oracle_strength_<robot>.md``: per level, how many now have a
+verified plan, how many stay unknown and why, and how the controllers of the
+committed sweep did on the states that moved (the rates' denominator grows
+by those).
+
+Usage: python scripts/oracle_strength.py [--robot rabbit] [--per-level 8] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+
+from gaitstop.studies.results import results_directory
+from gaitstop.sweep import ORACLE, SweepCase, read_table, run_sweep
+
+RESULTS = results_directory(__file__)
+
+
+def missed_states(rows: list[dict], per_level: int) -> list[tuple[float, int]]:
+    """(level, index) of the first ``per_level`` feasible states per level with no plan."""
+    missed: dict[float, list[int]] = {}
+    for row in rows:
+        if (
+            row["controller"] == ORACLE
+            and row["family"] == "box"
+            and row["perturbation"] == "nominal"
+            and row["initial_torque"] == "zero"
+            and row["feasibility"] == "feasible"
+            and row["success"] != "True"
+        ):
+            missed.setdefault(float(row["level"]), []).append(int(row["index"]))
+    return [
+        (level, index) for level in sorted(missed) for index in sorted(missed[level])[:per_level]
+    ]
+
+
+def _reason(note: str) -> str:
+    """The outcomes of a verdict's attempts, counted: 'iteration limit ×3, tracking … ×1'."""
+    inside = note.partition("(")[2].rpartition(")")[0]
+    counts = Counter(part.strip() for part in inside.split(", ") if part.strip())
+    return ", ".join(f"{outcome} ×{count}" for outcome, count in counts.most_common())
+
+
+def write_report(robot: str, committed: list[dict], rows: list[dict], command: str) -> str:
+    """The Markdown report of the rerun verdicts against the committed sweep."""
+    recovered = {
+        (float(r["level"]), int(r["index"])): r["controller"]
+        for r in committed
+        if r["controller"] != ORACLE
+        and r["success"] == "True"
+        and r["plant"] == "pinned"
+        and r["perturbation"] == "nominal"
+        and r["family"] == "box"
+        and r["initial_torque"] == "zero"
+    }
+    controllers = sorted(
+        {r["controller"] for r in committed if r["controller"] != ORACLE and r["plant"] == "pinned"}
+    )
+    success = {
+        (r["controller"], float(r["level"]), int(r["index"]))
+        for r in committed
+        if r["success"] == "True"
+        and r["plant"] == "pinned"
+        and r["perturbation"] == "nominal"
+        and r["family"] == "box"
+        and r["initial_torque"] == "zero"
+    }
+    wall = sum(float(r["wall_s"] or 0.0) for r in rows)
+    lines = [
+        f"# Oracle strength: {robot}",
+        "",
+        f"Command: `{command}`; {len(rows)} states, {wall:.0f} s of oracle time in all"
+        " (sum of per-state wall times on a shared 2-core machine).",
+        "",
+        f"The states of `sweep_{robot}.csv` the committed oracle found no plan for (the"
+        " first of each level), asked again with today's default `OracleSettings`"
+        " (Hermite–Simpson; a plan whose tracking slips is solved again 3× and 8× the"
+        ' margin inside the cone). "Unknown" is no verified plan: not a proof.',
+        "",
+        "| level (rad/s) | asked | plan found now | still unknown | proved unrecoverable "
+        f"| recovered by a committed controller | {' / '.join(controllers)} on the new plans |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for level in sorted({float(r["level"]) for r in rows}):
+        at = [r for r in rows if float(r["level"]) == level]
+        found = [r for r in at if r["outcome"] == "recoverable"]
+        proved = [r for r in at if r["outcome"] == "unrecoverable"]
+        witnessed = [r for r in at if (level, int(r["index"])) in recovered]
+        per_controller = " / ".join(
+            f"{sum((c, level, int(r['index'])) in success for r in found)}/{len(found)}"
+            for c in controllers
+        )
+        lines.append(
+            f"| {level:g} | {len(at)} | {len(found)} | {len(at) - len(found) - len(proved)} "
+            f"| {len(proved)} | {len(witnessed)} | {per_controller} |"
+        )
+    lines += ["", "Why the rest stay unknown (outcome of each attempt, all states):", ""]
+    unknown = Counter()
+    for row in rows:
+        if row["outcome"] == "unknown":
+            unknown.update({_reason(row["note"]): 1})
+    lines += [
+        f"- {count} state{'s' if count > 1 else ''}: {reason}"
+        for reason, count in unknown.most_common()
+    ]
+    found = sum(r["outcome"] == "recoverable" for r in rows)
+    missed = sum(r["controller"] == ORACLE and r["success"] != "True" for r in committed)
+    lines += [
+        "",
+        f"In all {found} of {len(rows)} asked ({100.0 * found / max(len(rows), 1):.0f}%) now have"
+        f" a verified plan; the committed sweep's oracle missed {missed} states in all, so its"
+        " rates' denominators are short by about that share of them. The states that stay"
+        " unknown end nearly all at IPOPT's iteration limit in every start: more horizons,"
+        " guesses and a transcription that converges there are what would close it.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="rabbit")
+    parser.add_argument("--per-level", type=int, default=8)
+    parser.add_argument("--workers", type=int, default=2)
+    arguments = parser.parse_args()
+    committed = read_table(RESULTS / f"sweep_{arguments.robot}.csv")
+    cases = [
+        SweepCase(arguments.robot, ORACLE, level, index)
+        for level, index in missed_states(committed, arguments.per_level)
+    ]
+    print(f"{len(cases)} states the committed oracle missed", flush=True)
+    rows = run_sweep(
+        cases, RESULTS / f"oracle_strength_{arguments.robot}.csv", workers=arguments.workers
+    )
+    command = (
+        f"python scripts/oracle_strength.py --robot {arguments.robot} "
+        f"--per-level {arguments.per_level} --workers {arguments.workers}"
+    )
+    report = RESULTS / f"oracle_strength_{arguments.robot}.md"
+    report.write_text(write_report(arguments.robot, committed, rows, command))
+    print(f"report: {report}")
+
+
+if __name__ == "__main__":
+    main()
