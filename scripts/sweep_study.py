@@ -1,7 +1,7 @@
 """Recovery sweeps of a built-in robot: success per velocity level, oracle, robustness, MuJoCo.
 
 Runs the staged protocol of :mod:`gaitstop.sweep.stages` (nominal, oracle,
-robustness, MuJoCo, slice, torque) into one resumable table
+robustness, MuJoCo, slice, torque, knife edge) into one resumable table
 ``scripts/results/sweep_<robot>.csv``, then writes ``sweep_<robot>.md`` and
 its figures. A rerun skips finished cases.
 
@@ -29,6 +29,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--slice-level", type=float, default=1.0)
     parser.add_argument("--torque-states", type=int, default=20)
+    parser.add_argument("--knife-states", type=int, default=20)
     parser.add_argument("--stages", default=",".join(STAGES))
     arguments = parser.parse_args()
     protocol = SweepProtocol(
@@ -38,6 +39,7 @@ def main() -> None:
         levels=tuple(float(v) for v in arguments.levels.split(",")),
         slice_level=arguments.slice_level,
         torque_states=arguments.torque_states,
+        knife_states=arguments.knife_states,
     )
     table = RESULTS / f"sweep_{arguments.robot}.csv"
     rows = run_stages(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from gaitstop.errors import SettingError
@@ -117,3 +118,50 @@ def test_the_oracle_table_says_unknown_unless_the_start_proves_it():
     assert values["unrecoverable (proved at t = 0)"] == "1"
     assert values["recovered, oracle found none"] == "1"
     assert values["witnessed recoverable"] == "2"
+
+
+def test_a_nudged_state_is_its_box_state_moved_by_the_nudge(models):
+    from gaitstop.sweep.states import NUDGE, post_impact_state
+
+    rabbit = models["rabbit"]
+    for level, index in ((0.25, 0), (1.0, 7), (2.0, 59)):
+        box = post_impact_state(rabbit, level, index)
+        nudged = post_impact_state(rabbit, level, index, family="nudged")
+        assert np.linalg.norm(nudged - box) == pytest.approx(NUDGE, rel=1e-9)
+        np.testing.assert_array_equal(post_impact_state(rabbit, level, index), box)
+
+
+def test_the_knife_edge_stage_pairs_each_state_nudged_and_on_mujoco():
+    protocol = SweepProtocol("acrobot", states=4, levels=(0.5, 1.0), knife_states=2)
+    cases = stage_cases(protocol, "knife-edge", [])
+    nudged = [c for c in cases if c.family == "nudged"]
+    on_mujoco = [c for c in cases if c.plant == "mujoco"]
+    assert len(nudged) == len(on_mujoco) == 2 * 2 * len(protocol.controllers)
+    assert {(c.level, c.index) for c in nudged} == {(v, i) for v in (0.5, 1.0) for i in (0, 1)}
+    assert all(c.plant == "pinned" for c in nudged) and all(c.family == "box" for c in on_mujoco)
+
+
+def test_the_knife_edge_table_counts_the_pairs_that_flip():
+    from gaitstop.sweep.report import knife_edge_table
+
+    def row(index, family, plant, success):
+        values = dict.fromkeys(runner.COLUMNS, "")
+        values.update(controller="mpc", level="0.5", index=str(index), success=str(success))
+        values.update(family=family, plant=plant, perturbation="nominal", initial_torque="zero")
+        values.update(feasibility="feasible")
+        return values
+
+    rows = [
+        row(0, "box", "pinned", True),
+        row(0, "nudged", "pinned", False),  # flips under the nudge
+        row(0, "box", "mujoco", True),
+        row(1, "box", "pinned", False),
+        row(1, "nudged", "pinned", False),
+        row(1, "box", "mujoco", True),  # succeeds on MuJoCo only
+        row(2, "box", "pinned", True),
+        row(2, "nudged", "pinned", True),
+        row(2, "box", "mujoco", False),  # succeeds pinned only
+    ]
+    header, _, line = knife_edge_table(rows)
+    cells = [cell.strip() for cell in line.split("|")[1:-1]]
+    assert cells == ["mpc", "3", "1/3 (33%)", "3", "2/3 (67%) (1 / 1)"]

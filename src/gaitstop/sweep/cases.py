@@ -61,7 +61,7 @@ class SweepCase:
     index : int
         Index of the state in its family.
     family : str
-        ``"box"``, ``"slice"`` or ``"push"`` (see :mod:`gaitstop.sweep.states`).
+        ``"box"``, ``"slice"``, ``"push"`` or ``"nudged"`` (see :mod:`gaitstop.sweep.states`).
     perturbation : str
         A key of :data:`PERTURBATIONS`.
     plant : str

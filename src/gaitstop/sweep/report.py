@@ -199,6 +199,51 @@ def mujoco_table(rows: list[dict]) -> list[str]:
     return lines
 
 
+def knife_edge_table(rows: list[dict]) -> list[str]:
+    """Markdown: per controller, how many outcomes flip under a 1e-6 nudge of x0 or a plant.
+
+    Pairs: each nominal pinned run from a box state against the same
+    controller from its ``"nudged"`` twin (:data:`gaitstop.sweep.states.NUDGE`
+    away), and against the same run on MuJoCo; a pair flips when one
+    succeeds and the other does not.
+    """
+    nominal = _select(rows, perturbation="nominal", initial_torque="zero")
+    pinned = {
+        (r["controller"], _state(r)): _true(r)
+        for r in _select(nominal, family="box", plant="pinned")
+        if r["controller"] != ORACLE and r["feasibility"] == "feasible"
+    }
+    nudged = {
+        (r["controller"], _state(r)): _true(r)
+        for r in _select(nominal, family="nudged", plant="pinned")
+        if r["feasibility"] == "feasible"
+    }
+    mujoco = {
+        (r["controller"], _state(r)): _true(r)
+        for r in _select(nominal, family="box", plant="mujoco")
+        if r["feasibility"] == "feasible"
+    }
+    if not nudged and not mujoco:
+        return ["(no knife-edge runs)"]
+    lines = [
+        "| controller | nudged pairs | flips under the 1e-6 nudge | pinned/MuJoCo pairs "
+        "| flips between the plants (success pinned only / MuJoCo only) |",
+        "|---|---|---|---|---|",
+    ]
+    for controller in sorted({key[0] for key in pinned}):
+        by_nudge = [k for k in nudged if k[0] == controller and k in pinned]
+        by_plant = [k for k in mujoco if k[0] == controller and k in pinned]
+        pinned_only = sum(pinned[k] and not mujoco[k] for k in by_plant)
+        mujoco_only = sum(mujoco[k] and not pinned[k] for k in by_plant)
+        lines.append(
+            f"| {controller} | {len(by_nudge)} "
+            f"| {_rate(sum(pinned[k] != nudged[k] for k in by_nudge), len(by_nudge))} "
+            f"| {len(by_plant)} | {_rate(pinned_only + mujoco_only, len(by_plant))}"
+            f" ({pinned_only} / {mujoco_only}) |"
+        )
+    return lines
+
+
 def findings(rows: list[dict]) -> list[str]:
     """Sentences computed from the table: the rates a reader asks for first."""
     base = _select(
@@ -358,6 +403,7 @@ def write_report(rows: list[dict], path: Path, *, title: str, preamble: list[str
     lines += oracle_table(rows) + [""]
     lines += ["## Robustness (pinned foot)", ""] + robustness_table(rows) + [""]
     lines += ["## Independent MuJoCo plant", ""] + mujoco_table(rows) + [""]
+    lines += ["## Knife edge: outcomes that flip", ""] + knife_edge_table(rows) + [""]
     if errors:
         lines += [f"## Errors ({len(errors)} runs)", ""]
         lines += [f"- `{r['key']}`: {r['note']}" for r in errors[:20]] + [""]

@@ -13,7 +13,11 @@ Stages, in order, all into one resumable CSV table:
    box's centre, L = ``slice_level`` (the success map);
 6. ``torque``: every controller from the first ``torque_states`` states of
    each level with the actuators already at K_B's first command (a walking
-   controller hands over whatever torque it had; notes §8).
+   controller hands over whatever torque it had; notes §8);
+7. ``knife-edge``: for the first ``knife_states`` states of each level,
+   every controller from the ``"nudged"`` twin of each state (1e-6 away) and,
+   where the MuJoCo stage did not, on MuJoCo: the report counts the
+   outcomes that flip (:func:`~gaitstop.sweep.report.knife_edge_table`).
 
 Later stages choose their cases from the rows of earlier ones, so a stage
 sees what the stages before it found; a rerun skips finished cases.
@@ -31,7 +35,7 @@ from gaitstop.sweep.cases import PERTURBATIONS, SweepCase
 from gaitstop.sweep.runner import ORACLE, read_table, run_sweep, sweep_cases
 from gaitstop.sweep.states import SLICE_SIDE
 
-STAGES = ("nominal", "oracle", "robustness", "mujoco", "slice", "torque")
+STAGES = ("nominal", "oracle", "robustness", "mujoco", "slice", "torque", "knife-edge")
 LEVELS = (0.25, 0.5, 1.0, 1.5, 2.0)
 """rad/s: the post-impact velocity levels."""
 CONTROLLERS = ("mpc", "balancing", "switching")
@@ -58,6 +62,8 @@ class SweepProtocol:
         Half-width L of the (q̇0, q̇1) slice, rad/s.
     torque_states : int
         States per level started with the actuators at K_B's first command.
+    knife_states : int
+        States per level run nudged and on MuJoCo to count flipping outcomes.
     controllers : tuple of str
     """
 
@@ -67,10 +73,11 @@ class SweepProtocol:
     levels: tuple[float, ...] = LEVELS
     slice_level: float = 1.0
     torque_states: int = 20
+    knife_states: int = 20
     controllers: tuple[str, ...] = field(default=CONTROLLERS)
 
     def __post_init__(self):
-        for name in ("states", "robust_states", "torque_states"):
+        for name in ("states", "robust_states", "torque_states", "knife_states"):
             if getattr(self, name) < 1:
                 raise SettingError(name, getattr(self, name), "at least 1 state per level")
         if not self.levels:
@@ -142,6 +149,12 @@ def stage_cases(protocol: SweepProtocol, stage: str, rows: list[dict]) -> list[S
         return sweep_cases(
             robot, controllers, levels, protocol.torque_states, initial_torques=["balancing"]
         )
+    if stage == "knife-edge":
+        states = min(protocol.knife_states, protocol.states)
+        return [
+            *sweep_cases(robot, controllers, levels, states, family="nudged"),
+            *sweep_cases(robot, controllers, levels, states, plants=["mujoco"]),
+        ]
     raise SettingError("stage", stage, f"one of {STAGES}")
 
 

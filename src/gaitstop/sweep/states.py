@@ -10,7 +10,10 @@ around that posture and a velocity level L give the distribution:
   box's centre, the other velocities zero (for success maps);
 - ``"push"``: the standard push of the robot study (one state, index 0):
   x* with the top joint turning so that the centre of mass moves
-  horizontally at L m/s per metre of its height (:func:`standard_push`).
+  horizontally at L m/s per metre of its height (:func:`standard_push`);
+- ``"nudged"`` states: each ``"box"`` state moved by :data:`NUDGE` along a
+  seeded unit direction, to find outcomes on a knife edge (a run whose
+  outcome changes under so small a change of x0 is chaotic there).
 
 State ``index`` of a level is drawn from its own generator seeded by
 ``(seed, level in mrad/s, index)``: adding states never changes earlier ones,
@@ -26,7 +29,9 @@ import numpy as np
 from gaitstop.errors import SettingError
 from gaitstop.model.standing_model import StandingModel
 
-FAMILIES = ("box", "slice", "push")
+FAMILIES = ("box", "slice", "push", "nudged")
+NUDGE = 1e-6
+"""‖x0 − x0_box‖ of a ``"nudged"`` state (rad and rad/s)."""
 SLICE_SIDE = 9
 """Grid points per side of a velocity slice (index < SLICE_SIDE²)."""
 
@@ -75,7 +80,7 @@ def post_impact_state(
     index : int
         Which state (≥ 0; < SLICE_SIDE² for a slice).
     family : str
-        ``"box"`` or ``"slice"`` (see the module docstring).
+        ``"box"``, ``"slice"``, ``"push"`` or ``"nudged"`` (see the module docstring).
     seed : int
         Seed of the whole distribution.
 
@@ -111,7 +116,11 @@ def post_impact_state(
     rng = np.random.default_rng((seed, int(round(1e3 * level)), int(index)))
     q = rng.uniform(box.lower, box.upper)
     signs = rng.choice((-1.0, 1.0), size=n)
-    return np.concatenate([q, level * signs])
+    x0 = np.concatenate([q, level * signs])
+    if family == "nudged":
+        direction = rng.standard_normal(2 * n)  # drawn after the box state: it is unchanged
+        x0 = x0 + NUDGE * direction / np.linalg.norm(direction)
+    return x0
 
 
 def standard_push(biped: StandingModel, speed_per_metre: float = 0.1) -> np.ndarray:
