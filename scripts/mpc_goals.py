@@ -18,6 +18,7 @@ import statistics
 
 from gaitstop.studies.results import results_directory
 from gaitstop.sweep import ORACLE, read_table
+from gaitstop.sweep.report import pinned_successes_on_mujoco
 
 RESULTS = results_directory(__file__)
 LEVELS = ("0.25", "0.5", "1.0", "1.5", "2.0")
@@ -141,7 +142,7 @@ def robustness_lines(robot: str) -> list[str]:
 def mujoco_and_settling_lines(robot: str) -> list[str]:
     """MuJoCo slip on the pinned successes, and the median settling time."""
     rows = _rows(robot)
-    mujoco = [r for r in rows if r["controller"] == "mpc" and r["plant"] == "mujoco"]
+    mujoco = [r for r in pinned_successes_on_mujoco(rows) if r["controller"] == "mpc"]
     lines = []
     if mujoco:
         ok = sum(r["success"] == "True" for r in mujoco)

@@ -29,7 +29,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--slice-level", type=float, default=1.0)
     parser.add_argument("--torque-states", type=int, default=20)
-    parser.add_argument("--knife-states", type=int, default=20)
+    parser.add_argument("--knife-states", type=int, default=4)
     parser.add_argument("--stages", default=",".join(STAGES))
     arguments = parser.parse_args()
     protocol = SweepProtocol(

@@ -165,3 +165,19 @@ def test_the_knife_edge_table_counts_the_pairs_that_flip():
     header, _, line = knife_edge_table(rows)
     cells = [cell.strip() for cell in line.split("|")[1:-1]]
     assert cells == ["mpc", "3", "1/3 (33%)", "3", "2/3 (67%) (1 / 1)"]
+
+
+def test_the_mujoco_table_counts_only_the_pinned_successes():
+    """The knife-edge stage runs pinned failures on MuJoCo too; they are not the held rate."""
+    from gaitstop.sweep.report import pinned_successes_on_mujoco
+
+    def row(index, plant, success):
+        values = dict.fromkeys(runner.COLUMNS, "")
+        values.update(controller="mpc", level="0.5", index=str(index), success=str(success))
+        values.update(family="box", plant=plant, perturbation="nominal", initial_torque="zero")
+        values.update(feasibility="feasible")
+        return values
+
+    rows = [row(0, "pinned", True), row(0, "mujoco", False), row(1, "pinned", False)]
+    rows.append(row(1, "mujoco", True))
+    assert [r["index"] for r in pinned_successes_on_mujoco(rows)] == ["0"]

@@ -175,9 +175,30 @@ def robustness_table(rows: list[dict]) -> list[str]:
     return lines
 
 
+def pinned_successes_on_mujoco(rows: list[dict]) -> list[dict]:
+    """The MuJoCo runs of cases that succeeded on the pinned foot (same everything else).
+
+    The knife-edge stage runs pinned failures on MuJoCo too; those are counted
+    by :func:`knife_edge_table`, not here.
+    """
+    succeeded = {
+        (r["controller"], r["family"], r["perturbation"], r["initial_torque"], _state(r))
+        for r in rows
+        if r["plant"] == "pinned" and _true(r)
+    }
+    return [
+        r
+        for r in rows
+        if r["plant"] == "mujoco"
+        and r["feasibility"] == "feasible"
+        and (r["controller"], r["family"], r["perturbation"], r["initial_torque"], _state(r))
+        in succeeded
+    ]
+
+
 def mujoco_table(rows: list[dict]) -> list[str]:
-    """Markdown: MuJoCo outcome and slip per controller."""
-    runs = [r for r in rows if r["plant"] == "mujoco" and r["feasibility"] == "feasible"]
+    """Markdown: MuJoCo outcome and slip per controller, on the pinned successes."""
+    runs = pinned_successes_on_mujoco(rows)
     if not runs:
         return ["(no MuJoCo runs)"]
     lines = [
@@ -366,7 +387,7 @@ def write_figures(rows: list[dict], directory: Path, stem: str) -> list[Path]:
         figure.savefig(paths[-1], dpi=110)
         plt.close(figure)
 
-    mujoco = [r for r in rows if r["plant"] == "mujoco" and r["max_slip_mm"] != ""]
+    mujoco = [r for r in pinned_successes_on_mujoco(rows) if r["max_slip_mm"] != ""]
     if mujoco:
         figure, axis = plt.subplots(figsize=(5, 3.6))
         for controller in sorted({r["controller"] for r in mujoco}):
@@ -402,7 +423,8 @@ def write_report(rows: list[dict], path: Path, *, title: str, preamble: list[str
     lines += ["## Recoverability oracle against the controllers", ""]
     lines += oracle_table(rows) + [""]
     lines += ["## Robustness (pinned foot)", ""] + robustness_table(rows) + [""]
-    lines += ["## Independent MuJoCo plant", ""] + mujoco_table(rows) + [""]
+    lines += ["## Independent MuJoCo plant (the pinned successes)", ""] + mujoco_table(rows)
+    lines += [""]
     lines += ["## Knife edge: outcomes that flip", ""] + knife_edge_table(rows) + [""]
     if errors:
         lines += [f"## Errors ({len(errors)} runs)", ""]

@@ -73,7 +73,7 @@ class SweepProtocol:
     levels: tuple[float, ...] = LEVELS
     slice_level: float = 1.0
     torque_states: int = 20
-    knife_states: int = 20
+    knife_states: int = 4
     controllers: tuple[str, ...] = field(default=CONTROLLERS)
 
     def __post_init__(self):
