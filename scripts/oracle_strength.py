@@ -1,6 +1,7 @@
 """How much stronger is the oracle? Its verdicts again on states the committed sweep missed.
 
-The committed ``sweep_<robot>.csv`` holds the oracle's verdict on every
+The results folder's ``sweep_<robot>.csv`` (the committed one, or under
+``gaitstop reproduce`` the one its sweep just wrote) holds the oracle's verdict on every
 nominal post-impact state. This asks today's oracle (default settings) again
 about the first ``--per-level`` states of each level that verdict left
 without a plan, into ``oracle_strength_<robot>.csv`` (resumable, on Dask),
@@ -129,7 +130,10 @@ def main() -> None:
     parser.add_argument("--per-level", type=int, default=8)
     parser.add_argument("--workers", type=int, default=2)
     arguments = parser.parse_args()
-    committed = read_table(RESULTS / f"sweep_{arguments.robot}.csv")
+    table = RESULTS / f"sweep_{arguments.robot}.csv"
+    committed = read_table(table)
+    if not committed:
+        raise SystemExit(f"no sweep table {table}: run scripts/sweep_study.py first")
     cases = [
         SweepCase(arguments.robot, ORACLE, level, index)
         for level, index in missed_states(committed, arguments.per_level)

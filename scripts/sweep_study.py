@@ -20,6 +20,18 @@ from gaitstop.sweep.stages import LEVELS, STAGES, SweepProtocol, run_stages, wal
 RESULTS = results_directory(__file__)
 
 
+def _command(parser: argparse.ArgumentParser, arguments: argparse.Namespace) -> str:
+    """The command line: robot, states and robust states always, other options if not default."""
+    always = ("robot", "states", "robust_states")
+    words = ["python scripts/sweep_study.py"]
+    for name, value in vars(arguments).items():
+        if name == "workers":  # where it ran, not what it measured
+            continue
+        if name in always or value != parser.get_default(name):
+            words.append(f"--{name.replace('_', '-')} {value}")
+    return " ".join(words)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="rabbit")
@@ -50,8 +62,7 @@ def main() -> None:
         RESULTS / f"sweep_{arguments.robot}.md",
         title=f"Recovery sweep: {arguments.robot}",
         preamble=[
-            f"Produced by `python scripts/sweep_study.py --robot {arguments.robot} "
-            f"--states {arguments.states} --robust-states {arguments.robust_states}` on a "
+            f"Produced by `{_command(parser, arguments)}` on a "
             f"Dask LocalCluster ({arguments.workers or os.cpu_count()} workers) of this 2-core "
             "shared machine; each run simulates up to 30 s (ending once ‖x − x*‖ < 1e-2).",
             "Success: converged (‖x − x*‖ < 1e-2), the GRF inside the cone at every control "

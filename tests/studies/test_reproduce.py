@@ -55,10 +55,22 @@ def test_results_go_where_the_variable_says(tmp_path, monkeypatch):
     assert results_directory(SCRIPTS / "lemma4_psi.py") == COMMITTED
 
 
-def test_reproduce_runs_a_script_into_its_own_directory(tmp_path):
-    """A real run: the script writes under the report's directory, not the committed one."""
+def test_reproduce_runs_a_script_into_its_own_directory_and_goes_on_past_a_failure(
+    tmp_path, monkeypatch
+):
+    """A real run: the script writes under the report's directory, not the committed one;
+    an experiment that fails is marked in the report and named in the error, after the rest ran."""
+    from gaitstop.errors import GaitstopError
+    from gaitstop.studies import reproduce as module
+
+    broken = module.Experiment("A script that is not there", "no_such_script.py", (), "none.md")
+    lemma4 = next(e for e in EXPERIMENTS if e.name == "lemma4")
+    monkeypatch.setattr(module, "EXPERIMENTS", (broken, lemma4))
     before = (COMMITTED / "lemma4.md").stat().st_mtime_ns
-    report = reproduce(tmp_path, quick=True, only=["lemma4"])
-    assert (tmp_path / "lemma4.md").read_text() in report.read_text()
-    assert "## Thesis Lemma 4" in report.read_text()
+    with pytest.raises(GaitstopError, match="1 of 2 experiments failed.*no_such_script.py"):
+        reproduce(tmp_path, quick=True)
+    report = (tmp_path / "report.md").read_text()
+    assert "## A script that is not there" in report and "Failed:" in report
+    assert (tmp_path / "lemma4.md").read_text() in report
+    assert "## Thesis Lemma 4" in report
     assert (COMMITTED / "lemma4.md").stat().st_mtime_ns == before

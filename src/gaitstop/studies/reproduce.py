@@ -204,7 +204,8 @@ def reproduce(directory: Path, quick: bool = False, only: list[str] | None = Non
         ``only`` names an experiment there is not.
     GaitstopError
         The scripts are not there (an installed package without its checkout),
-        or one of them failed.
+        or some failed: every experiment runs, the report marks the failed
+        ones, and the error names each with its last line of stderr.
     """
     names = experiment_names()
     unknown = sorted(set(only or ()) - set(names))
@@ -217,6 +218,7 @@ def reproduce(directory: Path, quick: bool = False, only: list[str] | None = Non
     directory.mkdir(parents=True, exist_ok=True)
     environment = {**os.environ, RESULTS_VARIABLE: str(directory)}
     sections = ["# gaitstop: the thesis's experiments reproduced", ""]
+    failures: list[str] = []
     for index, experiment in enumerate(chosen, start=1):
         arguments = (
             experiment.quick if quick and experiment.quick is not None else experiment.arguments
@@ -235,10 +237,18 @@ def reproduce(directory: Path, quick: bool = False, only: list[str] | None = Non
         )
         elapsed = time.perf_counter() - started
         if completed.returncode != 0:
-            last = completed.stderr.strip().splitlines()[-1:]
-            raise GaitstopError(f"{experiment.script} failed: {last}")
+            last = (completed.stderr.strip().splitlines() or ["(no message)"])[-1]
+            failures.append(f"{experiment.script}: {last}")
+            print(f"      FAILED after {elapsed:.0f} s: {last}", flush=True)
+            sections += [f"## {experiment.title}", "", f"Failed: `{last}`", ""]
+            continue
         print(f"      done in {elapsed:.0f} s", flush=True)
         sections += [f"## {experiment.title}", "", (directory / experiment.result).read_text(), ""]
     report = directory / "report.md"
     report.write_text("\n".join(sections))
+    if failures:
+        raise GaitstopError(
+            f"{len(failures)} of {len(chosen)} experiments failed (report: {report}): "
+            + "; ".join(failures)
+        )
     return report
