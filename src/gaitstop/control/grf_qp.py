@@ -100,13 +100,17 @@ class GRFController:
         m = biped.n_inputs
         faces = self.G.shape[0] * (2 if actuators.ideal else 1)
         self.n_rows = faces + 1 + m
-        self.qp = proxsuite.proxqp.dense.QP(m, 0, self.n_rows)
+        self.identity = np.eye(m)
+        self.limits = biped.torque_limits
+        self.reset()
+
+    def reset(self) -> None:
+        """A fresh QP workspace: no warm start or proximal state from an earlier run."""
+        self.qp = proxsuite.proxqp.dense.QP(self.identity.shape[0], 0, self.n_rows)
         self.qp.settings.eps_abs = 1e-9
         self.qp.settings.eps_rel = 0.0
         self.qp.settings.max_iter = 200
         self.initialised = False
-        self.identity = np.eye(m)
-        self.limits = biped.torque_limits
 
     def rows(self, prediction: ConePrediction, torque, lyapunov_rate, lyapunov, growth):
         """``(C, upper)`` of every inequality ``C u ≤ upper`` of the QP."""

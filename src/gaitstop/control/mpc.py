@@ -243,6 +243,7 @@ class MPCController:
         self.log = ControllerLog(activations={mode: 0 for mode in MPC_MODES})
         self.log.activations[PLANNER] = 1
         self._startup_left = self.settings.startup_iterations
+        self.filter.reset()
 
     def _reference(self, t: float, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The warm start at time t: the last plan at the new nodes, or a straight line.

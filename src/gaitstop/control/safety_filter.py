@@ -75,16 +75,20 @@ class SafetyFilter:
         self.G, self.h = cone
         m = biped.n_inputs
         self.m = m
-        faces = self.G.shape[0] * (2 if actuators.ideal else 1)
-        self.qp = proxsuite.proxqp.dense.QP(m + 1, 0, faces + 1 + m)
-        self.qp.settings.eps_abs = 1e-9
-        self.qp.settings.eps_rel = 0.0
-        self.qp.settings.max_iter = 200
-        self.initialised = False
+        self.faces = self.G.shape[0] * (2 if actuators.ideal else 1)
+        self.reset()
         self.H = np.diag(np.r_[np.ones(m), SLACK_CURVATURE])
         limits = np.where(np.isfinite(actuators.torque_limits), actuators.torque_limits, INFINITY)
         self.limits = limits
         self.norms = np.linalg.norm(self.G, axis=1)
+
+    def reset(self) -> None:
+        """A fresh QP workspace: no warm start or proximal state from an earlier run."""
+        self.qp = proxsuite.proxqp.dense.QP(self.m + 1, 0, self.faces + 1 + self.m)
+        self.qp.settings.eps_abs = 1e-9
+        self.qp.settings.eps_rel = 0.0
+        self.qp.settings.max_iter = 200
+        self.initialised = False
 
     def filter(self, x: np.ndarray, torque: np.ndarray, command: np.ndarray) -> FilteredCommand:
         """Filter the planner's ``command`` at state ``x``, estimated actual torques ``torque``."""

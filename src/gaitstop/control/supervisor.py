@@ -208,6 +208,8 @@ class SwitchingController:
         self._budget = 0.0
         self._ddp = None
         self._started = False
+        self.grf.reset()
+        self.safety.reset()
 
     @property
     def _phase_reference(self) -> float:
