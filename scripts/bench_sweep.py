@@ -1,5 +1,9 @@
 """Sweep throughput: wall time of one small sweep on 1 and on 2 Dask workers, and serially.
 
+Beside it, what a worker saves by keeping one controller per robot and resetting
+it per case: the median time to build each product controller (compiled
+functions already in the cache) against the median wall of one of its cases.
+
 The same cases (RABBIT, K_B and the switching controller, post-impact states
 at 0.5 rad/s, 3 s simulated each) run into fresh tables: in this process,
 on a LocalCluster of one worker and of two. Each configuration is repeated
@@ -35,6 +39,29 @@ def timed(cases, **options) -> float:
         return time.perf_counter() - started
 
 
+def build_share(names: list[str], states: int) -> dict:
+    """Median build time and case wall of each controller on RABBIT at 0.5 rad/s."""
+    from gaitstop.model.loader import load_biped
+    from gaitstop.recovery.factory import make_controller
+    from gaitstop.sim.simulate import simulate
+    from gaitstop.sweep.states import post_impact_state
+
+    biped = load_biped("rabbit")
+    shares = {}
+    for name in names:
+        builds, cases = [], []
+        for index in range(states):
+            started = time.perf_counter()
+            controller = make_controller(biped, name)
+            builds.append(time.perf_counter() - started)
+            started = time.perf_counter()
+            x0 = post_impact_state(biped, 0.5, index)
+            simulate(biped, controller, x0, duration=DURATION, stop_on_convergence=True)
+            cases.append(time.perf_counter() - started)
+        shares[name] = {"build_s": float(np.median(builds)), "case_s": float(np.median(cases))}
+    return shares
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--states", type=int, default=8)
@@ -49,8 +76,12 @@ def main() -> None:
         walls["2 workers"].append(timed(cases, workers=2))
     medians = {name: float(np.median(values)) for name, values in walls.items()}
     speedup = medians["1 worker"] / medians["2 workers"]
+    shares = build_share(["switching", "mpc"], arguments.states)
     (RESULTS / "bench_sweep.json").write_text(
-        json.dumps({"cases": len(cases), "walls_s": walls, "medians_s": medians}, indent=2)
+        json.dumps(
+            {"cases": len(cases), "walls_s": walls, "medians_s": medians, "builds": shares},
+            indent=2,
+        )
     )
     lines = [
         "# Sweep throughput (scripts/bench_sweep.py)",
@@ -71,6 +102,21 @@ def main() -> None:
         ),
         "",
         f"Speed-up of 2 workers over 1: {speedup:.2f}x (ideal 2x on 2 free cores).",
+        "",
+        "## One controller per worker",
+        "",
+        f"Building a controller (its compiled functions in the cache) against one case "
+        f"({arguments.states} RABBIT states at 0.5 rad/s, {DURATION:g} s simulated or until "
+        "convergence), medians in this process. A sweep worker builds each controller once "
+        "and resets it per case, so the build's share is saved on every case after the first.",
+        "",
+        "| controller | build (s) | case (s) | build / (build + case) |",
+        "|---|---|---|---|",
+        *(
+            f"| {name} | {v['build_s']:.3f} | {v['case_s']:.2f} | "
+            f"{v['build_s'] / (v['build_s'] + v['case_s']):.0%} |"
+            for name, v in shares.items()
+        ),
     ]
     (RESULTS / "bench_sweep.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

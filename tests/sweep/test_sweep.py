@@ -46,9 +46,14 @@ def test_post_impact_states_are_seeded_per_index_and_lie_in_the_box(models):
     assert chain.shape == (8,)
 
 
-def test_a_case_is_a_pure_function_of_its_fields():
-    case = SweepCase("acrobot", "balancing", 0.5, 1)
-    first, second = run_case(case, DURATION), run_case(case, DURATION)
+@pytest.mark.parametrize("controller", ["balancing", "switching"])
+def test_a_case_is_a_pure_function_of_its_fields(controller):
+    """The worker's controller is reused across cases: a case run after another gives
+    the row it gives first."""
+    case = SweepCase("acrobot", controller, 0.5, 1)
+    first = run_case(case, DURATION)
+    run_case(SweepCase("acrobot", controller, 1.0, 0), DURATION)
+    second = run_case(case, DURATION)
     assert _stable([first]) == _stable([second])
     assert first["feasibility"] == "feasible" and first["outcome"] in ("timeout", "fell")
     with pytest.raises(SettingError, match="perturbation"):

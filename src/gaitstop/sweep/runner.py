@@ -56,7 +56,8 @@ VOLATILE_COLUMNS = ("wall_s", "median_step_us", "max_step_ms")
 
 
 _THREAD = threading.local()
-"""Per-thread models: a StandingModel and a K_B keep evaluation buffers, so threads of
+"""Per-thread models and controllers (one per robot and name, reset per case): a
+StandingModel, a K_B and a controller keep evaluation buffers, so threads of
 one Dask worker (``threads_per_worker`` > 1) must not share them."""
 
 
@@ -81,6 +82,16 @@ def _biped(robot: str):
 
 def _balancing(robot: str):
     return _models(robot)["balancing"]
+
+
+def _controller(robot: str, name: str):
+    """This thread's controller ``name`` of ``robot``: built once, reset by every run."""
+    from gaitstop.recovery.factory import make_controller
+
+    controllers = _models(robot).setdefault("controllers", {})
+    if name not in controllers:
+        controllers[name] = make_controller(_biped(robot), name, balancing=_balancing(robot))
+    return controllers[name]
 
 
 def case_state(case: SweepCase) -> tuple[np.ndarray, np.ndarray]:
@@ -116,11 +127,10 @@ def _oracle_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict)
 
 
 def _run_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict, duration) -> dict:
-    from gaitstop.recovery.factory import make_controller
     from gaitstop.sim.simulate import simulate
 
     biped = _biped(case.robot)
-    controller = make_controller(biped, case.controller, balancing=_balancing(case.robot))
+    controller = _controller(case.robot, case.controller)
     perturbation, latency = PERTURBATIONS[case.perturbation]
     result = simulate(
         biped,
