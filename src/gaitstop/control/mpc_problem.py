@@ -141,6 +141,107 @@ def filtered_dynamics(
     return z, u, _rk4(field, z, u, interval), grf(q, v, tau)
 
 
+@dataclass(frozen=True)
+class StandingRows:
+    """The pieces of the recovery problem every planner shares.
+
+    Attributes
+    ----------
+    z, u, interval : casadi.SX
+        State (q, q̇, τ), command and the interval length h.
+    next_state : casadi.SX
+        The RK4 step over h.
+    residuals : casadi.SX
+        ``(q − q*, q̇, (u − u*) / u_s)``; the running cost per second is
+        ``½ Σ w r²`` with ``running_weights``.
+    running_weights : numpy.ndarray
+    cone_rows : casadi.SX
+        ``(h − G F(z)) / (m g) ≥ 0``: the tightened cone and F_max, per unit weight.
+    torque_rows : casadi.SX
+        ``1 ∓ u / u_max ≥ 0``.
+    limit_rows : casadi.SX
+        Reachable joint position limits, rad (:func:`joint_limit_rows`).
+    clearance_rows : casadi.SX
+        Heights of every joint and the tip above the clearance, per upright height.
+    z_star, u_star : numpy.ndarray
+    scale, limits : numpy.ndarray
+        u_s and the finite torque limits (1e3 N m where there is none).
+    """
+
+    z: ca.SX
+    u: ca.SX
+    interval: ca.SX
+    next_state: ca.SX
+    residuals: ca.SX
+    running_weights: np.ndarray
+    cone_rows: ca.SX
+    torque_rows: ca.SX
+    limit_rows: ca.SX
+    clearance_rows: ca.SX
+    z_star: np.ndarray
+    u_star: np.ndarray
+    scale: np.ndarray
+    limits: np.ndarray
+
+
+def standing_rows(
+    biped: StandingModel,
+    actuators: ActuatorModel,
+    margins: ConeMargins,
+    weights: PlannerWeights,
+    twin: SymbolicTwin | None = None,
+) -> StandingRows:
+    """The dynamics, residuals and constraint rows of the recovery to x*."""
+    n, m = biped.n_links, biped.n_inputs
+    interval = ca.SX.sym("h")
+    z, u, next_state, force = filtered_dynamics(biped, actuators, interval, twin)
+    q, v = z[:n], z[n : 2 * n]
+    x_star, u_star = biped.equilibrium, biped.equilibrium_input
+    limits = np.where(np.isfinite(actuators.torque_limits), actuators.torque_limits, 1e3)
+    scale = np.minimum(limits, biped.torque_scale)
+    G, h = margins.inequalities(biped.friction_cone)
+    weight = biped.total_mass * biped.gravity
+    return StandingRows(
+        z=z,
+        u=u,
+        interval=interval,
+        next_state=next_state,
+        residuals=ca.vertcat(q - x_star[:n], v, (u - u_star) / scale),
+        running_weights=np.concatenate(
+            [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, weights.command)]
+        ),
+        cone_rows=(ca.DM(h) - ca.mtimes(ca.DM(G), force)) / weight,
+        torque_rows=ca.vertcat(1.0 - u / ca.DM(limits), 1.0 + u / ca.DM(limits)),
+        limit_rows=joint_limit_rows(biped, q),
+        clearance_rows=clearance_expressions(biped, q) - weights.clearance,
+        z_star=np.concatenate([x_star, u_star]),
+        u_star=u_star,
+        scale=scale,
+        limits=limits,
+    )
+
+
+def terminal_factor(
+    pieces: StandingRows, terminal_interval: float, weights: PlannerWeights
+) -> np.ndarray:
+    """L with ``L Lᵀ = P``: the planner's LQR cost-to-go ``½ δzᵀ P δz`` at (z*, u*)."""
+    n = (pieces.residuals.numel() - pieces.u.numel()) // 2
+    z, u, h = pieces.z, pieces.u, pieces.interval
+    jacobians = ca.Function(
+        "AB", [z, u, h], [ca.jacobian(pieces.next_state, z), ca.jacobian(pieces.next_state, u)]
+    )
+    A, B = (np.array(J) for J in jacobians(pieces.z_star, pieces.u_star, terminal_interval))
+    Q = np.diag(
+        terminal_interval
+        * np.concatenate(
+            [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(u.numel(), 1e-6)]
+        )
+    )
+    R = np.diag(terminal_interval * weights.command * weights.terminal_command / pieces.scale**2)
+    P = solve_discrete_are(A, B, Q, R)
+    return np.linalg.cholesky(0.5 * (P + P.T))
+
+
 def standing_problem(
     biped: StandingModel,
     actuators: ActuatorModel,
@@ -170,25 +271,13 @@ def standing_problem(
     twin : SymbolicTwin, optional
         Reuse a built twin.
     """
-    n, m = biped.n_links, biped.n_inputs
-    interval = ca.SX.sym("h")
-    z, u, next_state, force = filtered_dynamics(biped, actuators, interval, twin)
-    q, v = z[:n], z[n : 2 * n]
-    x_star, u_star = biped.equilibrium, biped.equilibrium_input
-    z_star = np.concatenate([x_star, u_star])
-    limits = np.where(np.isfinite(actuators.torque_limits), actuators.torque_limits, 1e3)
-    weight = biped.total_mass * biped.gravity
-    scale = np.minimum(limits, biped.torque_scale)
-    G, h = margins.inequalities(biped.friction_cone)
-    cone_rows = (ca.DM(h) - ca.mtimes(ca.DM(G), force)) / weight
-    torque_rows = ca.vertcat(1.0 - u / ca.DM(limits), 1.0 + u / ca.DM(limits))
-    residuals = ca.vertcat(q - x_star[:n], v, (u - u_star) / scale)
-    running_weights = np.concatenate(
-        [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, weights.command)]
-    )
-    rows = ca.vertcat(cone_rows, torque_rows, joint_limit_rows(biped, q))
+    pieces = standing_rows(biped, actuators, margins, weights, twin)
+    z, u, interval, next_state = pieces.z, pieces.u, pieces.interval, pieces.next_state
+    z_star, u_star = pieces.z_star, pieces.u_star
+    cone_rows = pieces.cone_rows
+    rows = ca.vertcat(cone_rows, pieces.torque_rows, pieces.limit_rows)
     centre = np.array(ca.Function("rows", [z, u], [rows])(z_star, u_star)).ravel()
-    clearance_rows = clearance_expressions(biped, q) - weights.clearance
+    clearance_rows = pieces.clearance_rows
     clearance = (
         clearance_rows,
         weights.clearance_barrier,
@@ -197,25 +286,19 @@ def standing_problem(
     )
     running_cost = with_barrier(
         gauss_newton_cost(
-            [z, u], residuals, running_weights, rows, weights.barrier, weights.relaxation, centre
+            [z, u],
+            pieces.residuals,
+            pieces.running_weights,
+            rows,
+            weights.barrier,
+            weights.relaxation,
+            centre,
         ),
         [z, u],
         *clearance,
     )
     running = scaled_cost(running_cost, interval)
-    jacobians = ca.Function(
-        "AB", [z, u, interval], [ca.jacobian(next_state, z), ca.jacobian(next_state, u)]
-    )
-    A, B = (np.array(J) for J in jacobians(z_star, u_star, terminal_interval))
-    Q = np.diag(
-        terminal_interval
-        * np.concatenate(
-            [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, 1e-6)]
-        )
-    )
-    R = np.diag(terminal_interval * weights.command * weights.terminal_command / scale**2)
-    P = solve_discrete_are(A, B, Q, R)
-    factor = np.linalg.cholesky(0.5 * (P + P.T))
+    factor = terminal_factor(pieces, terminal_interval, weights)
     terminal = gauss_newton_cost(
         [z],
         ca.mtimes(ca.DM(factor.T), z - z_star),

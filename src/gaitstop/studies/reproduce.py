@@ -109,6 +109,13 @@ EXPERIMENTS = (
         "oracle_strength_rabbit.md",
         ("--robot", "rabbit", "--per-level", "1", "--workers", "1"),
     ),
+    Experiment(
+        "Planner routes on the MPC's OCP: constraints kept at the nodes, replan time",
+        "planner_routes.py",
+        ("--per-level", "4", "--repeats", "3"),
+        "planner_routes.md",
+        ("--per-level", "1", "--repeats", "1"),
+    ),
     _sweep("acrobot", 20, 4),
     _sweep("chain4", 20, 4),
     Experiment(
