@@ -18,7 +18,18 @@ def test_help_lists_the_commands(capsys):
         main(["--help"])
     assert exit_info.value.code == 0
     output = capsys.readouterr().out
-    assert "stabilize" in output and "model" in output
+    assert "stabilize" in output and "model" in output and "library" in output
+
+
+def test_library_info_names_the_cache_file_and_says_none(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("GAITSTOP_CACHE", str(tmp_path))
+    assert main(["library", "info", "--robot", "acrobot"]) == 0
+    output = capsys.readouterr().out
+    assert str(tmp_path) in output and "library_acrobot_" in output and "none" in output
+    assert main(["library", "build", "--robot", "acrobot", "--states", "-1"]) == 2
+    assert "states" in capsys.readouterr().err
+    assert main(["library", "build", "--robot", "acrobot", "--states", "0", "--pushes", ""]) == 2
+    assert "nothing to build from" in capsys.readouterr().err
 
 
 def test_short_stabilize_run_writes_every_file(tmp_path, capsys):

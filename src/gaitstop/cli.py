@@ -1,4 +1,5 @@
-"""The ``gaitstop`` command line: model, stabilize, view, terminate, sweep, cache, reproduce."""
+"""The ``gaitstop`` command line: model, stabilize, view, terminate, sweep, library, cache,
+reproduce."""
 
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from gaitstop.recovery.scenarios import SCENARIOS, scenario_state
 from gaitstop.recovery.stabilize import CONTROLLERS, stabilize
 from gaitstop.sim.simulate import PLANTS
 from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, INITIAL_TORQUES
-from gaitstop.sweep.states import FAMILIES
+from gaitstop.sweep.states import FAMILIES, LIBRARY_PUSHES
 
 
 class DefaultsFormatter(argparse.HelpFormatter):
@@ -287,6 +288,33 @@ def _cache_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _library_command(arguments: argparse.Namespace) -> int:
+    from gaitstop.oracle.library import build_library, cached_library, library_path
+    from gaitstop.sweep.states import library_states
+
+    biped = _load(arguments)
+    path = library_path(biped)
+    if arguments.action == "info":
+        library = cached_library(biped)
+        found = "none" if library is None else f"{len(library)} plans from {library.tried} states"
+        print(f"{path}: {found}")
+        return 0
+    levels = _csv_list(arguments.levels, float)
+    states = library_states(
+        biped, levels, arguments.states, _csv_list(arguments.pushes, float), arguments.seed
+    )
+    if not states:
+        raise SettingError("states", 0, "no levels, states or pushes: nothing to build from")
+    started = time.perf_counter()
+    library = build_library(
+        biped, states, workers=arguments.workers, progress=not arguments.no_progress
+    )
+    library.save(path)
+    wall = time.perf_counter() - started
+    print(f"{len(library)} plans from {library.tried} states in {wall:.0f} s: {path}")
+    return 0
+
+
 def _csv_list(text: str, kind=str) -> list:
     try:
         return [kind(item) for item in text.split(",") if item.strip()]
@@ -500,6 +528,27 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--serial", action="store_true", help="run in this process, no Dask")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.set_defaults(run=_sweep_command)
+
+    library = commands.add_parser(
+        "library",
+        formatter_class=DefaultsFormatter,
+        help="the robot's recovery library: the oracle's plans, built ahead on Dask",
+    )
+    library.add_argument("action", choices=("build", "info"))
+    _add_robot_arguments(library)
+    library.add_argument("--levels", default="0.25,0.5,1,1.5,2", help="velocity levels, rad/s")
+    library.add_argument("--states", type=int, default=20, help="post-impact states per level")
+    library.add_argument(
+        "--pushes",
+        default=",".join(f"{speed:g}" for speed in LIBRARY_PUSHES),
+        help="standard pushes, m/s per metre of height",
+    )
+    library.add_argument(
+        "--seed", type=int, default=1, help="of the states (the sweeps' are seed 0: unseen)"
+    )
+    library.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes")
+    library.add_argument("--no-progress", action="store_true", help="no progress bar")
+    library.set_defaults(run=_library_command)
 
     cache = commands.add_parser("cache", help="the cache of compiled K_B functions")
     cache.add_argument("action", choices=("info", "clear"))

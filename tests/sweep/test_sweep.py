@@ -197,3 +197,16 @@ def test_standard_push_moves_the_centre_of_mass_at_the_asked_speed_per_metre():
         np.testing.assert_array_equal(post_impact_state(biped, 0.1, 0, family="push"), x0)
     with pytest.raises(SettingError, match="one state"):
         post_impact_state(biped, 0.1, 1, family="push")
+
+
+def test_library_states_are_other_draws_than_the_sweeps_and_the_pushes(models):
+    from gaitstop.sweep.states import LIBRARY_PUSHES, library_states, standard_push
+
+    rabbit = models["rabbit"]
+    states = library_states(rabbit, [0.5, 1.0], 3)
+    assert len(states) == 2 * 3 + len(LIBRARY_PUSHES)
+    sweep = [post_impact_state(rabbit, level, index) for level in (0.5, 1.0) for index in range(3)]
+    assert not any(np.allclose(a, b) for a in states for b in sweep)
+    np.testing.assert_array_equal(states[-1], standard_push(rabbit, LIBRARY_PUSHES[-1]))
+    with pytest.raises(SettingError, match="states"):
+        library_states(rabbit, [0.5], -1)

@@ -21,6 +21,8 @@ same cone through relaxed barriers; both are sized from the model's
 uncertainty (:func:`~gaitstop.control.margins.uncertainty_margins`).
 τ̂ is the controller's estimate of the actual torques, advanced through the
 actuator model after every command; the controller never reads the plant.
+With ``measurement_noise`` set, x is an extended Kalman filter's estimate
+(:mod:`gaitstop.control.estimator`), not the raw measurement.
 """
 
 from __future__ import annotations
@@ -32,9 +34,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
+from gaitstop.control.estimator import StateEstimator
 from gaitstop.control.margins import ConeMargins, uncertainty_margins
 from gaitstop.control.mpc_problem import PlannerWeights, standing_problem
-from gaitstop.control.plan import Plan
+from gaitstop.control.plan import Plan, PlanLibrary
 from gaitstop.control.safety_filter import SafetyFilter
 from gaitstop.ddp.compiled_ilqr import CompiledILQR
 from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions
@@ -80,6 +83,11 @@ class MPCSettings:
         Relative mass and inertia error the cone margins allow for.
     friction_uncertainty : float
         Error of μ the margins allow for.
+    measurement_noise : float
+        σ of the state measurement's noise (rad, rad/s): above 0 the MPC plans
+        from the estimate of an extended Kalman filter
+        (:class:`~gaitstop.control.estimator.StateEstimator`, its model error
+        the ``mass_uncertainty``); 0 uses the measurement as it is.
     """
 
     intervals: tuple = field(default_factory=planner_grid)
@@ -89,8 +97,13 @@ class MPCSettings:
     weights: PlannerWeights = field(default_factory=PlannerWeights)
     mass_uncertainty: float = 0.1
     friction_uncertainty: float = 0.05
+    measurement_noise: float = 0.0
 
     def __post_init__(self):
+        if not (np.isfinite(self.measurement_noise) and self.measurement_noise >= 0.0):
+            raise SettingError(
+                "measurement_noise", self.measurement_noise, "must be finite and >= 0"
+            )
         for name in ("startup_iterations", "iterations"):
             value = getattr(self, name)
             if not (isinstance(value, (int, np.integer)) and value >= 1):
@@ -166,10 +179,16 @@ class MPCController:
         run improves it and the straight line alike and keeps the cheaper (a
         plan from a prediction the run's state has left can be the worse
         start).
+    library : PlanLibrary, optional
+        Plans computed ahead (:class:`~gaitstop.oracle.library.RecoveryLibrary`):
+        at every reset the start plan is the one nearest the initial state.
 
     Attributes
     ----------
     start_plan : Plan or None
+    library_distance : float
+        Scaled distance from the run's initial state to the library plan's start
+        (∞ without a library).
     margins : ConeMargins
         The tightened cone of the plan and the filter.
     mode : str
@@ -190,9 +209,11 @@ class MPCController:
         period: float,
         settings: MPCSettings | None = None,
         start_plan: Plan | None = None,
+        library: PlanLibrary | None = None,
     ):
         self.biped, self.actuators, self.period = biped, actuators, period
         self.start_plan = start_plan
+        self.library = library
         self.settings = settings = settings or MPCSettings.for_robot(biped)
         if actuators.ideal:
             raise SettingError(
@@ -221,6 +242,11 @@ class MPCController:
         )
         self.z_star = np.concatenate([biped.equilibrium, biped.equilibrium_input])
         self.lqr_gain = self._lqr_gain(problem)
+        self.estimator = (
+            StateEstimator(biped, period, settings.measurement_noise, settings.mass_uncertainty)
+            if settings.measurement_noise > 0.0
+            else None
+        )
         self.reset(biped.equilibrium, biped.equilibrium_input)
 
     def _lqr_gain(self, problem) -> np.ndarray:
@@ -233,7 +259,11 @@ class MPCController:
         return -np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
-        """Start a run at x0 with actual torques torque0 (no plan yet)."""
+        """Start a run at x0 with actual torques torque0 (no plan yet; with a library,
+        its plan nearest x0 as the start plan)."""
+        self.library_distance = np.inf
+        if self.library is not None:
+            self.start_plan, self.library_distance = self.library.nearest(x0)
         self._turns = self.biped.turns(x0)
         self.torque = np.asarray(torque0, dtype=float).copy()
         self.plan: _Plan | None = None
@@ -244,6 +274,8 @@ class MPCController:
         self.log.activations[PLANNER] = 1
         self._startup_left = self.settings.startup_iterations
         self.filter.reset()
+        self._estimating = False
+        self._applied = self.torque.copy()
 
     def _reference(self, t: float, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The warm start at time t: the last plan at the new nodes, or a straight line.
@@ -347,6 +379,8 @@ class MPCController:
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The torque command at time t for the measured state x, N m."""
         x = x + self._turns
+        if self.estimator is not None:
+            x = self._estimate(x)
         z = np.concatenate([x, self.torque])
         plan = self.plan
         due = plan is None or t - plan.times[0] >= self.settings.replan_period - 0.5 * self.period
@@ -372,5 +406,15 @@ class MPCController:
             self.log.switches.append(Switch(t, self.mode, mode, reason))
             self.log.activations[mode] += 1
             self.mode = mode
-        self.torque = self.actuators.advance(self.torque, filtered.command, self.period)
+        advanced = self.actuators.advance(self.torque, filtered.command, self.period)
+        self._applied = 0.5 * (self.torque + advanced)
+        self.torque = advanced
         return filtered.command
+
+    def _estimate(self, measured: np.ndarray) -> np.ndarray:
+        """The EKF's estimate: its first measurement as it is, then predicted and corrected
+        with the torque the actuators applied over the period (mean of its ends)."""
+        if not self._estimating:
+            self._estimating = True
+            return self.estimator.reset(measured).copy()
+        return self.estimator.update(measured, self._applied).copy()

@@ -8,6 +8,7 @@ standing plan of :mod:`gaitstop.termination`) and its users (the MPC's start,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -48,3 +49,10 @@ class Plan:
     def horizon_time(self) -> float:
         """T, s."""
         return float(self.times[-1])
+
+
+class PlanLibrary(Protocol):
+    """Plans computed ahead, looked up by state (``gaitstop.oracle.library.RecoveryLibrary``)."""
+
+    def nearest(self, x0: np.ndarray) -> tuple[Plan | None, float]:
+        """The plan whose start is nearest ``x0`` and its distance (None, ∞ if there is none)."""

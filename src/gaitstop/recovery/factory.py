@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 
@@ -14,10 +15,25 @@ from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.standing_model import StandingModel
 
-CONTROLLERS = ("mpc", "switching", "balancing", "ddp", "oracle")
+CONTROLLERS = ("mpc", "mpc-library", "mpc-oracle", "switching", "balancing", "ddp", "oracle")
 """Names accepted by :func:`make_controller`."""
 
 _DDP_ONLY_SETTINGS = ("horizon", "alpha", "max_iterations", "control_weight", "margin")
+
+
+def _cached_library(biped: StandingModel):
+    """The robot's cached library, or None with a warning naming the command that builds it."""
+    from gaitstop.oracle.library import cached_library, library_path
+
+    library = cached_library(biped)
+    if library is None:
+        warnings.warn(
+            f"no recovery library for {biped.name} at {library_path(biped)}: the MPC starts "
+            f"from the straight line (build it with `gaitstop library build --robot "
+            f"{biped.name}`)",
+            stacklevel=3,
+        )
+    return library
 
 
 def check_period(period: float) -> float:
@@ -53,7 +69,11 @@ def make_controller(
         The controller's model (a plant may simulate another).
     name : str
         ``"mpc"`` (receding-horizon compiled iLQR with a proxsuite safety
-        filter, :class:`~gaitstop.control.mpc.MPCController`),
+        filter, :class:`~gaitstop.control.mpc.MPCController`), ``"mpc-library"``
+        (the MPC started from the nearest plan of the robot's cached recovery
+        library, :mod:`gaitstop.oracle.library`), ``"mpc-oracle"`` (the MPC
+        started from the oracle's plan from the very state, solved at reset:
+        not real time, the bound a library refined on line could reach),
         ``"switching"`` (the thesis's Algorithm 1 over K_B, K_G, K_D),
         ``"balancing"`` (K_B alone), ``"ddp"`` (one DDP to x*, then K_B) or
         ``"oracle"`` (at reset, the recoverability oracle's plan to x*,
@@ -65,7 +85,8 @@ def make_controller(
     balancing : BalancingController, optional
         Reuse a built K_B (its construction compiles the symbolic twin).
     **settings
-        Fields of :class:`~gaitstop.control.mpc.MPCSettings` for ``"mpc"``;
+        Fields of :class:`~gaitstop.control.mpc.MPCSettings` for ``"mpc"`` and
+        ``"mpc-library"``;
         fields of :class:`~gaitstop.control.supervisor.SwitchingSettings` for
         ``"switching"`` (both on top of the robot's own defaults, ``for_robot``);
         ``horizon``, ``alpha``, ``max_iterations``,
@@ -81,17 +102,27 @@ def make_controller(
     Raises
     ------
     SettingError
-        An unknown name or setting, or a period that is not positive.
+        An unknown name or setting, or a period that is not positive
+        (``"mpc-library"`` for a robot whose library is not in the cache warns
+        and starts from the straight line).
     """
     if name not in CONTROLLERS:
         raise SettingError("controller", name, f"choose from {CONTROLLERS}")
     period = check_period(period)
     actuators = actuators or default_actuators(biped)
-    if name == "mpc":
+    if name in ("mpc", "mpc-library", "mpc-oracle"):
         from gaitstop.control.mpc import MPCController, MPCSettings
+        from gaitstop.oracle.library import OracleOnReset
 
         _unknown(name, settings, [f.name for f in dataclasses.fields(MPCSettings)])
-        return MPCController(biped, actuators, period, MPCSettings.for_robot(biped, **settings))
+        library = None
+        if name == "mpc-library":
+            library = _cached_library(biped)
+        if name == "mpc-oracle":
+            library = OracleOnReset(biped)
+        return MPCController(
+            biped, actuators, period, MPCSettings.for_robot(biped, **settings), library=library
+        )
     if balancing is not None and balancing.biped is not biped:
         raise SettingError(
             "balancing", balancing.biped.name, f"K_B was built for another model than {biped.name}"

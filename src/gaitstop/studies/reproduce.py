@@ -110,6 +110,20 @@ EXPERIMENTS = (
         ("--robot", "rabbit", "--per-level", "1", "--workers", "1"),
     ),
     Experiment(
+        "The recovery library: the MPC from its nearest plan on unseen states",
+        "library_study.py",
+        ("--library-states", "20", "--states", "30", "--workers", "2"),
+        "library_rabbit.md",
+        ("--library-states", "1", "--states", "1", "--workers", "1"),
+    ),
+    Experiment(
+        "Sensor noise with and without the state estimator",
+        "estimator_study.py",
+        ("--states", "12", "--workers", "2"),
+        "estimator_rabbit.md",
+        ("--states", "1", "--workers", "1"),
+    ),
+    Experiment(
         "Planner routes on the MPC's OCP: constraints kept at the nodes, replan time",
         "planner_routes.py",
         ("--per-level", "4", "--repeats", "3"),

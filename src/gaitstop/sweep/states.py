@@ -22,6 +22,7 @@ so every figure can be regenerated and a sweep resumed.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,3 +136,30 @@ def standard_push(biped: StandingModel, speed_per_metre: float = 0.1) -> np.ndar
     height = float(biped.com(x0[:n])[1])
     x0[2 * n - 1] = speed_per_metre * height / jacobian[0, n - 1]
     return x0
+
+
+LIBRARY_PUSHES = (-0.2, -0.15, -0.1, -0.05, 0.05, 0.1, 0.15, 0.2)
+"""Push speeds of a recovery library, per metre of height, both ways."""
+
+
+def library_states(
+    biped: StandingModel,
+    levels: Sequence[float],
+    states_per_level: int,
+    pushes: Sequence[float] = LIBRARY_PUSHES,
+    seed: int = 1,
+) -> list[np.ndarray]:
+    """The states a recovery library is built from: post-impact states and pushes.
+
+    ``states_per_level`` box states of each velocity level, drawn with
+    ``seed`` (the sweeps draw seed 0, so by default a sweep's states are not
+    in the library), then :func:`standard_push` at each of ``pushes``.
+    """
+    if states_per_level < 0:
+        raise SettingError("states", states_per_level, "at least 0 per level")
+    states = [
+        post_impact_state(biped, level, index, seed=seed)
+        for level in levels
+        for index in range(states_per_level)
+    ]
+    return states + [standard_push(biped, speed) for speed in pushes]

@@ -35,11 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitstop.control.margins import uncertainty_margins
-from gaitstop.control.mpc import MPCSettings
 from gaitstop.errors import SettingError, StepFailureError, StoppingError
-from gaitstop.model.standing_model import StandingModel
-from gaitstop.oracle import OracleSettings, recoverability
+from gaitstop.oracle import recoverability
+from gaitstop.oracle.library import mpc_plan_settings
 from gaitstop.recovery.factory import CONTROLLERS
 from gaitstop.recovery.stabilize import stabilize
 from gaitstop.sim.result import StabilizeResult
@@ -107,22 +105,6 @@ class _Timeline:
         )
         self.stance_foot_x += float(impact.step[0])
         self.stance_is_first_leg = not self.stance_is_first_leg
-
-
-def standing_plan_settings(biped: StandingModel) -> OracleSettings:
-    """The oracle's settings for the MPC's start plan: inside the MPC's own tightened cone.
-
-    The plan keeps each face of the cone the MPC plans with (μ_c, the
-    normal-force floor) by the width of the MPC's barrier relaxation
-    (δ m g), where the MPC's barrier turns quadratic and would bend its plan
-    away: with the oracle's own 5 N margin on the true cone the plan ran
-    outside the MPC's cone, and on its boundary the MPC started from it
-    slipped from two of the first four 0.4 m/s hand-overs.
-    """
-    mpc = MPCSettings.for_robot(biped)
-    margins = uncertainty_margins(biped, mpc.mass_uncertainty, mpc.friction_uncertainty)
-    band = mpc.weights.relaxation * biped.total_mass * biped.gravity
-    return OracleSettings(cone_margins=margins, margin=band)
 
 
 def _blend(
@@ -213,7 +195,7 @@ def walk_to_stop(
     Parameters and errors are :func:`terminate`'s (less the standing part's);
     with ``plan_standing`` the standing recovery is planned at the stop
     command too, from the stopping step's predicted hand-over (the oracle's
-    collocation in the MPC's own tightened cone, :func:`standing_plan_settings`:
+    collocation in the MPC's own tightened cone, :func:`~gaitstop.oracle.library.mpc_plan_settings`:
     ``StopRecord.standing_plan``, the MPC's start plan).
 
     Returns
@@ -256,7 +238,7 @@ def walk_to_stop(
         )
     )
 
-    standing_settings = standing_plan_settings(biped) if plan_standing else None
+    standing_settings = mpc_plan_settings(biped) if plan_standing else None
     plan_time, extra, rejected = command_time, 0, []
     at_step_start = command_time == start
     while True:

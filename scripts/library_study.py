@@ -1,0 +1,151 @@
+"""The recovery library on RABBIT: built, then the MPC from its nearest plan on unseen states.
+
+Builds the robot's library as ``gaitstop library build`` does (the oracle's
+plans inside the MPC's own cone from post-impact states of seed 1 and the
+standard pushes both ways, timed), then sweeps the MPC from the straight line
+(``mpc``), from the nearest library plan (``mpc-library``) and from the
+oracle's plan from the very state (``mpc-oracle``, solved at reset: the bound
+of a library refined on line) over the first ``--states`` post-impact states
+of each level of seed 0 — the committed RABBIT sweep's states, none of them
+in the library. Rates are over the states the committed sweep's oracle
+verified recoverable (its ``oracle-verdict`` rows), and over every state.
+Writes ``library_rabbit.md`` and ``library_rabbit.csv`` (resumable).
+
+Usage: python scripts/library_study.py [--library-states 20] [--states 30] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import Counter
+
+from gaitstop.model.loader import load_biped
+from gaitstop.oracle.library import build_library, library_path
+from gaitstop.studies.results import results_directory
+from gaitstop.sweep import ORACLE, read_table, run_sweep, sweep_cases
+from gaitstop.sweep.states import LIBRARY_PUSHES, library_states
+
+RESULTS = results_directory(__file__)
+ROBOT = "rabbit"
+LEVELS = (0.25, 0.5, 1.0, 1.5, 2.0)
+CONTROLLERS = ("mpc", "mpc-library", "mpc-oracle")
+DURATION = 10.0
+LIBRARY_SEED = 1
+
+
+def build(states_per_level: int, workers: int) -> tuple:
+    """Build and cache the library; its size and wall time."""
+    biped = load_biped(ROBOT)
+    states = library_states(biped, LEVELS, states_per_level, seed=LIBRARY_SEED)
+    started = time.perf_counter()
+    library = build_library(biped, states, workers=workers)
+    wall = time.perf_counter() - started
+    library.save(library_path(biped))
+    return library, wall
+
+
+def oracle_recoverable() -> set:
+    """(level, index) of the committed sweep's states with a verified oracle plan."""
+    rows = read_table(RESULTS / f"sweep_{ROBOT}.csv")
+    return {
+        (float(row["level"]), int(row["index"]))
+        for row in rows
+        if row["controller"] == ORACLE
+        and row["family"] == "box"
+        and row["perturbation"] == "nominal"
+        and row["initial_torque"] == "zero"
+        and row["outcome"] == "recoverable"
+    }
+
+
+def table(rows: list[dict], recoverable: set) -> list[str]:
+    """Per level: successes among the oracle's recoverable states and among all."""
+    lines = [
+        "| level (rad/s) | oracle recoverable | "
+        + " | ".join(f"{name} (of recoverable)" for name in CONTROLLERS)
+        + " | "
+        + " | ".join(f"{name} (of all)" for name in CONTROLLERS)
+        + " |",
+        "|---|---|" + "---|" * (2 * len(CONTROLLERS)),
+    ]
+    for level in (*LEVELS, None):
+        mine = [row for row in rows if level is None or float(row["level"]) == level]
+        states = {(float(row["level"]), int(row["index"])) for row in mine}
+        denominator = states & recoverable
+        cells = []
+        for scope in (denominator, states):
+            for name in CONTROLLERS:
+                won = sum(
+                    1
+                    for row in mine
+                    if row["controller"] == name
+                    and row["success"] == "True"
+                    and (float(row["level"]), int(row["index"])) in scope
+                )
+                cells.append(f"{won}/{len(scope)}")
+        label = "all" if level is None else f"{level:g}"
+        lines.append(f"| {label} | {len(denominator)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def causes(rows: list[dict]) -> list[str]:
+    """Outcomes of each controller's runs, with the fall causes."""
+    lines = ["| controller | outcomes |", "|---|---|"]
+    for name in CONTROLLERS:
+        counts = Counter(
+            row["outcome"] + (f" ({row['fall_cause']})" if row["fall_cause"] else "")
+            for row in rows
+            if row["controller"] == name
+        )
+        lines.append(f"| {name} | {', '.join(f'{k} {v}' for k, v in sorted(counts.items()))} |")
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--library-states", type=int, default=20, help="per level, seed 1")
+    parser.add_argument("--states", type=int, default=30, help="sweep states per level, seed 0")
+    parser.add_argument("--workers", type=int, default=2)
+    arguments = parser.parse_args()
+    library, build_wall = build(arguments.library_states, arguments.workers)
+    cases = sweep_cases(ROBOT, CONTROLLERS, LEVELS, arguments.states)
+    started = time.perf_counter()
+    rows = run_sweep(
+        cases, RESULTS / f"library_{ROBOT}.csv", workers=arguments.workers, duration=DURATION
+    )
+    sweep_wall = time.perf_counter() - started
+    recoverable = oracle_recoverable()
+    lines = [
+        f"# The recovery library on {ROBOT} (scripts/library_study.py)",
+        "",
+        f"Command: `python scripts/library_study.py --library-states "
+        f"{arguments.library_states} --states {arguments.states} --workers {arguments.workers}`",
+        "",
+        f"Library: {len(library)} verified plans from {library.tried} post-impact states "
+        f"(levels {', '.join(f'{level:g}' for level in LEVELS)} rad/s, "
+        f"{arguments.library_states} each, seed {LIBRARY_SEED}, and standard pushes at "
+        f"{', '.join(f'{speed:g}' for speed in LIBRARY_PUSHES)} m/s per metre; the oracle "
+        f"inside the MPC's own cone), built in {build_wall:.0f} s on {arguments.workers} "
+        "workers. Sweep: the "
+        f"first {arguments.states} states of each level of seed 0 (the committed sweep's, none "
+        f"in the library), {DURATION:g} s simulated per run, zero initial torque, pinned foot; "
+        f"{len(rows)} runs in {sweep_wall:.0f} s on {arguments.workers} workers (this "
+        "invocation). `mpc` starts from the straight line, `mpc-library` from the library "
+        "plan nearest the state (its first replan keeps the cheaper of the two), `mpc-oracle` "
+        "from the oracle's plan from the very state, solved at reset (not real time: the "
+        "bound a library refined on line from the actual state could reach). The "
+        "denominator is the committed sweep's oracle verdicts (`sweep_rabbit.csv`).",
+        "",
+        *table(rows, recoverable),
+        "",
+        "Outcomes of every run:",
+        "",
+        *causes(rows),
+    ]
+    (RESULTS / f"library_{ROBOT}.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,301 @@
+"""A recovery library per robot: the oracle's verified plans over sampled states, cached.
+
+Built offline (:func:`build_library`, on Dask when asked for workers) from any
+set of standing states — the post-impact distribution and pushes
+(``gaitstop library build``) — and kept in the content-addressed cache
+(:func:`gaitstop.codegen.cache_directory`) under the model's and the
+oracle's fingerprint, so a changed robot or oracle never reads another's
+plans. At a controller's reset the start plan is the library plan whose
+start is nearest the state (:meth:`RecoveryLibrary.nearest`), by the scaled
+distance ``d² = ‖Δq‖² + T² ‖Δq̇‖²`` with T = √(ℓ/g) the robot's own time
+scale (:func:`~gaitstop.model.time_scale.time_scale`), so angles and
+velocities count alike on every robot. The MPC refines the plan on line
+from the actual state.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gaitstop.codegen import cache_directory
+from gaitstop.control.margins import uncertainty_margins
+from gaitstop.control.mpc import MPCSettings
+from gaitstop.control.plan import Plan
+from gaitstop.errors import SettingError, StateError
+from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.time_scale import time_scale
+from gaitstop.oracle.collocation import OracleSettings, recoverability
+
+FORMAT = 1
+"""Version of the file layout (part of the fingerprint)."""
+PLAN_FIELDS = ("times", "states", "torques", "commands", "grf")
+
+
+def mpc_plan_settings(biped: StandingModel) -> OracleSettings:
+    """The oracle's settings for the MPC's start plans: inside the MPC's own tightened cone.
+
+    The plan keeps each face of the cone the MPC plans with (μ_c, the
+    normal-force floor) by the width of the MPC's barrier relaxation
+    (δ m g), where the MPC's barrier turns quadratic and would bend its plan
+    away: with the oracle's own 5 N margin on the true cone the plan ran
+    outside the MPC's cone, and on its boundary the MPC started from it
+    slipped from two of the first four 0.4 m/s hand-overs of the termination
+    study.
+    """
+    mpc = MPCSettings.for_robot(biped)
+    margins = uncertainty_margins(biped, mpc.mass_uncertainty, mpc.friction_uncertainty)
+    band = mpc.weights.relaxation * biped.total_mass * biped.gravity
+    return OracleSettings(cone_margins=margins, margin=band)
+
+
+def model_fingerprint(biped: StandingModel, settings: OracleSettings) -> str:
+    """A digest of everything a plan depends on: the chain, gravity, the cone, the oracle."""
+    chain = biped.chain
+    parts = [
+        f"format {FORMAT}",
+        biped.name,
+        repr(float(biped.gravity)),
+        repr((float(biped.friction_cone.mu), float(biped.friction_cone.f_max))),
+        json.dumps(asdict(settings), sort_keys=True, default=repr),
+    ]
+    arrays = [
+        chain.joint_positions,
+        chain.masses,
+        chain.coms,
+        chain.inertias,
+        chain.torque_limits,
+        np.asarray(chain.reference_angle),
+        biped.equilibrium,
+    ]
+    digest = hashlib.sha256("\n".join(parts).encode())
+    for array in arrays:
+        digest.update(np.ascontiguousarray(array, dtype=float).tobytes())
+    return digest.hexdigest()[:20]
+
+
+@dataclass(frozen=True)
+class RecoveryLibrary:
+    """Verified plans to x* from sampled states of one robot.
+
+    Attributes
+    ----------
+    robot : str
+    fingerprint : str
+        :func:`model_fingerprint` of the model and oracle that made the plans.
+    states : numpy.ndarray
+        (K, 2n) the start of each plan.
+    plans : tuple of Plan
+    time_scale : float
+        T of the distance, s.
+    tried : int
+        States the build asked the oracle about (K of them had a plan).
+    """
+
+    robot: str
+    fingerprint: str
+    states: np.ndarray
+    plans: tuple
+    time_scale: float
+    tried: int
+
+    def __len__(self) -> int:
+        return len(self.plans)
+
+    def distances(self, x0: np.ndarray) -> np.ndarray:
+        """(K,) scaled distances from ``x0`` to every plan's start."""
+        x0 = np.asarray(x0, dtype=float)
+        if x0.shape != (self.states.shape[1],) or not np.all(np.isfinite(x0)):
+            raise StateError(
+                "x0", f"must be {self.states.shape[1]} finite numbers (q, q̇), got {x0.shape}"
+            )
+        n = x0.size // 2
+        scale = np.concatenate([np.ones(n), np.full(n, self.time_scale)])
+        return np.linalg.norm((self.states - x0) * scale, axis=1)
+
+    def nearest(self, x0: np.ndarray) -> tuple[Plan | None, float]:
+        """The plan whose start is nearest ``x0`` and its distance (None, ∞ when empty)."""
+        if not self.plans:
+            return None, np.inf
+        distances = self.distances(x0)
+        best = int(np.argmin(distances))
+        return self.plans[best], float(distances[best])
+
+    def save(self, path: Path) -> Path:
+        """Write the library to ``path`` (``.npz``) atomically; returns the path."""
+        path = Path(path)
+        arrays = {"states": self.states}
+        for index, plan in enumerate(self.plans):
+            for name in PLAN_FIELDS:
+                arrays[f"plan{index}_{name}"] = getattr(plan, name)
+            arrays[f"plan{index}_period"] = np.asarray(plan.period)
+        header = {
+            "robot": self.robot,
+            "fingerprint": self.fingerprint,
+            "time_scale": self.time_scale,
+            "tried": self.tried,
+            "plans": len(self.plans),
+            "format": FORMAT,
+        }
+        arrays["header"] = np.asarray(json.dumps(header))
+        partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+        with open(partial, "wb") as stream:
+            np.savez_compressed(stream, **arrays)
+        os.replace(partial, path)
+        return path
+
+    @classmethod
+    def load(cls, path: Path) -> RecoveryLibrary:
+        """Read a library written by :meth:`save`.
+
+        Raises
+        ------
+        SettingError
+            The file is not a recovery library of this format.
+        """
+        try:
+            with np.load(Path(path), allow_pickle=False) as data:
+                header = json.loads(str(data["header"]))
+                if header.get("format") != FORMAT:
+                    raise SettingError("library", str(path), f"not a format {FORMAT} library")
+                plans = tuple(
+                    Plan(
+                        *(np.array(data[f"plan{index}_{name}"]) for name in PLAN_FIELDS),
+                        float(data[f"plan{index}_period"]),
+                    )
+                    for index in range(header["plans"])
+                )
+                states = np.array(data["states"])
+        except (OSError, KeyError, ValueError) as error:
+            raise SettingError("library", str(path), f"cannot be read ({error})") from error
+        return cls(
+            header["robot"],
+            header["fingerprint"],
+            states,
+            plans,
+            float(header["time_scale"]),
+            int(header["tried"]),
+        )
+
+
+class OracleOnReset:
+    """A "library" that asks the oracle about the very state at every lookup (a PlanLibrary).
+
+    Not real time (a solve takes seconds): the bound a library refined on line
+    from the actual state could reach, for studies.
+
+    Parameters
+    ----------
+    biped : StandingModel
+    settings : OracleSettings, optional
+        Default :func:`mpc_plan_settings`.
+    """
+
+    def __init__(self, biped: StandingModel, settings: OracleSettings | None = None):
+        self.biped = biped
+        self.settings = settings or mpc_plan_settings(biped)
+
+    def nearest(self, x0: np.ndarray) -> tuple[Plan | None, float]:
+        """The oracle's verified plan from ``x0`` (distance 0), or None, ∞ without one."""
+        plan = recoverability(self.biped, x0, settings=self.settings).plan
+        return (plan, 0.0) if plan is not None else (None, np.inf)
+
+
+def library_path(biped: StandingModel, settings: OracleSettings | None = None) -> Path:
+    """Where the cache keeps ``biped``'s library (default settings: :func:`mpc_plan_settings`)."""
+    fingerprint = model_fingerprint(biped, settings or mpc_plan_settings(biped))
+    return cache_directory() / f"library_{biped.name}_{fingerprint}.npz"
+
+
+def cached_library(
+    biped: StandingModel, settings: OracleSettings | None = None
+) -> RecoveryLibrary | None:
+    """The cached library of ``biped`` for these oracle settings, or None if there is none."""
+    path = library_path(biped, settings)
+    return RecoveryLibrary.load(path) if path.is_file() else None
+
+
+def _verdict(biped: StandingModel, x0: np.ndarray, settings: OracleSettings):
+    verdict = recoverability(biped, x0, settings=settings)
+    return verdict.plan
+
+
+def build_library(
+    biped: StandingModel,
+    states: Iterable[np.ndarray],
+    *,
+    settings: OracleSettings | None = None,
+    workers: int = 1,
+    progress: bool = True,
+) -> RecoveryLibrary:
+    """Ask the oracle about every state and keep the verified plans.
+
+    Parameters
+    ----------
+    biped : StandingModel
+    states : iterable of numpy.ndarray
+        (2n,) standing states, each with zero initial torque.
+    settings : OracleSettings, optional
+        Default :func:`mpc_plan_settings` (plans inside the MPC's own cone).
+    workers : int
+        1: in this process; more: a Dask LocalCluster of that many processes
+        (no dashboard).
+    progress : bool
+        A progress bar on stderr.
+
+    Returns
+    -------
+    RecoveryLibrary
+        Not saved: :meth:`RecoveryLibrary.save` to :func:`library_path` keeps it.
+
+    Raises
+    ------
+    SettingError
+        ``workers`` below 1, or no states.
+    """
+    from tqdm import tqdm
+
+    settings = settings or mpc_plan_settings(biped)
+    states = [np.asarray(x, dtype=float) for x in states]
+    if not states:
+        raise SettingError("states", 0, "a library needs at least one state")
+    if not (isinstance(workers, (int, np.integer)) and workers >= 1):
+        raise SettingError("workers", workers, "a whole number >= 1")
+    plans: list = [None] * len(states)
+    with tqdm(total=len(states), unit="state", disable=not progress) as bar:
+        if workers == 1:
+            for index, x0 in enumerate(states):
+                plans[index] = _verdict(biped, x0, settings)
+                bar.update(1)
+        else:
+            from distributed import Client, LocalCluster, as_completed
+
+            with (
+                LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                ) as cluster,
+                Client(cluster) as client,
+            ):
+                shared = client.scatter(biped, broadcast=True)
+                futures = {
+                    client.submit(_verdict, shared, x0, settings, pure=False): index
+                    for index, x0 in enumerate(states)
+                }
+                for future in as_completed(futures):
+                    plans[futures[future]] = future.result()
+                    bar.update(1)
+    kept = [index for index, plan in enumerate(plans) if plan is not None]
+    return RecoveryLibrary(
+        biped.name,
+        model_fingerprint(biped, settings),
+        np.array([states[index] for index in kept]).reshape(len(kept), 2 * biped.n_links),
+        tuple(plans[index] for index in kept),
+        time_scale(biped),
+        len(states),
+    )

@@ -1,0 +1,157 @@
+"""The recovery library: built from the oracle's verified plans, looked up by the nearest
+start, kept under the model's fingerprint, and the MPC's start plan at every reset."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gaitstop
+from gaitstop.control.plan import Plan
+from gaitstop.errors import SettingError, StateError
+from gaitstop.model.time_scale import time_scale
+from gaitstop.oracle import OracleSettings
+from gaitstop.oracle.library import (
+    RecoveryLibrary,
+    build_library,
+    cached_library,
+    library_path,
+    model_fingerprint,
+    mpc_plan_settings,
+)
+
+# The oracle test's state that the switching controller drops (it has a verified plan),
+# and one whose admissible set is empty (no plan).
+DROPPED = np.array([1.66205753, -0.05811745, -0.08193672, 0.64915138, -0.64915138, 0.64915138])
+BLOCKED = np.array([1.3175768, -0.17145578, -0.2336223, 3.0, 3.0, -3.0])
+
+
+@pytest.fixture(scope="module")
+def rabbit(models):
+    return models["rabbit"]
+
+
+def _plan(start: np.ndarray, marker: float) -> Plan:
+    times = np.linspace(0.0, 0.01, 11)
+    states = np.tile(start, (11, 1))
+    torques = np.full((11, 2), marker)
+    return Plan(times, states, torques, torques.copy(), np.zeros((11, 2)), 1e-3)
+
+
+def _synthetic(rabbit, count: int = 25, seed: int = 5) -> RecoveryLibrary:
+    rng = np.random.default_rng(seed)
+    starts = rabbit.equilibrium + rng.normal(0.0, [0.2, 0.2, 0.2, 1.0, 1.0, 1.0], (count, 6))
+    plans = tuple(_plan(start, float(k)) for k, start in enumerate(starts))
+    return RecoveryLibrary("rabbit", "test", starts, plans, time_scale(rabbit), count)
+
+
+def test_the_lookup_is_the_nearest_start_in_the_scaled_metric(rabbit):
+    library = _synthetic(rabbit)
+    T = library.time_scale
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        x0 = rabbit.equilibrium + rng.normal(0.0, [0.2, 0.2, 0.2, 1.0, 1.0, 1.0])
+        brute = [
+            np.sqrt(np.sum((s[:3] - x0[:3]) ** 2) + T**2 * np.sum((s[3:] - x0[3:]) ** 2))
+            for s in library.states
+        ]
+        plan, distance = library.nearest(x0)
+        assert plan is library.plans[int(np.argmin(brute))]
+        assert distance == pytest.approx(min(brute))
+    plan, distance = library.nearest(library.states[7])
+    assert plan is library.plans[7] and distance == 0.0
+    empty = RecoveryLibrary("rabbit", "test", np.zeros((0, 6)), (), T, 3)
+    assert empty.nearest(x0) == (None, np.inf)
+    with pytest.raises(StateError, match="finite"):
+        library.nearest(np.full(6, np.nan))
+    with pytest.raises(StateError):
+        library.nearest(np.zeros(4))
+
+
+def test_a_saved_library_reads_back_and_a_foreign_file_is_refused(rabbit, tmp_path):
+    library = _synthetic(rabbit, count=4)
+    path = library.save(tmp_path / "library.npz")
+    again = RecoveryLibrary.load(path)
+    assert (again.robot, again.fingerprint, again.tried) == ("rabbit", "test", 4)
+    np.testing.assert_array_equal(again.states, library.states)
+    for mine, theirs in zip(library.plans, again.plans):
+        for name in ("times", "states", "torques", "commands", "grf"):
+            np.testing.assert_array_equal(getattr(mine, name), getattr(theirs, name))
+        assert mine.period == theirs.period
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, something=np.zeros(3))
+    with pytest.raises(SettingError, match="library"):
+        RecoveryLibrary.load(foreign)
+    (tmp_path / "text.npz").write_text("not a library")
+    with pytest.raises(SettingError, match="cannot be read"):
+        RecoveryLibrary.load(tmp_path / "text.npz")
+
+
+def test_the_fingerprint_follows_the_model_and_the_oracle(rabbit):
+    settings = OracleSettings()
+    same = gaitstop.load_biped("rabbit")
+    assert model_fingerprint(same, settings) == model_fingerprint(rabbit, settings)
+    lighter_gravity = gaitstop.load_biped("rabbit", gravity=9.0)
+    assert model_fingerprint(lighter_gravity, settings) != model_fingerprint(rabbit, settings)
+    slippery = gaitstop.load_biped("rabbit", friction_coefficient=0.5)
+    assert model_fingerprint(slippery, settings) != model_fingerprint(rabbit, settings)
+    assert model_fingerprint(rabbit, OracleSettings(margin=9.0)) != model_fingerprint(
+        rabbit, settings
+    )
+    assert library_path(rabbit) != library_path(rabbit, settings)
+
+
+def test_a_built_library_keeps_the_verified_plans_only(rabbit, tmp_path, monkeypatch):
+    monkeypatch.setenv("GAITSTOP_CACHE", str(tmp_path))
+    settings = OracleSettings()
+    library = build_library(rabbit, [DROPPED, BLOCKED], settings=settings, progress=False)
+    assert library.tried == 2 and len(library) == 1
+    np.testing.assert_array_equal(library.states[0], DROPPED)
+    plan = library.plans[0]
+    np.testing.assert_allclose(plan.states[0], DROPPED, atol=1e-6)
+    np.testing.assert_allclose(plan.states[-1], rabbit.equilibrium, atol=1e-2)
+    assert cached_library(rabbit, settings) is None
+    library.save(library_path(rabbit, settings))
+    assert len(cached_library(rabbit, settings)) == 1
+    with pytest.raises(SettingError, match="workers"):
+        build_library(rabbit, [DROPPED], settings=settings, workers=0)
+    with pytest.raises(SettingError, match="states"):
+        build_library(rabbit, [], settings=settings)
+
+
+def test_the_mpc_starts_from_the_nearest_library_plan(rabbit, tmp_path, monkeypatch):
+    monkeypatch.setenv("GAITSTOP_CACHE", str(tmp_path))
+    with pytest.warns(UserWarning, match="gaitstop library build --robot rabbit"):
+        without = gaitstop.make_controller(rabbit, "mpc-library")
+    without.reset(rabbit.equilibrium, np.zeros(2))
+    assert without.library is None and without.start_plan is None
+    library = _synthetic(rabbit)
+    library.save(library_path(rabbit))
+    mpc = gaitstop.make_controller(rabbit, "mpc-library")
+    for index in (3, 11):
+        mpc.reset(library.states[index], np.zeros(2))
+        assert mpc.start_plan.torques[0, 0] == index and mpc.library_distance == 0.0
+    plain = gaitstop.make_controller(rabbit, "mpc")
+    plain.reset(library.states[3], np.zeros(2))
+    assert plain.start_plan is None and plain.library_distance == np.inf
+
+
+def test_the_library_plans_keep_inside_the_mpcs_own_cone(rabbit):
+    settings = mpc_plan_settings(rabbit)
+    mpc = gaitstop.make_controller(rabbit, "mpc")
+    assert settings.cone_margins == mpc.margins
+    assert settings.margin == pytest.approx(
+        mpc.settings.weights.relaxation * rabbit.total_mass * rabbit.gravity
+    )
+
+
+def test_the_oracle_on_reset_plans_from_the_very_state(rabbit):
+    from gaitstop.oracle.library import OracleOnReset
+
+    exact = OracleOnReset(rabbit, OracleSettings())
+    plan, distance = exact.nearest(DROPPED)
+    assert distance == 0.0
+    np.testing.assert_allclose(plan.states[0], DROPPED, atol=1e-6)
+    assert exact.nearest(BLOCKED) == (None, np.inf)
+    mpc = gaitstop.make_controller(rabbit, "mpc-oracle")
+    assert isinstance(mpc.library, OracleOnReset)
