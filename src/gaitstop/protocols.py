@@ -64,7 +64,13 @@ class Controller(Protocol):
         """Start a run at x0 with actual torques torque0."""
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
-        """The torque command (n − 1,) for the measured state x at time t, N m."""
+        """The torque command (n − 1,) for the measured state x at time t, N m.
+
+        A controller whose planner runs beside the control loop and is only
+        simulated inside this call reports the seconds it spent on it as
+        ``planner_time`` (optional): the loop's own compute time, which
+        ``latency="measured"`` charges, is the rest.
+        """
 
 
 @dataclass

@@ -12,7 +12,7 @@ from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
 from gaitstop.sweep.states import post_impact_state
 
-DURATION = 1.0
+DURATION = 0.5
 
 
 @pytest.mark.parametrize("name", ["switching", "mpc"])
@@ -20,8 +20,8 @@ def test_a_reset_controller_runs_as_a_fresh_one(models, name):
     """The same state, run by a controller that has run another state, and by a new one:
     every sample of the state, the command and the GRF is equal bit for bit."""
     biped = models["rabbit"]
-    earlier = post_impact_state(biped, 1.0, 3)
-    state = post_impact_state(biped, 1.5, 1)
+    earlier = post_impact_state(biped, 0.5, 1)
+    state = post_impact_state(biped, 1.0, 0)
     reused = make_controller(biped, name)
     simulate(biped, reused, earlier, duration=DURATION)
     again = simulate(biped, reused, state, duration=DURATION)

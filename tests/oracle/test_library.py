@@ -102,17 +102,29 @@ def test_the_fingerprint_follows_the_model_and_the_oracle(rabbit):
 
 
 def test_a_built_library_keeps_the_verified_plans_only(rabbit, tmp_path, monkeypatch):
+    """In this process with a stand-in oracle (its solves are test_oracle's), and on Dask
+    with the real one on a state it rules out at t = 0 (no solve)."""
+    from gaitstop.oracle import library as module
+
     monkeypatch.setenv("GAITSTOP_CACHE", str(tmp_path))
     settings = OracleSettings()
-    library = build_library(rabbit, [DROPPED, BLOCKED], settings=settings, progress=False)
+
+    def answer(biped, x0, settings):
+        plan = _plan(x0, 2.0) if np.array_equal(x0, DROPPED) else None
+        return type("Verdict", (), {"plan": plan})()
+
+    with monkeypatch.context() as patch:
+        patch.setattr(module, "recoverability", answer)
+        library = build_library(rabbit, [BLOCKED, DROPPED], settings=settings, progress=False)
     assert library.tried == 2 and len(library) == 1
     np.testing.assert_array_equal(library.states[0], DROPPED)
-    plan = library.plans[0]
-    np.testing.assert_allclose(plan.states[0], DROPPED, atol=1e-6)
-    np.testing.assert_allclose(plan.states[-1], rabbit.equilibrium, atol=1e-2)
+    assert library.plans[0].torques[0, 0] == 2.0
+    assert library.fingerprint == model_fingerprint(rabbit, settings)
     assert cached_library(rabbit, settings) is None
     library.save(library_path(rabbit, settings))
     assert len(cached_library(rabbit, settings)) == 1
+    on_dask = build_library(rabbit, [BLOCKED], settings=settings, workers=2, progress=False)
+    assert on_dask.tried == 1 and len(on_dask) == 0 and on_dask.states.shape == (0, 6)
     with pytest.raises(SettingError, match="workers"):
         build_library(rabbit, [DROPPED], settings=settings, workers=0)
     with pytest.raises(SettingError, match="states"):
@@ -145,13 +157,25 @@ def test_the_library_plans_keep_inside_the_mpcs_own_cone(rabbit):
     )
 
 
-def test_the_oracle_on_reset_plans_from_the_very_state(rabbit):
+def test_the_oracle_on_reset_plans_from_the_very_state(rabbit, monkeypatch):
+    """It asks the oracle about x0 itself, with the MPC's own cone (the solve is the
+    oracle's, tested in test_oracle; here a stand-in answers)."""
+    from gaitstop.oracle import library as module
     from gaitstop.oracle.library import OracleOnReset
 
-    exact = OracleOnReset(rabbit, OracleSettings())
+    asked = []
+
+    def answer(biped, x0, settings):
+        asked.append((x0.copy(), settings))
+        plan = _plan(x0, 1.0) if x0[3] < 2.0 else None
+        return type("Verdict", (), {"plan": plan})()
+
+    monkeypatch.setattr(module, "recoverability", answer)
+    exact = OracleOnReset(rabbit)
     plan, distance = exact.nearest(DROPPED)
-    assert distance == 0.0
-    np.testing.assert_allclose(plan.states[0], DROPPED, atol=1e-6)
+    assert distance == 0.0 and np.array_equal(plan.states[0], DROPPED)
     assert exact.nearest(BLOCKED) == (None, np.inf)
+    np.testing.assert_array_equal(asked[1][0], BLOCKED)
+    assert asked[0][1] == mpc_plan_settings(rabbit)
     mpc = gaitstop.make_controller(rabbit, "mpc-oracle")
     assert isinstance(mpc.library, OracleOnReset)

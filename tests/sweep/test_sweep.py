@@ -210,3 +210,13 @@ def test_library_states_are_other_draws_than_the_sweeps_and_the_pushes(models):
     np.testing.assert_array_equal(states[-1], standard_push(rabbit, LIBRARY_PUSHES[-1]))
     with pytest.raises(SettingError, match="states"):
         library_states(rabbit, [0.5], -1)
+
+
+def test_a_noisy_case_gives_the_mpc_its_estimator_and_the_others_the_measurement():
+    from gaitstop.sweep.runner import _controller
+
+    noisy = _controller("acrobot", "mpc", 1e-2)
+    assert noisy.estimator is not None and noisy.settings.measurement_noise == 1e-2
+    assert _controller("acrobot", "mpc").estimator is None
+    assert _controller("acrobot", "mpc", 1e-2) is noisy
+    assert _controller("acrobot", "switching", 1e-2) is _controller("acrobot", "switching")

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import copy
 import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -48,6 +50,7 @@ from gaitstop.model.time_scale import speed_ratio
 from gaitstop.protocols import ControllerLog, DDPActivation, Switch
 
 PLANNER, FILTER = "MPC", "filter"
+PLANNING = ("inline", "simulated", "thread")
 MPC_MODES = (PLANNER, FILTER)
 LINE_SEARCH_STEPS = (1.0, 0.5, 0.25, 0.1, 0.03)
 REGULARISATION_CEILING = 1e4
@@ -88,6 +91,14 @@ class MPCSettings:
         from the estimate of an extended Kalman filter
         (:class:`~gaitstop.control.estimator.StateEstimator`, its model error
         the ``mass_uncertainty``); 0 uses the measurement as it is.
+    planning : str
+        ``"inline"``: each replan runs inside the control step that asks for it
+        (with ``latency="measured"`` that step's command waits for it);
+        ``"simulated"``: the planner runs beside the loop, simulated — a plan
+        becomes usable its measured compute time after its measurement, the
+        loop meanwhile following the last plan (before the first: the
+        planner's LQR at x*); ``"thread"``: the same with the planner in a
+        thread, for deployment (the loop never waits for it).
     """
 
     intervals: tuple = field(default_factory=planner_grid)
@@ -98,8 +109,11 @@ class MPCSettings:
     mass_uncertainty: float = 0.1
     friction_uncertainty: float = 0.05
     measurement_noise: float = 0.0
+    planning: str = "inline"
 
     def __post_init__(self):
+        if self.planning not in PLANNING:
+            raise SettingError("planning", self.planning, f"choose from {PLANNING}")
         if not (np.isfinite(self.measurement_noise) and self.measurement_noise >= 0.0):
             raise SettingError(
                 "measurement_noise", self.measurement_noise, "must be finite and >= 0"
@@ -162,6 +176,14 @@ class _Plan:
         return j, np.clip(fraction, 0.0, 1.0)
 
 
+@dataclass
+class _Pending:
+    """A replan in flight: whether it is usable at a time, and its (plan, record)."""
+
+    ready: Callable[[float], bool]
+    result: Callable[[], tuple]
+
+
 class MPCController:
     """Receding-horizon iLQR to x* with a proxsuite safety filter (a Controller).
 
@@ -191,6 +213,9 @@ class MPCController:
         (∞ without a library).
     margins : ConeMargins
         The tightened cone of the plan and the filter.
+    planner_time : float
+        s of the last command spent on a replan that runs beside the loop
+        (``planning="simulated"``; 0 otherwise).
     mode : str
         ``"MPC"``, or ``"filter"`` when the filter changed the command.
     log : ControllerLog
@@ -242,6 +267,7 @@ class MPCController:
         )
         self.z_star = np.concatenate([biped.equilibrium, biped.equilibrium_input])
         self.lqr_gain = self._lqr_gain(problem)
+        self._executor: ThreadPoolExecutor | None = None
         self.estimator = (
             StateEstimator(biped, period, settings.measurement_noise, settings.mass_uncertainty)
             if settings.measurement_noise > 0.0
@@ -276,6 +302,11 @@ class MPCController:
         self.filter.reset()
         self._estimating = False
         self._applied = self.torque.copy()
+        self.planner_time = 0.0
+        pending = getattr(self, "_pending", None)
+        if pending is not None:
+            pending.result()  # a planner thread's replan of the last run: let it finish
+        self._pending = None
 
     def _reference(self, t: float, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The warm start at time t: the last plan at the new nodes, or a straight line.
@@ -327,6 +358,11 @@ class MPCController:
             self.schedule = RegularisationSchedule(self.options)
 
     def _replan(self, t: float, z: np.ndarray) -> None:
+        self.plan, activation = self._planned(t, z)
+        self.log.ddp_activations.append(activation)
+
+    def _planned(self, t: float, z: np.ndarray) -> tuple[_Plan, DDPActivation]:
+        """The replan from the state z measured at t, and its record."""
         started = time.perf_counter()
         self._startup_left = max(self._startup_left - 1, 0)
         references = [self._reference(t, z)]
@@ -340,12 +376,41 @@ class MPCController:
             if best is None or candidate[3] < best[3]:
                 best = candidate
         xs, us, gains, cost, self.schedule = best
-        self.plan = _Plan(t + self.offsets, xs, us, gains)
-        self.log.ddp_activations.append(
-            DDPActivation(
-                t, self.settings.iterations, time.perf_counter() - started, "planned", cost
-            )
+        activation = DDPActivation(
+            t, self.settings.iterations, time.perf_counter() - started, "planned", cost
         )
+        return _Plan(t + self.offsets, xs, us, gains), activation
+
+    def _plan_beside(self, t: float, z: np.ndarray, due: bool) -> None:
+        """Asynchronous planning: adopt a finished plan, and ask for the next one.
+
+        ``"simulated"``: the replan is computed here but usable only once its
+        measured compute time has passed in the run (whole periods, at least
+        one), and its time is reported as :attr:`planner_time`, not the
+        loop's. ``"thread"``: the replan runs in a planner thread and is
+        adopted at the first period after it has finished.
+        """
+        pending = self._pending
+        if pending is not None and pending.ready(t):
+            self.plan, activation = pending.result()
+            activation.status = f"planned, used from t = {t:.4f} s"
+            self.log.ddp_activations.append(activation)
+            self._pending = None
+        if self._pending is None and (due or self._startup_left > 0):
+            if self.settings.planning == "thread":
+                future = self._planner().submit(self._planned, t, z.copy())
+                self._pending = _Pending(lambda now: future.done(), future.result)
+            else:
+                plan, activation = self._planned(t, z)
+                self.planner_time += activation.solve_time
+                periods = max(1, int(np.ceil(activation.solve_time / self.period - 1e-9)))
+                usable = t + periods * self.period - 0.5 * self.period
+                self._pending = _Pending(lambda now: now >= usable, lambda: (plan, activation))
+
+    def _planner(self) -> ThreadPoolExecutor:
+        if self._executor is None:
+            self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mpc-planner")
+        return self._executor
 
     def _improve(self, z: np.ndarray, reference: tuple) -> tuple:
         """``(xs, us, gains, cost)`` after the settings' iterations from ``reference``.
@@ -384,12 +449,18 @@ class MPCController:
         z = np.concatenate([x, self.torque])
         plan = self.plan
         due = plan is None or t - plan.times[0] >= self.settings.replan_period - 0.5 * self.period
-        if due or self._startup_left > 0:
+        self.planner_time = 0.0
+        if self.settings.planning != "inline":
+            self._plan_beside(t, z, due)
+        elif due or self._startup_left > 0:
             self._replan(t, z)
-            plan = self.plan
-        j, fraction = plan.locate(t)
-        nominal = (1.0 - fraction) * plan.xs[j] + fraction * plan.xs[j + 1]
-        planned = plan.us[j] + plan.gains[j] @ (z - nominal)
+        plan = self.plan
+        if plan is None:  # asynchronous, before the first plan: the planner's LQR at x*
+            planned = self.biped.equilibrium_input + self.lqr_gain @ (z - self.z_star)
+        else:
+            j, fraction = plan.locate(t)
+            nominal = (1.0 - fraction) * plan.xs[j] + fraction * plan.xs[j + 1]
+            planned = plan.us[j] + plan.gains[j] @ (z - nominal)
         if not np.all(np.isfinite(planned)):
             self.log.switches.append(Switch(t, self.mode, self.mode, "plan lost: starting again"))
             self.plan = None

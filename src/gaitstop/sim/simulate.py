@@ -250,7 +250,8 @@ def simulate(
         measured = perturbation.measure(history[0], rng)
         tick = time.perf_counter()
         command = controller.command(measurement.time, measured)
-        compute = time.perf_counter() - tick
+        # A controller that plans beside the loop reports that share (Controller protocol).
+        compute = time.perf_counter() - tick - getattr(controller, "planner_time", 0.0)
         cpu[step] = compute
         last = step == steps or ending
         if step % record_every == 0 or last:

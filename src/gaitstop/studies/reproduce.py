@@ -124,6 +124,13 @@ EXPERIMENTS = (
         ("--states", "1", "--workers", "1"),
     ),
     Experiment(
+        "The MPC's control step, planner inline and beside the loop",
+        "bench_async.py",
+        ("--states", "8", "--duration", "5"),
+        "bench_async.md",
+        ("--states", "1", "--duration", "1"),
+    ),
+    Experiment(
         "Planner routes on the MPC's OCP: constraints kept at the nodes, replan time",
         "planner_routes.py",
         ("--per-level", "4", "--repeats", "3"),

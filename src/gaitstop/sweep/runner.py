@@ -84,14 +84,24 @@ def _balancing(robot: str):
     return _models(robot)["balancing"]
 
 
-def _controller(robot: str, name: str):
-    """This thread's controller ``name`` of ``robot``: built once, reset by every run."""
+def _controller(robot: str, name: str, sensor_noise: float = 0.0):
+    """This thread's controller ``name`` of ``robot``: built once, reset by every run.
+
+    The MPCs are told the sensor's noise and plan from their state estimator
+    (``MPCSettings.measurement_noise``); the other controllers use the
+    measurement as it is.
+    """
     from gaitstop.recovery.factory import make_controller
 
+    estimating = name.startswith("mpc") and sensor_noise > 0.0
+    key = (name, sensor_noise if estimating else 0.0)
     controllers = _models(robot).setdefault("controllers", {})
-    if name not in controllers:
-        controllers[name] = make_controller(_biped(robot), name, balancing=_balancing(robot))
-    return controllers[name]
+    if key not in controllers:
+        settings = {"measurement_noise": sensor_noise} if estimating else {}
+        controllers[key] = make_controller(
+            _biped(robot), name, balancing=_balancing(robot), **settings
+        )
+    return controllers[key]
 
 
 def case_state(case: SweepCase) -> tuple[np.ndarray, np.ndarray]:
@@ -130,8 +140,8 @@ def _run_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict, du
     from gaitstop.sim.simulate import simulate
 
     biped = _biped(case.robot)
-    controller = _controller(case.robot, case.controller)
     perturbation, latency = PERTURBATIONS[case.perturbation]
+    controller = _controller(case.robot, case.controller, perturbation.sensor_noise)
     result = simulate(
         biped,
         controller,
