@@ -90,6 +90,9 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=12, help="nominal successes per level")
     parser.add_argument("--workers", type=int, default=2)
     arguments = parser.parse_args()
+    table = RESULTS / f"sweep_{ROBOT}.csv"
+    if not table.is_file():
+        raise SystemExit(f"no sweep table {table}: run scripts/sweep_study.py first")
     states = nominal_successes(arguments.states)
     cases = [(*state, noise, name) for state in states for noise in NOISES for name in CONTROLLERS]
     started = time.perf_counter()

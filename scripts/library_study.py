@@ -108,6 +108,9 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=30, help="sweep states per level, seed 0")
     parser.add_argument("--workers", type=int, default=2)
     arguments = parser.parse_args()
+    table = RESULTS / f"sweep_{ROBOT}.csv"
+    if not table.is_file():
+        raise SystemExit(f"no sweep table {table}: run scripts/sweep_study.py first")
     library, build_wall = build(arguments.library_states, arguments.workers)
     cases = sweep_cases(ROBOT, CONTROLLERS, LEVELS, arguments.states)
     started = time.perf_counter()
