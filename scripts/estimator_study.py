@@ -1,14 +1,14 @@
 """Sensor noise with and without the state estimator: how many of the MPC's recoveries are kept.
 
-From the committed RABBIT sweep (``sweep_rabbit.csv``), the first ``--states``
+From the committed sweep of ``--robot`` (``sweep_<robot>.csv``), the first ``--states``
 states of each level that the MPC recovers nominally are run again with
 Gaussian noise σ on the measured state (1e-3 and 1e-2 rad, rad/s): the MPC
 planning from the raw measurement (``mpc``), and from the extended Kalman
 filter's estimate (``mpc + EKF``, ``MPCSettings(measurement_noise=σ)``).
 Issue 22's goal: ≥ 90 % of the nominal successes kept. Writes
-``estimator_rabbit.md`` and ``estimator_rabbit.csv``.
+``estimator_<robot>.md`` and ``estimator_<robot>.csv``.
 
-Usage: python scripts/estimator_study.py [--states 12] [--workers 2]
+Usage: python scripts/estimator_study.py [--robot rabbit] [--states 12] [--workers 2]
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from gaitstop.sweep import read_table
 from gaitstop.sweep.states import post_impact_state
 
 RESULTS = results_directory(__file__)
-ROBOT = "rabbit"
 LEVELS = (0.25, 0.5, 1.0)
 NOISES = (1e-3, 1e-2)
 CONTROLLERS = ("mpc", "mpc + EKF")
@@ -35,9 +34,9 @@ DURATION = 10.0
 _CACHE: dict = {}
 
 
-def nominal_successes(per_level: int) -> list[tuple[float, int]]:
+def nominal_successes(robot: str, per_level: int) -> list[tuple[float, int]]:
     """(level, index) of the first ``per_level`` nominal MPC successes of each level."""
-    rows = read_table(RESULTS / f"sweep_{ROBOT}.csv")
+    rows = read_table(RESULTS / f"sweep_{robot}.csv")
     chosen: dict[float, list[int]] = {level: [] for level in LEVELS}
     for row in rows:
         level = float(row["level"])
@@ -55,10 +54,10 @@ def nominal_successes(per_level: int) -> list[tuple[float, int]]:
 
 
 def run(case: tuple) -> dict:
-    """One noisy run: (level, index, σ, controller name) → its row."""
-    level, index, noise, name = case
+    """One noisy run: (robot, level, index, σ, controller name) → its row."""
+    robot, level, index, noise, name = case
     if "biped" not in _CACHE:
-        _CACHE["biped"] = load_biped(ROBOT)
+        _CACHE["biped"] = load_biped(robot)
     biped = _CACHE["biped"]
     key = (name, noise)
     if key not in _CACHE:
@@ -87,27 +86,33 @@ def run(case: tuple) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="rabbit", help="a robot with a committed sweep")
     parser.add_argument("--states", type=int, default=12, help="nominal successes per level")
     parser.add_argument("--workers", type=int, default=2)
     arguments = parser.parse_args()
-    table = RESULTS / f"sweep_{ROBOT}.csv"
+    robot = arguments.robot
+    table = RESULTS / f"sweep_{robot}.csv"
     if not table.is_file():
         raise SystemExit(f"no sweep table {table}: run scripts/sweep_study.py first")
-    states = nominal_successes(arguments.states)
-    cases = [(*state, noise, name) for state in states for noise in NOISES for name in CONTROLLERS]
+    states = nominal_successes(robot, arguments.states)
+    if not states:
+        raise SystemExit(f"{table} has no nominal MPC success at levels {LEVELS}")
+    cases = [
+        (robot, *state, noise, name) for state in states for noise in NOISES for name in CONTROLLERS
+    ]
     started = time.perf_counter()
     with ProcessPoolExecutor(arguments.workers) as pool:
         rows = list(pool.map(run, cases))
     wall = time.perf_counter() - started
-    with open(RESULTS / f"estimator_{ROBOT}.csv", "w", newline="") as stream:
+    with open(RESULTS / f"estimator_{robot}.csv", "w", newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
     lines = [
-        f"# Sensor noise and the state estimator on {ROBOT} (scripts/estimator_study.py)",
+        f"# Sensor noise and the state estimator on {robot} (scripts/estimator_study.py)",
         "",
-        f"Command: `python scripts/estimator_study.py --states {arguments.states} "
-        f"--workers {arguments.workers}`",
+        f"Command: `python scripts/estimator_study.py --robot {robot} --states "
+        f"{arguments.states} --workers {arguments.workers}`",
         "",
         f"{len(states)} states the MPC recovers nominally in the committed sweep (the first "
         f"{arguments.states} of each of the levels {', '.join(f'{v:g}' for v in LEVELS)} "
@@ -134,7 +139,7 @@ def main() -> None:
                 f"| {noise:g} | {name} | {kept}/{len(mine)} | {kept / len(mine):.0%} | "
                 f"{causes or 'none'} |"
             )
-    (RESULTS / f"estimator_{ROBOT}.md").write_text("\n".join(lines) + "\n")
+    (RESULTS / f"estimator_{robot}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

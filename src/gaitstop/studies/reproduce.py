@@ -116,12 +116,15 @@ EXPERIMENTS = (
         "library_rabbit.md",
         ("--library-states", "1", "--states", "1", "--workers", "1"),
     ),
-    Experiment(
-        "Sensor noise with and without the state estimator",
-        "estimator_study.py",
-        ("--states", "12", "--workers", "2"),
-        "estimator_rabbit.md",
-        ("--states", "1", "--workers", "1"),
+    *(
+        Experiment(
+            f"Sensor noise with and without the state estimator ({robot})",
+            "estimator_study.py",
+            ("--robot", robot, "--states", "12", "--workers", "2"),
+            f"estimator_{robot}.md",
+            ("--robot", robot, "--states", "1", "--workers", "1"),
+        )
+        for robot in ("rabbit", "acrobot")
     ),
     Experiment(
         "The MPC's control step, planner inline and beside the loop",
