@@ -56,7 +56,8 @@ class StateEstimator:
         self.biped, self.period = biped, float(period)
         n = biped.n_links
         size = 2 * n
-        self.measurement_covariance = measurement_noise**2 * np.eye(size)
+        self.identity = np.eye(size)
+        self.measurement_covariance = measurement_noise**2 * self.identity
         # g / ℓ = 1 / T_s²: the gravitational angular acceleration of the chain, rad/s².
         acceleration = model_uncertainty / time_scale(biped) ** 2
         T = self.period
@@ -81,7 +82,7 @@ class StateEstimator:
         predicted[n:] = x[n:] + T * rate[n:]
         predicted[:n] = x[:n] + T * predicted[n:]
         jacobian = self.biped.dynamics_derivatives(x, torque).state
-        F = np.eye(2 * n) + T * jacobian
+        F = self.identity + T * jacobian
         F[:n] += T * T * jacobian[n:]  # angles take the updated velocity
         return predicted, F @ self.covariance @ F.T + self.process_covariance
 
@@ -91,8 +92,7 @@ class StateEstimator:
         innovation = covariance + self.measurement_covariance
         gain = np.linalg.solve(innovation, covariance).T
         self.estimate = predicted + gain @ (np.asarray(measurement, dtype=float) - predicted)
-        identity = np.eye(predicted.size)
-        rest = identity - gain
+        rest = self.identity - gain
         # Joseph form: symmetric and positive definite in floating point.
         self.covariance = rest @ covariance @ rest.T + gain @ self.measurement_covariance @ gain.T
         return self.estimate

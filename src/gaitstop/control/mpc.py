@@ -268,6 +268,7 @@ class MPCController:
         self.z_star = np.concatenate([biped.equilibrium, biped.equilibrium_input])
         self.lqr_gain = self._lqr_gain(problem)
         self._executor: ThreadPoolExecutor | None = None
+        self._pending: _Pending | None = None
         self.estimator = (
             StateEstimator(biped, period, settings.measurement_noise, settings.mass_uncertainty)
             if settings.measurement_noise > 0.0
@@ -303,9 +304,8 @@ class MPCController:
         self._estimating = False
         self._applied = self.torque.copy()
         self.planner_time = 0.0
-        pending = getattr(self, "_pending", None)
-        if pending is not None:
-            pending.result()  # a planner thread's replan of the last run: let it finish
+        if self._pending is not None:
+            self._pending.result()  # a planner thread's replan of the last run: let it finish
         self._pending = None
 
     def _reference(self, t: float, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -478,7 +478,8 @@ class MPCController:
             self.log.activations[mode] += 1
             self.mode = mode
         advanced = self.actuators.advance(self.torque, filtered.command, self.period)
-        self._applied = 0.5 * (self.torque + advanced)
+        if self.estimator is not None:
+            self._applied = 0.5 * (self.torque + advanced)
         self.torque = advanced
         return filtered.command
 
