@@ -142,53 +142,6 @@ def test_a_fall_while_walking_on_mujoco_is_a_step_failure_that_says_so(monkeypat
     assert caught.value.time == pytest.approx(0.21)
 
 
-def test_a_terminate_run_ends_upright_with_the_mpc_standing(walker, planner, walking_step):
-    """Walk, stop and stand, every instant inside the cone and no joint through the floor.
-
-    The MPC starts from the standing plan made at the stop command from the
-    predicted hand-over; without it, from this hand-over state the MPC
-    folded the chain through the floor (scripts/results/terminate.md).
-    """
-    gait, step = walking_step
-    stop_at, _ = _state_at_phase(gait, step, 0.5)
-    result = gaitstop.terminate(
-        walker,
-        SPEED,
-        stop_at + step.duration,
-        controller="mpc",
-        planner=planner,
-        standing_duration=4.0,
-        stop_on_convergence=True,
-    )
-    assert result.standing_plan.recoverable
-    np.testing.assert_allclose(result.plan.standing_state, result.handover_state, atol=1e-4)
-    assert result.success and result.outcome == "upright", result.outcome
-    lowest = min(result.biped.joint_heights(x[:3])[1:].min() for x in result.standing.x)
-    assert lowest > 0.0
-    assert result.time_to_standstill > result.touchdown_time - result.stop_command_time
-
-
-def test_a_late_stop_takes_one_more_step(walker, planner, walking_step):
-    gait, step = walking_step
-    stop_at = _stop_time(gait, step, 0.9)
-    result = gaitstop.terminate(walker, SPEED, stop_at, planner=planner, standing_duration=0.2)
-    kinds = [kind for _, kind, _ in result.events]
-    assert kinds == [
-        "impact",
-        "stop command",
-        "extra step",
-        "impact",
-        "standing plan",
-        "touchdown",
-        "hand-over",
-    ]
-    assert result.extra_steps == 1 and len(result.rejected_plans) == 1
-    # the stopping step starts from the next step's start
-    last_walking_impact = result.impacts[-2][0]
-    assert result.phase[result.time > last_walking_impact][0] == "stop step"
-    assert result.phase[result.time < last_walking_impact][-1] == "walk"
-
-
 @pytest.mark.parametrize(
     "request_, error",
     [

@@ -1,4 +1,9 @@
-"""What a termination run shows: both legs continuous through the hand-over, page, figures, CLI."""
+"""One late stop command, many checks: the extra step, the MPC standing, what the run shows.
+
+One ``terminate`` run (a stopping NLP rejected, one extra step, the standing
+plan, the MPC to standstill) is shared by every test of the file: each
+assertion on it once cost its own 30-50 s run.
+"""
 
 import json
 
@@ -17,9 +22,54 @@ from gaitstop.viz.termination_track import termination_track
 
 @pytest.fixture(scope="module")
 def stopped():
-    """RABBIT at 0.6 m/s told to stop in the middle of its second step."""
+    """RABBIT at 0.6 m/s told to stop in the middle of its second step, the MPC standing.
+
+    Too late to stop in that step: the stopping NLP from there is rejected and
+    the robot takes one more step.
+    """
     duration = gaitstop.walking.load_gait(0.6).properties["step_duration"]
-    return gaitstop.terminate("rabbit5", 0.6, 1.5 * duration, standing_duration=2.0)
+    return gaitstop.terminate(
+        "rabbit5",
+        0.6,
+        1.5 * duration,
+        controller="mpc",
+        standing_duration=4.0,
+        stop_on_convergence=True,
+    )
+
+
+def test_a_late_stop_takes_one_more_step(stopped):
+    kinds = [kind for _, kind, _ in stopped.events]
+    assert kinds == [
+        "impact",
+        "stop command",
+        "extra step",
+        "impact",
+        "standing plan",
+        "touchdown",
+        "hand-over",
+    ]
+    assert stopped.extra_steps == 1 and len(stopped.rejected_plans) == 1
+    # the stopping step starts from the next step's start
+    last_walking_impact = stopped.impacts[-2][0]
+    assert stopped.phase[stopped.time > last_walking_impact][0] == "stop step"
+    assert stopped.phase[stopped.time < last_walking_impact][-1] == "walk"
+
+
+def test_the_run_ends_upright_with_the_mpc_standing(stopped):
+    """Walk, stop and stand, every instant inside the cone and no joint through the floor.
+
+    The MPC starts from the standing plan made at the stop command from the
+    predicted hand-over; without it, from this hand-over state the MPC
+    folded the chain through the floor (scripts/results/terminate.md).
+    """
+    assert stopped.standing_plan.recoverable
+    np.testing.assert_allclose(stopped.plan.standing_state, stopped.handover_state, atol=1e-4)
+    assert stopped.success and stopped.outcome == "upright", stopped.outcome
+    assert np.min(stopped.cone_margin) > 0.0 and stopped.impacts_admissible
+    lowest = min(stopped.biped.joint_heights(x[:3])[1:].min() for x in stopped.standing.x)
+    assert lowest > 0.0
+    assert stopped.time_to_standstill > stopped.touchdown_time - stopped.stop_command_time
 
 
 def test_both_legs_and_the_torso_are_where_the_standing_model_puts_them_at_the_hand_over(stopped):
