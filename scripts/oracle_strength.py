@@ -81,12 +81,17 @@ def write_report(robot: str, committed: list[dict], rows: list[dict], command: s
         " (sum of per-state wall times on a shared 2-core machine).",
         "",
         f"The states of `sweep_{robot}.csv` the committed oracle found no plan for (the"
-        " first of each level), asked again with today's default `OracleSettings`"
-        " (Hermite–Simpson; a plan whose tracking slips is solved again 3× and 8× the"
-        ' margin inside the cone). "Unknown" is no verified plan: not a proof.',
+        " first of each level), asked again with today's default `OracleSettings`:"
+        " the first search (Hermite–Simpson on 60 intervals graded 6:1, 3 starts, 150"
+        " iterations), then, when it finds nothing, the thorough one"
+        " (`THOROUGH_SEARCH`: 150 intervals graded 3:1, 4 starts up to 5 s, 300"
+        " iterations). In both a plan whose GRF, sampled at the control period, leaves"
+        " the cone between the nodes, or whose tracking slips, is solved again 3× and 8×"
+        ' the margin inside the cone. "Unknown" is no verified plan: not a proof.',
         "",
-        "| level (rad/s) | asked | plan found now | still unknown | proved unrecoverable "
-        f"| recovered by a committed controller | {' / '.join(controllers)} on the new plans |",
+        "| level (rad/s) | asked | plan found now (by the thorough search) | still unknown "
+        "| proved unrecoverable | recovered by a committed controller "
+        f"| {' / '.join(controllers)} on the new plans |",
         "|---|---|---|---|---|---|---|",
     ]
     for level in sorted({float(r["level"]) for r in rows}):
@@ -98,8 +103,10 @@ def write_report(robot: str, committed: list[dict], rows: list[dict], command: s
             f"{sum((c, level, int(r['index'])) in success for r in found)}/{len(found)}"
             for c in controllers
         )
+        thorough = sum("thorough" in r["note"] for r in found)
         lines.append(
-            f"| {level:g} | {len(at)} | {len(found)} | {len(at) - len(found) - len(proved)} "
+            f"| {level:g} | {len(at)} | {len(found)} ({thorough}) "
+            f"| {len(at) - len(found) - len(proved)} "
             f"| {len(proved)} | {len(witnessed)} | {per_controller} |"
         )
     lines += ["", "Why the rest stay unknown (outcome of each attempt, all states):", ""]
@@ -117,9 +124,7 @@ def write_report(robot: str, committed: list[dict], rows: list[dict], command: s
         "",
         f"In all {found} of {len(rows)} asked ({100.0 * found / max(len(rows), 1):.0f}%) now have"
         f" a verified plan; the committed sweep's oracle missed {missed} states in all, so its"
-        " rates' denominators are short by about that share of them. The states that stay"
-        " unknown end nearly all at IPOPT's iteration limit in every start: more horizons,"
-        " guesses and a transcription that converges there are what would close it.",
+        " rates' denominators are short by about that share of them.",
     ]
     return "\n".join(lines) + "\n"
 

@@ -48,7 +48,7 @@ def test_the_switching_controller_drops_the_test_state(rabbit, balancing):
 
 def test_a_dropped_state_has_a_verified_plan(rabbit, dropped_verdict):
     verdict = dropped_verdict
-    assert verdict.recoverable and verdict.reason == "found"
+    assert verdict.recoverable and verdict.reason == "found" and not verdict.thorough
     assert verdict.starts[-1].outcome == "found"
     plan = verdict.plan
     factor = OracleSettings().starts[verdict.starts_tried - 1][0]  # the start that verified
@@ -90,7 +90,9 @@ def test_tracking_the_plan_converges_inside_the_cone(rabbit, balancing, dropped_
 
 
 def test_a_failed_search_says_what_each_start_did(rabbit):
-    settings = OracleSettings(max_iterations=2, starts=((1.0, "braking"), (1.0, "linear")))
+    settings = OracleSettings(
+        max_iterations=2, starts=((1.0, "braking"), (1.0, "linear")), escalation=()
+    )
     verdict = recoverability(rabbit, DROPPED, settings=settings)
     assert not verdict.recoverable and verdict.plan is None and verdict.starts_tried == 2
     assert verdict.status == "unknown"  # a search that finds nothing proves nothing
@@ -174,7 +176,7 @@ def test_a_plan_whose_tracking_fails_is_solved_again_with_a_wider_margin(rabbit,
     until a solve gives no plan; each wider margin keeps the plan's GRF further inside."""
     from gaitstop.oracle.collocation import RecoverabilityOracle
 
-    settings = OracleSettings(starts=((1.0, "braking"),), retry_factors=(3.0, 8.0))
+    settings = OracleSettings(starts=((1.0, "braking"),), retry_factors=(3.0, 8.0), escalation=())
     oracle = RecoverabilityOracle(rabbit, settings)
     plans = []
 
@@ -200,3 +202,76 @@ def test_retries_widen_the_margin():
         OracleSettings(retry_factors=(0.5,))
     with pytest.raises(SettingError, match="retry_factors"):
         OracleSettings(retry_factors=(np.inf,))
+
+
+def test_a_plan_that_leaves_the_cone_between_its_nodes_is_widened_before_any_tracking(
+    rabbit, monkeypatch
+):
+    """The sampled plan's GRF is checked first: outside the cone, the margin widens untracked."""
+    from gaitstop.oracle.collocation import BETWEEN_NODES, RecoverabilityOracle
+
+    oracle = RecoverabilityOracle(rabbit, OracleSettings(starts=((1.0, "braking"),), escalation=()))
+    monkeypatch.setattr(oracle, "_violation", lambda plan: 1.0)
+    monkeypatch.setattr(oracle, "_track", lambda *args: pytest.fail("tracked a plan outside"))
+    verdict = oracle.verdict(DROPPED)
+    assert verdict.status == "unknown"
+    outcomes = [report.outcome for report in verdict.starts]
+    assert len(outcomes) >= 2 and set(outcomes[:-1]) == {BETWEEN_NODES}  # the last: no plan
+    assert [report.margin for report in verdict.starts] == [5.0, 15.0, 40.0][: len(verdict.starts)]
+
+
+def test_a_found_plan_keeps_the_cone_at_every_control_period(rabbit, dropped_verdict):
+    from gaitstop.oracle.collocation import oracle_for
+
+    assert oracle_for(rabbit)._violation(dropped_verdict.plan) <= 0.0
+    assert dropped_verdict.plan.grf[:, 1].max() <= rabbit.friction_cone.f_max
+
+
+def test_the_homotopy_solves_each_loosened_cone_before_the_tight_one(rabbit):
+    from gaitstop.oracle.collocation import LOOSENED
+
+    settings = OracleSettings(
+        max_iterations=3, starts=((1.0, "braking"),), homotopy=(-0.5, 0.0), escalation=()
+    )
+    verdict = recoverability(rabbit, DROPPED, settings=settings)
+    weight = rabbit.total_mass * rabbit.gravity
+    outcomes = [report.outcome for report in verdict.starts]
+    assert outcomes[:2] == [LOOSENED, LOOSENED] and LOOSENED not in outcomes[2:]
+    assert [report.margin for report in verdict.starts][:3] == [-0.5 * weight, 0.0, 5.0]
+    assert "loosened" not in verdict.reason
+
+
+def test_a_search_that_finds_nothing_escalates_to_the_thorough_one(rabbit):
+    """The second search's starts follow the first's; its settings keep the cone's."""
+    settings = OracleSettings(
+        max_iterations=2,
+        starts=((1.0, "braking"),),
+        margin=7.0,
+        escalation=(("max_iterations", 3), ("starts", ((1.0, "linear"), (1.2, "linear")))),
+    )
+    thorough = settings.escalated()
+    assert thorough.margin == 7.0 and thorough.max_iterations == 3 and thorough.escalation == ()
+    verdict = recoverability(rabbit, DROPPED, settings=settings)
+    assert verdict.starts_tried == 3 and verdict.status == "unknown"
+    assert [report.guess for report in verdict.starts if report.margin == 7.0] == [
+        "braking",
+        "linear",
+        "linear",
+    ]
+    assert verdict.reason.startswith("no plan found in 3 starts")
+    assert OracleSettings(escalation=()).escalated() is None
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"homotopy": (0.1,)},
+        {"homotopy": (np.nan,)},
+        {"escalation": (("speed", 1.0),)},
+        {"escalation": (("escalation", ()),)},
+        {"escalation": (("intervals", 1),)},
+    ],
+)
+def test_bad_homotopy_and_escalation_settings_are_typed_errors(bad):
+    with pytest.raises(SettingError):
+        OracleSettings(**bad)

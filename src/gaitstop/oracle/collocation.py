@@ -63,7 +63,7 @@ from __future__ import annotations
 
 import time
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 
 import casadi as ca
 import numpy as np
@@ -104,6 +104,24 @@ STATUS_NAMES = {
     "Maximum_CpuTime_Exceeded": "time limit",
 }
 """Short names of IPOPT's return statuses in a verdict's reason."""
+LOOSENED = "loosened"
+"""Outcome of a homotopy solve (a loosened margin): a stepping stone, never a plan."""
+BETWEEN_NODES = "plan left the cone between nodes"
+"""Outcome of a solved plan whose GRF, sampled at the control period, leaves the cone."""
+THOROUGH_SEARCH = (
+    ("intervals", 150),
+    ("grading", 3.0),
+    (
+        "starts",
+        ((1.0, "braking"), (1.0, "exponential"), (4.0 / 3.0, "previous"), (5.0 / 3.0, "braking")),
+    ),
+    ("max_iterations", 300),
+)
+"""The default escalation (:attr:`OracleSettings.escalation`): 150 intervals graded 3:1
+(the first search's 60 graded 6:1 let the plan leave the cone between its nodes, by up to
+14 N, and pass F_max), 300 iterations, the first search's starts and a 5/3 × T one. No
+homotopy: on the states measured it found nothing the plain search did not, at twice the
+time (``scripts/results/oracle_strength_rabbit.md``)."""
 
 
 @dataclass(frozen=True)
@@ -146,6 +164,16 @@ class OracleSettings:
         Multi-start list: (horizon as a multiple of ``horizon_time``, initial
         guess from :data:`GUESSES`), tried in order until one plan verifies.
         All horizons share one NLP (T is a parameter).
+    homotopy : tuple of float
+        Loosened margins, as fractions of m g (≤ 0: each face of the cone
+        moved outwards by it), solved in order before each start's own
+        margin, each solve warm-started from the last: the guess reaches
+        the tight problem through feasible neighbours instead of IPOPT's
+        restoration phase. Empty: none.
+    escalation : tuple of (str, value)
+        Settings overridden for a second, more thorough search (a finer grid,
+        the homotopy, longer horizons) asked only when these find no plan;
+        its starts follow these in the verdict. Empty: no second search.
     effort_weight, smoothness_weight, state_weight : float
         Cost weights (see the module docstring).
     settle_rate : float
@@ -181,6 +209,8 @@ class OracleSettings:
     actuator_bandwidth: float = 30.0
     period: float = 1e-3
     starts: tuple = ((1.0, "braking"), (1.0, "exponential"), (4.0 / 3.0, "previous"))
+    homotopy: tuple = ()
+    escalation: tuple = THOROUGH_SEARCH
     effort_weight: float = 1e-2
     smoothness_weight: float = 1e-2
     state_weight: float = 10.0
@@ -225,6 +255,17 @@ class OracleSettings:
             raise SettingError("hessian", self.hessian, f"one of {HESSIANS}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
             raise SettingError("max_iterations", self.max_iterations, "a positive integer")
+        loosened = np.asarray(self.homotopy, dtype=float)
+        if loosened.ndim != 1 or not np.all(np.isfinite(loosened) & (loosened <= 0.0)):
+            raise SettingError("homotopy", self.homotopy, "finite fractions of m g, each <= 0")
+        names = {f.name for f in fields(self)} - {"escalation"}
+        for entry in self.escalation:
+            if len(entry) != 2 or entry[0] not in names:
+                raise SettingError(
+                    "escalation", entry, "(field name, value) pairs of OracleSettings' fields"
+                )
+        if self.escalation:
+            self.escalated()  # its own values are checked here
         if not self.starts:
             raise SettingError("starts", self.starts, "at least one (horizon time, guess)")
         for factor, guess in self.starts:
@@ -236,6 +277,12 @@ class OracleSettings:
                 raise SettingError(
                     "starts", factor, "the horizon must hold at least one period per interval"
                 )
+
+    def escalated(self) -> OracleSettings | None:
+        """The settings of the second, thorough search (None without an escalation)."""
+        if not self.escalation:
+            return None
+        return replace(self, **dict(self.escalation), escalation=())
 
     def retry_margins(self) -> tuple[float, ...]:
         """The margins a start is solved with, N: ``margin``, then its retries."""
@@ -314,6 +361,8 @@ class OracleVerdict:
         When the verifying closed-loop run reached ‖x − x*‖ < 1e-2, s
         (``nan`` without a plan).
     starts : tuple of StartReport
+    thorough : bool
+        The plan came from the second, thorough search (:attr:`OracleSettings.escalation`).
     """
 
     recoverable: bool
@@ -324,6 +373,7 @@ class OracleVerdict:
     cost: float
     settling_time: float = np.nan
     starts: tuple = ()
+    thorough: bool = False
 
     @property
     def status(self) -> str:
@@ -773,12 +823,17 @@ class RecoverabilityOracle:
         started = time.perf_counter()
         reports: list[StartReport] = []
         previous = None
+        weight = biped.total_mass * biped.gravity
         for tried, (factor, kind) in enumerate(s.starts, start=1):
             horizon = s.horizon_periods(factor) * s.period
             if kind == "previous" and previous is not None:
                 guess = previous
             else:
                 guess = self._guess(z0, horizon, "braking" if kind == "previous" else kind)
+            for fraction in s.homotopy:
+                report = self._loosened(z0, horizon, guess, kind, fraction * weight)
+                reports.append(report)
+                guess = report.values
             for margin in s.retry_margins():
                 report, solution, plan, settling = self._attempt(z0, horizon, guess, kind, margin)
                 reports.append(report)
@@ -793,7 +848,21 @@ class RecoverabilityOracle:
             previous = reports[-1].values
         elapsed = time.perf_counter() - started
         tried = len(s.starts)
-        outcomes = ", ".join(report.outcome for report in reports)
+        thorough = s.escalated()
+        if thorough is not None:
+            second = oracle_for(biped, thorough).verdict(x0, torque0)
+            reports += second.starts
+            tried += second.starts_tried
+            elapsed += second.solve_time
+            if second.recoverable:
+                return replace(
+                    second,
+                    starts_tried=tried,
+                    solve_time=elapsed,
+                    starts=tuple(reports),
+                    thorough=True,
+                )
+        outcomes = ", ".join(report.outcome for report in reports if report.outcome != LOOSENED)
         return OracleVerdict(
             False,
             None,
@@ -804,6 +873,30 @@ class RecoverabilityOracle:
             np.nan,
             tuple(reports),
         )
+
+    def _loosened(
+        self, z0: np.ndarray, horizon: float, guess: np.ndarray, kind: str, margin: float
+    ) -> StartReport:
+        """One homotopy solve with the cone loosened (``margin`` ≤ 0 N): its iterate."""
+        tick = time.perf_counter()
+        solution = self._solve(z0, horizon, guess, margin)
+        return StartReport(
+            horizon,
+            kind,
+            solution.status,
+            solution.iterations,
+            solution.infeasibility,
+            LOOSENED,
+            time.perf_counter() - tick,
+            0.0,
+            margin,
+            solution.values,
+        )
+
+    def _violation(self, plan: Plan) -> float:
+        """How far (N, ≤ 0 inside) the plan's sampled GRF leaves the true cone at worst."""
+        G, h = self.biped.friction_cone.inequalities()
+        return float(np.max((plan.grf @ G.T - h) / np.linalg.norm(G, axis=1)))
 
     def _attempt(
         self, z0: np.ndarray, horizon: float, guess: np.ndarray, kind: str, margin: float
@@ -817,7 +910,10 @@ class RecoverabilityOracle:
         settling, plan = np.nan, None
         if solution.success or solution.infeasibility < self.settings.track_infeasibility:
             plan = self._plan(solution)
-            outcome, settling = self._track(plan, z0[: 2 * n], z0[2 * n :])
+            if self._violation(plan) > 0.0:  # the tracking would follow it out: widen first
+                outcome = BETWEEN_NODES
+            else:
+                outcome, settling = self._track(plan, z0[: 2 * n], z0[2 * n :])
         report = StartReport(
             horizon,
             kind,

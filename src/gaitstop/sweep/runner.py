@@ -131,7 +131,7 @@ def _oracle_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict)
     verdict = recoverability(_biped(case.robot), x0, torque0)
     row["outcome"] = verdict.status
     row["success"] = verdict.recoverable
-    row["note"] = verdict.reason
+    row["note"] = f"{verdict.reason} (thorough search)" if verdict.thorough else verdict.reason
     row["wall_s"] = round(verdict.solve_time, 3)
     return row
 
