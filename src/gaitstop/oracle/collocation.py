@@ -57,6 +57,16 @@ L = 0.25, 0.5, 1, 1.5 that the sweep's switching controller drops;
   9.8 s when not (~2-8 s a start under load; a tracking check 0.3-3.6 s).
 - Building the NLP: 2-5 s for RABBIT (once, all horizons); acrobot 1.9 s and
   chain4 8.9 s including the build for a mild state (chain4 was 30 s).
+
+Two checks added since, for the states that measurement left unknown. A
+solved plan is sampled at the control period before it is tracked: on one
+such state (``post_impact_state(rabbit, 1.0, 0)``, 500 iterations) the 60-node
+plan left the cone by 14 N and passed F_max by 8 N between its nodes, and its
+tracking slipped where the plan did; the margin now widens without the
+tracking run. And a search that finds nothing escalates to a thorough one
+(:data:`THOROUGH_SEARCH`, 150 intervals): on that state its first start
+solves (157 iterations, 21 s) and the plan's tracking converges. What it adds
+over many states is in ``scripts/results/oracle_strength_rabbit.md``.
 """
 
 from __future__ import annotations
@@ -120,8 +130,11 @@ THOROUGH_SEARCH = (
 """The default escalation (:attr:`OracleSettings.escalation`): 150 intervals graded 3:1
 (the first search's 60 graded 6:1 let the plan leave the cone between its nodes, by up to
 14 N, and pass F_max), 300 iterations, the first search's starts and a 5/3 × T one. No
-homotopy: on the states measured it found nothing the plain search did not, at twice the
-time (``scripts/results/oracle_strength_rabbit.md``)."""
+homotopy: on 8 RABBIT states the first search leaves unknown (levels 0.25-2 rad/s), the
+search with the margins −0.5, −0.2, −0.05, 0 m g solved before each tight one found the
+same single plan as the plain 150-interval search, at 124 s against 65 s per state
+(medians); loosened by −10 m g (no cone) one of them solves and the homotopy reaches −0.03
+m g, never 0: those states look infeasible, not badly started."""
 
 
 @dataclass(frozen=True)
