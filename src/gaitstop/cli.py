@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import os
 import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -215,24 +214,15 @@ def _terminate_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
-def _stop_viewer_server(visualizer) -> None:
-    """Stop the meshcat server subprocess the visualizer started (if it is running)."""
-    process = getattr(getattr(visualizer, "window", None), "server_proc", None)
-    if process is not None and process.poll() is None:
-        process.terminate()
-        try:
-            process.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            process.kill()
-
-
 def _view_command(arguments: argparse.Namespace) -> int:
     import meshcat
 
+    from gaitstop.viz.meshcat_server import ViewerServer, check_host
     from gaitstop.viz.playback import FRAMES_PER_SECOND
     from gaitstop.viz.scene import RecoveryScene, write_animation_html
     from gaitstop.viz.video import check_video_path
 
+    check_host(arguments.host)
     if arguments.video is not None:
         check_video_path(arguments.video)
     biped, result = _run(arguments)
@@ -242,9 +232,10 @@ def _view_command(arguments: argparse.Namespace) -> int:
             _record_video(arguments, write_animation_html(result, biped, page, arguments.camera))
     # SIGTERM (as from kill or a supervisor) unwinds like Ctrl-C, so the server stops too.
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
-    visualizer = meshcat.Visualizer()
+    server = ViewerServer(arguments.host)
     try:
-        print(f"meshcat viewer: {visualizer.url()}  (open it in a browser)", flush=True)
+        visualizer = meshcat.Visualizer(zmq_url=server.zmq_url)
+        print(f"meshcat viewer: {server.web_url}  (open it in a browser)", flush=True)
         scene = RecoveryScene(visualizer, biped)
         scene.set_camera(arguments.camera)
         n = biped.n_links
@@ -261,7 +252,7 @@ def _view_command(arguments: argparse.Namespace) -> int:
             except KeyboardInterrupt:
                 pass
     finally:
-        _stop_viewer_server(visualizer)
+        server.stop()
     return 0
 
 
@@ -468,6 +459,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_arguments(view)
     _add_viewer_arguments(view)
     view.add_argument("--no-wait", action="store_true", help="exit after streaming")
+    view.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address the viewer's web server listens on (0.0.0.0: every interface)",
+    )
     view.set_defaults(run=_view_command)
 
     stop = commands.add_parser(

@@ -79,12 +79,36 @@ def test_dask_with_two_workers_gives_the_serial_table(tmp_path):
         c.key for c in cases
     )
     with LocalCluster(
-        n_workers=1, threads_per_worker=2, processes=True, dashboard_address=":0"
+        n_workers=1, threads_per_worker=2, processes=True, dashboard_address="127.0.0.1:0"
     ) as cluster:
         external = run_sweep(
             cases, tmp_path / "external.csv", scheduler=cluster.scheduler_address, **options
         )
     assert _stable(external) == _stable(serial)
+
+
+def _listening(process) -> set[tuple[str, int]]:
+    return {
+        (c.laddr.ip, c.laddr.port)
+        for p in (process, *process.children(recursive=True))
+        for c in p.net_connections("inet")
+        if c.status == "LISTEN"
+    }
+
+
+def test_the_sweeps_cluster_and_its_dashboard_listen_on_loopback_only():
+    import psutil
+
+    this = psutil.Process()
+    before = _listening(this)
+    client, cluster = runner._client(None, 1)
+    try:
+        opened = _listening(this) - before
+        assert opened and {ip for ip, _ in opened} == {"127.0.0.1"}
+        assert client.dashboard_link.startswith("http://127.0.0.1:")
+    finally:
+        client.close()
+        cluster.close()
 
 
 def test_a_rerun_skips_finished_cases_and_retries_errors(tmp_path, monkeypatch):

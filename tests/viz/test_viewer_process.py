@@ -60,3 +60,37 @@ def test_the_meshcat_server_stops_with_the_viewer(ending):
     for pid in servers:
         if _alive(pid):
             os.kill(pid, signal.SIGKILL)
+
+
+def _listening(pid: int) -> set[str]:
+    import psutil
+
+    return {c.laddr.ip for c in psutil.Process(pid).net_connections("inet") if c.status == "LISTEN"}
+
+
+def test_the_viewer_server_listens_on_loopback_unless_told_otherwise():
+    """meshcat's own server serves its page on every interface; gaitstop's on the host asked."""
+    from gaitstop.viz.meshcat_server import ViewerServer
+
+    server = ViewerServer()
+    try:
+        assert _listening(server.process.pid) == {"127.0.0.1"}
+        assert server.web_url.startswith("http://127.0.0.1:")
+    finally:
+        server.stop()
+    assert server.process.poll() is not None
+    everywhere = ViewerServer("0.0.0.0")
+    try:  # the page for other machines, the command socket still on loopback
+        assert _listening(everywhere.process.pid) == {"0.0.0.0", "127.0.0.1"}
+        assert everywhere.zmq_url.startswith("tcp://127.0.0.1:")
+    finally:
+        everywhere.stop()
+
+
+@pytest.mark.parametrize("host", ["no-such-host.invalid", "192.0.2.1", ""])
+def test_a_host_the_server_cannot_listen_on_is_a_setting_error(host):
+    from gaitstop.errors import SettingError
+    from gaitstop.viz.meshcat_server import ViewerServer
+
+    with pytest.raises(SettingError, match="host"):
+        ViewerServer(host)

@@ -228,7 +228,11 @@ def _client(scheduler: str | None, workers: int | None):
         return Client(scheduler), None
     workers = workers or os.cpu_count() or 1
     cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address="127.0.0.1:0",
     )
     return Client(cluster), cluster
 
