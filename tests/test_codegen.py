@@ -81,6 +81,45 @@ def test_cache_info_and_clear(cache, function, capsys):
     assert not list(cache.glob("*.sha256"))
 
 
+def test_clear_and_prune_touch_only_gaitstops_files(cache, function, monkeypatch, capsys):
+    """A user's own ``.so`` beside the cache's is kept; a killed compile's scratch goes."""
+    import os
+    import time
+
+    codegen.compile_function(function)
+    theirs = [cache / "mylib.so", cache / "other_0123456789abcdef0123.so"]  # no digest
+    for path in theirs:
+        path.write_bytes(b"a user's library")
+    (cache / "library_rabbit_0123.npz").write_bytes(b"plans")
+    killed, running = cache / ".build-killed", cache / ".build-running"
+    killed.mkdir()
+    running.mkdir()
+    old = time.time() - 2 * codegen.ABANDONED_BUILD_AGE
+    os.utime(killed, (old, old))
+    assert main(["cache", "info"]) == 0
+    assert "1 compiled libraries, 1 recovery libraries" in capsys.readouterr().out
+    assert codegen.abandoned_builds() == [killed]
+    # prune: only what was not used for the days given (a load renews a library's use)
+    os.utime(cache / "library_rabbit_0123.npz", (old - 86400 * 40,) * 2)
+    assert main(["cache", "prune", "--days", "30"]) == 0
+    assert "removed 1 " in capsys.readouterr().out
+    assert not killed.exists() and running.exists() and _library(cache).exists()
+    assert main(["cache", "clear"]) == 0
+    assert "removed 1 " in capsys.readouterr().out
+    assert all(path.read_bytes() == b"a user's library" for path in theirs)
+    assert running.exists()  # a compile that may still be running is left alone
+    with pytest.raises(codegen.SettingError, match="days"):
+        codegen.prune_cache(-1.0)
+
+
+def test_an_empty_cache_variable_is_the_default_not_the_current_folder(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("GAITSTOP_CACHE", "")
+    assert codegen.cache_directory() == Path.home() / ".cache" / "gaitstop"
+    monkeypatch.setenv("GAITSTOP_CACHE", "~/elsewhere")
+    assert codegen.cache_directory() == Path.home() / "elsewhere"
+
+
 def test_a_fast_build_is_unoptimised_and_gives_the_same_numbers(cache, monkeypatch):
     """``$GAITSTOP_FAST_BUILD`` turns -O2 into -O0; the compiled numbers do not change."""
     import gaitstop

@@ -268,14 +268,22 @@ def _reproduce_command(arguments: argparse.Namespace) -> int:
 def _cache_command(arguments: argparse.Namespace) -> int:
     from gaitstop import codegen
 
+    directory = codegen.cache_directory()
     if arguments.action == "clear":
-        print(
-            f"removed {codegen.clear_cache()} compiled libraries from {codegen.cache_directory()}"
-        )
+        print(f"removed {codegen.clear_cache()} of gaitstop's files from {directory}")
+        return 0
+    if arguments.action == "prune":
+        removed = codegen.prune_cache(arguments.days)
+        print(f"removed {removed} files unused for {arguments.days:g} days from {directory}")
         return 0
     entries = codegen.cache_entries()
+    compiled = [entry for entry in entries if entry.suffix == codegen.LIBRARY_SUFFIX]
     size = sum(entry.stat().st_size for entry in entries)
-    print(f"{codegen.cache_directory()}: {len(entries)} compiled libraries, {size / 1e6:.1f} MB")
+    print(
+        f"{directory}: {len(compiled)} compiled libraries, {len(entries) - len(compiled)}"
+        f" recovery libraries, {size / 1e6:.1f} MB;"
+        f" {len(codegen.abandoned_builds())} abandoned builds"
+    )
     return 0
 
 
@@ -546,8 +554,13 @@ def build_parser() -> argparse.ArgumentParser:
     library.add_argument("--no-progress", action="store_true", help="no progress bar")
     library.set_defaults(run=_library_command)
 
-    cache = commands.add_parser("cache", help="the cache of compiled K_B functions")
-    cache.add_argument("action", choices=("info", "clear"))
+    cache = commands.add_parser(
+        "cache", help="gaitstop's cache: compiled functions and recovery libraries"
+    )
+    cache.add_argument("action", choices=("info", "clear", "prune"))
+    cache.add_argument(
+        "--days", type=float, default=30.0, help="prune: remove what was unused this long"
+    )
     cache.set_defaults(run=_cache_command)
 
     experiments = commands.add_parser(

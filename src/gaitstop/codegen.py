@@ -12,8 +12,13 @@ filesystem /tmp is on) and recorded with the SHA-256 of its bytes; a library
 whose bytes do not match (truncated, overwritten) is removed and rebuilt
 before it is loaded, and one that still fails to load is dropped. Without a
 C compiler, or when the cache cannot be created or written, the function
-runs in CasADi's VM with a warning. ``gaitstop cache info`` / ``clear``
-inspect and empty it.
+runs in CasADi's VM with a warning. ``gaitstop cache info`` / ``clear`` /
+``prune`` inspect it, empty it, and drop what was not used for a while;
+they touch only gaitstop's own files (a library named ``<function>_<20 hex
+digits>.so`` with its ``.sha256`` digest beside it, a recovery library
+``library_*.npz``, a scratch ``.build-*`` folder of a compile that was
+killed), never another ``*.so`` of a folder the variable points at. An
+empty ``$GAITSTOP_CACHE`` is the default, not the current folder.
 
 ``$GAITSTOP_FAST_BUILD=1`` builds every function with ``-O0``, also those
 asked for optimised (the MPC's iteration: a 4-link chain's takes ~7 s to
@@ -23,16 +28,21 @@ numbers are the same bit for bit; the test suite sets it.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
+import re
 import shutil
 import subprocess
 import tempfile
+import time
 import warnings
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
+
+from gaitstop.errors import SettingError
 
 COMPILER_FLAGS = ("-O0", "-shared", "-fPIC")
 FAST_BUILD_VARIABLE = "GAITSTOP_FAST_BUILD"
@@ -40,9 +50,15 @@ LIBRARY_SUFFIX = ".so"
 DIGEST_SUFFIX = ".sha256"
 
 
+ABANDONED_BUILD_AGE = 3600.0
+"""Seconds after which a ``.build-*`` scratch folder is a killed compile's, not a running one's."""
+_OWN_LIBRARY = re.compile(r"^.+_[0-9a-f]{20}\.so$")
+
+
 def cache_directory() -> Path:
-    """Where compiled functions are kept."""
-    return Path(os.environ.get("GAITSTOP_CACHE", Path.home() / ".cache" / "gaitstop"))
+    """Where compiled functions are kept: ``$GAITSTOP_CACHE`` if set and not empty."""
+    chosen = os.environ.get("GAITSTOP_CACHE", "").strip()
+    return Path(chosen).expanduser() if chosen else Path.home() / ".cache" / "gaitstop"
 
 
 def compiler() -> str | None:
@@ -130,7 +146,10 @@ def compile_function(function: ca.Function, flags: tuple = COMPILER_FLAGS) -> ca
                 reason = _build(function, command, library, flags)
                 if reason is not None:
                     break
-            return ca.external(name, str(library))
+            loaded = ca.external(name, str(library))
+            with contextlib.suppress(OSError):
+                os.utime(library)  # last use, for prune_cache
+            return loaded
         except OSError as error:
             reason = f"the cache {library.parent} cannot be used ({error})"
             break
@@ -144,17 +163,68 @@ def compile_function(function: ca.Function, flags: tuple = COMPILER_FLAGS) -> ca
 
 
 def cache_entries() -> list[Path]:
-    """The compiled libraries in the cache."""
+    """gaitstop's files in the cache: compiled libraries (with a digest) and recovery libraries."""
     directory = cache_directory()
-    return sorted(directory.glob(f"*{LIBRARY_SUFFIX}")) if directory.is_dir() else []
+    if not directory.is_dir():
+        return []
+    compiled = [
+        path
+        for path in directory.glob(f"*{LIBRARY_SUFFIX}")
+        if _OWN_LIBRARY.match(path.name) and path.with_suffix(DIGEST_SUFFIX).is_file()
+    ]
+    return sorted(compiled + list(directory.glob("library_*.npz")))
+
+
+def abandoned_builds(age: float = ABANDONED_BUILD_AGE) -> list[Path]:
+    """Scratch ``.build-*`` folders older than ``age`` seconds (a compile that was killed)."""
+    directory = cache_directory()
+    if not directory.is_dir():
+        return []
+    now = time.time()
+    return sorted(
+        path
+        for path in directory.glob(".build-*")
+        if path.is_dir() and now - path.stat().st_mtime > age
+    )
+
+
+def _discard(entry: Path) -> None:
+    if entry.suffix == LIBRARY_SUFFIX:
+        _remove(entry)
+    else:
+        entry.unlink(missing_ok=True)
 
 
 def clear_cache() -> int:
-    """Remove every compiled library (and its digest) from the cache; returns how many."""
+    """Remove gaitstop's files and abandoned builds from the cache; returns how many entries."""
     entries = cache_entries()
-    for library in entries:
-        _remove(library)
+    for entry in entries:
+        _discard(entry)
+    for scratch in abandoned_builds():
+        shutil.rmtree(scratch, ignore_errors=True)
     return len(entries)
+
+
+def prune_cache(days: float) -> int:
+    """Remove gaitstop's files not used for ``days`` days, and abandoned builds; how many entries.
+
+    A compiled library counts as used when it is loaded (its time stamp is
+    renewed then); a recovery library when it is written.
+
+    Raises
+    ------
+    SettingError
+        ``days`` is negative or not a finite number.
+    """
+    if not (isinstance(days, (int, float)) and np.isfinite(days) and days >= 0.0):
+        raise SettingError("days", days, "a non-negative, finite number of days")
+    cutoff = time.time() - 86400.0 * days
+    stale = [entry for entry in cache_entries() if entry.stat().st_mtime < cutoff]
+    for entry in stale:
+        _discard(entry)
+    for scratch in abandoned_builds():
+        shutil.rmtree(scratch, ignore_errors=True)
+    return len(stale)
 
 
 class BufferedFunction:
