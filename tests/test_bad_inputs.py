@@ -136,6 +136,27 @@ def test_cli_errors_are_one_line_with_exit_2(arguments, message):
     assert message in lines[-1]
 
 
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--controllers", "pid"], "controller = 'pid'"),
+        (["--plants", "moon"], "plant = 'moon'"),
+        (["--duration", "0"], "duration = 0.0"),
+        (["--levels", ","], "levels = []"),
+        (["--controllers", ""], "controllers = []"),
+        (["--family", "slice", "--states", "100"], "the slice family has 81 states"),
+    ],
+)
+def test_sweep_settings_are_checked_before_any_case_runs(arguments, message, tmp_path, capsys):
+    from gaitstop.cli import main
+
+    command = ["sweep", "--robot", "acrobot", "--serial", "--no-progress", "--out", str(tmp_path)]
+    assert main([*command, *arguments]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and message in error[0]
+    assert not list(tmp_path.glob("*.csv"))
+
+
 def test_errors_cross_process_boundaries_with_their_message_and_attributes():
     import pickle
 

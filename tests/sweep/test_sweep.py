@@ -244,3 +244,38 @@ def test_a_noisy_case_gives_the_mpc_its_estimator_and_the_others_the_measurement
     assert _controller("acrobot", "mpc").estimator is None
     assert _controller("acrobot", "mpc", 1e-2) is noisy
     assert _controller("acrobot", "switching", 1e-2) is _controller("acrobot", "switching")
+
+
+def test_a_second_sweep_into_a_table_another_is_writing_is_refused(tmp_path):
+    table = tmp_path / "table.csv"
+    cases = sweep_cases("acrobot", ["balancing"], [0.5], 1)
+    stream, _ = runner._open_table(table)  # a sweep holding the table
+    try:
+        with pytest.raises(SettingError, match="another sweep is writing it"):
+            run_sweep(cases, table, serial=True, duration=DURATION, progress=False)
+    finally:
+        stream.close()
+    rows = run_sweep(cases, table, serial=True, duration=DURATION, progress=False)
+    assert len(rows) == 1 and table.read_text().count("key,robot") == 1
+
+
+def test_a_partial_last_row_is_dropped_before_the_resume_appends(tmp_path):
+    table = tmp_path / "table.csv"
+    cases = sweep_cases("acrobot", ["balancing"], [0.5], 2)
+    run_sweep(cases[:1], table, serial=True, duration=DURATION, progress=False)
+    whole = table.read_text()
+    table.write_text(whole + whole.splitlines()[-1][:25])  # a disk that filled mid-row
+    assert len(read_table(table)) == 1  # a reader skips the fragment
+    with pytest.warns(UserWarning, match="partial last row"):
+        rows = run_sweep(cases, table, serial=True, duration=DURATION, progress=False)
+    written = read_table(table)
+    assert [r["key"] for r in written] == [c.key for c in cases] == [r["key"] for r in rows]
+    assert table.read_text().startswith(whole)
+
+
+def test_a_foreign_csv_is_not_taken_for_a_sweep_table(tmp_path):
+    table = tmp_path / "mine.csv"
+    table.write_text("name,value\nx,1\n")
+    with pytest.raises(SettingError, match="not a gaitstop sweep table"):
+        run_sweep(sweep_cases("acrobot", ["balancing"], [0.5], 1), table, serial=True)
+    assert table.read_text() == "name,value\nx,1\n"

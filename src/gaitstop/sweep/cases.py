@@ -9,8 +9,16 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from gaitstop.errors import SettingError
 from gaitstop.model.perturbation import Perturbation
+from gaitstop.recovery.factory import CONTROLLERS
+from gaitstop.sim.simulate import PLANTS
+from gaitstop.sweep.states import FAMILIES, SLICE_SIDE
+
+ORACLE = "oracle-verdict"
+"""The pseudo-controller of a case that asks the recoverability oracle about its state."""
 
 PERTURBATIONS: dict[str, tuple[Perturbation, float | str]] = {
     "nominal": (Perturbation(), 0.0),
@@ -80,6 +88,25 @@ class SweepCase:
     initial_torque: str = "zero"
 
     def __post_init__(self):
+        if self.controller not in (*CONTROLLERS, ORACLE):
+            raise SettingError(
+                "controller", self.controller, f"choose from {[*CONTROLLERS, ORACLE]}"
+            )
+        if self.plant not in PLANTS:
+            raise SettingError("plant", self.plant, f"choose from {list(PLANTS)}")
+        if self.family not in FAMILIES:
+            raise SettingError("family", self.family, f"choose from {list(FAMILIES)}")
+        if not (isinstance(self.level, (int, float)) and np.isfinite(self.level)):
+            raise SettingError("level", self.level, "a finite velocity level, rad/s")
+        if self.level <= 0.0:
+            raise SettingError("level", self.level, "a velocity level above 0 rad/s")
+        size = {"slice": SLICE_SIDE**2, "push": 1}.get(self.family)
+        if not isinstance(self.index, int) or self.index < 0:
+            raise SettingError("index", self.index, "a whole number >= 0")
+        if size is not None and self.index >= size:
+            raise SettingError(
+                "index", self.index, f"the {self.family} family has {size} states (0..{size - 1})"
+            )
         if self.perturbation not in PERTURBATIONS:
             raise SettingError(
                 "perturbation", self.perturbation, f"choose from {list(PERTURBATIONS)}"

@@ -14,9 +14,11 @@ appends each row to the CSV the moment it arrives.
 from __future__ import annotations
 
 import csv
+import fcntl
 import os
 import sys
 import threading
+import warnings
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -25,11 +27,9 @@ import numpy as np
 
 from gaitstop.contact.admissible_set import initial_feasibility
 from gaitstop.errors import OptionalDependencyError, SettingError
-from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, PERTURBATIONS, SweepCase
+from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, ORACLE, PERTURBATIONS, SweepCase
 from gaitstop.sweep.states import post_impact_state
 
-ORACLE = "oracle-verdict"
-"""The pseudo-controller of a case that asks the recoverability oracle about its state."""
 RUN_DURATION = 30.0
 """s of simulated time per run (K_B's zero dynamics settles RABBIT in ~21 s)."""
 CASE_COLUMNS = tuple(SweepCase.__dataclass_fields__)
@@ -200,21 +200,58 @@ def run_case(case: SweepCase, duration: float = RUN_DURATION) -> dict:
 
 
 def read_table(path: Path) -> list[dict]:
-    """The rows of a results table (strings as written), or [] if there is none."""
+    """The rows of a results table (strings as written), or [] if there is none.
+
+    Raises
+    ------
+    SettingError
+        The file is not a sweep table (its header is not :data:`COLUMNS`).
+    """
     path = Path(path)
     if not path.is_file():
         return []
     with open(path, newline="") as stream:
-        return list(csv.DictReader(stream))
+        reader = csv.DictReader(stream)
+        if reader.fieldnames is not None and tuple(reader.fieldnames) != COLUMNS:
+            raise SettingError(
+                "table",
+                str(path),
+                f"not a gaitstop sweep table: its columns {reader.fieldnames[:4]}… are not"
+                f" {list(COLUMNS[:4])}…; give another --out",
+            )
+        return [row for row in reader if None not in row and None not in row.values()]
+
+
+def _drop_partial_row(path: Path) -> None:
+    """Cut a last row left without its newline (a full disk, a kill mid-write)."""
+    with open(path, "rb+") as stream:
+        data = stream.read()
+        if data and not data.endswith(b"\n"):
+            stream.truncate(data.rfind(b"\n") + 1)
+            warnings.warn(f"{path}: dropped a partial last row", stacklevel=3)
 
 
 def _open_table(path: Path):
-    """The CSV opened for appending, and its writer (the header written if it is new)."""
+    """The CSV locked and opened for appending, its writer (the header written if it is new).
+
+    Raises
+    ------
+    SettingError
+        Another sweep holds the table's lock.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
-    new = not path.is_file() or path.stat().st_size == 0
-    stream = open(path, "a", newline="")  # noqa: SIM115 - closed by run_sweep's with-block
+    stream = open(path, "a+", newline="")  # noqa: SIM115 - closed by run_sweep's with-block
+    try:
+        fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        stream.close()
+        raise SettingError(
+            "table", str(path), "another sweep is writing it; wait for it or give another --out"
+        ) from None
+    _drop_partial_row(path)
+    stream.seek(0, os.SEEK_END)
     writer = csv.DictWriter(stream, fieldnames=COLUMNS)
-    if new:
+    if stream.tell() == 0:
         writer.writeheader()
     return stream, writer
 
@@ -280,12 +317,17 @@ def run_sweep(
     cases = list(dict.fromkeys(cases))
     if workers is not None and workers < 1:
         raise SettingError("workers", workers, "at least 1")
+    if not (isinstance(duration, (int, float)) and np.isfinite(duration) and duration > 0.0):
+        raise SettingError("duration", duration, "a positive, finite number of seconds")
     table = Path(table)
-    done = {row["key"]: row for row in read_table(table) if row["outcome"] != "error"}
-    todo = [case for case in cases if case.key not in done]
-    if todo:
-        stream, writer = _open_table(table)
-        with stream, _progress(len(todo), progress) as bar:
+    read_table(table)  # a foreign file is refused before the lock is taken
+    stream, writer = _open_table(table)
+    with stream:
+        done = {row["key"]: row for row in read_table(table) if row["outcome"] != "error"}
+        todo = [case for case in cases if case.key not in done]
+        if not todo:
+            return [done[case.key] for case in cases]
+        with _progress(len(todo), progress) as bar:
             for row in _results(todo, duration, serial, scheduler, workers, progress):
                 writer.writerow(row)
                 stream.flush()
@@ -331,9 +373,26 @@ def sweep_cases(
     plants: Sequence[str] = ("pinned",),
     initial_torques: Sequence[str] = ("zero",),
 ) -> list[SweepCase]:
-    """The product controllers × levels × states × perturbations × plants × initial torques."""
-    if states < 1:
+    """The product controllers × levels × states × perturbations × plants × initial torques.
+
+    Raises
+    ------
+    SettingError
+        An empty list, fewer than one state, or a case :class:`SweepCase` refuses
+        (an unknown controller or plant, more states than the family has).
+    """
+    if not isinstance(states, int) or states < 1:
         raise SettingError("states", states, "at least 1 state per level")
+    lists = {
+        "controllers": controllers,
+        "levels": levels,
+        "perturbations": perturbations,
+        "plants": plants,
+        "initial_torques": initial_torques,
+    }
+    for name, values in lists.items():
+        if len(values) == 0:
+            raise SettingError(name, list(values), "at least one")
     return [
         SweepCase(robot, controller, float(level), index, family, perturbation, plant, torque)
         for level in levels
