@@ -198,6 +198,23 @@ def test_a_run_that_pushes_f_n_past_f_max_ends_as_an_overload(models):
     assert any("F_max" in event or "overload" in event for event in result.events)
 
 
+def test_a_run_holds_what_it_ran_not_what_it_was_allowed(models, rabbit_balancing):
+    """Records grow with the run: 10⁶ s allowed, converged in seconds, a few MB held."""
+    import tracemalloc
+
+    rabbit = models["rabbit"]
+    controller = gaitstop.make_controller(rabbit, "balancing", balancing=rabbit_balancing)
+    x0 = rabbit.equilibrium + np.r_[0.0, 0.0, 0.0, 0.02, -0.02, 0.0]
+    tracemalloc.start()
+    result = gaitstop.simulate(rabbit, controller, x0, duration=1e6, stop_on_convergence=True)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert result.outcome == "converged" and result.t[-1] < 60.0
+    assert result.t.size == result.x.shape[0] == result.step_times.size
+    assert np.all(np.diff(result.t) > 0.0)
+    assert peak < 100e6  # a duration-sized buffer would be 10⁹ rows
+
+
 def test_run_settings_are_checked(models, rabbit_balancing):
     rabbit = models["rabbit"]
     controller = gaitstop.make_controller(rabbit, "balancing", balancing=rabbit_balancing)

@@ -154,6 +154,10 @@ def test_a_fall_while_walking_on_mujoco_is_a_step_failure_that_says_so(monkeypat
         ({"standing_duration": float("nan")}, SettingError),
         ({"controller": "pid"}, SettingError),
         ({"walk_steps": -1}, SettingError),
+        ({"walk_steps": 10**6}, SettingError),
+        ({"stop_at": 1e6}, SettingError),
+        ({"time_step": 0.0}, SettingError),
+        ({"time_step": float("nan")}, SettingError),
         ({"walker_or_name": URDF / "acrobot.urdf"}, RobotDescriptionError),
     ],
 )

@@ -117,23 +117,40 @@ class _CommandQueue:
 
 
 class _Records:
-    """Preallocated time series of a run (one row per recorded control instant)."""
+    """Time series of a run (one row per recorded control instant), grown as it runs.
+
+    Sized by the run, not by its ``duration``: a run asked for 10⁵ s that
+    converges in 20 s holds 20 s of records.
+    """
+
+    INITIAL = 4096
+    FIELDS = ("t", "x", "command", "torque", "grf", "lyapunov", "slip", "mode", "contact")
 
     def __init__(self, capacity: int, state_size: int, input_size: int):
+        size = min(capacity, self.INITIAL)
         self.count = 0
-        self.t = np.empty(capacity)
-        self.x = np.empty((capacity, state_size))
-        self.command = np.empty((capacity, input_size))
-        self.torque = np.empty((capacity, input_size))
-        self.grf = np.empty((capacity, 2))
-        self.lyapunov = np.empty(capacity)
-        self.slip = np.empty(capacity)
-        self.mode = np.empty(capacity, dtype=object)
-        self.contact = np.empty(capacity, dtype=object)
+        self.t = np.empty(size)
+        self.x = np.empty((size, state_size))
+        self.command = np.empty((size, input_size))
+        self.torque = np.empty((size, input_size))
+        self.grf = np.empty((size, 2))
+        self.lyapunov = np.empty(size)
+        self.slip = np.empty(size)
+        self.mode = np.empty(size, dtype=object)
+        self.contact = np.empty(size, dtype=object)
+
+    def _grow(self) -> None:
+        for name in self.FIELDS:
+            old = getattr(self, name)
+            new = np.empty((2 * old.shape[0], *old.shape[1:]), dtype=old.dtype)
+            new[: old.shape[0]] = old
+            setattr(self, name, new)
 
     def add(self, state, command, mode: str, lyapunov: float) -> None:
         """Append one control instant."""
         k = self.count
+        if k == self.t.shape[0]:
+            self._grow()
         self.t[k], self.x[k], self.command[k] = state.time, state.x, command
         self.torque[k], self.grf[k], self.lyapunov[k] = state.torque, state.grf, lyapunov
         self.slip[k], self.mode[k], self.contact[k] = state.slip, mode, state.contact
@@ -236,7 +253,7 @@ def simulate(
     history = deque([measurement.x], maxlen=perturbation.measurement_delay + 1)
     queue = _CommandQueue(torque0.copy())
     records = _Records(steps // record_every + 3, x0.size, torque0.size)
-    cpu, events = np.empty(steps + 1), []
+    cpu, events = [], []
     outcome, fall_cause = "timeout", None
     started = time.perf_counter()
     record = records.add
@@ -252,7 +269,7 @@ def simulate(
         command = controller.command(measurement.time, measured)
         # A controller that plans beside the loop reports that share (Controller protocol).
         compute = time.perf_counter() - tick - getattr(controller, "planner_time", 0.0)
-        cpu[step] = compute
+        cpu.append(compute)
         last = step == steps or ending
         if step % record_every == 0 or last:
             record(measurement, command, controller.mode, controller.lyapunov)
@@ -307,7 +324,7 @@ def simulate(
         lyapunov=records.lyapunov[:kept].copy(),
         events=events,
         log=controller.log,
-        step_times=cpu[: step + 1].copy(),
+        step_times=np.array(cpu),
         equilibrium=x_star,
         cone_margin=np.array([cone.margin(f) for f in records.grf[:kept]]),
         slip=records.slip[:kept].copy(),

@@ -151,15 +151,31 @@ def _is_finite(value) -> bool:
         return False
 
 
-def _check_walk(stop_at, walk_steps, max_extra_steps) -> None:
-    if stop_at is not None and not (_is_finite(stop_at) and float(stop_at) >= 0.0):
+MAX_WALK_TIME = 120.0
+"""Latest stop command, s: a walk of a few hundred steps (a longer one is a mistake)."""
+MAX_WALK_STEPS = 200
+"""Most steps walked before a stop command."""
+MAX_TIME_STEP = 1e-2
+"""Coarsest integration step of the walk, s."""
+
+
+def _check_walk(stop_at, walk_steps, max_extra_steps, time_step) -> None:
+    if stop_at is not None and not (_is_finite(stop_at) and 0.0 <= float(stop_at) <= MAX_WALK_TIME):
         raise SettingError(
-            "stop_at", stop_at, "a finite time ≥ 0 s from the walk's start (or None)"
+            "stop_at",
+            stop_at,
+            f"a finite time from 0 to {MAX_WALK_TIME:g} s from the walk's start (or None)",
         )
-    if not (isinstance(walk_steps, int | np.integer) and walk_steps >= 0):
-        raise SettingError("walk_steps", walk_steps, "a whole number of steps ≥ 0")
-    if not (isinstance(max_extra_steps, int | np.integer) and max_extra_steps >= 0):
-        raise SettingError("max_extra_steps", max_extra_steps, "a whole number ≥ 0")
+    if not (isinstance(walk_steps, int | np.integer) and 0 <= walk_steps <= MAX_WALK_STEPS):
+        raise SettingError(
+            "walk_steps", walk_steps, f"a whole number of steps from 0 to {MAX_WALK_STEPS}"
+        )
+    if not (isinstance(max_extra_steps, int | np.integer) and 0 <= max_extra_steps <= 100):
+        raise SettingError("max_extra_steps", max_extra_steps, "a whole number from 0 to 100")
+    if not (_is_finite(time_step) and 0.0 < float(time_step) <= MAX_TIME_STEP):
+        raise SettingError(
+            "time_step", time_step, f"a finite step above 0 and at most {MAX_TIME_STEP:g} s"
+        )
 
 
 def _check_standing(standing_duration, controller, plant) -> None:
@@ -202,7 +218,7 @@ def walk_to_stop(
     -------
     StopRecord
     """
-    _check_walk(stop_at, walk_steps, max_extra_steps)
+    _check_walk(stop_at, walk_steps, max_extra_steps, time_step)
     walker = walker_or_name if isinstance(walker_or_name, Walker) else load_walker(walker_or_name)
     biped = walker.standing_model()
     speeds = sorted(builtin_gaits(walker.name))
