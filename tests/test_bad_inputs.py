@@ -190,3 +190,20 @@ def test_one_except_clause_catches_every_gaitstop_error():
     assert len(raised) > 5
     assert all(issubclass(error, gaitstop.GaitstopError) for error in raised)
     assert "GaitstopError" in gaitstop.__all__
+
+
+def test_ctrl_c_is_one_line_and_exit_130():
+    """``python -m gaitstop`` runs the command line; an interrupt ends it without a traceback."""
+    import signal
+    import time
+
+    command = [sys.executable, "-m", "gaitstop", "stabilize", "--duration", "300"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    for line in process.stdout:  # past the imports, into the run
+        if line.startswith("simulating"):
+            break
+    time.sleep(1.0)
+    process.send_signal(signal.SIGINT)
+    _, error = process.communicate(timeout=60)
+    assert process.returncode == 130
+    assert "Traceback" not in error and error.strip().splitlines()[-1] == "gaitstop: interrupted"

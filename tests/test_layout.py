@@ -36,6 +36,7 @@ FLOORS = (
     "studies",
     "__init__",
     "cli",
+    "__main__",
 )
 """Rooms from the ground floor up."""
 
@@ -143,4 +144,4 @@ def test_the_readme_names_the_floors_in_order():
     text = (REPOSITORY / "README.md").read_text()
     paragraph = text.split("## Layout", 1)[1].split("```", 1)[0]
     named = [name for name in re.findall(r"`([a-z_]+)`", paragraph) if name in FLOORS]
-    assert named == [room for room in FLOORS if room != "__init__"]
+    assert named == [room for room in FLOORS if room not in ("__init__", "__main__")]

@@ -579,7 +579,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; errors are one line on stderr and exit code 2."""
+    """Run the command line; errors are one line on stderr and exit code 2, Ctrl-C 130."""
     arguments = build_parser().parse_args(argv)
     try:
         return arguments.run(arguments)
@@ -588,6 +588,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"gaitstop: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        if arguments.debug:
+            raise
+        print("gaitstop: interrupted", file=sys.stderr)
+        return 128 + signal.SIGINT
 
 
 if __name__ == "__main__":
