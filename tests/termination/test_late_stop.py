@@ -142,3 +142,10 @@ def test_bad_terminate_requests_on_the_command_line_are_one_line_and_exit_2(caps
     assert "stop" in capsys.readouterr().err
     assert main(["terminate", "--robot", "urdf/acrobot.urdf", "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_printing_a_result_is_a_line_not_its_arrays(stopped):
+    for result in (stopped, stopped.standing, stopped.standing_plan, stopped.standing_plan.plan):
+        text = repr(result)
+        assert len(text) < 300 and "\n" not in text and "array" not in text, text
+    assert "upright" in repr(stopped) and "converged" in repr(stopped.standing)

@@ -45,6 +45,9 @@ class Plan:
     grf: np.ndarray
     period: float
 
+    def __repr__(self) -> str:
+        return f"<Plan {self.horizon_time:.3f} s, {self.times.size} samples of {self.period} s>"
+
     @property
     def horizon_time(self) -> float:
         """T, s."""

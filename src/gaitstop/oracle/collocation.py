@@ -385,7 +385,7 @@ class OracleVerdict:
     solve_time: float
     cost: float
     settling_time: float = np.nan
-    starts: tuple = ()
+    starts: tuple = field(default=(), repr=False)
     thorough: bool = False
 
     @property

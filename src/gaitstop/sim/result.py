@@ -16,7 +16,7 @@ SLIP_TOLERANCE = 1e-3
 """m: a run whose foot slipped more than this is not a success (a free foot only)."""
 
 
-@dataclass
+@dataclass(repr=False)
 class StabilizeResult:
     """The record of one run of :func:`gaitstop.simulate` or :func:`gaitstop.stabilize`.
 
@@ -176,6 +176,13 @@ class StabilizeResult:
         if outside[-1] + 1 >= self.t.size:
             return None
         return float(self.t[outside[-1] + 1])
+
+    def __repr__(self) -> str:
+        outcome = self.outcome + (f" ({self.fall_cause})" if self.fall_cause else "")
+        return (
+            f"<StabilizeResult {outcome}, {'success' if self.success else 'no success'},"
+            f" {self.t[-1]:.3f} s simulated, {self.t.size} samples; .summary() for the table>"
+        )
 
     def summary(self) -> str:
         """A short human-readable table of the run."""

@@ -36,7 +36,7 @@ def impulse_margin(impact: ImpactResult, mu: float) -> float:
     return FrictionCone(mu).margin(impact.impulse)
 
 
-@dataclass
+@dataclass(repr=False)
 class StopRecord:
     """The walk and the stopping step of :func:`gaitstop.walk_to_stop`, up to the hand-over.
 
@@ -121,6 +121,13 @@ class StopRecord:
     standing_plan: OracleVerdict | None
     step_gaits: tuple
 
+    def __repr__(self) -> str:
+        return (
+            f"<{type(self).__name__} {self.walker.name} at {self.speed} m/s, stop command at"
+            f" {self.stop_command_time:.3f} s, {self.extra_steps} extra step(s), touchdown at"
+            f" {self.touchdown_time:.3f} s>"
+        )
+
     @property
     def cone_margin(self) -> np.ndarray:
         """(N,) signed distance of the GRF to the cone's boundary before the hand-over, N."""
@@ -140,7 +147,7 @@ class StopRecord:
         return all(impact.is_admissible(mu) for _, impact in self.impacts)
 
 
-@dataclass
+@dataclass(repr=False)
 class TerminationResult(StopRecord):
     """The whole run of :func:`gaitstop.terminate`: walking, the stopping step, standing.
 
@@ -175,6 +182,12 @@ class TerminationResult(StopRecord):
             **{f.name: getattr(record, f.name) for f in fields(StopRecord)},
             standing=standing,
             mujoco_stop=mujoco_stop,
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"<TerminationResult {self.walker.name} at {self.speed} m/s: {self.outcome},"
+            f" {self.extra_steps} extra step(s); .summary() for the events>"
         )
 
     @property
