@@ -6,9 +6,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import umsgpack
 
+import gaitstop
 from gaitstop.cli import main
 from gaitstop.model.example_robots import example_robot_urdf
 
@@ -108,3 +110,18 @@ def test_robot_flags_reach_the_loader(capsys):
     assert "mu = 0.5, F_max = 400.0 N" in capsys.readouterr().out
     assert main(["model", "--robot", "erd:bolt", "--posture", "FL_KFE=-1,FR_KFE=-1"]) == 0
     assert "posture: FL_KFE -1, FR_KFE -1" in capsys.readouterr().out
+
+
+def test_a_robot_without_rabbits_links_starts_from_its_standard_push(tmp_path, capsys):
+    """The default start is the hard scenario on 3 links, else the robot's standard push."""
+    from gaitstop.sweep.states import standard_push
+
+    out = str(tmp_path)
+    command = ["stabilize", "--controller", "balancing", "--duration", "0.01", "--out", out]
+    assert main([*command, "--robot", "chain4"]) == 0
+    chain4 = gaitstop.load_biped("chain4")
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    np.testing.assert_allclose(summary["x0"], standard_push(chain4), atol=1e-12)
+    capsys.readouterr()
+    assert main([*command, "--robot", "chain4", "--scenario", "hard"]) == 2
+    assert "3-link" in capsys.readouterr().err

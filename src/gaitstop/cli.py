@@ -106,8 +106,15 @@ def _initial_torque(arguments: argparse.Namespace, biped) -> np.ndarray:
 
 
 def _initial_state(arguments: argparse.Namespace, biped) -> np.ndarray:
+    """``--x0``, else ``--scenario``, else the hard scenario (3 links) or the standard push."""
     if arguments.x0 is None:
-        return scenario_state(arguments.scenario, biped)
+        if arguments.scenario is not None:
+            return scenario_state(arguments.scenario, biped)
+        if biped.n_links == 3:
+            return scenario_state("hard", biped)
+        from gaitstop.sweep.states import standard_push
+
+        return standard_push(biped)
     try:
         values = np.array([float(v) for v in arguments.x0.split(",")])
     except ValueError as error:
@@ -235,7 +242,12 @@ def _view_command(arguments: argparse.Namespace) -> int:
     server = ViewerServer(arguments.host)
     try:
         visualizer = meshcat.Visualizer(zmq_url=server.zmq_url)
-        print(f"meshcat viewer: {server.web_url}  (open it in a browser)", flush=True)
+        lasting = (
+            "it closes when this command ends (--no-wait)"
+            if arguments.no_wait
+            else "open it in a browser; Ctrl-C to quit"
+        )
+        print(f"meshcat viewer: {server.web_url}  ({lasting})", flush=True)
         scene = RecoveryScene(visualizer, biped)
         scene.set_camera(arguments.camera)
         n = biped.n_links
@@ -406,7 +418,11 @@ def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
         default="hold",
         help="actuator torques at t = 0: hold (u* when nonzero), zero, or u1,u2,… N m",
     )
-    parser.add_argument("--scenario", default="hard", choices=SCENARIOS, help="named x0")
+    parser.add_argument(
+        "--scenario",
+        choices=SCENARIOS,
+        help="named x0 (default: hard for a 3-link robot, else the robot's standard push)",
+    )
     parser.add_argument("--x0", help="initial state q…,q̇… (overrides --scenario)")
     parser.add_argument("--controller", default="mpc", choices=CONTROLLERS, help="controller")
     parser.add_argument(

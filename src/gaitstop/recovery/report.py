@@ -17,6 +17,7 @@ def summary_dict(result, biped) -> dict:
     settle = result.settling_time()
     return {
         "robot": biped.name,
+        "x0": result.x[0].tolist(),
         "outcome": result.outcome,
         "success": result.success,
         "simulated_s": float(result.t[-1]),

@@ -345,8 +345,10 @@ def _results(todo: list, duration: float, serial: bool, scheduler, workers, prog
     from distributed import as_completed
 
     client, cluster = _client(scheduler, workers)
-    if progress:
-        print(f"Dask dashboard: {client.dashboard_link}", file=sys.stderr, flush=True)
+    if progress:  # above the progress bar, not inside it
+        from tqdm import tqdm
+
+        tqdm.write(f"Dask dashboard: {client.dashboard_link}", file=sys.stderr)
     try:
         futures = client.map(run_case, todo, duration=duration, pure=False)
         for future in as_completed(futures):
