@@ -140,3 +140,14 @@ def test_a_fast_build_is_unoptimised_and_gives_the_same_numbers(cache, monkeypat
         arguments = [rng.standard_normal(dynamics.size1_in(i)) for i in range(dynamics.n_in())]
         for got, want in zip(fast.call(arguments), full.call(arguments)):
             assert np.array_equal(np.asarray(got), np.asarray(want))
+
+
+def test_cache_warm_builds_a_robots_controllers_and_says_what_it_compiles(cache, capsys):
+    assert main(["cache", "warm", "--robot", "acrobot"]) == 0
+    said = capsys.readouterr()
+    assert "acrobot: K_B and the MPC built" in said.out
+    compiled = [line for line in said.err.splitlines() if line.startswith("gaitstop: compiling ")]
+    assert any("ilqr_iteration" in line for line in compiled)
+    assert len(compiled) == len(codegen.cache_entries()) >= 3  # one line per library built
+    assert main(["cache", "warm", "--robot", "acrobot"]) == 0
+    assert "compiling" not in capsys.readouterr().err  # built once: nothing said the second time

@@ -4,6 +4,7 @@ reproduce."""
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import signal
 import sys
@@ -283,6 +284,15 @@ def _cache_command(arguments: argparse.Namespace) -> int:
     directory = codegen.cache_directory()
     if arguments.action == "clear":
         print(f"removed {codegen.clear_cache()} of gaitstop's files from {directory}")
+        return 0
+    if arguments.action == "warm":
+        from gaitstop.recovery.factory import make_controller
+
+        biped = _load(arguments)
+        started = time.perf_counter()
+        for name in ("balancing", "mpc"):
+            make_controller(biped, name)
+        print(f"{biped.name}: K_B and the MPC built in {time.perf_counter() - started:.1f} s")
         return 0
     if arguments.action == "prune":
         removed = codegen.prune_cache(arguments.days)
@@ -573,10 +583,11 @@ def build_parser() -> argparse.ArgumentParser:
     cache = commands.add_parser(
         "cache", help="gaitstop's cache: compiled functions and recovery libraries"
     )
-    cache.add_argument("action", choices=("info", "clear", "prune"))
+    cache.add_argument("action", choices=("info", "clear", "prune", "warm"))
     cache.add_argument(
         "--days", type=float, default=30.0, help="prune: remove what was unused this long"
     )
+    _add_robot_arguments(cache)  # warm: the robot whose controllers to build
     cache.set_defaults(run=_cache_command)
 
     experiments = commands.add_parser(
@@ -594,9 +605,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _say_what_is_built() -> None:
+    """gaitstop's INFO lines (compiles and their times) on stderr, once."""
+    logger = logging.getLogger("gaitstop")
+    if not any(isinstance(handler, _StandardError) for handler in logger.handlers):
+        handler = _StandardError()
+        handler.setFormatter(logging.Formatter("gaitstop: %(message)s"))
+        logger.addHandler(handler)
+        logger.setLevel(logging.INFO)
+
+
+class _StandardError(logging.StreamHandler):
+    """A handler writing to whatever ``sys.stderr`` is when a line is logged."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; errors are one line on stderr and exit code 2, Ctrl-C 130."""
     arguments = build_parser().parse_args(argv)
+    _say_what_is_built()
     try:
         return arguments.run(arguments)
     except (GaitstopError, ValueError, OSError) as error:

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import logging
 import os
 import re
 import shutil
@@ -44,6 +45,8 @@ import numpy as np
 
 from gaitstop.errors import SettingError
 
+LOGGER = logging.getLogger("gaitstop")
+"""gaitstop's logger: what is being built, and how long it took (the CLI prints INFO)."""
 COMPILER_FLAGS = ("-O0", "-shared", "-fPIC")
 FAST_BUILD_VARIABLE = "GAITSTOP_FAST_BUILD"
 LIBRARY_SUFFIX = ".so"
@@ -95,7 +98,26 @@ def _remove(library: Path) -> None:
 
 
 def _build(function: ca.Function, command: str, library: Path, flags: tuple) -> str | None:
-    """Compile ``function`` into ``library`` atomically; None on success, else why not."""
+    """Compile ``function`` into ``library`` atomically; None on success, else why not.
+
+    Says so on the ``gaitstop`` logger (INFO) before and after: a build takes
+    from a second to minutes, and the command line shows these lines.
+    """
+    name = function.name()
+    started = time.perf_counter()
+    LOGGER.info(
+        "compiling %s to C (%s, first use; kept in %s) ...", name, " ".join(flags), library.parent
+    )
+    reason = _compile(function, command, library, flags)
+    LOGGER.info(
+        "compiled %s in %.1f s" if reason is None else "compiling %s failed after %.1f s",
+        name,
+        time.perf_counter() - started,
+    )
+    return reason
+
+
+def _compile(function: ca.Function, command: str, library: Path, flags: tuple) -> str | None:
     name = function.name()
     library.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as scratch:
