@@ -231,7 +231,9 @@ def test_visuals_follow_the_chain_links(models):
         np.testing.assert_allclose(left[[0, 2], 3], right[[0, 2], 3], atol=1e-12)
     meshes = [visual for link in bolt.chain.visuals for visual, _ in link]
     assert len(meshes) == 9
-    assert all(resolve_mesh(visual.filename) is not None for visual in meshes)
+    assert all(
+        resolve_mesh(visual.filename, bolt.chain.mesh_roots) is not None for visual in meshes
+    )
 
 
 def test_rabbit_by_name_and_by_path_are_the_same_robot():

@@ -95,3 +95,62 @@ def test_a_bad_video_path_on_the_command_line_exits_2_before_simulating(capsys, 
     assert main(["stabilize", "--video", str(tmp_path / "x.avi"), "--out", str(tmp_path)]) == 2
     captured = capsys.readouterr()
     assert "--video" in captured.err and "simulating" not in captured.out
+
+
+def test_meshes_are_read_only_from_the_robots_own_folders(tmp_path):
+    """A shared page carries the robot's meshes, never another file the URDF points at."""
+    from gaitstop.model.loader import mesh_roots
+    from gaitstop.viz.scene import resolve_mesh
+
+    package = tmp_path / "my_robot"
+    (package / "urdf").mkdir(parents=True)
+    (package / "meshes").mkdir()
+    (package / "package.xml").write_text("<package/>")
+    urdf = package / "urdf" / "robot.urdf"
+    urdf.write_text("<robot/>")
+    mesh = package / "meshes" / "shin.stl"
+    secret = tmp_path / "secret.stl"
+    for path in (mesh, secret):
+        path.write_bytes(b"solid x\nendsolid x\n")
+    roots = mesh_roots(urdf)
+    assert roots == (package / "urdf", package)
+    for name in ("../meshes/shin.stl", "package://my_robot/meshes/shin.stl", str(mesh)):
+        assert resolve_mesh(name, roots) == mesh, name
+    for name in (
+        str(secret),
+        f"file://{secret}",
+        "../../secret.stl",
+        "package://my_robot/../secret.stl",
+        "package://other_robot/meshes/shin.stl",
+        "package://example-robot-data/../../../../../secret.stl",
+    ):
+        assert resolve_mesh(name, roots) is None, name
+    assert mesh_roots(None) == () and resolve_mesh("meshes/shin.stl", ()) is None
+    loose = tmp_path / "loose.urdf"
+    assert mesh_roots(loose) == (tmp_path,)  # no package: the URDF's own folder only
+
+
+def test_a_scene_whose_meshes_are_refused_says_so_and_draws_the_chain(models):
+    import dataclasses
+
+    from gaitstop.model.standing_model import StandingModel
+    from gaitstop.viz.scene import resolve_mesh
+
+    bolt = models["bolt"]
+    chain = bolt.chain
+    absolute = tuple(  # the same files, named by their absolute paths
+        tuple(
+            (dataclasses.replace(v, filename=str(resolve_mesh(v.filename, chain.mesh_roots))), p)
+            for v, p in pairs
+        )
+        for pairs in chain.visuals
+    )
+
+    def drawn_meshes(roots):
+        moved = dataclasses.replace(chain, visuals=absolute, mesh_roots=roots)
+        _, commands = recorded(StandingModel(moved, bolt.gravity, bolt.friction_cone))
+        return sum("visual" in c["path"] for c in commands if c["type"] == "set_object")
+
+    assert drawn_meshes(chain.mesh_roots) == 9  # inside the robot's folders
+    with pytest.warns(UserWarning, match=r"9 mesh\(es\) not drawn.*outside the robot"):
+        assert drawn_meshes((chain.mesh_roots[0] / "elsewhere",)) == 0

@@ -72,6 +72,32 @@ class _Source:
     options: StandingOptions
 
 
+PACKAGE_MARKER = "package.xml"
+"""The file that marks a ROS package's root folder."""
+
+
+def mesh_roots(urdf: Path | None) -> tuple[Path, ...]:
+    """The folders a URDF's meshes may come from: its own folder, then its package's.
+
+    The first is the URDF's folder (relative mesh paths start there); the
+    second the nearest folder above it holding a ``package.xml`` (up to three
+    levels), else, in the usual ``robot/urdf/x.urdf`` + ``robot/meshes/``
+    layout (a folder named urdf, robots or xacro), the one above; none for
+    URDF text. A mesh path anywhere else (absolute, ``file://``, ``../`` out
+    of the package) is refused by the viewer, which says so: a page shared
+    with others must not carry a file the user did not mean to give away.
+    """
+    if urdf is None:
+        return ()
+    folder = Path(urdf).resolve().parent
+    for candidate in (folder, *list(folder.parents)[:3]):
+        if (candidate / PACKAGE_MARKER).is_file():
+            return (folder, candidate)
+    if folder.name in ("urdf", "robots", "xacro"):
+        return (folder, folder.parent)
+    return (folder,)
+
+
 def read_source(source: str | Path) -> _Source:
     if isinstance(source, Path):
         return _Source(read_urdf_file(source), str(source), source, StandingOptions())
@@ -208,8 +234,9 @@ def load_biped(
         mu=defaults.friction_coefficient if friction_coefficient is None else friction_coefficient,
         f_max=defaults.max_normal_force if max_normal_force is None else max_normal_force,
     )
+    chain = reduce_to_planar_chain(tree, feet, selection, zeroed)
     return StandingModel(
-        reduce_to_planar_chain(tree, feet, selection, zeroed),
+        dataclasses.replace(chain, mesh_roots=mesh_roots(given.path)),
         defaults.gravity if gravity is None else gravity,
         cone,
     )

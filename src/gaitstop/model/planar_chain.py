@@ -51,6 +51,10 @@ class PlanarChain:
         Per link, the source's visual geometry as ``(LinkVisual, pose)`` pairs,
         the pose (4×4) in the link's frame (both legs of a biped, each at its own
         lateral offset); empty when the source has none.
+    mesh_roots : tuple of pathlib.Path
+        Folders the visuals' mesh files may be read from: the source's own
+        package folder (:func:`~gaitstop.model.loader.mesh_roots`); a mesh
+        outside them is not drawn (nor embedded in a shared page).
     joint_signs : numpy.ndarray or None
         Shape (n−1,): σ_k with q_k = σ_k (θ_k − θ_k⁰), θ_k the source joint's
         angle and θ_k⁰ its posture value (None: +1).
@@ -75,6 +79,7 @@ class PlanarChain:
     reference_angle: float
     joint_names: tuple[str, ...]
     visuals: tuple = ()
+    mesh_roots: tuple = ()
     joint_signs: np.ndarray | None = None
     joint_postures: np.ndarray | None = None
     position_limits: np.ndarray | None = None

@@ -14,6 +14,7 @@ an overlay and a timeline of the switches.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import meshcat
@@ -76,11 +77,14 @@ class RecoveryScene:
 
     def _draw_visuals(self) -> bool:
         """The source's visuals, each fixed in its chain link's frame; False if none drew."""
-        count = 0
-        for i, pairs in enumerate(self.biped.chain.visuals):
+        count, refused = 0, []
+        chain = self.biped.chain
+        for i, pairs in enumerate(chain.visuals):
             for k, (visual, pose) in enumerate(pairs):
-                shape = _visual_geometry(visual)
+                shape = _visual_geometry(visual, chain.mesh_roots)
                 if shape is None:
+                    if visual.kind == "mesh":
+                        refused.append(visual.filename)
                     continue
                 if visual.kind == "cylinder":
                     pose = pose @ Y_TO_Z
@@ -95,6 +99,13 @@ class RecoveryScene:
                 node.set_object(shape, material)
                 node.set_transform(pose)
                 count += 1
+        if refused:
+            folders = ", ".join(str(root) for root in chain.mesh_roots) or "none (URDF text)"
+            warnings.warn(
+                f"{len(refused)} mesh(es) not drawn: missing, of an unknown format, or outside"
+                f" the robot's folders ({folders}): {', '.join(sorted(set(refused))[:5])}",
+                stacklevel=3,
+            )
         return count > 0
 
     def _draw_segments(self, rest: np.ndarray) -> None:
@@ -153,20 +164,48 @@ class RecoveryScene:
         }
 
 
-def resolve_mesh(filename: str) -> Path | None:
-    """A mesh file on disk: absolute, ``file://`` or example-robot-data's ``package://``."""
+def resolve_mesh(filename: str, roots: tuple = ()) -> Path | None:
+    """The mesh file a URDF names, if it lies inside the robot's own folders.
+
+    ``file://`` and absolute paths, paths relative to the URDF's folder
+    (``roots[0]``), ``package://<name>/…`` of a root folder called ``name``,
+    and example-robot-data's ``package://example-robot-data/…`` (inside its
+    installed share folder). Any path that resolves outside ``roots`` (and
+    example-robot-data's folder) is None: it is not read.
+
+    Parameters
+    ----------
+    filename : str
+        The URDF's ``<mesh filename>``.
+    roots : tuple of pathlib.Path
+        :attr:`~gaitstop.model.planar_chain.PlanarChain.mesh_roots`.
+    """
+    allowed = [Path(root).resolve() for root in roots]
+    share = example_robot_data_file("cmeel.prefix/share/example-robot-data").resolve()
     if filename.startswith("file://"):
         filename = filename[len("file://") :]
-    if filename.startswith("package://example-robot-data/"):
-        relative = filename[len("package://example-robot-data/") :]
-        path = example_robot_data_file(f"cmeel.prefix/share/example-robot-data/{relative}")
+    if filename.startswith("package://"):
+        package, _, relative = filename[len("package://") :].partition("/")
+        if package == "example-robot-data":
+            path, allowed = share / relative, [*allowed, share]
+        else:
+            named = [root for root in allowed if root.name == package]
+            if not named:
+                return None
+            path = named[0] / relative
     else:
         path = Path(filename)
-    return path if path.is_file() else None
+        if not path.is_absolute():
+            if not allowed:
+                return None
+            path = allowed[0] / path
+    path = path.resolve()
+    inside = any(path.is_relative_to(root) for root in allowed)
+    return path if inside and path.is_file() else None
 
 
-def _visual_geometry(visual):
-    """The meshcat geometry of a URDF visual, or None (an unreadable mesh)."""
+def _visual_geometry(visual, roots: tuple = ()):
+    """The meshcat geometry of a URDF visual, or None (a mesh unreadable or outside ``roots``)."""
     if visual.kind == "box":
         return geometry.Box(list(visual.size))
     if visual.kind == "cylinder":
@@ -174,7 +213,7 @@ def _visual_geometry(visual):
         return geometry.Cylinder(length, radius=radius)
     if visual.kind == "sphere":
         return geometry.Sphere(visual.size[0])
-    path = resolve_mesh(visual.filename)
+    path = resolve_mesh(visual.filename, roots)
     if path is None:
         return None
     loaders = {
