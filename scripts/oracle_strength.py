@@ -49,6 +49,54 @@ def _reason(note: str) -> str:
     return ", ".join(f"{outcome} ×{count}" for outcome, count in counts.most_common())
 
 
+def extrapolation(committed: list[dict], rows: list[dict], success: set, controllers) -> list[str]:
+    """Markdown: each controller's basin rate on the committed and on the extrapolated denominator.
+
+    Per level: the committed oracle's recoverable states R with the
+    controller's successes S on them; the U states it left unknown, of which
+    the sample found the share f recoverable, with the controller recovering
+    the share g of those. Extrapolated: (S + g f U) / (R + f U).
+    """
+    nominal = [
+        r
+        for r in committed
+        if r["controller"] == ORACLE
+        and r["family"] == "box"
+        and r["perturbation"] == "nominal"
+        and r["initial_torque"] == "zero"
+        and r["feasibility"] == "feasible"
+    ]
+    lines = [
+        "What the sample means for the committed basin rates, extrapolated per level (each"
+        " level's unknown states assumed like its sample; a sample of 8, so a rough figure):",
+        "",
+        "| level (rad/s) | committed: recoverable / unknown | sample: share found | "
+        + " | ".join(f"{c}: committed → extrapolated" for c in controllers)
+        + " |",
+        "|---|---|---|" + "---|" * len(controllers),
+    ]
+    for level in sorted({float(r["level"]) for r in rows}):
+        at = [r for r in nominal if float(r["level"]) == level]
+        recoverable = [int(r["index"]) for r in at if r["success"] == "True"]
+        unknown = len(at) - len(recoverable)
+        sample = [r for r in rows if float(r["level"]) == level]
+        new = [int(r["index"]) for r in sample if r["outcome"] == "recoverable"]
+        share = len(new) / max(len(sample), 1)
+        cells = []
+        for c in controllers:
+            held = sum((c, level, i) in success for i in recoverable)
+            kept = sum((c, level, i) in success for i in new) / max(len(new), 1)
+            before = held / max(len(recoverable), 1)
+            after = (held + kept * share * unknown) / max(len(recoverable) + share * unknown, 1)
+            cells.append(f"{100 * before:.0f}% → {100 * after:.0f}%")
+        lines.append(
+            f"| {level:g} | {len(recoverable)} / {unknown} | {len(new)}/{len(sample)} | "
+            + " | ".join(cells)
+            + " |"
+        )
+    return lines
+
+
 def write_report(robot: str, committed: list[dict], rows: list[dict], command: str) -> str:
     """The Markdown report of the rerun verdicts against the committed sweep."""
     recovered = {
@@ -118,6 +166,7 @@ def write_report(robot: str, committed: list[dict], rows: list[dict], command: s
         f"- {count} state{'s' if count > 1 else ''}: {reason}"
         for reason, count in unknown.most_common()
     ]
+    lines += ["", *extrapolation(committed, rows, success, controllers)]
     found = sum(r["outcome"] == "recoverable" for r in rows)
     missed = sum(r["controller"] == ORACLE and r["success"] != "True" for r in committed)
     lines += [
