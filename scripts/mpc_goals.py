@@ -35,6 +35,13 @@ ANALYSIS = """## Why the misses, and what would close them
   replans follow it), and on chain4 most runs slip. What would close it:
   hard clearance in the plan (an oracle-like start plan, as the gait
   termination uses, or constraint rows the iLQR keeps).
+- **The denominator is short.** These basin rates count the states the
+  sweep's oracle (its quick search) found a plan for. Today's oracle, with
+  the sampled-plan check and the thorough second search, finds plans for
+  14 of 40 of the RABBIT states that one left unknown, and the MPC
+  recovers 1 of those 14: extrapolated per level, the MPC's RABBIT basin is
+  far below the figures above (`oracle_strength_rabbit.md`); the sweeps'
+  oracle stage rerun with it is what would replace them.
 - **MuJoCo (RABBIT).** 9 of the 107 pinned successes fail in MuJoCo: 6 by
   ground strike, 2 by lift-off, 1 stalls (the 5 mm sphere foot rolls and the
   plan, made for the pinned point, passes close to the ground and the cone).

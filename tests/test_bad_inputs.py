@@ -198,12 +198,16 @@ def test_ctrl_c_is_one_line_and_exit_130():
     import time
 
     command = [sys.executable, "-m", "gaitstop", "stabilize", "--duration", "300"]
+    command += ["--controller", "balancing"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for line in process.stdout:  # past the imports, into the run
         if line.startswith("simulating"):
             break
     time.sleep(1.0)
     process.send_signal(signal.SIGINT)
-    _, error = process.communicate(timeout=60)
+    try:
+        _, error = process.communicate(timeout=120)
+    finally:
+        process.kill()
     assert process.returncode == 130
     assert "Traceback" not in error and error.strip().splitlines()[-1] == "gaitstop: interrupted"

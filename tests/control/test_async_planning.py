@@ -32,18 +32,19 @@ def _slowed(controller, seconds: float):
 
 
 def test_a_simulated_plan_is_used_only_after_its_compute_time(rabbit):
-    controller = _slowed(gaitstop.make_controller(rabbit, "mpc", planning="simulated"), 0.004)
+    slow = 0.03  # far above any step of a loaded machine, so only counting it could reach it
+    controller = _slowed(gaitstop.make_controller(rabbit, "mpc", planning="simulated"), slow)
     x0 = post_impact_state(rabbit, 0.5, 0)
-    result = gaitstop.simulate(rabbit, controller, x0, duration=0.1)
+    result = gaitstop.simulate(rabbit, controller, x0, duration=0.25)
     activations = controller.log.ddp_activations
-    assert len(activations) >= 3
+    assert len(activations) >= 5
     for activation in activations:
         used = float(re.search(r"used from t = ([0-9.]+) s", activation.status).group(1))
         assert used >= activation.time + activation.solve_time - 0.5 * PERIOD
         assert used >= activation.time + PERIOD - 1e-9
     # The loop is charged for its own work only: the steps that asked for a plan would
-    # each take the 4 ms sleep if it were counted.
-    assert np.sum(result.step_times >= 0.004) < len(activations) / 2
+    # each take the 30 ms sleep if it were counted.
+    assert np.sum(result.step_times >= slow) < len(activations) / 2
 
 
 def test_the_loop_never_waits_for_a_planner_thread(rabbit):

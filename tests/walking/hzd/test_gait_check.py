@@ -12,29 +12,40 @@ FRICTION_MARGIN = 0.05
 little, never below 0.045."""
 
 
+CHECKED = (0.4, *(pytest.param(speed, marks=pytest.mark.slow) for speed in SPEEDS[1:]))
+"""The default run checks the slowest gait (12 s a check); ``pytest -m slow`` the others.
+The termination tests walk the 0.6 m/s gait inside the cone in every run."""
+
+
 @pytest.fixture(scope="module")
 def checks(walker):
-    return {
-        speed: check_gait(load_gait(speed).controller(walker), load_gait(speed).fixed_point)
-        for speed in SPEEDS
-    }
+    """Each gait's check, run on first use."""
+    done = {}
+
+    def check(speed):
+        if speed not in done:
+            gait = load_gait(speed)
+            done[speed] = check_gait(gait.controller(walker), gait.fixed_point)
+        return done[speed]
+
+    return check
 
 
 def test_every_builtin_gait_is_checked():
     assert tuple(sorted(builtin_gaits("rabbit5"))) == SPEEDS
 
 
-@pytest.mark.parametrize("speed", SPEEDS)
+@pytest.mark.parametrize("speed", CHECKED)
 def test_gait_is_a_fixed_point_of_the_return_map(checks, speed):
-    check = checks[speed]
+    check = checks(speed)
     assert check.residual < 1e-6
     np.testing.assert_allclose(check.fixed_point, load_gait(speed).fixed_point, atol=1e-9)
     assert check.speed == pytest.approx(speed, abs=1e-4)
 
 
-@pytest.mark.parametrize("speed", SPEEDS)
+@pytest.mark.parametrize("speed", CHECKED)
 def test_gait_is_stable_and_its_eigenvalue_is_the_zero_dynamics(walker, checks, speed):
-    check = checks[speed]
+    check = checks(speed)
     assert check.is_stable()
     gait = load_gait(speed)
     _, restricted, _ = ZeroDynamics(walker, gait.constraints.degree).restricted_fixed_point(
@@ -44,9 +55,9 @@ def test_gait_is_stable_and_its_eigenvalue_is_the_zero_dynamics(walker, checks, 
     assert np.abs(check.eigenvalues[1:]).max() < 0.01
 
 
-@pytest.mark.parametrize("speed", SPEEDS)
+@pytest.mark.parametrize("speed", CHECKED)
 def test_gait_stays_in_the_friction_cone_and_within_the_torque_limits(walker, checks, speed):
-    check = checks[speed]
+    check = checks(speed)
     mu = walker.friction_cone.mu
     assert mu - check.max_friction_ratio >= FRICTION_MARGIN - 0.005
     assert mu - check.impact_friction_ratio >= FRICTION_MARGIN - 1e-6
@@ -55,9 +66,9 @@ def test_gait_stays_in_the_friction_cone_and_within_the_torque_limits(walker, ch
     assert check.max_torque <= 100.0
 
 
-@pytest.mark.parametrize("speed", SPEEDS)
+@pytest.mark.parametrize("speed", CHECKED)
 def test_gait_file_records_what_the_check_measures(checks, speed):
     recorded = load_gait(speed).properties
-    measured = checks[speed].properties()
+    measured = checks(speed).properties()
     for key in ("speed", "step_length", "step_duration", "max_torque", "max_friction_ratio"):
         assert recorded[key] == pytest.approx(measured[key], rel=1e-6), key
