@@ -42,7 +42,11 @@ def test_builds_inside_the_cache_and_renames_atomically(cache, function, monkeyp
         real(source, target)
 
     monkeypatch.setattr(codegen.os, "replace", recording)
+    work = cache.parent / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)  # the working directory is never written (an interrupted build)
     loaded = codegen.compile_function(function)
+    assert not list(work.iterdir())
     assert loaded is not function and _agrees(loaded, function)
     assert renames and all(source.parent.parent == cache for source, _ in renames)
     assert not list(cache.glob(".build-*"))

@@ -121,9 +121,11 @@ def _compile(function: ca.Function, command: str, library: Path, flags: tuple) -
     name = function.name()
     library.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as scratch:
-        source = Path(scratch) / f"{name}.c"
-        generated = function.generate(f"{name}.c", {"with_header": False})
-        shutil.move(generated, source)
+        # generated straight into the scratch folder: an interrupted build leaves
+        # nothing in the working directory
+        generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        generator.add(function)
+        source = Path(generator.generate(f"{scratch}{os.sep}"))
         partial = Path(scratch) / f"{name}{LIBRARY_SUFFIX}"
         completed = subprocess.run(
             [command, *flags, str(source), "-o", str(partial)],
