@@ -2,12 +2,18 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import gaitstop
-from gaitstop.errors import InfeasibleStateError, NotUrdfError, SettingError
+from gaitstop.errors import (
+    InfeasibleStateError,
+    NotUrdfError,
+    RobotDescriptionError,
+    SettingError,
+)
 
 CHAIN = """<?xml version="1.0" encoding="{encoding}"?>
 <robot name="{name}">
@@ -211,3 +217,36 @@ def test_ctrl_c_is_one_line_and_exit_130():
         process.kill()
     assert process.returncode == 130
     assert "Traceback" not in error and error.strip().splitlines()[-1] == "gaitstop: interrupted"
+
+
+ACROBOT_URDF = (Path(__file__).resolve().parents[1] / "urdf" / "acrobot.urdf").read_text()
+HIP_LIMIT = 'lower="-3.141592653589793" upper="3.141592653589793"'
+
+
+@pytest.mark.parametrize(
+    ("change", "error", "message"),
+    [
+        ((HIP_LIMIT, 'lower="1.0" upper="-1.0"'), NotUrdfError, "lower limit 1 above its upper"),
+        (('gravity="9.81"', 'gravity="inf"'), SettingError, "gravity"),
+        (('friction_coefficient="0.6"', 'friction_coefficient="inf"'), SettingError, "friction"),
+        (
+            (
+                '<axis xyz="0 -1 0"/>\n    <limit',
+                '<axis xyz="0 -1 0"/>\n    <mimic joint="pivot"/>\n    <limit',
+            ),
+            RobotDescriptionError,
+            "hip mimics pivot",
+        ),
+    ],
+)
+def test_a_robot_that_would_load_as_another_is_refused(change, error, message):
+    """An inverted limit, an infinite gravity or μ, a chain joint coupled by <mimic>."""
+    old, new = change
+    assert old in ACROBOT_URDF
+    with pytest.raises(error, match=message):
+        gaitstop.load_biped(ACROBOT_URDF.replace(old, new))
+    assert np.isinf(
+        gaitstop.load_biped(
+            ACROBOT_URDF.replace('max_normal_force="700.0"', 'max_normal_force="inf"')
+        ).friction_cone.f_max
+    )

@@ -144,7 +144,9 @@ def declared_options(text: str, defaults: StandingOptions) -> StandingOptions:
                 raise NotUrdfError(
                     "<gaitstop>", f"{field.name}={given!r} is not a number"
                 ) from error
-            values[field.name] = _positive(field.name, number, "", infinite=True)
+            # only F_max may be infinite (no bound); gravity and μ must be finite
+            infinite = field.name == "max_normal_force"
+            values[field.name] = _positive(field.name, number, "", infinite=infinite)
     return dataclasses.replace(defaults, **values)
 
 

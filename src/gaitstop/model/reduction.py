@@ -149,6 +149,13 @@ def reduce_to_planar_chain(
     if off_path:
         raise ChainStructureError("movable joints on neither leg; lock them", off_path)
 
+    coupled = [f"{j.name} mimics {j.mimic}" for j in path_joints if j.mimic]
+    if coupled:
+        raise ChainStructureError(
+            "joints of the standing chain follow another through <mimic>, a coupling the"
+            " chain cannot keep (remove the <mimic>, or lock the joint with locked_joints)",
+            coupled,
+        )
     if feet.swing is None:
         stance_groups, swing_groups = groups, [[] for _ in groups]
         chain_joints, swing_joints = path_joints, [None] * len(path_joints)

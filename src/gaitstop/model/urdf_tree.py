@@ -110,6 +110,8 @@ class TreeJoint:
     upper: float = np.inf
     velocity_limit: float = np.inf
     posture: float = 0.0
+    mimic: str = ""
+    """The joint this one follows (a URDF ``<mimic>``), or empty."""
 
 
 @dataclass(frozen=True)
@@ -204,6 +206,12 @@ def parse_urdf(
             raise NotUrdfError(source, f"joint {joint.name!r} has a zero axis")
         norm = np.linalg.norm(local_axis)
         limit = joint.limit
+        lower, upper = _limit(limit, "lower", -np.inf), _limit(limit, "upper", np.inf)
+        if joint.type in ("revolute", "prismatic") and lower > upper:
+            raise NotUrdfError(
+                source,
+                f"joint {joint.name!r} has its lower limit {lower:g} above its upper {upper:g}",
+            )
         joints[joint.name] = TreeJoint(
             name=joint.name,
             joint_type=joint.type,
@@ -216,6 +224,7 @@ def parse_urdf(
             upper=np.inf if joint.type == "continuous" else _limit(limit, "upper", np.inf),
             velocity_limit=_limit(limit, "velocity", np.inf, positive=True),
             posture=float((posture or {}).get(joint.name, 0.0)),
+            mimic="" if getattr(joint, "mimic", None) is None else str(joint.mimic.joint),
         )
     materials = {m.name: m for m in robot.materials}
     links, visuals = {}, {}
