@@ -227,11 +227,15 @@ def test_run_settings_are_checked(models, rabbit_balancing):
         ({"period": 1.5e-4}, "period"),
         ({"convergence_tolerance": -1.0}, "convergence_tolerance"),
         ({"plant": "bullet"}, "plant"),
+        ({"plant": None}, "plant"),
+        ({"plant": 3}, "plant"),
     ):
         with pytest.raises(SettingError, match=name):
             gaitstop.simulate(rabbit, controller, x0, **settings)
     with pytest.raises(SettingError, match="StandingModel"):
         gaitstop.stabilize("rabbit", x0)
+    with pytest.raises(SettingError, match="make_controller"):  # a name where an object goes
+        gaitstop.simulate(rabbit, "mpc", x0)
     with pytest.raises(SettingError, match="measurement_delay"):
         gaitstop.Perturbation(measurement_delay=-1)
     with pytest.raises(SettingError, match="mass_scale"):

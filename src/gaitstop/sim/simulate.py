@@ -30,6 +30,11 @@ SLIP_LIMIT = 1e-2
 """m of foot drift at which a run on a free foot ends as a fall (slip)."""
 
 
+def _has_methods(thing, *names: str) -> bool:
+    """Whether ``thing`` is an object with these methods (a plant or controller, not a name)."""
+    return not isinstance(thing, str) and all(callable(getattr(thing, n, None)) for n in names)
+
+
 def build_plant(
     biped: StandingModel,
     plant: str | Plant,
@@ -50,6 +55,8 @@ def build_plant(
         ``"mujoco"`` without the mujoco package.
     """
     perturbation = perturbation or Perturbation()
+    if not isinstance(plant, str) and not _has_methods(plant, "reset", "step"):
+        raise SettingError("plant", plant, f"choose from {PLANTS} or pass a Plant")
     if not isinstance(plant, str):
         if perturbation.changes_model or perturbation.actuator_bandwidth is not None:
             raise SettingError(
@@ -230,6 +237,12 @@ def simulate(
     SettingError
         A run setting outside its range.
     """
+    if not _has_methods(controller, "reset", "command"):
+        raise SettingError(
+            "controller",
+            controller,
+            "a Controller object (gaitstop.make_controller(biped, name)); stabilize() takes names",
+        )
     steps = _check_run(duration, period, convergence_tolerance)
     if not (isinstance(record_every, (int, np.integer)) and record_every >= 1):
         raise SettingError("record_every", record_every, "a whole number of control periods >= 1")
