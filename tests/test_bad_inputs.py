@@ -203,8 +203,9 @@ def test_ctrl_c_is_one_line_and_exit_130():
     import signal
     import time
 
+    upright = ",".join(f"{value:.12g}" for value in gaitstop.load_biped("rabbit").equilibrium)
     command = [sys.executable, "-m", "gaitstop", "stabilize", "--duration", "300"]
-    command += ["--controller", "balancing"]
+    command += ["--controller", "balancing", "--x0", upright]  # K_B holds it: a long run
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     for line in process.stdout:  # past the imports, into the run
         if line.startswith("simulating"):
