@@ -251,3 +251,25 @@ def test_a_robot_that_would_load_as_another_is_refused(change, error, message):
             ACROBOT_URDF.replace('max_normal_force="700.0"', 'max_normal_force="inf"')
         ).friction_cone.f_max
     )
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda r, x0: gaitstop.stabilize(r, x0, duration="5"),
+        lambda r, x0: gaitstop.stabilize(r, x0, duration=0.01, period="0.001"),
+        lambda r, x0: gaitstop.stabilize(r, x0, duration=0.01, convergence_tolerance="a"),
+        lambda r, x0: gaitstop.stabilize(r, x0, duration=0.01, latency="soon"),
+        lambda r, x0: gaitstop.stabilize(r, "1,2,3,4,5,6", duration=0.01),
+        lambda r, x0: gaitstop.stabilize(r, x0, duration=0.01, initial_torque="0,0"),
+        lambda r, x0: gaitstop.stabilize(r, x0, duration=0.01, initial_torque=[None, 1.0]),
+        lambda r, x0: gaitstop.Perturbation(mass_scale="1.1"),
+        lambda r, x0: gaitstop.Perturbation(inertia_scale=(1.0, -1.0, 1.0)),
+        lambda r, x0: gaitstop.Perturbation(sensor_noise="1e-3"),
+        lambda r, x0: gaitstop.Perturbation(measurement_delay=1.5),
+    ],
+)
+def test_numbers_given_as_text_or_in_the_wrong_kind_are_typed_errors(models, call):
+    rabbit = models["rabbit"]
+    with pytest.raises(gaitstop.GaitstopError):
+        call(rabbit, gaitstop.scenario_state("thesis", rabbit))

@@ -39,7 +39,8 @@ def test_experiment_names_are_unique_and_each_runs_after_what_it_reads():
     assert len(set(names)) == len(names)
     reads = ("sweep_rabbit", "sweep_acrobot", "sweep_chain4", "bench_stabilize", "bench_kd")
     assert all(names.index(name) < names.index("mpc_goals") for name in reads)
-    assert names.index("sweep_rabbit") < names.index("oracle_strength_rabbit")
+    for robot in ("rabbit", "acrobot"):
+        assert names.index(f"sweep_{robot}") < names.index(f"oracle_strength_{robot}")
 
 
 def test_an_unknown_experiment_is_a_setting_error(tmp_path):

@@ -34,6 +34,11 @@ def _scales(name: str, value, n_links: int) -> np.ndarray:
     return scales
 
 
+
+def _is_real(value) -> bool:
+    """A real number (not a bool, not a string of digits)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
 @dataclass(frozen=True)
 class Perturbation:
     """How the plant and the sensors differ from the controller's model.
@@ -67,6 +72,20 @@ class Perturbation:
     seed: int = 0
 
     def __post_init__(self):
+        for name in ("mass_scale", "inertia_scale", "com_scale"):
+            scale = getattr(self, name)
+            many = isinstance(scale, (tuple, list, np.ndarray))
+            values = tuple(np.ravel(scale)) if many else (scale,)
+            if not all(_is_real(value) and np.isfinite(value) and value > 0 for value in values):
+                raise SettingError(name, scale, "a positive finite number, or one per link")
+        for name in ("friction_coefficient", "actuator_bandwidth", "sensor_noise"):
+            value = getattr(self, name)
+            if value is not None and not _is_real(value):
+                raise SettingError(name, value, "a number")
+        for name in ("measurement_delay", "seed"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise SettingError(name, value, "a whole number")
         if not (np.isfinite(self.sensor_noise) and self.sensor_noise >= 0.0):
             raise SettingError("sensor_noise", self.sensor_noise, "must be finite and >= 0")
         if int(self.measurement_delay) != self.measurement_delay or self.measurement_delay < 0:

@@ -39,6 +39,16 @@ class DynamicsDerivatives:
     input: np.ndarray
 
 
+
+def _numbers(values, name: str) -> np.ndarray:
+    """``values`` as a float array: numbers only (a string of them is refused, not parsed)."""
+    if isinstance(values, (str, bytes)):
+        raise StateError(name, f"expected numbers, got the text {values[:40]!r}")
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise StateError(name, f"expected numbers ({error})") from None
+
 class StandingModel:
     """A point-foot biped in double support, as a planar chain on Pinocchio.
 
@@ -153,7 +163,7 @@ class StandingModel:
 
     def check_state(self, x: np.ndarray, name: str = "x") -> np.ndarray:
         """Return ``x`` as a float array of shape (2n,), or raise :class:`StateError`."""
-        x = np.asarray(x, dtype=float)
+        x = _numbers(x, name)
         if x.shape != (2 * self.n_links,):
             raise StateError(name, f"expected shape ({2 * self.n_links},), got {x.shape}")
         if not np.all(np.isfinite(x)):
@@ -180,7 +190,7 @@ class StandingModel:
 
     def check_input(self, u: np.ndarray, name: str = "u") -> np.ndarray:
         """Return ``u`` as a float array of shape (n−1,), or raise :class:`StateError`."""
-        u = np.asarray(u, dtype=float)
+        u = _numbers(u, name)
         if u.shape != (self.n_inputs,):
             raise StateError(name, f"expected shape ({self.n_inputs},), got {u.shape}")
         if not np.all(np.isfinite(u)):

@@ -79,15 +79,29 @@ def build_plant(
 
 def _quantised_latency(latency) -> float | None:
     """Fixed latency rounded up to the plants' time resolution, or None for "measured"."""
-    if latency == "measured":
-        return None
-    value = float(latency)
+    if isinstance(latency, str):
+        if latency == "measured":
+            return None
+        raise SettingError("latency", latency, "seconds >= 0, or 'measured'")
+    value = float(latency) if _is_real(latency) else np.nan
     if not (np.isfinite(value) and value >= 0.0):
         raise SettingError("latency", latency, "seconds >= 0, or 'measured'")
     return TIME_RESOLUTION * np.ceil(value / TIME_RESOLUTION - 1e-9)
 
 
+def _is_real(value) -> bool:
+    """A real number (not a bool, not a string of digits)."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
 def _check_run(duration: float, period: float, convergence_tolerance: float) -> int:
+    for name, value in (
+        ("duration", duration),
+        ("period", period),
+        ("convergence_tolerance", convergence_tolerance),
+    ):
+        if not _is_real(value):
+            raise SettingError(name, value, "a number")
     if not (np.isfinite(period) and period > 0.0):
         raise SettingError("period", period, "must be finite and > 0 s")
     ticks = period / TIME_RESOLUTION

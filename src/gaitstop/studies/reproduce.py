@@ -143,6 +143,13 @@ EXPERIMENTS = (
     _sweep("acrobot", 20, 4),
     _sweep("chain4", 20, 4),
     Experiment(
+        "The oracle again on the acrobot's states the sweep's oracle missed",
+        "oracle_strength.py",
+        ("--robot", "acrobot", "--per-level", "8", "--workers", "2"),
+        "oracle_strength_acrobot.md",
+        ("--robot", "acrobot", "--per-level", "1", "--workers", "1"),
+    ),
+    Experiment(
         "Sweep throughput on Dask",
         "bench_sweep.py",
         ("--states", "8", "--repeats", "3"),
