@@ -24,6 +24,7 @@ import numpy as np
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.numbers import is_real
 from gaitstop.model.standing_model import StandingModel
 
 
@@ -33,11 +34,6 @@ def _scales(name: str, value, n_links: int) -> np.ndarray:
         raise SettingError(name, value, "scales must be finite and > 0 (one, or one per link)")
     return scales
 
-
-
-def _is_real(value) -> bool:
-    """A real number (not a bool, not a string of digits)."""
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 @dataclass(frozen=True)
 class Perturbation:
@@ -76,11 +72,11 @@ class Perturbation:
             scale = getattr(self, name)
             many = isinstance(scale, (tuple, list, np.ndarray))
             values = tuple(np.ravel(scale)) if many else (scale,)
-            if not all(_is_real(value) and np.isfinite(value) and value > 0 for value in values):
+            if not all(is_real(value) and np.isfinite(value) and value > 0 for value in values):
                 raise SettingError(name, scale, "a positive finite number, or one per link")
         for name in ("friction_coefficient", "actuator_bandwidth", "sensor_noise"):
             value = getattr(self, name)
-            if value is not None and not _is_real(value):
+            if value is not None and not is_real(value):
                 raise SettingError(name, value, "a number")
         for name in ("measurement_delay", "seed"):
             value = getattr(self, name)

@@ -15,6 +15,7 @@ import numpy as np
 
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
+from gaitstop.model.numbers import is_real
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, state_error
 from gaitstop.protocols import HELD, SLIP, TIME_RESOLUTION, Plant
@@ -83,15 +84,10 @@ def _quantised_latency(latency) -> float | None:
         if latency == "measured":
             return None
         raise SettingError("latency", latency, "seconds >= 0, or 'measured'")
-    value = float(latency) if _is_real(latency) else np.nan
+    value = float(latency) if is_real(latency) else np.nan
     if not (np.isfinite(value) and value >= 0.0):
         raise SettingError("latency", latency, "seconds >= 0, or 'measured'")
     return TIME_RESOLUTION * np.ceil(value / TIME_RESOLUTION - 1e-9)
-
-
-def _is_real(value) -> bool:
-    """A real number (not a bool, not a string of digits)."""
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
 
 
 def _check_run(duration: float, period: float, convergence_tolerance: float) -> int:
@@ -100,7 +96,7 @@ def _check_run(duration: float, period: float, convergence_tolerance: float) -> 
         ("period", period),
         ("convergence_tolerance", convergence_tolerance),
     ):
-        if not _is_real(value):
+        if not is_real(value):
             raise SettingError(name, value, "a number")
     if not (np.isfinite(period) and period > 0.0):
         raise SettingError("period", period, "must be finite and > 0 s")
