@@ -39,7 +39,6 @@ class DynamicsDerivatives:
     input: np.ndarray
 
 
-
 def _numbers(values, name: str) -> np.ndarray:
     """``values`` as a float array: numbers only (a string of them is refused, not parsed)."""
     if isinstance(values, (str, bytes)):
@@ -48,6 +47,7 @@ def _numbers(values, name: str) -> np.ndarray:
         return np.asarray(values, dtype=float)
     except (TypeError, ValueError) as error:
         raise StateError(name, f"expected numbers ({error})") from None
+
 
 class StandingModel:
     """A point-foot biped in double support, as a planar chain on Pinocchio.
