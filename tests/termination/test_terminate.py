@@ -5,7 +5,6 @@ import pytest
 
 import gaitstop
 from gaitstop.errors import RobotDescriptionError, SettingError, StepFailureError
-from gaitstop.termination.mujoco_stop import stop_on_mujoco
 from gaitstop.termination.stopping_impact import StoppingImpact
 from gaitstop.termination.stopping_step import StoppingPlanner
 from gaitstop.walking import HZDController, load_gait, load_walker, simulate_step
@@ -106,8 +105,9 @@ def test_a_mid_step_stop_stops_in_that_step_inside_the_cone(walker, planner):
     assert result.mujoco_stop is None
 
 
-def test_the_mujoco_plant_walks_stops_and_stands_on_mujoco(walker, planner):
-    """plant="mujoco": the walk replayed on MuJoCo, the standing part from MuJoCo's hand-over."""
+@pytest.fixture(scope="module")
+def mujoco_run(walker, planner):
+    """plant="mujoco": the walk at 0.4 m/s told to stop at a quarter of its second step."""
     gait = load_gait(0.4)
     step = simulate_step(gait.controller(walker), gait.fixed_point)
     result = gaitstop.terminate(
@@ -119,6 +119,12 @@ def test_the_mujoco_plant_walks_stops_and_stands_on_mujoco(walker, planner):
         planner=planner,
         standing_duration=0.05,
     )
+    return result, step
+
+
+def test_the_mujoco_plant_walks_stops_and_stands_on_mujoco(mujoco_run):
+    """plant="mujoco": the walk replayed on MuJoCo, the standing part from MuJoCo's hand-over."""
+    result, _ = mujoco_run
     on_mujoco = result.mujoco_stop
     assert len(on_mujoco.walk.steps) == len(result.step_gaits)
     np.testing.assert_allclose(result.handover_state, on_mujoco.handover_state)
@@ -171,22 +177,20 @@ def test_an_unknown_speed_lists_the_gaits():
         gaitstop.terminate(speed=1.3)
 
 
-def test_the_stop_replayed_on_mujoco_lands_the_feet_together_without_slipping(walker, planner):
+def test_the_stop_replayed_on_mujoco_lands_the_feet_together_without_slipping(mujoco_run):
     """The same controllers on MuJoCo's walker: eq. 38 to millimetres, no slip, a near hand-over."""
-    gait = load_gait(0.4)
-    step = simulate_step(gait.controller(walker), gait.fixed_point)
-    record = gaitstop.walk_to_stop(
-        walker, 0.4, _stop_time(gait, step, 0.25), planner=planner, plan_standing=False
-    )
-    on_mujoco = stop_on_mujoco(record)
-    assert len(on_mujoco.walk.steps) == len(record.step_gaits) == 2
+    result, step = mujoco_run
+    on_mujoco = result.mujoco_stop
+    assert len(on_mujoco.walk.steps) == len(result.step_gaits) == 2
     assert abs(on_mujoco.feet_apart) < 5e-3
     assert on_mujoco.max_slip < 1e-3 and on_mujoco.touchdown_slip < 1e-3
     assert on_mujoco.stopping_step.duration == pytest.approx(
-        record.touchdown_time - step.duration, rel=0.05
+        result.touchdown_time - step.duration, rel=0.05
     )
-    n = record.biped.n_links
-    np.testing.assert_allclose(on_mujoco.handover_state[:n], record.handover_state[:n], atol=0.02)
+    n = result.biped.n_links  # the pinned walker's predicted hand-over against MuJoCo's
+    np.testing.assert_allclose(
+        on_mujoco.handover_state[:n], result.plan.standing_state[:n], atol=0.02
+    )
 
 
 def test_a_stop_without_a_standing_plan_is_put_off_by_a_step(walker, planner, monkeypatch):
