@@ -68,7 +68,8 @@ def extrapolation(committed: list[dict], rows: list[dict], success: set, control
     ]
     lines = [
         "What the sample means for the committed basin rates, extrapolated per level (each"
-        " level's unknown states assumed like its sample; a handful of states each, so a rough figure):",
+        " level's unknown states assumed like its sample; a handful of states each, so a"
+        " rough figure):",
         "",
         "| level (rad/s) | committed: recoverable / unknown | sample: share found | "
         + " | ".join(f"{c}: committed → extrapolated" for c in controllers)
