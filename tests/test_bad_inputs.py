@@ -206,7 +206,15 @@ def test_ctrl_c_is_one_line_and_exit_130():
     upright = ",".join(f"{value:.12g}" for value in gaitstop.load_biped("rabbit").equilibrium)
     command = [sys.executable, "-m", "gaitstop", "stabilize", "--duration", "300"]
     command += ["--controller", "balancing", "--x0", upright]  # K_B holds it: a long run
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # pytest-xdist's workers ignore SIGINT, and an ignored signal stays ignored in a child:
+    # the command is started as from a shell, with the default disposition
+    process = subprocess.Popen(
+        command,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # noqa: PLW1509
+    )
     for line in process.stdout:  # past the imports, into the run
         if line.startswith("simulating"):
             break
