@@ -65,13 +65,13 @@ def test_reproduce_runs_a_script_into_its_own_directory_and_goes_on_past_a_failu
     from gaitstop.studies import reproduce as module
 
     broken = module.Experiment("A script that is not there", "no_such_script.py", (), "none.md")
-    lemma4 = next(e for e in EXPERIMENTS if e.name == "lemma4")
-    monkeypatch.setattr(module, "EXPERIMENTS", (broken, lemma4))
-    before = (COMMITTED / "lemma4.md").stat().st_mtime_ns
+    larc = next(e for e in EXPERIMENTS if e.name == "larc")  # a quick run of ~2 s
+    monkeypatch.setattr(module, "EXPERIMENTS", (broken, larc))
+    before = (COMMITTED / "larc.md").stat().st_mtime_ns
     with pytest.raises(GaitstopError, match="1 of 2 experiments failed.*no_such_script.py"):
         reproduce(tmp_path, quick=True)
     report = (tmp_path / "report.md").read_text()
     assert "## A script that is not there" in report and "Failed:" in report
-    assert (tmp_path / "lemma4.md").read_text() in report
-    assert "## Thesis Lemma 4" in report
-    assert (COMMITTED / "lemma4.md").stat().st_mtime_ns == before
+    assert (tmp_path / "larc.md").read_text() in report
+    assert "## Thesis §3.5: LARC" in report
+    assert (COMMITTED / "larc.md").stat().st_mtime_ns == before
