@@ -23,7 +23,7 @@ from gaitstop.model.perturbation import Perturbation
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
 from gaitstop.studies.results import results_directory
-from gaitstop.sweep import read_table
+from gaitstop.sweep import nominal_start, read_table
 from gaitstop.sweep.states import post_impact_state
 
 RESULTS = results_directory(__file__)
@@ -43,10 +43,8 @@ def nominal_successes(robot: str, per_level: int) -> list[tuple[float, int]]:
         if (
             level in chosen
             and row["controller"] == "mpc"
-            and row["family"] == "box"
-            and row["perturbation"] == "nominal"
+            and nominal_start(row)
             and row["plant"] == "pinned"
-            and row["initial_torque"] == "zero"
             and row["success"] == "True"
         ):
             chosen[level].append(int(row["index"]))

@@ -23,7 +23,7 @@ from collections import Counter
 from gaitstop.model.loader import load_biped
 from gaitstop.oracle.library import build_library, library_path
 from gaitstop.studies.results import results_directory
-from gaitstop.sweep import ORACLE, read_table, run_sweep, sweep_cases
+from gaitstop.sweep import ORACLE, nominal_start, read_table, run_sweep, sweep_cases
 from gaitstop.sweep.states import LIBRARY_PUSHES, library_states
 
 RESULTS = results_directory(__file__)
@@ -51,11 +51,7 @@ def oracle_recoverable() -> set:
     return {
         (float(row["level"]), int(row["index"]))
         for row in rows
-        if row["controller"] == ORACLE
-        and row["family"] == "box"
-        and row["perturbation"] == "nominal"
-        and row["initial_torque"] == "zero"
-        and row["outcome"] == "recoverable"
+        if row["controller"] == ORACLE and nominal_start(row) and row["outcome"] == "recoverable"
     }
 
 

@@ -17,7 +17,7 @@ import json
 import statistics
 
 from gaitstop.studies.results import results_directory
-from gaitstop.sweep import ORACLE, read_table
+from gaitstop.sweep import ORACLE, nominal_start, read_table
 from gaitstop.sweep.report import pinned_successes_on_mujoco
 
 RESULTS = results_directory(__file__)
@@ -72,11 +72,7 @@ def _nominal(rows: list[dict], controller: str) -> list[dict]:
     return [
         r
         for r in rows
-        if r["controller"] == controller
-        and r["perturbation"] == "nominal"
-        and r["plant"] == "pinned"
-        and r["family"] == "box"
-        and r["initial_torque"] == "zero"
+        if r["controller"] == controller and r["plant"] == "pinned" and nominal_start(r)
     ]
 
 

@@ -19,7 +19,7 @@ import argparse
 from collections import Counter
 
 from gaitstop.studies.results import results_directory
-from gaitstop.sweep import ORACLE, SweepCase, read_table, run_sweep
+from gaitstop.sweep import ORACLE, SweepCase, nominal_start, read_table, run_sweep
 
 RESULTS = results_directory(__file__)
 
@@ -30,9 +30,7 @@ def missed_states(rows: list[dict], per_level: int) -> list[tuple[float, int]]:
     for row in rows:
         if (
             row["controller"] == ORACLE
-            and row["family"] == "box"
-            and row["perturbation"] == "nominal"
-            and row["initial_torque"] == "zero"
+            and nominal_start(row)
             and row["feasibility"] == "feasible"
             and row["success"] != "True"
         ):
@@ -60,11 +58,7 @@ def extrapolation(committed: list[dict], rows: list[dict], success: set, control
     nominal = [
         r
         for r in committed
-        if r["controller"] == ORACLE
-        and r["family"] == "box"
-        and r["perturbation"] == "nominal"
-        and r["initial_torque"] == "zero"
-        and r["feasibility"] == "feasible"
+        if r["controller"] == ORACLE and nominal_start(r) and r["feasibility"] == "feasible"
     ]
     lines = [
         "What the sample means for the committed basin rates, extrapolated per level (each"
@@ -100,28 +94,15 @@ def extrapolation(committed: list[dict], rows: list[dict], success: set, control
 
 def write_report(robot: str, committed: list[dict], rows: list[dict], command: str) -> str:
     """The Markdown report of the rerun verdicts against the committed sweep."""
-    recovered = {
-        (float(r["level"]), int(r["index"])): r["controller"]
-        for r in committed
-        if r["controller"] != ORACLE
-        and r["success"] == "True"
-        and r["plant"] == "pinned"
-        and r["perturbation"] == "nominal"
-        and r["family"] == "box"
-        and r["initial_torque"] == "zero"
-    }
     controllers = sorted(
         {r["controller"] for r in committed if r["controller"] != ORACLE and r["plant"] == "pinned"}
     )
     success = {
         (r["controller"], float(r["level"]), int(r["index"]))
         for r in committed
-        if r["success"] == "True"
-        and r["plant"] == "pinned"
-        and r["perturbation"] == "nominal"
-        and r["family"] == "box"
-        and r["initial_torque"] == "zero"
+        if r["success"] == "True" and r["plant"] == "pinned" and nominal_start(r)
     }
+    recovered = {(level, index) for controller, level, index in success if controller != ORACLE}
     wall = sum(float(r["wall_s"] or 0.0) for r in rows)
     lines = [
         f"# Oracle strength: {robot}",

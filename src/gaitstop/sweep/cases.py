@@ -125,3 +125,16 @@ class SweepCase:
     def state_key(self) -> tuple:
         """The post-impact state this case starts from (shared by every controller)."""
         return (self.robot, self.family, self.level, self.index, self.initial_torque)
+
+
+def nominal_start(row: dict) -> bool:
+    """Whether a sweep table's row starts from the nominal post-impact distribution.
+
+    The box family, no perturbation and zero initial torque: the starts every
+    basin rate is counted on (any controller, plant and outcome).
+    """
+    return (
+        row["family"] == "box"
+        and row["perturbation"] == "nominal"
+        and row["initial_torque"] == "zero"
+    )
