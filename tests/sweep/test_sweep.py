@@ -249,7 +249,7 @@ def test_a_noisy_case_gives_the_mpc_its_estimator_and_the_others_the_measurement
 def test_a_second_sweep_into_a_table_another_is_writing_is_refused(tmp_path):
     table = tmp_path / "table.csv"
     cases = sweep_cases("acrobot", ["balancing"], [0.5], 1)
-    stream, _ = runner._open_table(table)  # a sweep holding the table
+    stream, *_ = runner._open_table(table)  # a sweep holding the table
     try:
         with pytest.raises(SettingError, match="another sweep is writing it"):
             run_sweep(cases, table, serial=True, duration=DURATION, progress=False)

@@ -232,28 +232,34 @@ def _drop_partial_row(path: Path) -> None:
 
 
 def _open_table(path: Path):
-    """The CSV locked and opened for appending, its writer (the header written if it is new).
+    """The CSV locked and opened for appending, its writer (the header written if it is new),
+    and the rows it holds.
 
     Raises
     ------
     SettingError
-        Another sweep holds the table's lock.
+        Another sweep holds the table's lock, or the file is not a sweep table
+        (then it is left as it is).
     """
     path.parent.mkdir(parents=True, exist_ok=True)
     stream = open(path, "a+", newline="")  # noqa: SIM115 - closed by run_sweep's with-block
     try:
         fcntl.flock(stream, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        rows = read_table(path)  # a foreign file is refused before anything is cut
     except BlockingIOError:
         stream.close()
         raise SettingError(
             "table", str(path), "another sweep is writing it; wait for it or give another --out"
         ) from None
+    except SettingError:
+        stream.close()
+        raise
     _drop_partial_row(path)
     stream.seek(0, os.SEEK_END)
     writer = csv.DictWriter(stream, fieldnames=COLUMNS)
     if stream.tell() == 0:
         writer.writeheader()
-    return stream, writer
+    return stream, writer, rows
 
 
 def _client(scheduler: str | None, workers: int | None):
@@ -320,10 +326,9 @@ def run_sweep(
     if not (isinstance(duration, (int, float)) and np.isfinite(duration) and duration > 0.0):
         raise SettingError("duration", duration, "a positive, finite number of seconds")
     table = Path(table)
-    read_table(table)  # a foreign file is refused before the lock is taken
-    stream, writer = _open_table(table)
+    stream, writer, rows = _open_table(table)
     with stream:
-        done = {row["key"]: row for row in read_table(table) if row["outcome"] != "error"}
+        done = {row["key"]: row for row in rows if row["outcome"] != "error"}
         todo = [case for case in cases if case.key not in done]
         if not todo:
             return [done[case.key] for case in cases]

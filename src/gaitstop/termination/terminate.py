@@ -155,6 +155,8 @@ MAX_WALK_TIME = 120.0
 """Latest stop command, s: a walk of a few hundred steps (a longer one is a mistake)."""
 MAX_WALK_STEPS = 200
 """Most steps walked before a stop command."""
+MAX_EXTRA_STEPS = 100
+"""Most steps taken after the stop command before giving up."""
 MAX_TIME_STEP = 1e-2
 """Coarsest integration step of the walk, s."""
 
@@ -170,8 +172,12 @@ def _check_walk(stop_at, walk_steps, max_extra_steps, time_step) -> None:
         raise SettingError(
             "walk_steps", walk_steps, f"a whole number of steps from 0 to {MAX_WALK_STEPS}"
         )
-    if not (isinstance(max_extra_steps, int | np.integer) and 0 <= max_extra_steps <= 100):
-        raise SettingError("max_extra_steps", max_extra_steps, "a whole number from 0 to 100")
+    if not (
+        isinstance(max_extra_steps, int | np.integer) and 0 <= max_extra_steps <= MAX_EXTRA_STEPS
+    ):
+        raise SettingError(
+            "max_extra_steps", max_extra_steps, f"a whole number from 0 to {MAX_EXTRA_STEPS}"
+        )
     if not (_is_finite(time_step) and 0.0 < float(time_step) <= MAX_TIME_STEP):
         raise SettingError(
             "time_step", time_step, f"a finite step above 0 and at most {MAX_TIME_STEP:g} s"

@@ -181,12 +181,12 @@ def resolve_mesh(filename: str, roots: tuple = ()) -> Path | None:
         :attr:`~gaitstop.model.planar_chain.PlanarChain.mesh_roots`.
     """
     allowed = [Path(root).resolve() for root in roots]
-    share = example_robot_data_file("cmeel.prefix/share/example-robot-data").resolve()
     if filename.startswith("file://"):
         filename = filename[len("file://") :]
     if filename.startswith("package://"):
         package, _, relative = filename[len("package://") :].partition("/")
         if package == "example-robot-data":
+            share = example_robot_data_file("cmeel.prefix/share/example-robot-data").resolve()
             path, allowed = share / relative, [*allowed, share]
         else:
             named = [root for root in allowed if root.name == package]
