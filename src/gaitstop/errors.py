@@ -113,6 +113,21 @@ class ChainStructureError(RobotDescriptionError):
         super().__init__(detail + (f": {list(self.names)}" if self.names else ""))
 
 
+class PostureError(RobotDescriptionError):
+    """The upright pose puts a joint outside its limits: the robot cannot stand in it."""
+
+    def __init__(self, joint: str, posture: float, lower: float, upper: float):
+        self.joint = joint
+        self.posture = posture
+        self.lower = lower
+        self.upper = upper
+        super().__init__(
+            f"joint {joint!r} stands upright at {posture:.4g} rad, outside its limits"
+            f" [{lower:.4g}, {upper:.4g}] rad: give a posture inside them (posture=..., the"
+            " CLI's --posture)"
+        )
+
+
 class AsymmetricLegsError(RobotDescriptionError):
     """The two legs are not identical in the sagittal plane, so they cannot be merged."""
 

@@ -1,5 +1,7 @@
 """load_biped: built-in robots, re-rooting and leg merging, and every error case."""
 
+import re
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -331,6 +333,15 @@ def test_posture_poses_the_chain_and_bad_postures_are_named(tmp_path):
         gaitstop.load_biped(_biped(), posture={"elbow": 0.1})
     with pytest.raises(errors.SettingError, match="posture"):
         gaitstop.load_biped(_biped(), posture={"left_knee": float("nan")})
+    with pytest.raises(errors.PostureError, match=r"'left_knee' stands upright at 3\.2 rad"):
+        gaitstop.load_biped(_biped(), posture={"left_knee": 3.2, "right_knee": 3.2})
+    above_zero = re.sub(
+        r'(name="\w+_knee".*?)lower="-3" upper="3"', r'\1lower="0.1" upper="2"', _biped()
+    )
+    with pytest.raises(errors.PostureError, match=r"\[0\.1, 2\] rad") as caught:
+        gaitstop.load_biped(above_zero)
+    assert caught.value.posture == 0.0 and (caught.value.lower, caught.value.upper) == (0.1, 2.0)
+    assert gaitstop.load_biped(above_zero, posture={"left_knee": 0.3, "right_knee": 0.3})
     urdf = tmp_path / "robot.urdf"
     urdf.write_text(_biped())
     (tmp_path / "robot.srdf").write_text(

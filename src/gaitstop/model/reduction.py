@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitstop.errors import AsymmetricLegsError, ChainStructureError, InertiaError
+from gaitstop.errors import AsymmetricLegsError, ChainStructureError, InertiaError, PostureError
 from gaitstop.model.joint_selection import (
     VERTICAL,
     FeetChoice,
@@ -242,6 +242,7 @@ def reduce_to_planar_chain(
         _chain_sign(joint, axis, group_of[joint.parent] == stance_groups[k])
         for k, joint in enumerate(chain_joints)
     ]
+    _check_postures([*chain_joints, *(swing for swing in swing_joints if swing is not None)])
     position_limits, velocity_limits = [], []
     for k, (joint, swing) in enumerate(zip(chain_joints, swing_joints)):
         bounds = _chain_interval(joint, signs[k])
@@ -289,6 +290,25 @@ def _chain_sign(joint: TreeJoint, axis: np.ndarray, parent_is_lower: bool) -> fl
     """σ with q = σ (θ − θ_posture): +1 when the joint turns its upper link about +axis."""
     along = 1.0 if joint.axis @ axis > 0.0 else -1.0
     return along if parent_is_lower else -along
+
+
+POSTURE_TOLERANCE = 1e-9
+"""rad a posture may pass a joint's limit by (a limit written as the posture's value)."""
+
+
+def _check_postures(joints: list[TreeJoint]) -> None:
+    """Every kept joint's posture value (the chain's upright zero) within its limits.
+
+    Raises
+    ------
+    PostureError
+        A joint stands upright beyond one of its stops.
+    """
+    for joint in joints:
+        if not (
+            joint.lower - POSTURE_TOLERANCE <= joint.posture <= joint.upper + POSTURE_TOLERANCE
+        ):
+            raise PostureError(joint.name, joint.posture, joint.lower, joint.upper)
 
 
 def _chain_interval(joint: TreeJoint, sign: float) -> tuple[float, float]:
