@@ -1,6 +1,7 @@
 """load_biped: built-in robots, re-rooting and leg merging, and every error case."""
 
 import re
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -285,6 +286,45 @@ def test_keep_and_locked_joints():
     knee_locked = gaitstop.load_biped(_biped(), locked_joints=["left_knee", "right_knee"])
     assert knee_locked.n_links == 2
     assert knee_locked.reduction.locked["left_knee"] == "given in locked_joints"
+
+
+def _standing_leg(pivot_kind: str, axis: str = "0 -1 0") -> str:
+    """A foot link, a pivot joint of the given kind, then shin, knee, thigh, hip and torso."""
+    return _robot(
+        '<link name="foot"/>',
+        _joint("pivot", "foot", "shin", kind=pivot_kind, axis=axis),
+        _link("shin"),
+        _joint("knee", "shin", "thigh", z=0.5),
+        _link("thigh"),
+        _joint("hip", "thigh", "torso", z=0.5),
+        _link("torso", mass=5.0),
+    )
+
+
+@pytest.mark.parametrize(
+    "pivot_kind, axis, options",
+    [
+        ("fixed", "0 -1 0", {}),
+        ("revolute", "0 -1 0", {"locked_joints": ["pivot"]}),
+        ("prismatic", "0 0 1", {}),
+    ],
+)
+def test_a_rigid_foot_joint_keeps_the_shin_pivoting_on_the_foot(pivot_kind, axis, options):
+    """Fixed, locked or slid-and-locked, the foot joint makes foot and shin one body: the
+    shin is still link 0, on the foot point (it was dropped, the knee becoming the pivot)."""
+    pivoting = gaitstop.load_biped(_standing_leg("continuous"))
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "joint 'pivot' of the chain is prismatic: slides along")
+        rigid = gaitstop.load_biped(_standing_leg(pivot_kind, axis), **options)
+    assert rigid.chain.link_names == ("shin", "thigh", "torso")
+    assert rigid.total_mass == pytest.approx(7.0)
+    for name in ("joint_positions", "masses", "coms", "inertias"):
+        np.testing.assert_allclose(getattr(rigid.chain, name), getattr(pivoting.chain, name))
+
+
+def test_a_prismatic_joint_is_said_to_slide():
+    with pytest.warns(gaitstop.ReductionWarning, match="'pivot' of the chain is prismatic: slides"):
+        gaitstop.load_biped(_standing_leg("prismatic", "1 0 0"))
 
 
 def test_a_leg_whose_axis_is_a_typo_is_named_with_its_axis():

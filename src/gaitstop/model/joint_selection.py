@@ -273,8 +273,11 @@ def select_joints(
             )
         locked[joint.name] = PERPENDICULAR
         if feet.swing is None:
+            motion = (
+                "is prismatic: slides along" if joint.joint_type == "prismatic" else "turns about"
+            )
             warnings.warn(
-                f"joint {joint.name!r} of the chain turns about {np.round(joint.axis, 6).tolist()},"
+                f"joint {joint.name!r} of the chain {motion} {np.round(joint.axis, 6).tolist()},"
                 f" perpendicular to the sagittal axis {np.round(axis, 6).tolist()}: locked at"
                 " its posture; name it in locked_joints to silence this, or check its axis",
                 ReductionWarning,

@@ -124,7 +124,16 @@ def reduce_to_planar_chain(
         for _, joint in edges.get(stance_group, [])
         if np.linalg.norm(joint.origin - foot_point) < LENGTH_TOLERANCE
     ]
-    pinned_on_joint = feet.stance == tree.root and feet.swing is None or bool(pivot_joints)
+    # A root foot without a swing leg is a stand whose one joint is the pivot, unless a
+    # body is rigidly joined to it (a fixed, locked or unsupported joint above the foot):
+    # then that body is link 0 and pivots on the foot point.
+    foot_bodies = [
+        link
+        for link, group in group_of.items()
+        if group == stance_group and link != feet.stance and tree.links[link].mass > 0.0
+    ]
+    stand = feet.stance == tree.root and feet.swing is None and not foot_bodies
+    pinned_on_joint = stand or bool(pivot_joints)
     if feet.swing is not None and pinned_on_joint:
         raise ChainStructureError("a foot fixed at a joint cannot have a swing leg", [feet.stance])
 
