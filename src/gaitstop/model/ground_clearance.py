@@ -1,17 +1,22 @@
-"""How high the standing chain's joints are: the plants know no contact but the foot's.
+"""How high the standing chain is: the plants know no contact but the foot's.
 
 :func:`clearance_expressions` gives, as CasADi expressions of the
 configuration, the height of every joint above the foot and of the chain's
-tip, each as a fraction of the tip's upright height. A plan keeps them above
-a clearance; the simulation ends a run as a fall ("ground strike") when a
-joint is below the ground (:meth:`~gaitstop.model.standing_model.StandingModel.joint_heights`).
+tip, each as a fraction of the tip's upright height: a plan keeps them above
+a clearance. :func:`link_outline` gives what of the chain can strike the
+ground — the joints, the tip and the primitive shapes of the links' URDF
+visuals above link 0 — and the simulation ends a run as a fall ("ground
+strike") when any of it is below the ground.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
+from gaitstop.model.planar_chain import PlanarChain
 from gaitstop.model.standing_model import StandingModel
 
 
@@ -36,3 +41,126 @@ def clearance_expressions(biped: StandingModel, q) -> ca.SX | ca.MX:
     offsets.append(2.0 * chain.coms[-1])
     upright = _heights(offsets, biped.equilibrium[: chain.n_links], np.sin, np.cos)[-1]
     return ca.vertcat(*_heights(offsets, q, ca.sin, ca.cos)) / upright
+
+
+@dataclass(frozen=True)
+class LinkOutline:
+    """What of the chain can strike the ground: points of its links, each with a reach.
+
+    A point sits in its link's frame, in the sagittal plane (``a`` along the
+    link's x, ``b`` along its z: at the world angle θ of the link its height
+    above the link's joint is ``sin θ a + cos θ b``). Its reach below that
+    height is ``radius`` for a sphere, ``radius √(1 − w_z²)`` for the rim of a
+    cylinder's end (w the cylinder's axis in the world), 0 for a corner.
+
+    Attributes
+    ----------
+    joint_offsets : numpy.ndarray
+        (n, 2) joint i in link i − 1's frame (the chain's ``joint_positions``).
+    links : numpy.ndarray
+        (K,) index of each point's link.
+    points : numpy.ndarray
+        (K, 2) ``(a, b)`` in the link's frame, m.
+    radii : numpy.ndarray
+        (K,) sphere or cylinder radius, m (0: a point).
+    axes : numpy.ndarray
+        (K, 3) a cylinder's axis in the link's frame (zero for spheres and points).
+    names : tuple of str
+        (K,) what each point is, for the fall's message.
+    """
+
+    joint_offsets: np.ndarray
+    links: np.ndarray
+    points: np.ndarray
+    radii: np.ndarray
+    axes: np.ndarray
+    names: tuple[str, ...]
+
+    def heights(self, q: np.ndarray) -> np.ndarray:
+        """(K,) the lowest height above the foot each point reaches at configuration q, m."""
+        q = np.asarray(q, dtype=float)
+        angles = np.cumsum(q)
+        joint_heights = _link_origin_heights(self.joint_offsets, angles)
+        theta = angles[self.links]
+        sin, cos = np.sin(theta), np.cos(theta)
+        centre = joint_heights[self.links] + sin * self.points[:, 0] + cos * self.points[:, 1]
+        vertical = sin * self.axes[:, 0] + cos * self.axes[:, 2]
+        reach = np.where(
+            np.any(self.axes != 0.0, axis=1),
+            self.radii * np.sqrt(np.clip(1.0 - vertical**2, 0.0, 1.0)),
+            self.radii,
+        )
+        return centre - reach
+
+    def lowest(self, q: np.ndarray) -> tuple[float, str]:
+        """The lowest height any point reaches at q (m), and which point it is."""
+        heights = self.heights(q)
+        index = int(np.argmin(heights))
+        return float(heights[index]), self.names[index]
+
+
+def _link_origin_heights(offsets: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Height of each link's joint (link 0's the pivot, 0) from the joints' offsets."""
+    heights = np.zeros(angles.size)
+    for i in range(1, angles.size):
+        offset = offsets[i]
+        heights[i] = (
+            heights[i - 1] + np.sin(angles[i - 1]) * offset[0] + np.cos(angles[i - 1]) * offset[1]
+        )
+    return heights
+
+
+def _box_corners(size: tuple, pose: np.ndarray) -> list[np.ndarray]:
+    half = 0.5 * np.asarray(size, dtype=float)
+    corners = []
+    for signs in np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).T.reshape(-1, 3):
+        corners.append((pose @ np.append(signs * half, 1.0))[[0, 2]])
+    return corners
+
+
+def link_outline(chain: PlanarChain) -> LinkOutline:
+    """The outline of a chain: its joints, the tip, and the primitive visuals above link 0.
+
+    Joints 1..n−1 and the tip (twice the last link's centre of mass, as the
+    plans' clearance rows take it) always; a link's boxes (corners), spheres
+    and cylinders (both ends' rims) from its URDF visuals. Link 0 stands on
+    the foot and is left out; meshes count by their link's joints and the tip
+    only (their shape is not read).
+    """
+    links, points, radii, axes, names = [], [], [], [], []
+
+    def add(link: int, point, radius: float, axis, name: str) -> None:
+        links.append(link)
+        points.append(np.asarray(point, dtype=float))
+        radii.append(float(radius))
+        axes.append(np.asarray(axis, dtype=float))
+        names.append(name)
+
+    n = chain.n_links
+    for i in range(1, n):
+        add(i, (0.0, 0.0), 0.0, np.zeros(3), f"joint {chain.joint_names[i - 1]!r}")
+    add(n - 1, 2.0 * chain.coms[-1], 0.0, np.zeros(3), f"the tip of {chain.link_names[-1]!r}")
+    for i, pairs in enumerate(chain.visuals):
+        if i == 0:
+            continue
+        name = f"link {chain.link_names[i]!r}"
+        for visual, pose in pairs:
+            if visual.kind == "box":
+                for corner in _box_corners(visual.size, pose):
+                    add(i, corner, 0.0, np.zeros(3), f"a box of {name}")
+            elif visual.kind == "sphere":
+                add(i, pose[[0, 2], 3], visual.size[0], np.zeros(3), f"a sphere of {name}")
+            elif visual.kind == "cylinder":
+                radius, length = visual.size[0], visual.size[1]
+                axis = pose[:3, 2]
+                for end in (-0.5, 0.5):
+                    centre = pose[:3, 3] + end * length * axis
+                    add(i, centre[[0, 2]], radius, axis, f"a cylinder of {name}")
+    return LinkOutline(
+        np.asarray(chain.joint_positions, dtype=float),
+        np.array(links, dtype=int),
+        np.array(points).reshape(-1, 2),
+        np.array(radii),
+        np.array(axes).reshape(-1, 3),
+        tuple(names),
+    )

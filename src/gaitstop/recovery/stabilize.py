@@ -13,6 +13,7 @@ from gaitstop.control.plan import Plan
 from gaitstop.control.supervisor import SwitchingSettings
 from gaitstop.errors import InfeasibleStateError, SettingError
 from gaitstop.model.actuator import default_actuators
+from gaitstop.model.ground_clearance import link_outline
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.recovery.factory import CONTROLLERS, make_controller
@@ -26,11 +27,12 @@ def check_initial_state(biped: StandingModel, x0: np.ndarray, torque0: np.ndarra
     """Raise :class:`InfeasibleStateError` unless the foot can be held at x0.
 
     x0 is infeasible when a joint is beyond its position or velocity limits,
-    when the robot is below the ground (its centre of mass or
-    a joint under the foot's height), when it is blocked (no torque keeps the
-    GRF in the cone) or when the GRF under the actuators' initial torques is
-    already outside; initial torques beyond the limits are a
-    :class:`SettingError` naming them.
+    when the robot is below the ground (its centre of mass, a joint or a
+    link's shape under the foot's height:
+    :func:`~gaitstop.model.ground_clearance.link_outline`), when it is blocked
+    (no torque keeps the GRF in the cone) or when the GRF under the actuators'
+    initial torques is already outside; initial torques beyond the limits are
+    a :class:`SettingError` naming them.
     """
     limits = biped.torque_limits
     if np.any(np.abs(torque0) > limits + 1e-9):
@@ -39,13 +41,13 @@ def check_initial_state(biped: StandingModel, x0: np.ndarray, torque0: np.ndarra
         )
     q = x0[: biped.n_links]
     _check_joint_limits(biped, x0)
-    heights = biped.joint_heights(q)
+    lowest, part = link_outline(biped.chain).lowest(q)
     com_height = float(biped.com(q)[1])
-    if com_height <= 0.0 or np.min(heights) < -1e-9:
+    if com_height <= 0.0 or lowest < -1e-9:
         raise InfeasibleStateError(
             x0,
-            f"the robot is below the ground (centre of mass at {com_height:.3g} m, lowest joint"
-            f" at {np.min(heights):.3g} m)",
+            f"the robot is below the ground (centre of mass at {com_height:.3g} m, {part}"
+            f" at {lowest:.3g} m)",
         )
     feasibility = initial_feasibility(biped, x0, torque0)
     if feasibility == BLOCKED:

@@ -28,7 +28,8 @@ class StabilizeResult:
     fall_cause : str or None
         First cause of a fall: "slip", "lift-off", "overload" (F_N above
         F_max), "toppled" (link 0 more than π/2 from upright) or "ground
-        strike" (a joint of the chain below the ground: the plants know no
+        strike" (a joint, the tip or a link's shape below the ground:
+        :func:`~gaitstop.model.ground_clearance.link_outline`; the plants know no
         contact but the foot's, so the run would go on through the floor).
     t, x, command, torque, grf, mode, lyapunov : numpy.ndarray
         Time series at the control instants: time (s), the plant's true state,

@@ -15,6 +15,7 @@ import numpy as np
 
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
+from gaitstop.model.ground_clearance import link_outline
 from gaitstop.model.numbers import is_real
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, state_error
@@ -383,6 +384,7 @@ class _ContactWatch:
 
     def __init__(self, biped, pinned: bool):
         self.biped, self.pinned = biped, pinned
+        self.outline = link_outline(biped.chain)
         self.x_star = biped.equilibrium
         self.previous = HELD
         self.first_cause: str | None = None
@@ -399,7 +401,7 @@ class _ContactWatch:
             )
         self.previous = contact
         cause = None
-        lowest = float(np.min(self.biped.joint_heights(measurement.x[: self.biped.n_links])[1:]))
+        lowest, part = self.outline.lowest(measurement.x[: self.biped.n_links])
         if abs(state_error(measurement.x, self.x_star)[0]) > 0.5 * np.pi:
             cause = "toppled"
             if self.first_cause != cause:
@@ -407,7 +409,7 @@ class _ContactWatch:
         elif lowest < 0.0:
             cause = "ground strike"
             if self.first_cause != cause:
-                events.append(f"{moment}: a joint {-lowest:.3f} m below the ground (ground strike)")
+                events.append(f"{moment}: {part} {-lowest:.3f} m below the ground (ground strike)")
         elif contact != HELD and (self.pinned or contact != SLIP):
             cause = contact
         elif contact == SLIP and abs(measurement.slip) > SLIP_LIMIT:
