@@ -3,13 +3,14 @@ the fall it ends a run with."""
 
 from types import SimpleNamespace
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import gaitstop
 from gaitstop.errors import InfeasibleStateError
-from gaitstop.model.ground_clearance import link_outline
+from gaitstop.model.ground_clearance import clearance_expressions, link_outline
 from gaitstop.protocols import HELD
 from gaitstop.recovery.stabilize import check_initial_state
 from gaitstop.sim.simulate import _ContactWatch
@@ -60,7 +61,7 @@ def _world_points(biped, q: np.ndarray, link: int, points: np.ndarray) -> np.nda
 def test_the_outline_is_the_joints_the_tip_and_the_shapes_above_link_zero(shaped):
     outline = link_outline(shaped.chain)
     names = list(outline.names)
-    assert names[:3] == ["joint 'knee'", "joint 'hip'", "the tip of 'torso'"]
+    assert names[:3] == ["joint 'knee'", "joint 'hip'", "the chain's tip"]
     assert names.count("a cylinder of link 'thigh'") == 2  # both ends' rims
     assert names.count("a box of link 'torso'") == 8
     assert names.count("a sphere of link 'torso'") == 1
@@ -98,7 +99,7 @@ def test_a_run_falls_when_a_shape_is_below_the_ground_though_every_joint_is_abov
     q = np.array([np.pi / 2, 1.2, 1.5])
     outline = link_outline(shaped.chain)
     assert np.all(shaped.joint_heights(q) >= 0.0)
-    assert outline.heights(q)[outline.names.index("the tip of 'torso'")] > 0.0
+    assert outline.heights(q)[outline.names.index("the chain's tip")] > 0.0
     lowest, part = outline.lowest(q)
     assert lowest < 0.0 and part == "a sphere of link 'torso'"
     watch = _ContactWatch(shaped, pinned=True)
@@ -109,3 +110,21 @@ def test_a_run_falls_when_a_shape_is_below_the_ground_though_every_joint_is_abov
     assert part in events[-1] and "below the ground (ground strike)" in events[-1]
     with pytest.raises(InfeasibleStateError, match=f"below the ground.*{part}"):
         check_initial_state(shaped, x, np.zeros(2))
+
+
+def test_the_plans_clearance_rows_are_the_outline_bounded_below(shaped):
+    """The rows a plan keeps: the outline's points at their exact heights, each cylinder's rim
+    within 1 % of its radius below its exact reach (smoothed), per upright tip height."""
+    outline = link_outline(shaped.chain)
+    q = ca.SX.sym("q", shaped.n_links)
+    rows = ca.Function("rows", [q], [clearance_expressions(shaped, q)])
+    upright = outline.heights(shaped.equilibrium[:3])[outline.names.index("the chain's tip")]
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        angles = rng.uniform(-2.5, 2.5, shaped.n_links)
+        planned = np.array(rows(angles)).ravel() * upright
+        exact = outline.heights(angles)
+        cylinder = np.any(outline.axes != 0.0, axis=1)
+        np.testing.assert_allclose(planned[~cylinder], exact[~cylinder], atol=1e-12)
+        assert np.all(planned[cylinder] <= exact[cylinder] + 1e-12)
+        assert np.all(planned[cylinder] >= exact[cylinder] - 0.01 * outline.radii[cylinder])

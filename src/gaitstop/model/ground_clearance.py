@@ -19,28 +19,44 @@ import numpy as np
 from gaitstop.model.planar_chain import PlanarChain
 from gaitstop.model.standing_model import StandingModel
 
-
-def _heights(offsets: list[np.ndarray], q, sin, cos) -> list:
-    """Heights above the foot of the end of each link (joint i + 1, then the tip)."""
-    angle, height, heights = 0.0, 0.0, []
-    for i, offset in enumerate(offsets):
-        angle = angle + q[i]
-        height = height + sin(angle) * offset[0] + cos(angle) * offset[1]
-        heights.append(height)
-    return heights
+RIM_SMOOTHING = 1e-4
+"""ε of the plans' cylinder-rim rows: their reach is at most 1 % of the radius too deep."""
+TIP = "the chain's tip"
+"""The outline's name of the tip: twice the last link's centre of mass from its joint."""
 
 
 def clearance_expressions(biped: StandingModel, q) -> ca.SX | ca.MX:
-    """(n,) heights of joints 1..n−1 and of the tip above the foot, / the upright tip height.
+    """Heights above the foot of the chain's outline, / the upright tip height.
 
-    ``q`` is a CasADi SX or MX vector of the chain's angles (link 0 from the
-    horizontal, then the joints).
+    One row per point of :func:`link_outline` (joints 1..n−1 and the tip
+    first): the point's height less its reach, a cylinder rim's
+    ``r √(1 − w_z² + ε)`` with ε = :data:`RIM_SMOOTHING` (differentiable where
+    the rim is level, and never above the exact reach), so a plan that keeps
+    these rows keeps the simulation's check. ``q`` is a CasADi SX or MX
+    vector of the chain's angles (link 0 from the horizontal, then the joints).
     """
-    chain = biped.chain
-    offsets = [chain.joint_positions[i + 1] for i in range(chain.n_links - 1)]
-    offsets.append(2.0 * chain.coms[-1])
-    upright = _heights(offsets, biped.equilibrium[: chain.n_links], np.sin, np.cos)[-1]
-    return ca.vertcat(*_heights(offsets, q, ca.sin, ca.cos)) / upright
+    outline = link_outline(biped.chain)
+    angles = [q[0]]
+    for i in range(1, biped.n_links):
+        angles.append(angles[-1] + q[i])
+    joints = [0.0]
+    for i in range(1, biped.n_links):
+        offset = outline.joint_offsets[i]
+        joints.append(
+            joints[-1] + ca.sin(angles[i - 1]) * offset[0] + ca.cos(angles[i - 1]) * offset[1]
+        )
+    rows = []
+    for link, (a, b), radius, axis in zip(
+        outline.links, outline.points, outline.radii, outline.axes
+    ):
+        sin, cos = ca.sin(angles[link]), ca.cos(angles[link])
+        reach = radius
+        if np.any(axis):
+            vertical = sin * axis[0] + cos * axis[2]
+            reach = radius * ca.sqrt(1.0 - vertical**2 + RIM_SMOOTHING)
+        rows.append(joints[link] + sin * a + cos * b - reach)
+    upright = outline.heights(biped.equilibrium[: biped.n_links])[outline.names.index(TIP)]
+    return ca.vertcat(*rows) / upright
 
 
 @dataclass(frozen=True)
@@ -139,7 +155,7 @@ def link_outline(chain: PlanarChain) -> LinkOutline:
     n = chain.n_links
     for i in range(1, n):
         add(i, (0.0, 0.0), 0.0, np.zeros(3), f"joint {chain.joint_names[i - 1]!r}")
-    add(n - 1, 2.0 * chain.coms[-1], 0.0, np.zeros(3), f"the tip of {chain.link_names[-1]!r}")
+    add(n - 1, 2.0 * chain.coms[-1], 0.0, np.zeros(3), TIP)
     for i, pairs in enumerate(chain.visuals):
         if i == 0:
             continue
