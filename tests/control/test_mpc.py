@@ -238,11 +238,24 @@ def test_a_start_plan_replaces_the_straight_line_and_leads_the_recovery(rabbit):
     mpc.start_plan = plan
     mpc.reset(x0, np.zeros(rabbit.n_inputs))
     z = np.concatenate([x0, np.zeros(rabbit.n_inputs)])
-    xs, us, _ = mpc._reference(0.0, z)
+    straight, (xs, us, _) = mpc._references(0.0, z)
+    np.testing.assert_array_equal(straight[0], mpc._straight_line(z)[0])
     k = 10
     np.testing.assert_array_equal(xs[0], z)
     expected = [np.interp(mpc.offsets[k], plan.times, column) for column in plan.states.T]
     np.testing.assert_allclose(xs[k, : 2 * rabbit.n_links], expected)
+    assert len(mpc._references(0.003, z)) == 1  # offered once
+    # A start plan usable only after an asynchronous planner's compute time: before it the
+    # MPC's own warm start alone, then the plan sampled from that time on, once.
+    mpc.start_plan_time = 0.2
+    mpc.reset(x0, np.zeros(rabbit.n_inputs))
+    assert len(mpc._references(0.1, z)) == 1
+    _, (late, _, _) = mpc._references(0.2, z)
+    expected = [np.interp(0.2 + mpc.offsets[k], plan.times, column) for column in plan.states.T]
+    np.testing.assert_allclose(late[k, : 2 * rabbit.n_links], expected)
+    assert len(mpc._references(0.203, z)) == 1
+    with pytest.raises(SettingError, match="start_plan_time"):
+        MPCController(rabbit, mpc.actuators, 1e-3, start_plan_time=-1.0)
     result = gaitstop.stabilize(
         rabbit, x0, initial_torque=np.zeros(2), start_plan=plan, stop_on_convergence=True
     )

@@ -45,6 +45,7 @@ from gaitstop.ddp.compiled_ilqr import CompiledILQR
 from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.numbers import is_real
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.time_scale import speed_ratio
 from gaitstop.protocols import ControllerLog, DDPActivation, Switch
@@ -201,6 +202,12 @@ class MPCController:
         run improves it and the straight line alike and keeps the cheaper (a
         plan from a prediction the run's state has left can be the worse
         start).
+    start_plan_time : float
+        s into the run from which the start plan can be used (an asynchronous
+        planner's compute time; 0: at once). Until then the MPC plans from
+        the straight line; the first replan after it improves the start plan,
+        sampled from that time on, beside the MPC's own plan and keeps the
+        cheaper.
     library : PlanLibrary, optional
         Plans computed ahead (:class:`~gaitstop.oracle.library.RecoveryLibrary`):
         at every reset the start plan is the one nearest the initial state.
@@ -208,6 +215,7 @@ class MPCController:
     Attributes
     ----------
     start_plan : Plan or None
+    start_plan_time : float
     library_distance : float
         Scaled distance from the run's initial state to the library plan's start
         (∞ without a library).
@@ -235,9 +243,13 @@ class MPCController:
         settings: MPCSettings | None = None,
         start_plan: Plan | None = None,
         library: PlanLibrary | None = None,
+        start_plan_time: float = 0.0,
     ):
         self.biped, self.actuators, self.period = biped, actuators, period
         self.start_plan = start_plan
+        if not (is_real(start_plan_time) and start_plan_time >= 0.0):
+            raise SettingError("start_plan_time", start_plan_time, "a finite time >= 0 s")
+        self.start_plan_time = float(start_plan_time)
         self.library = library
         self.settings = settings = settings or MPCSettings.for_robot(biped)
         if actuators.ideal:
@@ -300,6 +312,7 @@ class MPCController:
         self.log = ControllerLog(activations={mode: 0 for mode in MPC_MODES})
         self.log.activations[PLANNER] = 1
         self._startup_left = self.settings.startup_iterations
+        self._start_offered = False
         self.filter.reset()
         self._estimating = False
         self._applied = self.torque.copy()
@@ -308,17 +321,32 @@ class MPCController:
             self._pending.result()  # a planner thread's replan of the last run: let it finish
         self._pending = None
 
+    def _references(self, t: float, z: np.ndarray) -> list[tuple]:
+        """The warm starts a replan at t improves (it keeps the cheapest result).
+
+        The MPC's own (:meth:`_reference`), and once, at the first replan from
+        :attr:`start_plan_time` on, the start plan at the new nodes (its end
+        held beyond).
+        """
+        references = [self._reference(t, z)]
+        if (
+            self.start_plan is not None
+            and not self._start_offered
+            and t >= self.start_plan_time - 0.5 * self.period
+        ):
+            self._start_offered = True
+            gains = np.tile(self.lqr_gain, (self.settings.horizon, 1, 1))
+            references.append((*self._start_reference(t + self.offsets, z), gains))
+        return references
+
     def _reference(self, t: float, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The warm start at time t: the last plan at the new nodes, or a straight line.
 
-        Without a plan: the start plan at the new nodes when there is one
-        (its end held beyond), else the straight line (:meth:`_straight_line`;
-        the defects are the solver's to close). Beyond the end of the last
-        plan: its final state, u* and the LQR gain.
+        Without a plan, the straight line (:meth:`_straight_line`; the
+        defects are the solver's to close). Beyond the end of the last plan:
+        its final state, u* and the LQR gain.
         """
         N, u_star = self.settings.horizon, self.biped.equilibrium_input
-        if self.plan is None and self.start_plan is not None:
-            return (*self._start_reference(t + self.offsets, z), np.tile(self.lqr_gain, (N, 1, 1)))
         if self.plan is None:
             return self._straight_line(z)
         plan = self.plan
@@ -365,9 +393,7 @@ class MPCController:
         """The replan from the state z measured at t, and its record."""
         started = time.perf_counter()
         self._startup_left = max(self._startup_left - 1, 0)
-        references = [self._reference(t, z)]
-        if self.plan is None and self.start_plan is not None:
-            references.append(self._straight_line(z))
+        references = self._references(t, z)
         schedule = copy.copy(self.schedule)
         best = None
         for reference in references:
