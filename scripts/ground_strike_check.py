@@ -1,92 +1,120 @@
-"""How many committed sweep successes pass a joint through the floor (the ground-strike check).
+"""How many committed sweep successes put some part of the robot through the floor?
 
-The plants know no contact but the foot's, so before the simulation checked
-the joints' heights a recovery could fold the chain through the ground and
-still count as a success. This reruns a sample of the committed RABBIT sweep's
-nominal cases (the first ``--states`` states of every level, pinned foot,
-zero initial torque) with the check, and compares each case's success with
-the committed row's. Writes scripts/results/ground_strike.md and
-ground_strike.csv (the rerun's table).
+The plants know no contact but the foot's, so the simulation ends a run as a
+fall ("ground strike") when any part of the chain is below the ground: since
+this check's second version, the whole outline
+(:func:`~gaitstop.model.ground_clearance.link_outline`: joints, the tip and the
+URDF visuals' boxes, spheres and cylinders above link 0), where the first
+watched the joints only. This reruns every nominal success of the committed
+RABBIT sweep (pinned foot, zero initial torque) of the given controllers with
+today's check and says, per controller and level, how many still succeed, how
+many now end in a strike of a shape or the tip (the outline's addition) and
+how many fail otherwise (a closed-loop run can flip with the CPU's rounding:
+counted apart, not blamed on the check). Writes scripts/results/ground_strike.md
+and ground_strike.csv.
 
-Usage: python scripts/ground_strike_check.py [--states 12] [--controllers mpc,switching]
-       [--workers 2]
+Usage: python scripts/ground_strike_check.py [--controllers mpc,switching] [--workers 2]
+       [--limit N]  (the first N successes of each controller: a quick check)
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from gaitstop.model.loader import load_biped
+from gaitstop.recovery.stabilize import stabilize
 from gaitstop.studies.results import results_directory
-from gaitstop.sweep import read_table, run_sweep, sweep_cases
+from gaitstop.sweep import nominal_start, read_table
+from gaitstop.sweep.runner import RUN_DURATION
+from gaitstop.sweep.states import post_impact_state
 
 RESULTS = results_directory(__file__)
 COMMITTED = Path(__file__).resolve().parent / "results" / "sweep_rabbit.csv"
-LEVELS = (0.25, 0.5, 1.0, 1.5, 2.0)
+STRIKE = "below the ground (ground strike)"
 
 
-def _true(value) -> bool:
-    """A table's success cell (a bool, or its text as read back from the CSV)."""
-    return str(value) == "True"
+def rerun(case: tuple[str, float, int]) -> dict:
+    """One committed success rerun: its outcome and, for a strike, the part below the ground."""
+    controller, level, index = case
+    biped = load_biped("rabbit")
+    result = stabilize(
+        biped,
+        post_impact_state(biped, level, index),
+        controller=controller,
+        duration=RUN_DURATION,
+        stop_on_convergence=True,
+    )
+    struck = next((e for e in result.events if STRIKE in e), "")
+    part = struck.partition(": ")[2].rpartition(" m below")[0].rsplit(" ", 1)[0]
+    return {
+        "controller": controller,
+        "level": level,
+        "index": index,
+        "success": result.success,
+        "outcome": result.outcome,
+        "fall_cause": result.fall_cause or "",
+        "struck": part,
+    }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--states", type=int, default=12)
     parser.add_argument("--controllers", default="mpc,switching")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--limit", type=int, default=None)
     arguments = parser.parse_args()
     controllers = arguments.controllers.split(",")
-    cases = sweep_cases("rabbit", controllers, LEVELS, arguments.states)
+    successes = [
+        (row["controller"], float(row["level"]), int(row["index"]))
+        for row in read_table(COMMITTED)
+        if row["controller"] in controllers
+        and nominal_start(row)
+        and row["plant"] == "pinned"
+        and row["success"] == "True"
+    ]
+    cases = [
+        case
+        for controller in controllers
+        for case in [c for c in successes if c[0] == controller][: arguments.limit]
+    ]
     started = time.perf_counter()
-    rows = run_sweep(cases, RESULTS / "ground_strike.csv", workers=arguments.workers)
+    with ProcessPoolExecutor(arguments.workers) as pool:
+        rows = list(pool.map(rerun, cases))
     elapsed = time.perf_counter() - started
-    committed = {row["key"]: row for row in read_table(COMMITTED)}
+    with open(RESULTS / "ground_strike.csv", "w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
     lines = [
-        "# Committed RABBIT sweep successes that pass a joint through the floor",
+        "# Committed RABBIT sweep successes that put a part of the robot through the floor",
         "",
-        f"Command: `python scripts/ground_strike_check.py --states {arguments.states} "
-        f"--controllers {arguments.controllers} --workers {arguments.workers}` "
-        f"({len(rows)} runs, {elapsed / 60:.0f} min).",
+        f"Command: `python scripts/ground_strike_check.py --controllers {arguments.controllers}"
+        f" --workers {arguments.workers}"
+        + (f" --limit {arguments.limit}" if arguments.limit else "")
+        + f"` ({len(rows)} runs, {elapsed / 60:.0f} min). See the"
+        " script's docstring: every nominal pinned-foot success of `sweep_rabbit.csv`, rerun"
+        " with the outline check (joints, tip, the visuals' shapes above link 0).",
         "",
-        "Each case is a committed nominal case of `sweep_rabbit.csv` (pinned foot, zero",
-        "initial torque), rerun with the simulation's ground-strike check: a run falls",
-        '("ground strike") the moment a joint of the chain is below the ground.',
-        "",
-        "| controller | level (rad/s) | cases | committed successes | successes with the check"
-        " | ground strikes |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| controller | level (rad/s) | committed successes | still successes"
+        " | strikes of a joint | strikes of a shape or the tip | other failures |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
-    totals = {}
     for controller in controllers:
-        for level in LEVELS:
-            chosen = [
-                r for r in rows if r["controller"] == controller and float(r["level"]) == level
-            ]
-            before = sum(_true(committed[r["key"]]["success"]) for r in chosen)
-            after = sum(_true(r["success"]) for r in chosen)
-            strikes = sum(r["fall_cause"] == "ground strike" for r in chosen)
+        for level in sorted({level for _, level, _ in cases}):
+            mine = [r for r in rows if r["controller"] == controller and r["level"] == level]
+            joint = sum(r["struck"].startswith("joint") for r in mine)
+            shape = sum(bool(r["struck"]) and not r["struck"].startswith("joint") for r in mine)
+            won = sum(r["success"] for r in mine)
             lines.append(
-                f"| {controller} | {level:g} | {len(chosen)} | {before} | {after} | {strikes} |"
+                f"| {controller} | {level:g} | {len(mine)} | {won} | {joint} | {shape}"
+                f" | {len(mine) - won - joint - shape} |"
             )
-            total = totals.setdefault(controller, [0, 0, 0])
-            total[0] += len(chosen)
-            total[1] += before
-            total[2] += after
-    lines += ["", "## Findings", ""]
-    for controller, (count, before, after) in totals.items():
-        lines.append(
-            f"- {controller}: {before}/{count} successes in the committed table, {after}/{count}"
-            f" with the ground-strike check ({before - after} of the committed successes went"
-            " through the floor)."
-        )
-    lines += [
-        "",
-        "The committed sweep tables (`sweep_*.md`, `robots.md`, `terminal_cost.md`) were",
-        "measured before the check: a controller's rates there count such recoveries and",
-        "are overstated by the share above until they are rerun.",
-    ]
+    parts = sorted({r["struck"] for r in rows if r["struck"]})
+    lines += ["", "Parts that struck: " + (", ".join(parts) if parts else "none") + "."]
     (RESULTS / "ground_strike.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -110,6 +110,13 @@ EXPERIMENTS = (
         ("--robot", "rabbit", "--per-level", "1", "--workers", "1"),
     ),
     Experiment(
+        "What bounds the MPC's basin: its misses with each limitation lifted",
+        "basin_bounds.py",
+        ("--workers", "2"),
+        "basin_bounds_rabbit.md",
+        ("--workers", "1", "--limit", "1"),
+    ),
+    Experiment(
         "The recovery library: the MPC from its nearest plan on unseen states",
         "library_study.py",
         ("--library-states", "20", "--states", "30", "--workers", "2"),
@@ -180,9 +187,9 @@ EXPERIMENTS = (
     Experiment(
         "Ground strikes: does a recovered run go through the floor?",
         "ground_strike_check.py",
-        ("--states", "12", "--controllers", "mpc,switching", "--workers", "1"),
+        ("--controllers", "mpc,switching", "--workers", "2"),
         "ground_strike.md",
-        ("--states", "1", "--controllers", "mpc", "--workers", "1"),
+        ("--controllers", "mpc", "--workers", "1", "--limit", "1"),
     ),
     Experiment(
         "RABBIT's walking gaits (HZD, Poincaré check)",
