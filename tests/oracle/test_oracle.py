@@ -173,8 +173,9 @@ def test_bad_settings_and_states_raise_typed_errors(rabbit):
 
 def test_a_plan_whose_tracking_fails_is_solved_again_with_a_wider_margin(rabbit, monkeypatch):
     """A slip of the tracking retries the same start, warm-started, at each retry margin
-    until a solve gives no plan; each wider margin keeps the plan's GRF further inside."""
-    from gaitstop.oracle.collocation import RecoverabilityOracle
+    until a solve gives no plan; each wider margin keeps the plan's GRF further inside (a
+    plan that leaves the cone between its nodes is widened untracked, as the next test says)."""
+    from gaitstop.oracle.collocation import BETWEEN_NODES, RecoverabilityOracle
 
     settings = OracleSettings(starts=((1.0, "braking"),), retry_factors=(3.0, 8.0), escalation=())
     oracle = RecoverabilityOracle(rabbit, settings)
@@ -189,7 +190,9 @@ def test_a_plan_whose_tracking_fails_is_solved_again_with_a_wider_margin(rabbit,
     assert verdict.status == "unknown" and verdict.starts_tried == 1
     margins = [report.margin for report in verdict.starts]
     assert margins == [5.0, 15.0, 40.0][: len(margins)] and len(plans) >= 2
-    assert all(report.outcome == "tracking fell (slip)" for report in verdict.starts[: len(plans)])
+    outcomes = [report.outcome for report in verdict.starts]
+    assert all(outcome in ("tracking fell (slip)", BETWEEN_NODES) for outcome in outcomes[:-1])
+    assert outcomes.count("tracking fell (slip)") == len(plans)
     G, h = rabbit.friction_cone.inequalities()
     slack = [np.min((h - plan.grf @ G.T) / np.linalg.norm(G, axis=1)) for plan in plans]
     assert all(wider > narrower for narrower, wider in zip(slack, slack[1:]))
