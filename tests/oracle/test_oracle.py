@@ -278,3 +278,23 @@ def test_a_search_that_finds_nothing_escalates_to_the_thorough_one(rabbit):
 def test_bad_homotopy_and_escalation_settings_are_typed_errors(bad):
     with pytest.raises(SettingError):
         OracleSettings(**bad)
+
+
+def test_a_models_oracles_live_and_die_with_it():
+    """Built oracles are kept on the model (reused), never beyond it, and not pickled."""
+    import gc
+    import pickle
+    import weakref
+
+    from gaitstop.oracle.collocation import oracle_for
+
+    biped = gaitstop.load_biped("acrobot")
+    oracle = oracle_for(biped)
+    assert (
+        oracle_for(biped) is oracle and oracle_for(biped, OracleSettings(margin=9.0)) is not oracle
+    )
+    assert pickle.loads(pickle.dumps(biped)).cache == {}
+    gone = weakref.ref(biped)
+    del biped, oracle
+    gc.collect()
+    assert gone() is None

@@ -79,6 +79,9 @@ class StandingModel:
     equilibrium_input : numpy.ndarray
         The torques u* holding x* (gravity compensation; zero when every
         link's centre of mass lies on its axis).
+    cache : dict
+        Objects built from this model and kept with it, so that they live and
+        die with it (the recoverability oracles of :func:`gaitstop.oracle.oracle_for`).
     """
 
     def __init__(self, chain: PlanarChain, gravity: float, friction_cone: FrictionCone):
@@ -87,6 +90,7 @@ class StandingModel:
         self.friction_cone = friction_cone
         self.pin_model = build_fixed_base_model(chain, self.gravity)
         self._data = self.pin_model.createData()
+        self.cache: dict = {}
         self.n_links = chain.n_links
         self.n_inputs = self.n_links - 1
         self.total_mass = float(np.sum(chain.masses))
@@ -100,6 +104,10 @@ class StandingModel:
         self.equilibrium_input = pin.computeGeneralizedGravity(
             self.pin_model, self._data, self.equilibrium[: self.n_links]
         )[1:].copy()
+
+    def __getstate__(self) -> dict:
+        """The model without its cache (a copy sent to a worker builds its own)."""
+        return {**self.__dict__, "cache": {}}
 
     @property
     def name(self) -> str:

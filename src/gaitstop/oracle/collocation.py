@@ -72,7 +72,6 @@ over many states is in ``scripts/results/oracle_strength_rabbit.md``.
 from __future__ import annotations
 
 import time
-import weakref
 from dataclasses import dataclass, field, fields, replace
 
 import casadi as ca
@@ -942,8 +941,10 @@ class RecoverabilityOracle:
         return report, solution, plan, settling
 
 
-_ORACLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-"""Built oracles per biped, then per settings: the one-call form reuses them."""
+ORACLES = "recoverability oracles"
+"""The key of a biped's built oracles (per settings) in ``StandingModel.cache``: kept on the
+model, they die with it (a module-level table keyed by the model kept every model alive
+through its oracles, a few hundred MB each)."""
 
 
 def oracle_for(
@@ -951,7 +952,7 @@ def oracle_for(
 ) -> RecoverabilityOracle:
     """The :class:`RecoverabilityOracle` of (biped, settings), built on first use."""
     settings = settings or OracleSettings()
-    built = _ORACLES.setdefault(biped, {})
+    built = biped.cache.setdefault(ORACLES, {})
     if settings not in built:
         built[settings] = RecoverabilityOracle(biped, settings)
     return built[settings]
