@@ -22,6 +22,11 @@ convergence) with one limitation of the default MPC lifted at a time:
   tightened cone (its start-plan settings, :func:`mpc_plan_settings`, with
   the thorough second search), also solved at reset.
 
+- ``MPC-cone plan from d s``: that plan usable only d s into the run
+  (``MPCController.start_plan_time``: an asynchronous planner that took d s;
+  until then the default MPC from the straight line): the latency budget of
+  a start plan computed on line.
+
 The last column says for how many states that plan exists at all: whether
 the MPC's margins (sized for ±10 % mass and μ − 0.05) admit a recovery.
 Writes ``basin_bounds_rabbit.md`` and ``.csv``.
@@ -34,6 +39,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import functools
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
@@ -42,7 +48,8 @@ from gaitstop.control.mpc import MPCSettings, planner_grid
 from gaitstop.model.loader import load_biped
 from gaitstop.oracle.collocation import THOROUGH_SEARCH, recoverability
 from gaitstop.oracle.library import cached_library, mpc_plan_settings
-from gaitstop.recovery.stabilize import stabilize
+from gaitstop.recovery.factory import make_controller
+from gaitstop.sim.simulate import simulate
 from gaitstop.studies.results import results_directory
 from gaitstop.sweep import ORACLE, nominal_start, read_table
 from gaitstop.sweep.states import post_impact_state
@@ -57,7 +64,13 @@ SETTINGS = {
     "converged": CONVERGED,
     "converged, 1.2 s": dict(intervals=planner_grid() + (0.04,) * 12, **CONVERGED),
 }
-STARTS = ("library", "true-cone plan", "MPC-cone plan")
+DELAYS = (0.05, 0.2)
+STARTS = (
+    "library",
+    "true-cone plan",
+    "MPC-cone plan",
+    *(f"MPC-cone plan from {delay:g} s" for delay in DELAYS),
+)
 MPC_CONE = "a plan in the MPC's cone exists"
 COLUMNS = (*SETTINGS, *STARTS)
 
@@ -87,24 +100,26 @@ def _outcome(result) -> str:
     return "ok" if result.success else (result.fall_cause or result.outcome)
 
 
+@functools.cache
+def _biped():
+    """The robot, once per worker process (its oracles and controllers built once)."""
+    return load_biped(ROBOT)
+
+
 def run_state(state: tuple[float, int]) -> dict:
     """Every column's outcome from one state, and whether the MPC's cone admits a plan."""
     started = time.perf_counter()
-    biped = load_biped(ROBOT)
+    biped = _biped()
     x0 = post_impact_state(biped, *state)
     base = MPCSettings.for_robot(biped)
     row = {"level": state[0], "index": state[1]}
 
-    def run(settings=base, start_plan=None) -> str:
+    def run(settings=base, start_plan=None, start_plan_time: float = 0.0) -> str:
+        fields = {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)}
+        controller = make_controller(biped, "mpc", **fields)
+        controller.start_plan, controller.start_plan_time = start_plan, start_plan_time
         return _outcome(
-            stabilize(
-                biped,
-                x0,
-                settings=settings,
-                start_plan=start_plan,
-                duration=DURATION,
-                stop_on_convergence=True,
-            )
+            simulate(biped, controller, x0, duration=DURATION, stop_on_convergence=True)
         )
 
     for name, changes in SETTINGS.items():
@@ -115,6 +130,10 @@ def run_state(state: tuple[float, int]) -> dict:
     for column, settings in (("true-cone plan", None), ("MPC-cone plan", inside)):
         verdict = recoverability(biped, x0, settings=settings)
         row[column] = run(start_plan=verdict.plan) if verdict.plan else "no plan"
+    for delay in DELAYS:
+        row[f"MPC-cone plan from {delay:g} s"] = (
+            run(start_plan=verdict.plan, start_plan_time=delay) if verdict.plan else "no plan"
+        )
     row[MPC_CONE] = verdict.status
     row["wall_s"] = round(time.perf_counter() - started, 1)
     return row
