@@ -9,8 +9,9 @@ watched the joints only. This reruns every nominal success of the committed
 RABBIT sweep (pinned foot, zero initial torque) of the given controllers with
 today's check and says, per controller and level, how many still succeed, how
 many now end in a strike of a shape or the tip (the outline's addition) and
-how many fail otherwise (a closed-loop run can flip with the CPU's rounding:
-counted apart, not blamed on the check). Writes scripts/results/ground_strike.md
+how many fail otherwise (the MPC's clearance rows are that outline too since,
+which changes its plans, and a closed-loop run can flip with the CPU's
+rounding: counted apart, not blamed on the check). Writes scripts/results/ground_strike.md
 and ground_strike.csv.
 
 Usage: python scripts/ground_strike_check.py [--controllers mpc,switching] [--workers 2]

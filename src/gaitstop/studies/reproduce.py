@@ -187,7 +187,7 @@ EXPERIMENTS = (
     Experiment(
         "Ground strikes: does a recovered run go through the floor?",
         "ground_strike_check.py",
-        ("--controllers", "mpc,switching", "--workers", "2"),
+        ("--controllers", "mpc", "--workers", "1"),
         "ground_strike.md",
         ("--controllers", "mpc", "--workers", "1", "--limit", "1"),
     ),
