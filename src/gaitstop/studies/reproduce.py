@@ -110,13 +110,6 @@ EXPERIMENTS = (
         ("--robot", "rabbit", "--per-level", "1", "--workers", "1"),
     ),
     Experiment(
-        "What bounds the MPC's basin: its misses with each limitation lifted",
-        "basin_bounds.py",
-        ("--workers", "2"),
-        "basin_bounds_rabbit.md",
-        ("--workers", "1", "--limit", "1"),
-    ),
-    Experiment(
         "The recovery library: the MPC from its nearest plan on unseen states",
         "library_study.py",
         ("--library-states", "20", "--states", "30", "--workers", "2"),
