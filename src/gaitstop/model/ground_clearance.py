@@ -39,12 +39,7 @@ def clearance_expressions(biped: StandingModel, q) -> ca.SX | ca.MX:
     angles = [q[0]]
     for i in range(1, biped.n_links):
         angles.append(angles[-1] + q[i])
-    joints = [0.0]
-    for i in range(1, biped.n_links):
-        offset = outline.joint_offsets[i]
-        joints.append(
-            joints[-1] + ca.sin(angles[i - 1]) * offset[0] + ca.cos(angles[i - 1]) * offset[1]
-        )
+    joints = _link_origin_heights(outline.joint_offsets, angles, ca.sin, ca.cos)
     rows = []
     for link, (a, b), radius, axis in zip(
         outline.links, outline.points, outline.radii, outline.axes
@@ -96,7 +91,9 @@ class LinkOutline:
         """(K,) the lowest height above the foot each point reaches at configuration q, m."""
         q = np.asarray(q, dtype=float)
         angles = np.cumsum(q)
-        joint_heights = _link_origin_heights(self.joint_offsets, angles)
+        joint_heights = np.array(
+            _link_origin_heights(self.joint_offsets, angles, np.sin, np.cos), dtype=float
+        )
         theta = angles[self.links]
         sin, cos = np.sin(theta), np.cos(theta)
         centre = joint_heights[self.links] + sin * self.points[:, 0] + cos * self.points[:, 1]
@@ -115,13 +112,16 @@ class LinkOutline:
         return float(heights[index]), self.names[index]
 
 
-def _link_origin_heights(offsets: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Height of each link's joint (link 0's the pivot, 0) from the joints' offsets."""
-    heights = np.zeros(angles.size)
-    for i in range(1, angles.size):
+def _link_origin_heights(offsets: np.ndarray, angles, sin, cos) -> list:
+    """Height of each link's joint (link 0's the pivot, 0) from the joints' offsets.
+
+    ``angles`` are the links' world angles; ``sin``, ``cos`` numpy's or CasADi's.
+    """
+    heights = [0.0]
+    for i in range(1, len(angles)):
         offset = offsets[i]
-        heights[i] = (
-            heights[i - 1] + np.sin(angles[i - 1]) * offset[0] + np.cos(angles[i - 1]) * offset[1]
+        heights.append(
+            heights[-1] + sin(angles[i - 1]) * offset[0] + cos(angles[i - 1]) * offset[1]
         )
     return heights
 
