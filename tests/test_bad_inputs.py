@@ -1,5 +1,6 @@
 """The bad-input campaign of issue 13 as a table: each input gets its typed error, naming it."""
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -275,9 +276,53 @@ def test_a_robot_that_would_load_as_another_is_refused(change, error, message):
         lambda r, x0: gaitstop.Perturbation(inertia_scale=(1.0, -1.0, 1.0)),
         lambda r, x0: gaitstop.Perturbation(sensor_noise="1e-3"),
         lambda r, x0: gaitstop.Perturbation(measurement_delay=1.5),
+        lambda r, x0: gaitstop.MPCSettings(weights={"angle": 1.0}),
     ],
 )
 def test_numbers_given_as_text_or_in_the_wrong_kind_are_typed_errors(models, call):
     rabbit = models["rabbit"]
     with pytest.raises(gaitstop.GaitstopError):
         call(rabbit, gaitstop.scenario_state("thesis", rabbit))
+
+
+def _settings_classes():
+    from gaitstop.control.mpc import MPCSettings
+    from gaitstop.control.mpc_problem import PlannerWeights
+    from gaitstop.control.sqp_rti import SQPSettings
+    from gaitstop.control.supervisor import SwitchingSettings
+    from gaitstop.ddp.solver import SolverOptions
+    from gaitstop.oracle.collocation import OracleSettings
+    from gaitstop.termination.stopping_step import StoppingSpec
+    from gaitstop.walking.hzd.gait_optimisation import GaitSpec
+
+    return (
+        MPCSettings,
+        PlannerWeights,
+        SQPSettings,
+        SwitchingSettings,
+        SolverOptions,
+        OracleSettings,
+        StoppingSpec,
+        GaitSpec,
+    )
+
+
+@pytest.mark.parametrize(
+    "settings, field",
+    [
+        (cls, field.name)
+        for cls in _settings_classes()
+        for field in dataclasses.fields(cls)
+        if field.type in ("float", "int", "str")
+    ],
+)
+def test_every_settings_field_refuses_a_value_of_the_wrong_kind(settings, field):
+    """A number as text (or text as a number) is a SettingError naming the field."""
+    required = {  # a GaitSpec's speed: a valid value
+        f.name: 0.5
+        for f in dataclasses.fields(settings)
+        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+    }
+    given = 1 if settings.__dataclass_fields__[field].type == "str" else "1"
+    with pytest.raises(SettingError, match=f"^{field} = "):
+        settings(**{**required, field: given})

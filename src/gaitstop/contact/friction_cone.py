@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitstop.numbers import check_field_types
+
 
 @dataclass(frozen=True)
 class FrictionCone:
@@ -28,6 +30,7 @@ class FrictionCone:
     f_max: float = np.inf
 
     def __post_init__(self):
+        check_field_types(self)
         if not (np.isfinite(self.mu) and self.mu > 0.0):
             raise ValueError(f"friction coefficient mu must be positive and finite, got {self.mu}")
         if not self.f_max > 0.0:

@@ -45,9 +45,9 @@ from gaitstop.ddp.compiled_ilqr import CompiledILQR
 from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
-from gaitstop.model.numbers import is_real
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.time_scale import speed_ratio
+from gaitstop.numbers import check_field_types, is_real
 from gaitstop.protocols import ControllerLog, DDPActivation, Switch
 
 PLANNER, FILTER = "MPC", "filter"
@@ -113,6 +113,7 @@ class MPCSettings:
     planning: str = "inline"
 
     def __post_init__(self):
+        check_field_types(self)
         if self.planning not in PLANNING:
             raise SettingError("planning", self.planning, f"choose from {PLANNING}")
         if not (np.isfinite(self.measurement_noise) and self.measurement_noise >= 0.0):

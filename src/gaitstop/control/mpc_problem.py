@@ -32,6 +32,7 @@ from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
+from gaitstop.numbers import check_field_types
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,7 @@ class PlannerWeights:
     clearance_relaxation: float = 0.01
 
     def __post_init__(self):
+        check_field_types(self)
         if not (np.isfinite(self.terminal_command) and self.terminal_command > 0.0):
             raise SettingError("terminal_command", self.terminal_command, "must be finite and > 0")
         for name in ("angle", "velocity", "command", "barrier", "clearance_barrier"):

@@ -44,6 +44,7 @@ from scipy import sparse
 from gaitstop.codegen import BufferedFunction, compile_function
 from gaitstop.control.mpc_problem import StandingRows
 from gaitstop.errors import SettingError
+from gaitstop.numbers import check_field_types
 
 OPTIMISATION_FLAGS = ("-O1", "-shared", "-fPIC")
 REGULARISATION = 1e-9
@@ -78,6 +79,7 @@ class SQPSettings:
     max_iterations: int = 200
 
     def __post_init__(self):
+        check_field_types(self)
         for name in ("violation_weight", "violation_curvature", "tolerance"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0.0):

@@ -35,6 +35,7 @@ from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.time_scale import speed_ratio
+from gaitstop.numbers import check_field_types
 from gaitstop.protocols import BALANCING, DDP, GRF, ControllerLog, DDPActivation, Switch
 
 
@@ -85,6 +86,7 @@ class SwitchingSettings:
     ddp_solver: str = "python"
 
     def __post_init__(self):
+        check_field_types(self)
         for name in ("margin", "exit_margin", "safety_margin", "ddp_margin", "ddp_control_weight"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):

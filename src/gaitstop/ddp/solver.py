@@ -37,6 +37,7 @@ from gaitstop.ddp.inner_box import inner_box
 from gaitstop.ddp.polytope_qp import PolytopeQP
 from gaitstop.ddp.problem import ShootingProblem
 from gaitstop.ddp.result import DDPResult, Status
+from gaitstop.numbers import check_field_types
 
 VARIANTS = ("box", "polytope")
 NON_FINITE = "non-finite"
@@ -97,6 +98,7 @@ class SolverOptions:
     bound_feedback: bool = True
 
     def __post_init__(self):
+        check_field_types(self)
         if self.variant not in VARIANTS:
             raise ValueError(f"unknown DDP variant {self.variant!r}; choose from {VARIANTS}")
         if self.regularisation not in REGULARISATIONS:

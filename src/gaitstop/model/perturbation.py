@@ -24,8 +24,8 @@ import numpy as np
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
-from gaitstop.model.numbers import is_real
 from gaitstop.model.standing_model import StandingModel
+from gaitstop.numbers import is_real
 
 
 def _scales(name: str, value, n_links: int) -> np.ndarray:

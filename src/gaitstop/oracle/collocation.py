@@ -86,6 +86,7 @@ from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
+from gaitstop.numbers import check_field_types
 from gaitstop.oracle.shooting import ShootingNLP, build_shooting, shooting_guess, shooting_nodes
 
 FOUND = "found"
@@ -236,6 +237,7 @@ class OracleSettings:
     print_level: int = 0
 
     def __post_init__(self):
+        check_field_types(self)
         positive = {
             "horizon_time": self.horizon_time,
             "actuator_bandwidth": self.actuator_bandwidth,

@@ -16,9 +16,9 @@ import numpy as np
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.ground_clearance import link_outline
-from gaitstop.model.numbers import is_real
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, state_error
+from gaitstop.numbers import is_real
 from gaitstop.protocols import HELD, SLIP, TIME_RESOLUTION, Plant
 from gaitstop.sim.plant import PinnedFootPlant
 from gaitstop.sim.result import StabilizeResult

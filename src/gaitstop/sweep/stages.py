@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gaitstop.errors import SettingError
+from gaitstop.numbers import check_field_types
 from gaitstop.sweep.cases import PERTURBATIONS, SweepCase
 from gaitstop.sweep.runner import ORACLE, read_table, run_sweep, sweep_cases
 from gaitstop.sweep.states import SLICE_SIDE
@@ -77,6 +78,7 @@ class SweepProtocol:
     controllers: tuple[str, ...] = field(default=CONTROLLERS)
 
     def __post_init__(self):
+        check_field_types(self)
         for name in ("states", "robust_states", "torque_states", "knife_states"):
             if getattr(self, name) < 1:
                 raise SettingError(name, getattr(self, name), "at least 1 state per level")

@@ -53,6 +53,7 @@ import numpy as np
 from gaitstop.errors import SettingError
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
+from gaitstop.numbers import check_field_types
 from gaitstop.termination.legs_together import LegsTogether
 from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
 from gaitstop.walking.hzd.zero_dynamics import ZeroDynamics, cumulative_simpson
@@ -133,6 +134,7 @@ class StoppingSpec:
     max_iterations: int = 200
 
     def __post_init__(self):
+        check_field_types(self)
         if self.degree < 5:
             raise SettingError("degree", self.degree, "a Bézier degree ≥ 5")
         if self.intervals < 2:

@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 from gaitstop.errors import SettingError
+from gaitstop.numbers import check_field_types
 from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
 from gaitstop.walking.hzd.zero_dynamics import ZeroDynamics, cumulative_simpson
 from gaitstop.walking.model.walker import Walker
@@ -95,6 +96,7 @@ class GaitSpec:
     step_length_guess: float = 0.4
 
     def __post_init__(self):
+        check_field_types(self)
         if not self.speed > 0.0:
             raise SettingError("speed", self.speed, "a walking speed > 0 m/s")
         if self.degree < 4:

@@ -1,0 +1,50 @@
+"""What counts as a number in a setting: a real number, not a bool, not text."""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+
+import numpy as np
+
+from gaitstop.errors import SettingError
+
+
+def is_real(value) -> bool:
+    """Whether ``value`` is a real number (int, float, numpy), not a bool or a digit string."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
+def is_whole(value) -> bool:
+    """Whether ``value`` is an integer (Python or numpy), not a bool."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def check_field_types(settings) -> None:
+    """Refuse a settings dataclass field of the wrong kind, before its ranges are checked.
+
+    A field annotated ``float`` takes a real number, ``int`` a whole number,
+    ``str`` text, and a field annotated with a class (or ``class | None``) an
+    instance of it; tuple fields are left to the class's own element checks.
+
+    Raises
+    ------
+    SettingError
+        Naming the field and the kind it takes (``"1.0"`` for a float, ``True``
+        for an int, a dict for a weights object).
+    """
+    hints = typing.get_type_hints(type(settings))
+    for field in dataclasses.fields(settings):
+        hint, value = hints[field.name], getattr(settings, field.name)
+        if hint is float and not is_real(value):
+            raise SettingError(field.name, value, "a real number")
+        if hint is int and not is_whole(value):
+            raise SettingError(field.name, value, "a whole number")
+        if hint is str and not isinstance(value, str):
+            raise SettingError(field.name, value, "text")
+        allowed = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
+        classes = tuple(c for c in allowed if isinstance(c, type) and c not in (float, int, str))
+        if classes and tuple not in classes and not isinstance(value, classes):
+            names = " or ".join("None" if c is type(None) else c.__name__ for c in classes)
+            raise SettingError(field.name, value, f"a {names}")
