@@ -19,6 +19,7 @@ PACKAGE = REPOSITORY / "src" / "gaitstop"
 
 FLOORS = (
     "errors",
+    "numbers",
     "codegen",
     "contact",
     "model",
