@@ -78,7 +78,7 @@ def run(case: tuple) -> dict:
         "outcome": result.outcome,
         "fall_cause": result.fall_cause or "",
         "success": result.success,
-        "settling_s": result.settling_time(),
+        "settling_s": result.settling_time,
     }
 
 

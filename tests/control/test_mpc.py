@@ -77,7 +77,7 @@ def test_mpc_recovers_a_state_the_switching_controller_drops(rabbit, mpc):
     assert switching.outcome == "fell"
     result = gaitstop.simulate(rabbit, mpc, x0, duration=6.0, stop_on_convergence=True)
     assert result.success, result.summary()
-    assert result.settling_time() < 5.0
+    assert result.settling_time < 5.0
     assert np.min(result.cone_margin) > 0.0
     # Without the planner's clearance rows this recovery folded the knee through the floor.
     n = rabbit.n_links

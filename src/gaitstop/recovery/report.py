@@ -14,7 +14,7 @@ from gaitstop.viz.scene_parts import DEFAULT_CAMERA
 
 def summary_dict(result, biped) -> dict:
     """The run's summary as plain data."""
-    settle = result.settling_time()
+    settle = result.settling_time
     return {
         "robot": biped.name,
         "x0": result.x[0].tolist(),

@@ -14,6 +14,8 @@ from gaitstop.protocols import ControllerLog
 FALL_CAUSES = ("slip", "lift-off", "overload", "toppled", "ground strike")
 SLIP_TOLERANCE = 1e-3
 """m: a run whose foot slipped more than this is not a success (a free foot only)."""
+SETTLING_TOLERANCE = 1e-2
+"""‖x − x*‖ below which a run counts as settled (its ``settling_time``)."""
 
 
 @dataclass(repr=False)
@@ -141,14 +143,14 @@ class StabilizeResult:
 
     @property
     def contact_lost(self) -> bool:
-        """Whether the foot slipped or lifted (pinned: the GRF left the cone at some instant)."""
+        """Whether the foot slipped or lifted (with the foot pinned, the GRF left the cone once)."""
         if self.foot_pinned:
             return bool(np.any(self.contact != "held"))
         return bool(np.any(np.isin(self.contact, ("lift-off", "overload"))))
 
     @property
     def max_slip(self) -> float:
-        """Largest |slip| of the run, m."""
+        """Largest absolute slip of the run, m."""
         return float(np.max(np.abs(self.slip)))
 
     @property
@@ -168,8 +170,13 @@ class StabilizeResult:
         lost = np.flatnonzero(self.contact != "held")
         return None if lost.size == 0 else float(self.t[lost[0]])
 
-    def settling_time(self, tolerance: float = 1e-2) -> float | None:
-        """First time after which ‖x − x*‖ stays below ``tolerance`` (None if never)."""
+    @property
+    def settling_time(self) -> float | None:
+        """First time after which ‖x − x*‖ stays below 1e-2, s (None if never)."""
+        return self.time_to_settle(SETTLING_TOLERANCE)
+
+    def time_to_settle(self, tolerance: float) -> float | None:
+        """First time after which ‖x − x*‖ stays below ``tolerance``, s (None if never)."""
         error = np.linalg.norm(state_error(self.x, self.equilibrium), axis=1)
         outside = np.flatnonzero(error >= tolerance)
         if outside.size == 0:
@@ -189,7 +196,7 @@ class StabilizeResult:
         """A short human-readable table of the run."""
         activations = ", ".join(f"{mode} {count}" for mode, count in self.log.activations.items())
         ddp = self.log.ddp_activations
-        settle = self.settling_time()
+        settle = self.settling_time
         outcome = self.outcome + (f" ({self.fall_cause})" if self.fall_cause else "")
         lines = [
             f"outcome: {outcome} ({'success' if self.success else 'no success'})",

@@ -153,7 +153,7 @@ def _run_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict, du
         initial_torque=torque0,
         stop_on_convergence=True,
     )
-    settle = result.settling_time()
+    settle = result.settling_time
     first_loss = result.first_contact_loss_time()
     row.update(
         outcome=result.outcome,

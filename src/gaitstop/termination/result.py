@@ -240,7 +240,7 @@ class TerminationResult(StopRecord):
     @property
     def time_to_standstill(self) -> float | None:
         """From the stop command t_c until ‖x − x*‖ < 1e-2 for good, s (None: never)."""
-        settle = self.standing.settling_time(STANDSTILL_TOLERANCE)
+        settle = self.standing.time_to_settle(STANDSTILL_TOLERANCE)
         if settle is None:
             return None
         return float(self.touchdown_time - self.stop_command_time + settle)
