@@ -136,6 +136,27 @@ def test_a_rerun_skips_finished_cases_and_retries_errors(tmp_path, monkeypatch):
     assert len(lines) == 1 + len(cases) + 1
 
 
+def test_a_case_that_errs_again_is_retried_but_not_written_twice(tmp_path, monkeypatch):
+    table = tmp_path / "table.csv"
+    cases = sweep_cases("acrobot", ["balancing"], [0.5], 2)
+    real = runner.run_case
+
+    def failing_first(case, duration):
+        row = real(case, duration)
+        return dict(row, outcome="error", note="RuntimeError: x") if case == cases[0] else row
+
+    monkeypatch.setattr(runner, "run_case", failing_first)
+    for _ in range(3):
+        rows = run_sweep(cases, table, serial=True, duration=DURATION, progress=False)
+    assert [r["outcome"] for r in rows][0] == "error"
+    keys = [r["key"] for r in runner.read_table(table)]
+    assert sorted(keys) == sorted(c.key for c in cases)  # one row per case after 3 runs
+    monkeypatch.setattr(runner, "run_case", real)
+    rows = run_sweep(cases, table, serial=True, duration=DURATION, progress=False)
+    assert rows[0]["outcome"] != "error"  # fixed: its finished row is added and wins
+    assert len(runner.read_table(table)) == len(cases) + 1
+
+
 def test_report_and_cli(tmp_path):
     code = main(
         [

@@ -302,7 +302,8 @@ def run_sweep(
     ----------
     cases : iterable of SweepCase
     table : pathlib.Path
-        CSV results table; finished cases found in it are skipped.
+        CSV results table; finished cases found in it are skipped, errored ones
+        run again (a row is added only if the case no longer errs, or is new).
     scheduler : str, optional
         Address of a running Dask scheduler (``tcp://host:8786``); default a
         new LocalCluster.
@@ -329,13 +330,15 @@ def run_sweep(
     stream, writer, rows = _open_table(table)
     with stream:
         done = {row["key"]: row for row in rows if row["outcome"] != "error"}
+        errored = {row["key"] for row in rows if row["outcome"] == "error"}
         todo = [case for case in cases if case.key not in done]
         if not todo:
             return [done[case.key] for case in cases]
         with _progress(len(todo), progress) as bar:
             for row in _results(todo, duration, serial, scheduler, workers, progress):
-                writer.writerow(row)
-                stream.flush()
+                if row["outcome"] != "error" or row["key"] not in errored:
+                    writer.writerow(row)  # a case that errs again is not written twice
+                    stream.flush()
                 done[row["key"]] = _as_written(row)
                 bar.update(1)
     return [done[case.key] for case in cases]
