@@ -1,9 +1,12 @@
 """The figures' geometry and controller spans, checked against independent computations."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pinocchio as pin
 
-from gaitstop.viz.figures import mode_spans
+from gaitstop.protocols import ControllerLog, DDPActivation
+from gaitstop.viz.figures import lyapunov_series, mode_spans
 from gaitstop.viz.stick_figure import chain_points
 
 
@@ -25,3 +28,22 @@ def test_the_stick_figure_puts_every_joint_where_pinocchio_does(model):
         pin.forwardKinematics(model.pin_model, data, q)
         joints = np.array([placement.translation[[0, 2]] for placement in data.oMi[1:]])
         np.testing.assert_allclose(points[:-1], joints, atol=1e-12)
+
+
+def test_the_lyapunov_figure_draws_v_or_else_the_plans_cost():
+    log = ControllerLog()
+    log.ddp_activations = [
+        DDPActivation(0.0, 1, 1e-3, "planned", 40.0),
+        DDPActivation(0.02, 1, 1e-3, "planned", np.inf),  # a failed replan: not drawn
+        DDPActivation(0.04, 1, 1e-3, "planned", 12.0),
+    ]
+    t = np.arange(5) * 0.01
+    mpc_run = SimpleNamespace(t=t, lyapunov=np.full(5, np.nan), log=log)
+    times, values, name = lyapunov_series(mpc_run)
+    np.testing.assert_allclose(times, [0.0, 0.04])
+    np.testing.assert_allclose(values, [40.0, 12.0])
+    assert "plan cost" in name
+    switching_run = SimpleNamespace(t=t, lyapunov=np.linspace(1.0, 0.5, 5), log=log)
+    times, values, name = lyapunov_series(switching_run)
+    np.testing.assert_allclose(values, switching_run.lyapunov)
+    assert name == "V = ηᵀPη"

@@ -5,7 +5,8 @@
   triangle and F_max (Fig. 5.8);
 - :func:`plot_torques` — commanded and actual joint torques with their
   limits (Fig. 5.9);
-- :func:`plot_lyapunov` — V(t) with the active controller shaded (Fig. 5.5);
+- :func:`plot_lyapunov` — V(t) with the active controller shaded (Fig. 5.5), or
+  the MPC's plan cost at each replan (:func:`lyapunov_series`);
 - :func:`standard_figures` — the four at once.
 
 The time plots have a second panel on the first :data:`TRANSIENT_SPAN` s
@@ -157,7 +158,7 @@ def plot_joints(result, path: Path) -> Path:
 
 
 def draw_friction_triangle(axes, cone: FrictionCone, f_max: float, capped: bool) -> None:
-    """The cone |F_T| ≤ μ F_N in the (F_T, F_N) plane, cut at F_max when ``capped``."""
+    """The cone ‖F_T‖ ≤ μ F_N in the (F_T, F_N) plane, cut at F_max when ``capped``."""
     top = f_max
     label = f"friction cone |F_T| ≤ {cone.mu:g} F_N"
     axes.fill(
@@ -257,24 +258,49 @@ def plot_torques(result, path: Path) -> Path:
     return _finish_time_figure(figure, axes, result, "Joint torques (thesis Fig. 5.9)", path, 3)
 
 
+def lyapunov_series(result) -> tuple[np.ndarray, np.ndarray, str]:
+    """What the Lyapunov figure draws: times, values and their name.
+
+    V = ηᵀPη at every sample when the controller has it (the switching
+    controller), else the planner's cost J over its horizon at each replan
+    (the MPC has no V; its plan's cost is its cost-to-go).
+    """
+    if not np.all(np.isnan(result.lyapunov)):
+        return np.asarray(result.t), np.asarray(result.lyapunov), "V = ηᵀPη"
+    plans = [a for a in result.log.ddp_activations if np.isfinite(a.cost)]
+    return (
+        np.array([a.time for a in plans]),
+        np.array([a.cost for a in plans]),
+        "plan cost J over the horizon (at each replan)",
+    )
+
+
 def plot_lyapunov(result, path: Path) -> Path:
-    """V(t) on a log scale with the active controller shaded (Fig. 5.5)."""
+    """V(t) on a log scale with the active controller shaded (Fig. 5.5).
+
+    A run without V (the MPC's) shows its plan's cost at every replan
+    (:func:`lyapunov_series`).
+    """
+    times, values, name = lyapunov_series(result)
     figure, axes = _time_figure(1, 4.5)
     for panel in axes[0]:
         panel.semilogy(
-            result.t,
-            np.maximum(result.lyapunov, 1e-12),
+            times,
+            np.maximum(values, 1e-12),
             color="k",
             linewidth=1.0,
-            label="V = ηᵀPη",
+            drawstyle="default" if name.startswith("V") else "steps-post",
+            label=name,
         )
         for t, value in result.log.balancing_starts:
             panel.plot(t, value, "v", color="k", markersize=4)
     if result.log.balancing_starts:
         axes[0, 0].plot([], [], "v", color="k", markersize=4, label="V(t_2i): K_B phase starts")
-    axes[0, 0].set_ylabel("V = ηᵀPη")
+    axes[0, 0].set_ylabel(name.split(" (")[0])
     _finish_time_axes(axes, result)
     title = "Lyapunov function and active controller (thesis Fig. 5.5)"
+    if not name.startswith("V"):
+        title = "Planner's cost-to-go and active controller (an MPC run has no V)"
     return _finish_time_figure(figure, axes, result, title, path, 4)
 
 
