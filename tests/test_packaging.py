@@ -17,9 +17,18 @@ def test_pyproject_lists_every_package_of_the_source_tree():
         for folder in (source / "gaitstop").rglob("*")
         if folder.is_dir() and any(folder.glob("*.py"))
     } | {"gaitstop"}
-    data = {f"gaitstop.data.{kind}" for kind in ("urdf", "robots", "scripts")}
-    assert set(settings["packages"]) == packages | data
-    assert {settings["package-dir"][name] for name in data} == {"urdf", "robots", "scripts"}
+    kinds = ("urdf", "robots", "scripts")
+    data = {f"gaitstop.data.{kind}" for kind in kinds}
+    data_subfolders = {  # setuptools warns of (and may drop) a data folder it is not told of
+        f"gaitstop.data.{kind}." + ".".join(folder.relative_to(REPOSITORY / kind).parts)
+        for kind in kinds
+        for folder in (REPOSITORY / kind).rglob("*")
+        if folder.is_dir()
+        and folder.name != "__pycache__"
+        and not folder.is_relative_to(REPOSITORY / "scripts" / "results")  # not shipped
+    }
+    assert set(settings["packages"]) == packages | data | data_subfolders
+    assert {settings["package-dir"][name] for name in data} == set(kinds)
 
 
 PROBE = """
@@ -29,6 +38,7 @@ from gaitstop.studies.reproduce import SCRIPTS
 root = gaitstop.__file__.rsplit("/", 1)[0]
 assert data_directory("urdf").is_relative_to(root), data_directory("urdf")
 assert (SCRIPTS / "sweep_study.py").is_file() and SCRIPTS.is_relative_to(root)
+assert any((data_directory("robots") / "gaits").glob("*.json")), "the walkers' gaits"
 rabbit = gaitstop.load_biped("rabbit")
 assert rabbit.friction_cone.mu == 0.3 and rabbit.gravity == 9.8
 by_path = gaitstop.load_biped(data_directory("urdf") / "rabbit.urdf")
@@ -43,7 +53,7 @@ def test_a_wheel_installed_elsewhere_runs_the_built_in_robot(tmp_path):
     """Build the wheel, install it (no dependencies) into a folder of its own, and run
     RABBIT from there: the checkout's urdf/ and robots/ must not be needed."""
     wheels, target = tmp_path / "wheels", tmp_path / "site"
-    subprocess.run(
+    built = subprocess.run(
         [
             sys.executable,
             "-m",
@@ -58,8 +68,10 @@ def test_a_wheel_installed_elsewhere_runs_the_built_in_robot(tmp_path):
         ],
         check=True,
         capture_output=True,
+        text=True,
         cwd=tmp_path,
     )
+    assert "Warning" not in built.stderr, built.stderr  # an install prints no build warnings
     wheel = next(wheels.glob("gaitstop-*.whl"))
     subprocess.run(
         [
