@@ -128,7 +128,7 @@ class StandingModel:
 
     @property
     def velocity_limits(self) -> np.ndarray:
-        """Bounds of |q̇1..q̇_{n−1}|, shape (n−1,), rad/s (inf: none)."""
+        """Bounds of the joint speeds q̇1 … q̇_{n−1} in absolute value, (n−1,), rad/s (inf: none)."""
         if self.chain.velocity_limits is None:
             return np.full(self.n_inputs, np.inf)
         return self.chain.velocity_limits
