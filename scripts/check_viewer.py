@@ -6,6 +6,7 @@ lets it autoplay for a moment, then checks, and exits non-zero unless all hold:
 - the page has meshcat's canvas, the overlay's live readout (time, controller,
   cone margin, ‖x − x*‖) and the timeline with at least one span;
 - the animation is playing on its own (autoplay: its time advances);
+- played to its end, it holds the final pose (its time stays at the end);
 - the robot is on screen and framed: with the animation paused at its first
   frame, hiding the robot changes the pixels of a region at least
   ``MIN_ROBOT_HEIGHT`` of the frame's height and inside the frame;
@@ -61,6 +62,14 @@ def robot_extent(browser) -> tuple[float, float, bool]:
     return (rows.max() - rows.min()) / height, (columns.max() - columns.min()) / width, inside
 
 
+def final_pose_held(browser) -> tuple[float, float]:
+    """Play the last 0.2 s to the end: the animation's time after it ends, and its duration."""
+    duration = browser.execute_script("return viewer.animator.duration;")
+    browser.execute_script(f"viewer.animator.seek({duration} - 0.2); viewer.animator.play();")
+    time.sleep(1.0)
+    return browser.execute_script("return viewer.animator.actions[0].time;"), duration
+
+
 def main() -> int:
     page, shot = Path(sys.argv[1]).resolve(), Path(sys.argv[2]).resolve()
     failures = []
@@ -79,6 +88,7 @@ def main() -> int:
             'return document.getElementById("gaitstop-timeline").children.length;'
         )
         canvas = browser.execute_script('return document.querySelectorAll("canvas").length;')
+        held = final_pose_held(browser)
         height, width, inside = robot_extent(browser)
     finally:
         browser.quit()
@@ -94,6 +104,9 @@ def main() -> int:
         failures.append("timeline has no spans")
     if not second > first:
         failures.append("the animation does not autoplay")
+    print(f"after the end the animation is at {held[0]:.2f} s of {held[1]:.2f} s")
+    if held[0] < held[1] - 1e-6:
+        failures.append("the animation does not hold its final pose (it snapped back)")
     if height < MIN_ROBOT_HEIGHT or not inside:
         failures.append(f"robot not framed (height {height:.0%} < {MIN_ROBOT_HEIGHT:.0%} or cut)")
     video = shot.with_suffix(".gif")

@@ -64,8 +64,10 @@ def test_the_cone_reaches_f_max_in_the_arrows_scale_and_is_capped_only_when_boun
         height = cone["object"]["geometries"][0]["height"]
         top = model.friction_cone.f_max if capped else 2.0 * model.total_mass * model.gravity
         assert height == pytest.approx(top / scene.contact.newtons_per_metre)
-        weight_arrow = model.total_mass * model.gravity / scene.contact.newtons_per_metre
-        assert weight_arrow == pytest.approx(0.6 * scene.height)
+        weight = model.total_mass * model.gravity
+        weight_arrow = weight / scene.contact.newtons_per_metre
+        assert weight_arrow == pytest.approx(min(0.6, 0.9 * weight / top) * scene.height)
+        assert height <= 0.9 * scene.height * (1 + 1e-9)  # the F_max disc stays in the frame
 
 
 def test_the_page_has_a_timeline_of_the_switches_and_a_button_per_camera(tmp_path, models):
@@ -78,6 +80,7 @@ def test_the_page_has_a_timeline_of_the_switches_and_a_button_per_camera(tmp_pat
     for preset in CAMERA_PRESETS:
         assert f'id="gaitstop-camera-{preset}"' in page
     assert "F_max = 700 N" in page and "gaitstop-timeline" in page
+    assert "sphere above the robot, what is active" in page  # the marker is labelled
 
 
 def test_video_export_names_what_is_wrong_before_any_work(tmp_path, monkeypatch):

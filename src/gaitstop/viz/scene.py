@@ -242,6 +242,4 @@ def write_animation_html(result, biped, path: Path, camera: str = DEFAULT_CAMERA
     scene.set_camera(camera)
     timeline = scene.animate(result)
     title = f"{biped.name} standing recovery"
-    return write_page(
-        window, path, timeline, scene.height, biped.friction_cone, MODE_COLOURS, title
-    )
+    return write_page(window, path, timeline, scene.height, scene.contact, MODE_COLOURS, title)

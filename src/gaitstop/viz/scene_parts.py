@@ -2,7 +2,8 @@
 
 - :class:`ContactGlyphs` — the friction cone (drawn up to F_max, capped there)
   and the GRF arrow at a foot, in one scale: the robot's weight is an arrow
-  :data:`WEIGHT_ARROW_LENGTH` × the robot's height. Both sit just behind the
+  :data:`WEIGHT_ARROW_LENGTH` × the robot's height, shorter when the cone's
+  top would otherwise rise above :data:`CONE_TOP_FRACTION` of it. Both sit just behind the
   robot, seen from the side camera.
 - :class:`ModeMarker` — a sphere coloured by what is active.
 - :func:`set_camera` / :func:`camera_position` — the side, front and oblique
@@ -35,7 +36,10 @@ DEFAULT_CAMERA = "side"
 CAMERA_TARGET_FRACTION = 0.5
 """The camera looks at this fraction of the standing robot's height above the foot."""
 WEIGHT_ARROW_LENGTH = 0.6
-"""The robot's weight is drawn as an arrow this fraction of its height (behind it)."""
+"""The robot's weight is drawn as an arrow this fraction of its height (behind it)..."""
+CONE_TOP_FRACTION = 0.9
+"""... or shorter, so that the cone's top (F_max, or 2 m g) is at most this fraction of
+the robot's height above the foot: the camera frames the robot, and the F_max disc with it."""
 ARROWHEAD_FRACTION = 0.06
 """Length of the GRF arrow's head, as a fraction of the robot's height."""
 ARROW_COLOUR = 0xE0202A
@@ -60,11 +64,13 @@ class ContactGlyphs:
     """
 
     def __init__(self, root, cone, weight: float, height: float, radius: float, behind: float):
-        self.behind = behind
-        self.newtons_per_metre = weight / (WEIGHT_ARROW_LENGTH * height)
-        self.head_length = ARROWHEAD_FRACTION * height
+        self.behind, self.cone = behind, cone
         capped = bool(np.isfinite(cone.f_max))
         top = cone.f_max if capped else 2.0 * weight
+        self.weight_length = min(WEIGHT_ARROW_LENGTH, CONE_TOP_FRACTION * weight / top)
+        """The weight's arrow as a fraction of the robot's height."""
+        self.newtons_per_metre = weight / (self.weight_length * height)
+        self.head_length = ARROWHEAD_FRACTION * height
         self.cone_height = top / self.newtons_per_metre
         rim = cone.mu * self.cone_height
         root["cone/surface"].set_object(
@@ -188,16 +194,17 @@ def write_page(
     path: Path,
     timeline: dict,
     height: float,
-    cone,
+    contact: ContactGlyphs,
     colours: dict[str, str],
     title: str,
 ) -> Path:
     """Write the recorded scene as the offline page at ``path``, with every camera preset."""
     cameras = {preset: camera_position(preset, height) for preset in CAMERA_PRESETS}
+    f_max = contact.cone.f_max
     caption = {
         "title": title,
-        "weight_length": f"{WEIGHT_ARROW_LENGTH:g}",
-        "cap_text": f", red disc: F_max = {cone.f_max:g} N" if np.isfinite(cone.f_max) else "",
+        "weight_length": f"{contact.weight_length:.2g}",
+        "cap_text": f", red disc: F_max = {f_max:g} N" if np.isfinite(f_max) else "",
     }
     path = Path(path)
     path.write_text(window.html(timeline, cameras, colours, caption))

@@ -167,6 +167,4 @@ def write_termination_html(result, path: Path, camera: str = DEFAULT_CAMERA) -> 
     scene.set_camera(camera)
     timeline = scene.animate(result.stop_command_time, result.touchdown_time)
     title = f"{walker.name}: walk, stop, stand"
-    return write_page(
-        window, path, timeline, scene.height, walker.friction_cone, MARKER_COLOURS, title
-    )
+    return write_page(window, path, timeline, scene.height, scene.contact, MARKER_COLOURS, title)
