@@ -277,6 +277,16 @@ def test_a_robot_that_would_load_as_another_is_refused(change, error, message):
         lambda r, x0: gaitstop.Perturbation(sensor_noise="1e-3"),
         lambda r, x0: gaitstop.Perturbation(measurement_delay=1.5),
         lambda r, x0: gaitstop.MPCSettings(weights={"angle": 1.0}),
+        lambda r, x0: gaitstop.stabilize(r, x0, duration=0.01, perturbation="mass"),
+        lambda r, x0: gaitstop.scenario_state("mild", "rabbit"),
+        lambda r, x0: gaitstop.make_controller("rabbit", "mpc"),
+        lambda r, x0: gaitstop.FrictionCone(0.0),
+        lambda r, x0: gaitstop.FrictionCone(0.3, "700"),
+        lambda r, x0: r.grf(x0, np.zeros(5)),
+        lambda r, x0: r.grf("abc", np.zeros(2)),
+        lambda r, x0: r.grf_affine(x0[:4]),
+        lambda r, x0: r.dynamics(x0, np.zeros(5)),
+        lambda r, x0: gaitstop.terminate("rabbit5", speed="0.4"),
     ],
 )
 def test_numbers_given_as_text_or_in_the_wrong_kind_are_typed_errors(models, call):

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitstop.errors import SettingError
 from gaitstop.numbers import check_field_types
 
 
@@ -32,9 +33,11 @@ class FrictionCone:
     def __post_init__(self):
         check_field_types(self)
         if not (np.isfinite(self.mu) and self.mu > 0.0):
-            raise ValueError(f"friction coefficient mu must be positive and finite, got {self.mu}")
+            raise SettingError(
+                "mu", self.mu, "the friction coefficient must be positive and finite"
+            )
         if not self.f_max > 0.0:
-            raise ValueError(f"f_max must be positive, got {self.f_max}")
+            raise SettingError("f_max", self.f_max, "must be positive (inf: no bound)")
         rows = [[0.0, -1.0], [1.0, -self.mu], [-1.0, -self.mu]]
         bounds = [0.0, 0.0, 0.0]
         if np.isfinite(self.f_max):

@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from gaitstop.contact.friction_cone import FrictionCone
-from gaitstop.errors import StateError
+from gaitstop.errors import SettingError, StateError
 from gaitstop.model.planar_chain import PlanarChain, build_fixed_base_model
 
 PLANE = slice(0, 3, 2)
@@ -47,6 +47,20 @@ def _numbers(values, name: str) -> np.ndarray:
         return np.asarray(values, dtype=float)
     except (TypeError, ValueError) as error:
         raise StateError(name, f"expected numbers ({error})") from None
+
+
+def require_model(biped, name: str = "biped") -> StandingModel:
+    """Return ``biped`` if it is a :class:`StandingModel`, else raise :class:`SettingError`.
+
+    A robot's name or a path is not a model: the message says how to load one.
+    """
+    if not isinstance(biped, StandingModel):
+        raise SettingError(
+            name,
+            biped if isinstance(biped, str) else type(biped).__name__,
+            "a StandingModel; load one with gaitstop.load_biped()",
+        )
+    return biped
 
 
 class StandingModel:
@@ -217,9 +231,20 @@ class StandingModel:
     def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """State derivative ẋ = f(x) + g(x) u (eq. 5)."""
         n = self.n_links
-        tau = self._tau
-        tau[1:] = u
-        return np.concatenate((x[n:], pin.aba(self.pin_model, self._data, x[:n], x[n:], tau)))
+        try:
+            tau = self._tau
+            tau[1:] = u
+            acceleration = pin.aba(self.pin_model, self._data, x[:n], x[n:], tau)
+        except Exception:
+            self._refuse(x, u)
+            raise
+        return np.concatenate((x[n:], acceleration))
+
+    def _refuse(self, x, u=None) -> None:
+        """Raise the typed error naming a bad ``x`` or ``u`` (a kernel failed on them)."""
+        self.check_state(x)
+        if u is not None:
+            self.check_input(u)
 
     def dynamics_derivatives(self, x: np.ndarray, u: np.ndarray) -> DynamicsDerivatives:
         """∂ẋ/∂x and ∂ẋ/∂u from Pinocchio's analytic ABA derivatives."""
@@ -247,10 +272,14 @@ class StandingModel:
     def grf(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Ground reaction force (F_T, F_N) = m (c̈ − g) (eq. 26), from the momentum rate."""
         n = self.n_links
-        q, v = x[:n], x[n:]
-        tau = self._tau
-        tau[1:] = u
-        a = pin.aba(self.pin_model, self._data, q, v, tau)
+        try:
+            q, v = x[:n], x[n:]
+            tau = self._tau
+            tau[1:] = u
+            a = pin.aba(self.pin_model, self._data, q, v, tau)
+        except Exception:  # name the bad argument (the good path pays nothing for the check)
+            self._refuse(x, u)
+            raise
         pin.centerOfMass(self.pin_model, self._data, q, v, a)
         return self.total_mass * (self._data.acom[0][PLANE] - self._gravity_vector)
 
@@ -265,8 +294,12 @@ class StandingModel:
             Shape (2,): the GRF with zero torque.
         """
         n = self.n_links
-        q, v = x[:n], x[n:]
-        a = pin.aba(self.pin_model, self._data, q, v, self._zero_torque)
+        try:
+            q, v = x[:n], x[n:]
+            a = pin.aba(self.pin_model, self._data, q, v, self._zero_torque)
+        except Exception:
+            self._refuse(x)
+            raise
         pin.centerOfMass(self.pin_model, self._data, q, v, a)
         b = self.total_mass * (self._data.acom[0][PLANE] - self._gravity_vector)
         jacobian = pin.jacobianCenterOfMass(self.pin_model, self._data, q)[PLANE]

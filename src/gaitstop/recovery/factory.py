@@ -13,7 +13,7 @@ from gaitstop.control.ddp_only import DDPOnly
 from gaitstop.control.supervisor import SwitchingController, SwitchingSettings
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
-from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.standing_model import StandingModel, require_model
 
 CONTROLLERS = ("mpc", "mpc-library", "mpc-oracle", "switching", "balancing", "ddp", "oracle")
 """Names accepted by :func:`make_controller`."""
@@ -106,6 +106,7 @@ def make_controller(
         (``"mpc-library"`` for a robot whose library is not in the cache warns
         and starts from the straight line).
     """
+    biped = require_model(biped)
     if name not in CONTROLLERS:
         raise SettingError("controller", name, f"choose from {CONTROLLERS}")
     period = check_period(period)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from gaitstop.errors import SettingError
-from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.standing_model import StandingModel, require_model
 
 THESIS_STATE = np.array([1.39, 0.52, -0.69, 0.5, -0.8, -1.2])
 HARD_STATE = np.array([1.39, 0.52, -0.69, -0.97, 1.17, 1.04])
@@ -39,6 +39,7 @@ def scenario_state(name: str, biped: StandingModel) -> np.ndarray:
         Unknown name, or a RABBIT scenario asked of a chain with another link count
         (a ``ValueError`` too).
     """
+    biped = require_model(biped)
     if name not in SCENARIOS:
         raise SettingError("scenario", name, f"one of {SCENARIOS}")
     if name in PUSH_SPEEDS:

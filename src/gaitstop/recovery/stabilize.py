@@ -15,7 +15,7 @@ from gaitstop.errors import InfeasibleStateError, SettingError
 from gaitstop.model.actuator import default_actuators
 from gaitstop.model.ground_clearance import link_outline
 from gaitstop.model.perturbation import Perturbation
-from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.standing_model import StandingModel, require_model
 from gaitstop.recovery.factory import CONTROLLERS, make_controller
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.sim.simulate import simulate
@@ -166,10 +166,7 @@ def stabilize(
     SettingError
         An unknown controller or plant, or a run setting outside its range.
     """
-    if not isinstance(biped, StandingModel):
-        raise SettingError(
-            "biped", type(biped).__name__, "a StandingModel; load one with gaitstop.load_biped()"
-        )
+    biped = require_model(biped)
     x0 = biped.check_state(x0, "x0")
     torque0 = (
         biped.default_initial_torque

@@ -17,7 +17,7 @@ from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.ground_clearance import link_outline
 from gaitstop.model.perturbation import Perturbation
-from gaitstop.model.standing_model import StandingModel, state_error
+from gaitstop.model.standing_model import StandingModel, require_model, state_error
 from gaitstop.numbers import is_real
 from gaitstop.protocols import HELD, SLIP, TIME_RESOLUTION, Plant
 from gaitstop.sim.plant import PinnedFootPlant
@@ -254,7 +254,12 @@ def simulate(
             controller,
             "a Controller object (gaitstop.make_controller(biped, name)); stabilize() takes names",
         )
+    biped = require_model(biped)
     steps = _check_run(duration, period, convergence_tolerance)
+    if perturbation is not None and not isinstance(perturbation, Perturbation):
+        raise SettingError(
+            "perturbation", perturbation, "a Perturbation (gaitstop.Perturbation(mass_scale=...))"
+        )
     if not (isinstance(record_every, (int, np.integer)) and record_every >= 1):
         raise SettingError("record_every", record_every, "a whole number of control periods >= 1")
     x0 = biped.check_state(x0, "x0")

@@ -79,7 +79,13 @@ EXPERIMENTS = (
         "Thesis §3.5: LARC", "larc_rank.py", ("--states", "200"), "larc.md", ("--states", "20")
     ),
     Experiment("Thesis Lemma 4: ψ", "lemma4_psi.py", (), "lemma4.md"),
-    Experiment("Thesis §5.4: scenario convergence", "scenario_convergence.py", (), "scenarios.md"),
+    Experiment(
+        "Thesis §5.4: scenario convergence",
+        "scenario_convergence.py",
+        (),
+        "scenarios.md",
+        ("--duration", "2"),
+    ),
     Experiment(
         "Thesis Fig. 5.8: GRF with and without switching",
         "fig5_8_grf_with_and_without_switching.py",

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitstop.errors import SettingError, StepFailureError, StoppingError
+from gaitstop.numbers import is_real
 from gaitstop.oracle import recoverability
 from gaitstop.oracle.library import mpc_plan_settings
 from gaitstop.recovery.factory import CONTROLLERS
@@ -144,11 +145,8 @@ def _state_at(controller: HZDController, step: StepResult, elapsed: float) -> np
 
 
 def _is_finite(value) -> bool:
-    """Whether ``value`` is a finite real number."""
-    try:
-        return bool(np.isfinite(float(value)))
-    except (TypeError, ValueError):
-        return False
+    """Whether ``value`` is a finite real number (not text, not a bool)."""
+    return is_real(value) and bool(np.isfinite(value))
 
 
 MAX_WALK_TIME = 120.0
