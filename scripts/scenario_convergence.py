@@ -7,10 +7,12 @@ d00/K ≈ 3.4 s on RABBIT), the switching controller and K_B alone on RABBIT's
 ‖x − x*‖ < 1e-2; contact losses are counted with the foot kept pinned.
 
 Writes scripts/results/scenarios.md. Usage: python scripts/scenario_convergence.py
+[--duration 30]
 """
 
 from __future__ import annotations
 
+import argparse
 import warnings
 
 import numpy as np
@@ -35,11 +37,17 @@ RUNS = (
 
 
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=30.0, help="simulated s per run")
+    duration = parser.parse_args().duration
     warnings.simplefilter("ignore")
+    command = "python scripts/scenario_convergence.py" + (
+        f" --duration {duration:g}" if duration != 30.0 else ""
+    )
     lines = [
-        "# Scenario convergence (30 s at most)",
+        f"# Scenario convergence ({duration:g} s at most)",
         "",
-        "Command: `python scripts/scenario_convergence.py`",
+        f"Command: `{command}`",
         "",
         "| robot | scenario | controller | outcome | time to ‖x − x*‖ < 1e-2 (s) | "
         "steps outside the cone | min cone margin (N) | activations | V(t_2i) decreasing |",
@@ -51,7 +59,7 @@ def main():
             model,
             gaitstop.scenario_state(scenario, model),
             controller=controller,
-            duration=30.0,
+            duration=duration,
             stop_on_contact_loss=False,
             stop_on_convergence=True,
         )
