@@ -34,6 +34,26 @@ def test_library_info_names_the_cache_file_and_says_none(tmp_path, monkeypatch, 
     assert "nothing to build from" in capsys.readouterr().err
 
 
+def test_a_library_build_says_which_cached_library_it_replaces(tmp_path, monkeypatch, capsys):
+    from gaitstop.model.time_scale import time_scale
+    from gaitstop.oracle import library as library_module
+
+    def no_plans(biped, states, **options):  # the oracle's work is not what is tested
+        fingerprint = library_module.library_path(biped).stem.rsplit("_", 1)[1]
+        empty = np.zeros((0, 2 * biped.n_links))
+        return library_module.RecoveryLibrary(
+            biped.name, fingerprint, empty, (), time_scale(biped), len(states)
+        )
+
+    monkeypatch.setenv("GAITSTOP_CACHE", str(tmp_path))
+    monkeypatch.setattr(library_module, "build_library", no_plans)
+    build = ["library", "build", "--robot", "acrobot", "--no-progress", "--levels", "0.5"]
+    assert main([*build, "--states", "3", "--pushes", ""]) == 0
+    assert "replaces" not in capsys.readouterr().out
+    assert main([*build, "--states", "0"]) == 0
+    assert "it replaces the cached one: 0 plans from 3 states" in capsys.readouterr().out
+
+
 def test_short_stabilize_run_writes_every_file(tmp_path, capsys):
     assert (
         main(["stabilize", "--scenario", "hard", "--duration", "0.2", "--out", str(tmp_path)]) == 0

@@ -330,9 +330,12 @@ def _library_command(arguments: argparse.Namespace) -> int:
     library = build_library(
         biped, states, workers=arguments.workers, progress=not arguments.no_progress
     )
+    previous = cached_library(biped)
     library.save(path)
     wall = time.perf_counter() - started
     print(f"{len(library)} plans from {library.tried} states in {wall:.0f} s: {path}")
+    if previous is not None:
+        print(f"(it replaces the cached one: {len(previous)} plans from {previous.tried} states)")
     return 0
 
 
