@@ -76,7 +76,7 @@ def test_a_declared_latin1_urdf_loads(tmp_path):
     assert gaitstop.load_biped(declared).name == "b\xe9b"
 
 
-def test_duplicate_names_and_xacro_are_refused():
+def test_duplicate_names_are_refused_and_xacro_is_expanded():
     twice = _chain().replace(
         "</robot>",
         '<link name="leg"><inertial><mass value="99"/>'
@@ -89,8 +89,7 @@ def test_duplicate_names_and_xacro_are_refused():
         '<robot name="bad" xmlns:xacro="http://www.ros.org/wiki/xacro">'
         '<xacro:property name="m" value="1"/>',
     )
-    with pytest.raises(NotUrdfError, match="xacro"):
-        gaitstop.load_biped(xacro)
+    assert gaitstop.load_biped(xacro).n_links == 2  # expanded (tests/model/test_loader.py)
 
 
 @pytest.mark.parametrize(

@@ -145,3 +145,15 @@ def test_a_robot_without_rabbits_links_starts_from_its_standard_push(tmp_path, c
     capsys.readouterr()
     assert main([*command, "--robot", "chain4", "--scenario", "hard"]) == 2
     assert "3-link" in capsys.readouterr().err
+
+
+def test_a_xacro_robot_takes_its_arguments_on_the_command_line(capsys):
+    from gaitstop.model.catalogue import data_directory
+
+    source = str(data_directory("robots") / "chain.urdf.xacro")
+    assert main(["model", "--robot", source, "--xacro-arg", "robot:=chain4"]) == 0
+    assert capsys.readouterr().out.startswith("chain4: 4-link standing chain")
+    assert main(["model", "--robot", source]) == 2
+    assert "Undefined substitution argument robot" in capsys.readouterr().err
+    assert main(["model", "--robot", source, "--xacro-arg", "robot"]) == 2
+    assert "name:=value" in capsys.readouterr().err

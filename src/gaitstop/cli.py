@@ -68,11 +68,25 @@ def _load(arguments: argparse.Namespace):
         "gravity": arguments.gravity,
         "friction_coefficient": arguments.mu,
         "max_normal_force": arguments.f_max,
+        "xacro_args": _xacro_arguments(arguments.xacro_arg),
     }
     given = {key: value for key, value in options.items() if value is not None}
     if arguments.robot.startswith(EXAMPLE_ROBOT_PREFIX):
         return load_example_robot(arguments.robot[len(EXAMPLE_ROBOT_PREFIX) :], **given)
     return load_biped(arguments.robot, **given)
+
+
+def _xacro_arguments(pairs: list[str] | None) -> dict[str, str] | None:
+    """``--xacro-arg name:=value`` pairs as a mapping (None when none were given)."""
+    if not pairs:
+        return None
+    arguments = {}
+    for pair in pairs:
+        name, separator, value = pair.partition(":=")
+        if not separator or not name.strip():
+            raise SettingError("--xacro-arg", pair, "name:=value")
+        arguments[name.strip()] = value
+    return arguments
 
 
 def describe_state(biped, x0: np.ndarray, torque0: np.ndarray) -> str:
@@ -422,6 +436,12 @@ def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     )
     robot.add_argument("--gravity", type=float, help="m/s² (default: the robot's or 9.81)")
     robot.add_argument("--f-max", type=float, help="normal force bound, N (default: none)")
+    robot.add_argument(
+        "--xacro-arg",
+        action="append",
+        metavar="NAME:=VALUE",
+        help="an argument of a xacro --robot (repeat for more)",
+    )
 
 
 def _add_run_arguments(parser: argparse.ArgumentParser) -> None:

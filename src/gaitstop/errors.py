@@ -51,6 +51,23 @@ class NotUrdfError(RobotDescriptionError):
         super().__init__(f"not a URDF robot description ({reason}): {source!r}")
 
 
+class XacroError(RobotDescriptionError):
+    """A xacro description did not expand (a missing argument, an unknown macro, bad XML).
+
+    Attributes
+    ----------
+    source : str
+        The file (or "<xacro string>").
+    reason : str
+        xacro's message, which names the argument or macro.
+    """
+
+    def __init__(self, source: str, reason: str):
+        self.source = source
+        self.reason = reason
+        super().__init__(f"{source}: xacro failed: {reason}")
+
+
 class UnsupportedJointError(RobotDescriptionError):
     """A joint type the planar chain cannot represent (prismatic, planar, …)."""
 

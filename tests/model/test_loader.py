@@ -407,3 +407,52 @@ def test_joint_limits_are_kept_and_checked_on_the_initial_state():
     x0[model.n_links + 2] = 11.0
     with pytest.raises(errors.InfeasibleStateError, match="left_hip.*velocity limit"):
         gaitstop.stabilize(model, x0, duration=0.01)
+
+
+XACRO_CHAIN = """<?xml version="1.0"?>
+<robot name="xchain" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:arg name="torso_mass" default="10"/>
+  <xacro:property name="leg_length" value="$(arg leg_length)"/>
+  <xacro:macro name="body" params="name mass z">
+    <link name="${name}"><inertial><mass value="${mass}"/><origin xyz="0 0 ${z}"/>
+      <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  </xacro:macro>
+  <xacro:body name="foot" mass="1" z="0"/>
+  <xacro:body name="leg" mass="5" z="${leg_length / 2}"/>
+  <xacro:body name="torso" mass="$(arg torso_mass)" z="0.3"/>
+  <joint name="pivot" type="continuous"><parent link="foot"/><child link="leg"/>
+    <axis xyz="0 1 0"/></joint>
+  <joint name="hip" type="revolute"><parent link="leg"/><child link="torso"/>
+    <origin xyz="0 0 ${leg_length}"/><axis xyz="0 1 0"/>
+    <limit effort="100" lower="-3" upper="3" velocity="10"/></joint>
+</robot>
+"""
+
+
+def test_a_xacro_with_arguments_expands_to_the_robot_its_urdf_describes(tmp_path):
+    expanded = gaitstop.load_biped(XACRO_CHAIN, xacro_args={"leg_length": 0.8, "torso_mass": "12"})
+    assert expanded.total_mass == pytest.approx(17.0)  # leg 5 + torso 12 (the foot is ground)
+    np.testing.assert_allclose(expanded.chain.joint_positions[1], [0.8, 0.0], atol=1e-12)
+    # the built-in acrobot is robots/chain.urdf.xacro with robot:=acrobot
+    source = builtin_robot("acrobot").urdf.parents[1] / "robots" / "chain.urdf.xacro"
+    from_xacro = gaitstop.load_biped(source, xacro_args={"robot": "acrobot"})
+    built_in = gaitstop.load_biped("acrobot")
+    np.testing.assert_allclose(from_xacro.equilibrium, built_in.equilibrium)
+    x = built_in.equilibrium + 0.1
+    u = np.ones(built_in.n_inputs)
+    np.testing.assert_allclose(from_xacro.dynamics(x, u), built_in.dynamics(x, u), atol=1e-12)
+    assert from_xacro.friction_cone == built_in.friction_cone
+
+
+def test_a_xacro_that_does_not_expand_is_a_typed_error_naming_the_argument_or_macro():
+    with pytest.raises(errors.XacroError, match="leg_length"):
+        gaitstop.load_biped(XACRO_CHAIN)
+    with pytest.raises(errors.XacroError, match="xacro:nomacro"):
+        gaitstop.load_biped(
+            XACRO_CHAIN.replace("</robot>", "<xacro:nomacro/></robot>"),
+            xacro_args={"leg_length": "1"},
+        )
+    with pytest.raises(errors.SettingError, match="xacro_args"):
+        gaitstop.load_biped("rabbit", xacro_args={"leg_length": "1"})
+    with pytest.raises(errors.SettingError, match="xacro_args"):
+        gaitstop.load_biped(XACRO_CHAIN, xacro_args={"leg_length": None})

@@ -18,6 +18,7 @@ from gaitstop.model.posture import parse_up_axis, resolve_posture
 from gaitstop.model.reduction import reduce_to_planar_chain
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.urdf_tree import KinematicTree, parse_urdf
+from gaitstop.model.xacro_source import expand_xacro, is_xacro, xacro_arguments
 
 ENCODING_DECLARATION = re.compile(rb"""^\s*<\?xml[^>]*encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""")
 OPTIONS_ELEMENT = "gaitstop"
@@ -163,8 +164,9 @@ def load_biped(
     gravity: float | None = None,
     friction_coefficient: float | None = None,
     max_normal_force: float | None = None,
+    xacro_args: Mapping[str, str | float] | None = None,
 ) -> StandingModel:
-    """Load a standing model from a built-in name, a URDF path or a URDF string.
+    """Load a standing model from a built-in name, a URDF or xacro path, or their text.
 
     A chain rooted at its foot (a ``*foot*`` link carrying the pivot joint, or
     a root link with a single joint) loads as it is. A biped tree is re-rooted
@@ -176,7 +178,8 @@ def load_biped(
     Parameters
     ----------
     source : str or pathlib.Path
-        "rabbit", "acrobot", "chain4", "rabbit5", "bolt", a path, or URDF text.
+        "rabbit", "acrobot", "chain4", "rabbit5", "bolt", a path, or URDF text;
+        a ``*.xacro`` file (or text in xacro's namespace) is expanded first.
     foot_frame, swing_foot_frame : str, optional
         Stance and swing foot links; by default the links named ``*foot*`` or
         ``*sole*`` (leaves preferred; the first in alphabetical order stands).
@@ -201,6 +204,8 @@ def load_biped(
         μ; default as for gravity, else 0.6.
     max_normal_force : float, optional
         F_max in N; default as for gravity, else unbounded.
+    xacro_args : mapping of str to str or float, optional
+        A xacro source's arguments (``name:=value`` on xacro's command line).
 
     Returns
     -------
@@ -210,13 +215,25 @@ def load_biped(
     ------
     gaitstop.errors.RobotDescriptionError
         With the offending joint, link or frame named (see :mod:`gaitstop.errors`).
+    gaitstop.errors.XacroError
+        A xacro source did not expand (a missing argument, an unknown macro).
     gaitstop.errors.SettingError
-        ``gravity``, ``friction_coefficient`` or ``max_normal_force`` not a number > 0.
+        ``gravity``, ``friction_coefficient`` or ``max_normal_force`` not a number > 0;
+        ``xacro_args`` for a source that is not xacro.
     """
     gravity = _positive("gravity", gravity, "m/s²")
     friction_coefficient = _positive("friction_coefficient", friction_coefficient, "")
     max_normal_force = _positive("max_normal_force", max_normal_force, "N", infinite=True)
+    arguments = xacro_arguments(xacro_args)
     given = read_source(source)
+    if is_xacro(given.text, given.path):
+        label = given.label if given.path is not None else "<xacro string>"
+        expanded = expand_xacro(given.text, label, given.path, arguments)
+        given = dataclasses.replace(given, text=expanded)
+    elif arguments:
+        raise SettingError(
+            "xacro_args", arguments, f"only for a xacro source; {given.label} is URDF"
+        )
     defaults = declared_options(given.text, given.options)
     joint_values = resolve_posture(posture, None if srdf is None else Path(srdf), given.path)
     up = parse_up_axis(up_axis)
