@@ -69,6 +69,7 @@ def _load(arguments: argparse.Namespace):
         "friction_coefficient": arguments.mu,
         "max_normal_force": arguments.f_max,
         "xacro_args": _xacro_arguments(arguments.xacro_arg),
+        "package_dirs": arguments.package_dir,
     }
     given = {key: value for key, value in options.items() if value is not None}
     if arguments.robot.startswith(EXAMPLE_ROBOT_PREFIX):
@@ -441,6 +442,12 @@ def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         metavar="NAME:=VALUE",
         help="an argument of a xacro --robot (repeat for more)",
+    )
+    robot.add_argument(
+        "--package-dir",
+        action="append",
+        metavar="FOLDER",
+        help="a folder holding the packages of package:// meshes (repeat; and $ROS_PACKAGE_PATH)",
     )
 
 

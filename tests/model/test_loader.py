@@ -356,7 +356,7 @@ def test_up_axis_turns_a_y_up_description_upright():
         y_up.chain.joint_positions, upright.chain.joint_positions, atol=1e-12
     )
     np.testing.assert_allclose(y_up.chain.coms, upright.chain.coms, atol=1e-12)
-    with pytest.raises(errors.JointAxisError, match="not horizontal"):
+    with pytest.raises(errors.JointAxisError, match="not horizontal.*name it with up_axis"):
         gaitstop.load_biped(turned)
     with pytest.raises(errors.SettingError, match="up_axis"):
         gaitstop.load_biped(_biped(), up_axis="w")

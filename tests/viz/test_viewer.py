@@ -157,3 +157,27 @@ def test_a_scene_whose_meshes_are_refused_says_so_and_draws_the_chain(models):
     assert drawn_meshes(chain.mesh_roots) == 9  # inside the robot's folders
     with pytest.warns(UserWarning, match=r"9 mesh\(es\) not drawn.*outside the robot"):
         assert drawn_meshes((chain.mesh_roots[0] / "elsewhere",)) == 0
+
+
+def test_package_meshes_are_found_in_package_dirs_and_ros_package_path(tmp_path, monkeypatch):
+    from gaitstop.errors import SettingError
+    from gaitstop.model.loader import package_folders
+    from gaitstop.viz.scene import resolve_mesh
+
+    shelf = tmp_path / "src"  # a folder of packages, as a ROS workspace has
+    mesh = shelf / "my_robot" / "meshes" / "shin.stl"
+    mesh.parent.mkdir(parents=True)
+    mesh.write_bytes(b"solid x\nendsolid x\n")
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    name = "package://my_robot/meshes/shin.stl"
+    assert resolve_mesh(name, package_folders(None)) is None  # URDF text: nowhere to look
+    assert resolve_mesh(name, package_folders([shelf])) == mesh.resolve()
+    assert resolve_mesh(name, package_folders([shelf / "my_robot"])) == mesh.resolve()
+    assert resolve_mesh("package://my_robot/../../secret.stl", package_folders([shelf])) is None
+    monkeypatch.setenv("ROS_PACKAGE_PATH", f"{tmp_path / 'missing'}:{shelf}")
+    assert resolve_mesh(name, package_folders(None)) == mesh.resolve()
+    for bad in (str(shelf), [tmp_path / "missing"], [3]):
+        with pytest.raises(SettingError, match="package_dirs"):
+            package_folders(bad)
+    model = gaitstop.load_biped("acrobot", package_dirs=[shelf])
+    assert shelf.resolve() in model.chain.mesh_roots

@@ -188,7 +188,12 @@ def sagittal_axis(joints: Sequence[TreeJoint]) -> np.ndarray:
         raise ChainStructureError("no movable joint in the robot description")
     horizontal = [joint for joint in joints if _perpendicular(joint.axis, VERTICAL)]
     if not horizontal:
-        raise JointAxisError(joints[0].name, joints[0].axis, "sagittal axis is not horizontal")
+        raise JointAxisError(
+            joints[0].name,
+            joints[0].axis,
+            "sagittal axis is not horizontal: if the URDF's up is not +z, name it with"
+            " up_axis (e.g. up_axis='y', the CLI's --up-axis y)",
+        )
     counts = [sum(_parallel(j.axis, other.axis) for other in horizontal) for j in horizontal]
     return horizontal[int(np.argmax(counts))].axis
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import re
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
@@ -75,6 +76,35 @@ class _Source:
 
 PACKAGE_MARKER = "package.xml"
 """The file that marks a ROS package's root folder."""
+
+
+ROS_PACKAGE_PATH = "ROS_PACKAGE_PATH"
+"""The environment variable whose folders (``:``-separated) hold ROS packages."""
+
+
+def package_folders(package_dirs: Sequence[str | Path] | None) -> tuple[Path, ...]:
+    """The folders ``package://`` meshes are looked for in, beyond the URDF's own.
+
+    ``package_dirs`` (each an existing folder, checked), then the folders of
+    ``$ROS_PACKAGE_PATH`` that exist: as Pinocchio's loaders take them, a
+    folder holding packages (``<folder>/<name>/…``) or a package itself.
+
+    Raises
+    ------
+    SettingError
+        ``package_dirs`` is text (not a list) or names a folder that is not there.
+    """
+    if isinstance(package_dirs, (str, Path)):
+        raise SettingError("package_dirs", str(package_dirs), "a list of folders")
+    folders = []
+    for folder in package_dirs or ():
+        if not isinstance(folder, (str, Path)) or not Path(folder).is_dir():
+            raise SettingError("package_dirs", folder, "each an existing folder")
+        folders.append(Path(folder).resolve())
+    for entry in os.environ.get(ROS_PACKAGE_PATH, "").split(os.pathsep):
+        if entry and Path(entry).is_dir():
+            folders.append(Path(entry).resolve())
+    return tuple(dict.fromkeys(folders))
 
 
 def mesh_roots(urdf: Path | None) -> tuple[Path, ...]:
@@ -165,6 +195,7 @@ def load_biped(
     friction_coefficient: float | None = None,
     max_normal_force: float | None = None,
     xacro_args: Mapping[str, str | float] | None = None,
+    package_dirs: Sequence[str | Path] | None = None,
 ) -> StandingModel:
     """Load a standing model from a built-in name, a URDF or xacro path, or their text.
 
@@ -206,6 +237,11 @@ def load_biped(
         F_max in N; default as for gravity, else unbounded.
     xacro_args : mapping of str to str or float, optional
         A xacro source's arguments (``name:=value`` on xacro's command line).
+    package_dirs : sequence of str or pathlib.Path, optional
+        Folders holding the packages of ``package://`` meshes (as Pinocchio's
+        loaders take them; ``$ROS_PACKAGE_PATH``'s are added). The viewer
+        reads meshes from these, the URDF's folder and its package only, and
+        warns of any it could not find.
 
     Returns
     -------
@@ -225,6 +261,7 @@ def load_biped(
     friction_coefficient = _positive("friction_coefficient", friction_coefficient, "")
     max_normal_force = _positive("max_normal_force", max_normal_force, "N", infinite=True)
     arguments = xacro_arguments(xacro_args)
+    packages = package_folders(package_dirs)
     given = read_source(source)
     if is_xacro(given.text, given.path):
         label = given.label if given.path is not None else "<xacro string>"
@@ -255,7 +292,7 @@ def load_biped(
     )
     chain = reduce_to_planar_chain(tree, feet, selection, zeroed)
     return StandingModel(
-        dataclasses.replace(chain, mesh_roots=mesh_roots(given.path)),
+        dataclasses.replace(chain, mesh_roots=mesh_roots(given.path) + packages),
         defaults.gravity if gravity is None else gravity,
         cone,
     )

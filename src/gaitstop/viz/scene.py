@@ -168,7 +168,8 @@ def resolve_mesh(filename: str, roots: tuple = ()) -> Path | None:
     """The mesh file a URDF names, if it lies inside the robot's own folders.
 
     ``file://`` and absolute paths, paths relative to the URDF's folder
-    (``roots[0]``), ``package://<name>/…`` of a root folder called ``name``,
+    (``roots[0]``), ``package://<name>/…`` of a root folder called ``name`` or
+    holding one (``package_dirs``),
     and example-robot-data's ``package://example-robot-data/…`` (inside its
     installed share folder). Any path that resolves outside ``roots`` (and
     example-robot-data's folder) is None: it is not read.
@@ -188,8 +189,9 @@ def resolve_mesh(filename: str, roots: tuple = ()) -> Path | None:
         if package == "example-robot-data":
             share = example_robot_data_file("cmeel.prefix/share/example-robot-data").resolve()
             path, allowed = share / relative, [*allowed, share]
-        else:
-            named = [root for root in allowed if root.name == package]
+        else:  # a root that is the package, or a folder holding it
+            holders = [root / package for root in allowed if (root / package).is_dir()]
+            named = [root for root in allowed if root.name == package] + holders
             if not named:
                 return None
             path = named[0] / relative
