@@ -456,3 +456,31 @@ def test_a_xacro_that_does_not_expand_is_a_typed_error_naming_the_argument_or_ma
         gaitstop.load_biped("rabbit", xacro_args={"leg_length": "1"})
     with pytest.raises(errors.SettingError, match="xacro_args"):
         gaitstop.load_biped(XACRO_CHAIN, xacro_args={"leg_length": None})
+
+
+def _biped_with_waist():
+    """The test biped with its torso split at a waist pitch joint: pelvis below, chest above."""
+    text = _biped().replace(_link("torso", mass=10.0, z=0.3), _link("torso", mass=4.0, z=0.1))
+    chest = _joint("waist", "torso", "chest", z=0.2) + _link("chest", mass=6.0, z=0.25)
+    return text.replace("</robot>", chest + "</robot>")
+
+
+def test_a_waist_joint_kept_is_a_chain_link_above_the_merged_legs():
+    legs = ["left_knee", "left_hip", "right_hip", "right_knee"]
+    with_waist = gaitstop.load_biped(_biped_with_waist(), keep_joints=[*legs, "waist"])
+    locked = gaitstop.load_biped(_biped_with_waist(), keep_joints=legs)
+    assert with_waist.n_links == 4 and locked.n_links == 3
+    assert with_waist.chain.joint_names == ("left_knee", "left_hip", "waist")
+    assert with_waist.total_mass == pytest.approx(locked.total_mass)
+    # the same motion with the waist still: the same kinetic and potential energy
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = locked.equilibrium[:3] + rng.uniform(-0.5, 0.5, 3)
+        v = rng.uniform(-2.0, 2.0, 3)
+        x4 = np.r_[q, 0.0, v, 0.0]
+        assert with_waist.energy(x4) == pytest.approx(locked.energy(np.r_[q, v]), rel=1e-10)
+    arm = _joint("shoulder", "torso", "arm", z=0.3) + _link("arm", mass=1.0, z=-0.2)
+    with_arm = _biped_with_waist().replace("</robot>", arm + "</robot>")
+    assert gaitstop.load_biped(with_arm, keep_joints=[*legs, "waist"]).n_links == 4
+    with pytest.raises(errors.ChainStructureError, match="chain up from the hips"):
+        gaitstop.load_biped(with_arm, keep_joints=[*legs, "waist", "shoulder"])  # a branch

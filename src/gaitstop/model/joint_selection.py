@@ -213,7 +213,10 @@ def select_joints(
     locked_joints : sequence of str
         Joints locked in addition to the automatic ones.
     keep_joints : sequence of str, optional
-        Exactly the joints to keep (the automatic choice is skipped).
+        Exactly the joints to keep (the automatic choice is skipped). For a
+        biped, joints off the legs' path are kept too when they chain up from
+        the hips (a waist or torso pitch joint): links of the chain above the
+        merged legs (checked by the reduction).
 
     Raises
     ------
@@ -234,12 +237,15 @@ def select_joints(
         path = movable
     path_names = {joint.name for joint in path}
     locked = {name: GIVEN for name in locked_joints}
-    locked.update({j.name: OFF_THE_LEGS for j in movable if j.name not in path_names | set(locked)})
+    upper = set(keep_joints or ()) - path_names if feet.swing is not None else set()
+    locked.update(
+        {j.name: OFF_THE_LEGS for j in movable if j.name not in path_names | set(locked) | upper}
+    )
     if keep_joints is not None:
         fixed = sorted(set(keep_joints) - {joint.name for joint in movable})
         if fixed:
             raise ChainStructureError("keep_joints names fixed joints", fixed)
-        stray = sorted(set(keep_joints) - path_names)
+        stray = sorted(set(keep_joints) - path_names - upper)
         if stray:
             raise ChainStructureError("keep_joints names joints off the legs' path", stray)
         kept = [tree.joints[name] for name in keep_joints]

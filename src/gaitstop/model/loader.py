@@ -217,7 +217,9 @@ def load_biped(
     locked_joints : sequence of str, optional
         Joints locked in addition to the automatic ones.
     keep_joints : sequence of str, optional
-        Exactly the joints to keep (both legs' joints for a biped).
+        Exactly the joints to keep (both legs' joints for a biped, and for a
+        humanoid a waist or torso pitch joint: a chain link above the merged
+        legs; Talos with ``torso_2_joint`` stands on 5 links).
     posture : str or mapping of str to float, optional
         The posture the chain stands in: an SRDF group state (e.g.
         "half_sitting") or joint values in rad; unnamed joints at zero. The

@@ -67,6 +67,35 @@ def _group_path(
     return tree_path(edges, start, goal)
 
 
+def _upper_chain(
+    edges: dict[str, list[tuple[str, TreeJoint]]], legs: list[str], upper: set[str]
+) -> tuple[list[str], list[TreeJoint]]:
+    """Groups and joints of the kept joints above the hips: an unbranched chain up from the
+    legs' top group (the middle of the foot-to-foot path), e.g. a waist pitch joint.
+
+    Raises
+    ------
+    ChainStructureError
+        A kept joint off the legs that does not chain up from the hips, or a branching.
+    """
+    groups, joints, left = [legs[len(legs) // 2]], [], set(upper)
+    seen = set(legs)
+    while left:
+        onward = [(g, j) for g, j in edges.get(groups[-1], []) if j.name in left and g not in seen]
+        if len(onward) != 1:
+            raise ChainStructureError(
+                "kept joints off the legs must chain up from the hips, one after another"
+                " (a waist, then a torso joint)",
+                sorted(left),
+            )
+        group, joint = onward[0]
+        groups.append(group)
+        joints.append(joint)
+        seen.add(group)
+        left.discard(joint.name)
+    return groups[1:], joints
+
+
 def _plane_rotation(angle: float) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, -s], [s, c]])
@@ -154,9 +183,9 @@ def reduce_to_planar_chain(
         pivot = foot_point
 
     on_path = {j.name for j in path_joints} | ({pivot_joint.name} if pivot_joint else set())
-    off_path = sorted({j.name for j in movable} - on_path)
-    if off_path:
-        raise ChainStructureError("movable joints on neither leg; lock them", off_path)
+    off_path = {j.name for j in movable} - on_path
+    if off_path and feet.swing is None:
+        raise ChainStructureError("movable joints on neither leg; lock them", sorted(off_path))
 
     coupled = [f"{j.name} mimics {j.mimic}" for j in path_joints if j.mimic]
     if coupled:
@@ -165,6 +194,7 @@ def reduce_to_planar_chain(
             " chain cannot keep (remove the <mimic>, or lock the joint with locked_joints)",
             coupled,
         )
+    upper_groups: list[str] = []
     if feet.swing is None:
         stance_groups, swing_groups = groups, [[] for _ in groups]
         chain_joints, swing_joints = path_joints, [None] * len(path_joints)
@@ -176,10 +206,11 @@ def reduce_to_planar_chain(
                 [f"{j.name} {np.round(j.axis, 4).tolist()}" for j in path_joints],
             )
         top = len(groups) // 2
-        stance_groups = groups[: top + 1]
-        swing_groups = [[groups[-1 - k]] for k in range(top)] + [[]]
-        chain_joints = path_joints[:top]
-        swing_joints = [path_joints[-1 - k] for k in range(top)]
+        upper_groups, upper_joints = _upper_chain(edges, groups, off_path)
+        stance_groups = groups[: top + 1] + upper_groups
+        swing_groups = [[groups[-1 - k]] for k in range(top)] + [[]] * (1 + len(upper_groups))
+        chain_joints = path_joints[:top] + upper_joints
+        swing_joints = [path_joints[-1 - k] for k in range(top)] + [None] * len(upper_joints)
         shift = foot_point - tree.link_origins[feet.swing]
 
     n_links = len(stance_groups)
@@ -209,7 +240,7 @@ def reduce_to_planar_chain(
     members_of: dict[str, list[str]] = {}
     for link, group in group_of.items():
         members_of.setdefault(group, []).append(link)
-    path_set = set(groups) | ({stance_group} if pinned_on_joint else set())
+    path_set = set(groups) | set(upper_groups) | ({stance_group} if pinned_on_joint else set())
     lateral_shift = shift - (shift @ axis) * axis
     members = [
         _chain_link_members(index, group, swing_groups, members_of, path_set, lateral_shift)
