@@ -148,12 +148,14 @@ def test_the_mpc_starts_from_the_nearest_library_plan(rabbit, tmp_path, monkeypa
     assert plain.start_plan is None and plain.library_distance == np.inf
 
 
-def test_the_library_plans_keep_inside_the_mpcs_own_cone(rabbit):
+def test_the_library_plans_keep_inside_the_mpcs_own_cone_and_clearance(rabbit):
     settings = mpc_plan_settings(rabbit)
     mpc = gaitstop.make_controller(rabbit, "mpc")
+    weights = mpc.settings.weights
     assert settings.cone_margins == mpc.margins
-    assert settings.margin == pytest.approx(
-        mpc.settings.weights.relaxation * rabbit.total_mass * rabbit.gravity
+    assert settings.margin == pytest.approx(weights.relaxation * rabbit.total_mass * rabbit.gravity)
+    assert settings.ground_clearance == pytest.approx(
+        weights.clearance + weights.clearance_relaxation
     )
 
 

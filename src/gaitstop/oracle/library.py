@@ -47,14 +47,22 @@ def mpc_plan_settings(biped: StandingModel) -> OracleSettings:
     away: with the oracle's own 5 N margin on the true cone the plan ran
     outside the MPC's cone, and on its boundary the MPC started from it
     slipped from two of the first four 0.4 m/s hand-overs of the termination
-    study. Without the thorough second search (``escalation=()``): a start
-    plan is wanted within seconds (at a stop command, per library state), and
-    the second search takes minutes where the first finds nothing.
+    study. The same for the ground: every joint and the tip stay above the
+    MPC's own clearance by its barrier's band (``clearance +
+    clearance_relaxation`` of the height); a plan grazing the floor, as the
+    oracle's own may, sits inside the MPC's clearance barrier, which pushes
+    its plan off the start plan. Without the thorough second search
+    (``escalation=()``): a start plan is wanted within seconds (at a stop
+    command, per library state), and the second search takes minutes where
+    the first finds nothing.
     """
     mpc = MPCSettings.for_robot(biped)
     margins = uncertainty_margins(biped, mpc.mass_uncertainty, mpc.friction_uncertainty)
     band = mpc.weights.relaxation * biped.total_mass * biped.gravity
-    return OracleSettings(cone_margins=margins, margin=band, escalation=())
+    clearance = mpc.weights.clearance + mpc.weights.clearance_relaxation
+    return OracleSettings(
+        cone_margins=margins, margin=band, ground_clearance=clearance, escalation=()
+    )
 
 
 def model_fingerprint(biped: StandingModel, settings: OracleSettings) -> str:
