@@ -151,6 +151,8 @@ def test_cli_errors_are_one_line_with_exit_2(arguments, message):
         (["--levels", ","], "levels = []"),
         (["--controllers", ""], "controllers = []"),
         (["--family", "slice", "--states", "100"], "the slice family has 81 states"),
+        (["--name", "../outside"], "--name = '../outside'"),
+        (["--name", "/tmp/elsewhere"], "a file stem"),
     ],
 )
 def test_sweep_settings_are_checked_before_any_case_runs(arguments, message, tmp_path, capsys):

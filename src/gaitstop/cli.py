@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import re
 import signal
 import sys
 import tempfile
@@ -365,6 +366,11 @@ def _sweep_command(arguments: argparse.Namespace) -> int:
     from gaitstop.sweep import ORACLE, run_sweep, sweep_cases
     from gaitstop.sweep.report import write_report as write_sweep_report
 
+    name = arguments.name
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", name) or name.endswith((".csv", ".md")):
+        raise SettingError(
+            "--name", name, "a file stem (letters, digits, . _ -): the files go in --out"
+        )
     controllers = _csv_list(arguments.controllers)
     cases = sweep_cases(
         arguments.robot,
