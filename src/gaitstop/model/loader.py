@@ -6,16 +6,20 @@ import dataclasses
 import math
 import os
 import re
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from numbers import Real
 from pathlib import Path
 
+import numpy as np
+
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import NotUrdfError, SettingError
 from gaitstop.model.catalogue import StandingOptions, builtin_robot, builtin_robots
-from gaitstop.model.joint_selection import choose_feet, select_joints
+from gaitstop.model.joint_selection import ReductionWarning, choose_feet, select_joints
 from gaitstop.model.posture import parse_up_axis, resolve_posture
+from gaitstop.model.posture_search import clear_posture_offsets, offset_chain
 from gaitstop.model.reduction import reduce_to_planar_chain
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.urdf_tree import KinematicTree, parse_urdf
@@ -293,11 +297,29 @@ def load_biped(
         f_max=defaults.max_normal_force if max_normal_force is None else max_normal_force,
     )
     chain = reduce_to_planar_chain(tree, feet, selection, zeroed)
-    return StandingModel(
-        dataclasses.replace(chain, mesh_roots=mesh_roots(given.path) + packages),
-        defaults.gravity if gravity is None else gravity,
-        cone,
+    chain = dataclasses.replace(chain, mesh_roots=mesh_roots(given.path) + packages)
+    model = StandingModel(chain, defaults.gravity if gravity is None else gravity, cone)
+    return _off_the_ground(model)
+
+
+def _off_the_ground(model: StandingModel) -> StandingModel:
+    """The model, its posture moved (and said) if standing in it puts a part below the ground."""
+    offsets = clear_posture_offsets(model)
+    if offsets is None or not np.any(offsets):
+        return model  # clear, or no posture clears it: the initial-state check names the part
+    chain = model.chain
+    moved = {name: float(value) for name, value in zip(chain.joint_names, offsets) if value}
+    report = dataclasses.replace(chain.reduction, posture_adjusted=moved)
+    chain = dataclasses.replace(offset_chain(chain, offsets), reduction=report)
+    warnings.warn(
+        f"{model.name}: standing upright in its posture puts part of it below the ground;"
+        " the posture is moved to clear it by "
+        + ", ".join(f"{name} {value:+.3f} rad" for name, value in moved.items())
+        + " (model.reduction.posture_adjusted)",
+        ReductionWarning,
+        stacklevel=3,
     )
+    return StandingModel(chain, model.gravity, model.friction_cone)
 
 
 def standing_model_from_tree(

@@ -29,6 +29,10 @@ class ReductionReport:
     posture_zeroed : dict of str to float
         Values of the requested posture set to zero because they would turn
         the legs out of the sagittal plane (e.g. a hip abduction).
+    posture_adjusted : dict of str to float
+        Chain joints moved from the requested posture (rad, in the chain's
+        angles) because standing upright in it put part of the robot below
+        the ground (:mod:`gaitstop.model.posture_search`).
     """
 
     stance_foot: str
@@ -39,6 +43,7 @@ class ReductionReport:
     merged: tuple[tuple[str, ...], ...]
     posture: dict[str, float] = field(default_factory=dict)
     posture_zeroed: dict[str, float] = field(default_factory=dict)
+    posture_adjusted: dict[str, float] = field(default_factory=dict)
 
     def summary(self) -> str:
         """The report as a few lines of text."""
@@ -65,5 +70,10 @@ class ReductionReport:
             lines.append(
                 "posture values set to 0 to keep the legs in the sagittal plane: "
                 + ", ".join(f"{name} {value:.4g}" for name, value in self.posture_zeroed.items())
+            )
+        if self.posture_adjusted:
+            lines.append(
+                "posture moved off the ground (chain angles, rad): "
+                + ", ".join(f"{name} {value:+.4g}" for name, value in self.posture_adjusted.items())
             )
         return "\n".join(lines)

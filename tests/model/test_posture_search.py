@@ -1,0 +1,68 @@
+"""A posture moved off the ground: the offset chain is the same robot, and A1 stands clear."""
+
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import gaitstop
+from gaitstop.model.ground_clearance import TIP, link_outline
+from gaitstop.model.joint_selection import ReductionWarning
+from gaitstop.model.posture_search import STANDING_CLEARANCE, offset_chain
+from gaitstop.model.standing_model import StandingModel
+
+
+def test_an_offset_chain_at_q_is_the_original_at_q_plus_the_offsets(models):
+    for name in ("rabbit", "chain4"):
+        original = models[name]
+        n = original.n_links
+        rng = np.random.default_rng(8)
+        offsets = rng.uniform(-0.6, 0.6, n - 1)
+        moved = StandingModel(
+            offset_chain(original.chain, offsets), original.gravity, original.friction_cone
+        )
+        before, after = link_outline(original.chain), link_outline(moved.chain)
+        for _ in range(5):
+            q = rng.uniform(-np.pi, np.pi, n)
+            shifted = q + np.r_[0.0, offsets]
+            np.testing.assert_allclose(moved.com(q), original.com(shifted), atol=1e-12)
+            np.testing.assert_allclose(
+                moved.mass_matrix(q), original.mass_matrix(shifted), atol=1e-12
+            )
+            np.testing.assert_allclose(after.heights(q), before.heights(shifted), atol=1e-12)
+            data_moved, data_original = (
+                moved.pin_model.createData(),
+                original.pin_model.createData(),
+            )
+            pin.forwardKinematics(moved.pin_model, data_moved, q)
+            pin.forwardKinematics(original.pin_model, data_original, shifted)
+            for a, b in zip(data_moved.oMi[1:], data_original.oMi[1:]):
+                np.testing.assert_allclose(a.translation, b.translation, atol=1e-12)
+        if original.chain.position_limits is not None:
+            np.testing.assert_allclose(
+                moved.chain.position_limits, original.chain.position_limits - offsets[:, None]
+            )
+
+
+def test_a1_on_its_hind_legs_is_moved_off_the_ground_and_says_so():
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        a1 = gaitstop.load_example_robot("a1")
+    said = [str(w.message) for w in caught if issubclass(w.category, ReductionWarning)]
+    assert any("below the ground" in message for message in said)
+    moved = a1.reduction.posture_adjusted
+    assert set(moved) <= set(a1.chain.joint_names) and moved
+    outline = link_outline(a1.chain)
+    heights = outline.heights(a1.equilibrium[: a1.n_links])
+    tip = heights[outline.names.index(TIP)]
+    assert np.min(heights) >= STANDING_CLEARANCE * tip * (1 - 1e-6)
+    lows, highs = a1.position_limits.T
+    assert np.all(lows <= 0.0) and np.all(highs >= 0.0)  # x* within the joint limits
+    assert "posture moved off the ground" in a1.reduction.summary()
+
+
+def test_a_posture_clear_of_the_ground_is_left_as_it_is(models):
+    for model in models.values():
+        assert model.reduction is None or not model.reduction.posture_adjusted
+    assert pytest.approx(models["rabbit"].equilibrium) == gaitstop.load_biped("rabbit").equilibrium
