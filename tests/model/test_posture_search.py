@@ -66,3 +66,8 @@ def test_a_posture_clear_of_the_ground_is_left_as_it_is(models):
     for model in models.values():
         assert model.reduction is None or not model.reduction.posture_adjusted
     assert pytest.approx(models["rabbit"].equilibrium) == gaitstop.load_biped("rabbit").equilibrium
+
+
+def test_the_standing_clearance_is_the_mpcs_clearance_and_its_barriers_band():
+    weights = gaitstop.PlannerWeights()
+    assert STANDING_CLEARANCE == pytest.approx(weights.clearance + weights.clearance_relaxation)
