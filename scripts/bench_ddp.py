@@ -25,6 +25,7 @@ Needs the benchmark extras: pip install -e ".[bench]".
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import platform
 import time
@@ -105,7 +106,29 @@ def measure(problem, name, run, controls, repeats):
     }
 
 
-def run_problem(key, repeats):
+PEERS = {
+    "crocoddyl": ("crocoddyl box-FDDP (bounds only)", ddp_peers.solve_crocoddyl_box_fddp),
+    "csqp": ("mim-solvers CSQP", ddp_peers.solve_csqp),
+    "ipopt": ("IPOPT (same start)", ddp_peers.solve_ipopt),
+}
+"""The peers by --peers name: their row label and solve function."""
+
+
+def check_peers(names: list[str]) -> None:
+    """Exit with one line if a peer is unknown or its package is not installed."""
+    needed = {"crocoddyl": "crocoddyl", "csqp": "mim_solvers"}
+    for name in names:
+        if name not in PEERS:
+            raise SystemExit(f"bench_ddp.py: unknown peer {name!r}; choose from {list(PEERS)}")
+        module = needed.get(name)
+        if module and importlib.util.find_spec(module) is None:
+            raise SystemExit(
+                f"bench_ddp.py: peer {name!r} needs {module} (pip install -e '.[bench]',"
+                " which make bench does), or leave it out with --peers"
+            )
+
+
+def run_problem(key, repeats, peer_names=tuple(PEERS)):
     make, figure, thesis_figure = PROBLEMS[key]
     problem = make()
     controls = initial_controls(problem, seed=0)
@@ -113,11 +136,8 @@ def run_problem(key, repeats):
     for name, options in GAITSTOP.items():
         rows.append(measure(problem, name, _gaitstop(options), controls, repeats))
         print(f"  {name}: {rows[-1]['iterations']} it, J = {rows[-1]['cost']:.5g}", flush=True)
-    peers = {
-        "crocoddyl box-FDDP (bounds only)": ddp_peers.solve_crocoddyl_box_fddp,
-        "mim-solvers CSQP": ddp_peers.solve_csqp,
-        "IPOPT (same start)": ddp_peers.solve_ipopt,
-    }
+    chosen = [name for name in PEERS if name in peer_names or name == "ipopt"]  # the reference
+    peers = dict(PEERS[name] for name in chosen)
     for name, function in peers.items():
         rows.append(measure(problem, name, _peer(function), controls, repeats))
         print(f"  {name}: {rows[-1]['iterations']} it, J = {rows[-1]['cost']:.5g}", flush=True)
@@ -253,12 +273,18 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--problems", default="pendulum,car1,car3")
+    parser.add_argument("--peers", default=",".join(PEERS), help="peers to run beside gaitstop")
     arguments = parser.parse_args()
+    peer_names = [name for name in arguments.peers.split(",") if name]
+    check_peers(peer_names)
     warnings.simplefilter("ignore")
+    command = f"python scripts/bench_ddp.py --repeats {arguments.repeats}" + (
+        f" --peers {arguments.peers}" if set(peer_names) != set(PEERS) else ""
+    )
     lines = [
         "# bench_ddp: thesis §4.4 benchmarks",
         "",
-        f"Command: `python scripts/bench_ddp.py --repeats {arguments.repeats}`",
+        f"Command: `{command}`",
         f"Machine: {platform.machine()}, Python {platform.python_version()}. Every solver",
         "runs in this process on the same problem objects from the same seeded initial",
         "controls (0.01·N(0,1), seed 0). Time: median wall time of the repeats.",
@@ -269,7 +295,7 @@ def main():
     summary = {}
     for key in arguments.problems.split(","):
         print(key, flush=True)
-        problem, rows = run_problem(key, arguments.repeats)
+        problem, rows = run_problem(key, arguments.repeats, peer_names)
         summary[key] = [{k: v for k, v in r.items() if k not in ("xs", "costs")} for r in rows]
         lines += [
             f"## {problem.name} (thesis {PROBLEMS[key][2]}; thesis: {THESIS[key]})",

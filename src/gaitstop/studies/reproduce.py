@@ -105,7 +105,7 @@ EXPERIMENTS = (
         "bench_ddp.py",
         ("--repeats", "5"),
         "bench_ddp.md",
-        ("--repeats", "1", "--problems", "pendulum"),
+        ("--repeats", "1", "--problems", "pendulum", "--peers", "ipopt"),
     ),
     _sweep("rabbit", 60, 30),
     Experiment(
