@@ -17,11 +17,13 @@ Usage: python scripts/library_study.py [--library-states 20] [--states 30] [--wo
 from __future__ import annotations
 
 import argparse
+import os
+import tempfile
 import time
 from collections import Counter
 
 from gaitstop.model.loader import load_biped
-from gaitstop.oracle.library import build_library, library_path
+from gaitstop.oracle.library import LIBRARIES_VARIABLE, build_library, library_path
 from gaitstop.studies.results import results_directory
 from gaitstop.sweep import ORACLE, nominal_start, read_table, run_sweep, sweep_cases
 from gaitstop.sweep.states import LIBRARY_PUSHES, library_states
@@ -35,7 +37,7 @@ LIBRARY_SEED = 1
 
 
 def build(states_per_level: int, workers: int) -> tuple:
-    """Build and cache the library; its size and wall time."""
+    """Build the study's library and keep it where the study's controllers look; its wall time."""
     biped = load_biped(ROBOT)
     states = library_states(biped, LEVELS, states_per_level, seed=LIBRARY_SEED)
     started = time.perf_counter()
@@ -104,9 +106,12 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=30, help="sweep states per level, seed 0")
     parser.add_argument("--workers", type=int, default=2)
     arguments = parser.parse_args()
-    table = RESULTS / f"sweep_{ROBOT}.csv"
-    if not table.is_file():
-        raise SystemExit(f"no sweep table {table}: run scripts/sweep_study.py first")
+    sweep_table = RESULTS / f"sweep_{ROBOT}.csv"
+    if not sweep_table.is_file():
+        raise SystemExit(f"no sweep table {sweep_table}: run scripts/sweep_study.py first")
+    # the study's library lives apart (its workers inherit the variable): the user's cached
+    # library of the robot is neither used nor replaced
+    os.environ[LIBRARIES_VARIABLE] = tempfile.mkdtemp(prefix="gaitstop-library-study-")
     library, build_wall = build(arguments.library_states, arguments.workers)
     cases = sweep_cases(ROBOT, CONTROLLERS, LEVELS, arguments.states)
     started = time.perf_counter()

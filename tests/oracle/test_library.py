@@ -181,3 +181,14 @@ def test_the_oracle_on_reset_plans_from_the_very_state(rabbit, monkeypatch):
     assert asked[0][1] == mpc_plan_settings(rabbit)
     mpc = gaitstop.make_controller(rabbit, "mpc-oracle")
     assert isinstance(mpc.library, OracleOnReset)
+
+
+def test_a_study_can_keep_its_libraries_apart_from_the_users(rabbit, tmp_path, monkeypatch):
+    monkeypatch.setenv("GAITSTOP_CACHE", str(tmp_path / "cache"))
+    users = library_path(rabbit)
+    assert users.parent == tmp_path / "cache"
+    monkeypatch.setenv("GAITSTOP_LIBRARIES", str(tmp_path / "study"))
+    apart = library_path(rabbit)
+    assert apart.parent == tmp_path / "study" and apart.name == users.name
+    monkeypatch.setenv("GAITSTOP_LIBRARIES", "")  # set but empty: the cache, as by default
+    assert library_path(rabbit) == users

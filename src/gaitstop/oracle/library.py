@@ -3,9 +3,9 @@
 Built offline (:func:`build_library`, on Dask when asked for workers) from any
 set of standing states — the post-impact distribution and pushes
 (``gaitstop library build``) — and kept in the content-addressed cache
-(:func:`gaitstop.codegen.cache_directory`) under the model's and the
-oracle's fingerprint, so a changed robot or oracle never reads another's
-plans. At a controller's reset the start plan is the library plan whose
+(:func:`gaitstop.codegen.cache_directory`, or ``$GAITSTOP_LIBRARIES``)
+under the model's and the oracle's fingerprint, so a changed robot or
+oracle never reads another's plans. At a controller's reset the start plan is the library plan whose
 start is nearest the state (:meth:`RecoveryLibrary.nearest`), by the scaled
 distance ``d² = ‖Δq‖² + T² ‖Δq̇‖²`` with T = √(ℓ/g) the robot's own time
 scale (:func:`~gaitstop.model.time_scale.time_scale`), so angles and
@@ -217,10 +217,19 @@ class OracleOnReset:
         return (plan, 0.0) if plan is not None else (None, np.inf)
 
 
+LIBRARIES_VARIABLE = "GAITSTOP_LIBRARIES"
+"""The environment variable naming another folder for the recovery libraries (default: the
+compile cache): a study that builds libraries of its own sets it, so that the user's stay."""
+
+
 def library_path(biped: StandingModel, settings: OracleSettings | None = None) -> Path:
-    """Where the cache keeps ``biped``'s library (default settings: :func:`mpc_plan_settings`)."""
+    """Where ``biped``'s library is kept (default settings: :func:`mpc_plan_settings`).
+
+    In ``$GAITSTOP_LIBRARIES`` when it is set (and not empty), else in the cache.
+    """
     fingerprint = model_fingerprint(biped, settings or mpc_plan_settings(biped))
-    return cache_directory() / f"library_{biped.name}_{fingerprint}.npz"
+    folder = os.environ.get(LIBRARIES_VARIABLE) or cache_directory()
+    return Path(folder) / f"library_{biped.name}_{fingerprint}.npz"
 
 
 def cached_library(
