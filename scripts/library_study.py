@@ -36,10 +36,10 @@ DURATION = 10.0
 LIBRARY_SEED = 1
 
 
-def build(states_per_level: int, workers: int) -> tuple:
+def build(states_per_level: int, workers: int, levels=LEVELS) -> tuple:
     """Build the study's library and keep it where the study's controllers look; its wall time."""
     biped = load_biped(ROBOT)
-    states = library_states(biped, LEVELS, states_per_level, seed=LIBRARY_SEED)
+    states = library_states(biped, levels, states_per_level, seed=LIBRARY_SEED)
     started = time.perf_counter()
     library = build_library(biped, states, workers=workers)
     wall = time.perf_counter() - started
@@ -57,7 +57,7 @@ def oracle_recoverable() -> set:
     }
 
 
-def table(rows: list[dict], recoverable: set) -> list[str]:
+def table(rows: list[dict], recoverable: set, levels=LEVELS) -> list[str]:
     """Per level: successes among the oracle's recoverable states and among all."""
     lines = [
         "| level (rad/s) | oracle recoverable | "
@@ -67,7 +67,7 @@ def table(rows: list[dict], recoverable: set) -> list[str]:
         + " |",
         "|---|---|" + "---|" * (2 * len(CONTROLLERS)),
     ]
-    for level in (*LEVELS, None):
+    for level in (*levels, None):
         mine = [row for row in rows if level is None or float(row["level"]) == level]
         states = {(float(row["level"]), int(row["index"])) for row in mine}
         denominator = states & recoverable
@@ -105,15 +105,17 @@ def main() -> None:
     parser.add_argument("--library-states", type=int, default=20, help="per level, seed 1")
     parser.add_argument("--states", type=int, default=30, help="sweep states per level, seed 0")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--levels", default=",".join(f"{v:g}" for v in LEVELS), help="rad/s")
     arguments = parser.parse_args()
+    levels = tuple(float(v) for v in arguments.levels.split(","))
     sweep_table = RESULTS / f"sweep_{ROBOT}.csv"
     if not sweep_table.is_file():
         raise SystemExit(f"no sweep table {sweep_table}: run scripts/sweep_study.py first")
     # the study's library lives apart (its workers inherit the variable): the user's cached
     # library of the robot is neither used nor replaced
     os.environ[LIBRARIES_VARIABLE] = tempfile.mkdtemp(prefix="gaitstop-library-study-")
-    library, build_wall = build(arguments.library_states, arguments.workers)
-    cases = sweep_cases(ROBOT, CONTROLLERS, LEVELS, arguments.states)
+    library, build_wall = build(arguments.library_states, arguments.workers, levels)
+    cases = sweep_cases(ROBOT, CONTROLLERS, levels, arguments.states)
     started = time.perf_counter()
     rows = run_sweep(
         cases, RESULTS / f"library_{ROBOT}.csv", workers=arguments.workers, duration=DURATION
@@ -124,10 +126,12 @@ def main() -> None:
         f"# The recovery library on {ROBOT} (scripts/library_study.py)",
         "",
         f"Command: `python scripts/library_study.py --library-states "
-        f"{arguments.library_states} --states {arguments.states} --workers {arguments.workers}`",
+        f"{arguments.library_states} --states {arguments.states} --workers {arguments.workers}"
+        + (f" --levels {arguments.levels}" if levels != LEVELS else "")
+        + "`",
         "",
         f"Library: {len(library)} verified plans from {library.tried} post-impact states "
-        f"(levels {', '.join(f'{level:g}' for level in LEVELS)} rad/s, "
+        f"(levels {', '.join(f'{level:g}' for level in levels)} rad/s, "
         f"{arguments.library_states} each, seed {LIBRARY_SEED}, and standard pushes at "
         f"{', '.join(f'{speed:g}' for speed in LIBRARY_PUSHES)} m/s per metre; the oracle "
         f"inside the MPC's own cone), built in {build_wall:.0f} s on {arguments.workers} "
@@ -141,7 +145,7 @@ def main() -> None:
         "bound a library refined on line from the actual state could reach). The "
         "denominator is the committed sweep's oracle verdicts (`sweep_rabbit.csv`).",
         "",
-        *table(rows, recoverable),
+        *table(rows, recoverable, levels),
         "",
         "Outcomes of every run:",
         "",

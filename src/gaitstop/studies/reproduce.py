@@ -61,8 +61,8 @@ def _sweep(robot: str, states: int, robust_states: int) -> Experiment:
         ("--robot", robot, "--states", str(states), "--robust-states", str(robust_states)),
         f"sweep_{robot}.md",
         (
-            *("--robot", robot, "--states", "2", "--levels", "0.25,1", "--robust-states", "1"),
-            *("--stages", "nominal,oracle,robustness,mujoco"),
+            *("--robot", robot, "--states", "1", "--levels", "0.25", "--robust-states", "1"),
+            *("--stages", "nominal,oracle,robustness"),
         ),
     )
 
@@ -84,7 +84,7 @@ EXPERIMENTS = (
         "scenario_convergence.py",
         (),
         "scenarios.md",
-        ("--duration", "2"),
+        ("--duration", "0.5"),
     ),
     Experiment(
         "Thesis Fig. 5.8: GRF with and without switching",
@@ -120,17 +120,7 @@ EXPERIMENTS = (
         "library_study.py",
         ("--library-states", "20", "--states", "30", "--workers", "2"),
         "library_rabbit.md",
-        ("--library-states", "1", "--states", "1", "--workers", "1"),
-    ),
-    *(
-        Experiment(
-            f"Sensor noise with and without the state estimator ({robot})",
-            "estimator_study.py",
-            ("--robot", robot, "--states", "12", "--workers", "2"),
-            f"estimator_{robot}.md",
-            ("--robot", robot, "--states", "1", "--workers", "1"),
-        )
-        for robot in ("rabbit", "acrobot")
+        ("--library-states", "1", "--states", "1", "--workers", "1", "--levels", "0.25"),
     ),
     Experiment(
         "The MPC's control step, planner inline and beside the loop",
@@ -148,6 +138,16 @@ EXPERIMENTS = (
     ),
     _sweep("acrobot", 20, 4),
     _sweep("chain4", 20, 4),
+    *(
+        Experiment(
+            f"Sensor noise with and without the state estimator ({robot})",
+            "estimator_study.py",
+            ("--robot", robot, "--states", "12", "--workers", "2"),
+            f"estimator_{robot}.md",
+            ("--robot", robot, "--states", "1", "--workers", "1"),
+        )
+        for robot in ("rabbit", "acrobot")
+    ),
     Experiment(
         "The oracle again on the acrobot's states the sweep's oracle missed",
         "oracle_strength.py",
