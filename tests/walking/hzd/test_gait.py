@@ -64,6 +64,6 @@ def test_a_gait_refuses_a_walker_with_other_joints():
 
 def test_the_wheel_ships_the_builtin_gaits():
     settings = tomllib.loads((REPOSITORY / "pyproject.toml").read_text())["tool"]["setuptools"]
-    patterns = settings["package-data"]["gaitstop.data.robots"]
-    shipped = {path for pattern in patterns for path in gait_directory().parent.glob(pattern)}
+    patterns = settings["package-data"]["gaitstop.data.robots.gaits"]
+    shipped = {path for pattern in patterns for path in gait_directory().glob(pattern)}
     assert set(builtin_gaits("rabbit5").values()) <= shipped
