@@ -44,6 +44,7 @@ def check_field_types(settings) -> None:
         if hint is str and not isinstance(value, str):
             raise SettingError(field.name, value, "text")
         allowed = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
+        allowed = tuple(typing.get_origin(c) or c for c in allowed)  # tuple[float, ...] → tuple
         classes = tuple(c for c in allowed if isinstance(c, type) and c not in (float, int, str))
         if classes and tuple not in classes and not isinstance(value, classes):
             names = " or ".join("None" if c is type(None) else c.__name__ for c in classes)
