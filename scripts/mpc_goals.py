@@ -42,6 +42,16 @@ ANALYSIS = """## Why the misses, and what would close them
   recovers 1 of those 14: extrapolated per level, the MPC's RABBIT basin is
   far below the figures above (`oracle_strength_rabbit.md`); the sweeps'
   oracle stage rerun with it is what would replace them.
+- **What bounds the basin** (`basin_bounds_rabbit.md`, 12 of the MPC's
+  misses on oracle-recoverable states, one limitation lifted at a time):
+  more iterations per replan (2 → 3 of 12), a converged short-horizon plan
+  (3) or a longer horizon (2) barely help; the nearest of a 91-plan library
+  as the start plan gives 4; the oracle's plan from the very state, inside
+  the MPC's own cone and clearance, 5 (and such a plan exists for 9). The
+  same plan usable only 0.05 s into the run gives 4, 0.2 s in 2: what would
+  close the basin is a start plan from the actual state within about 50 ms
+  (the oracle takes seconds per state), or a library dense enough near the
+  basin's edge to be that plan.
 - **MuJoCo (RABBIT).** 9 of the 107 pinned successes fail in MuJoCo: 6 by
   ground strike, 2 by lift-off, 1 stalls (the 5 mm sphere foot rolls and the
   plan, made for the pinned point, passes close to the ground and the cone).

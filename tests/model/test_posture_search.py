@@ -70,4 +70,4 @@ def test_a_posture_clear_of_the_ground_is_left_as_it_is(models):
 
 def test_the_standing_clearance_is_the_mpcs_clearance_and_its_barriers_band():
     weights = gaitstop.PlannerWeights()
-    assert STANDING_CLEARANCE == pytest.approx(weights.clearance + weights.clearance_relaxation)
+    assert weights.clearance + weights.clearance_relaxation == pytest.approx(STANDING_CLEARANCE)

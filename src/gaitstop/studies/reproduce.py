@@ -172,7 +172,7 @@ EXPERIMENTS = (
     Experiment(
         "Every legged robot of example-robot-data",
         "robots_study.py",
-        ("--workers", "2"),
+        ("--workers", "1"),
         "robots.md",
         ("--robots", "bolt,double_pendulum"),
     ),
@@ -189,6 +189,13 @@ EXPERIMENTS = (
         ("--controllers", "mpc", "--workers", "1"),
         "ground_strike.md",
         ("--controllers", "mpc", "--workers", "1", "--limit", "1"),
+    ),
+    Experiment(
+        "What bounds the MPC's basin: its misses, one limitation lifted at a time",
+        "basin_bounds.py",
+        ("--workers", "2", "--limit", "6"),
+        "basin_bounds_rabbit.md",
+        ("--workers", "1", "--limit", "1"),
     ),
     Experiment(
         "RABBIT's walking gaits (HZD, Poincaré check)",
