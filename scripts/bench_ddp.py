@@ -216,8 +216,14 @@ def _circle(constraint):
 def goals(key, rows):
     """Whether gaitstop's box variant met the issue's goals on one problem, with amounts."""
     box = next(r for r in rows if r["solver"] == "gaitstop box")
-    csqp = next(r for r in rows if r["solver"] == "mim-solvers CSQP")
+    csqp = next((r for r in rows if r["solver"] == "mim-solvers CSQP"), None)
     thesis_iterations, _ = THESIS_PROPOSED[key]
+    timing = (
+        "time: CSQP not run (--peers)"
+        if csqp is None
+        else f"time {box['median_time_s']:.2f} s vs CSQP {csqp['median_time_s']:.2f} s: "
+        + ("met" if box["median_time_s"] < csqp["median_time_s"] else "missed")
+    )
     return [
         f"iterations {box['iterations']} vs thesis {thesis_iterations}: "
         + (
@@ -228,8 +234,7 @@ def goals(key, rows):
         f"gap to IPOPT {box['gap_to_ipopt_percent']:+.2f}%: "
         + ("met" if box["gap_to_ipopt_percent"] <= 2.0 else "missed"),
         f"violation {box['violation']:.1e}: " + ("met" if box["violation"] <= 1e-6 else "missed"),
-        f"time {box['median_time_s']:.2f} s vs CSQP {csqp['median_time_s']:.2f} s: "
-        + ("met" if box["median_time_s"] < csqp["median_time_s"] else "missed"),
+        timing,
     ]
 
 
