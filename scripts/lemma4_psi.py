@@ -4,10 +4,12 @@ For RABBIT, R̂ = 84.67 N, F_max = 700 N: checks that C1 lies inside the
 friction triangle and computes ψ with the correct P (AᵀP + PA = −Q) and with
 the thesis's eq. 118 P, against the thesis's ψ = 0.57.
 
-Writes scripts/results/lemma4.md. Usage: python scripts/lemma4_psi.py
+Writes scripts/results/lemma4.md. Usage: python scripts/lemma4_psi.py [--starts 12]
 """
 
 from __future__ import annotations
+
+import argparse
 
 import numpy as np
 
@@ -22,21 +24,25 @@ RADIUS = 84.67
 
 
 def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--starts", type=int, default=12, help="seeded IPOPT starts")
+    starts = parser.parse_args().starts
     rabbit = gaitstop.load_biped("rabbit")
     controller = BalancingController(rabbit)
     thesis_p = thesis_lyapunov_matrix(output_dynamics_matrix(2, 120.0, 74.0, 15.0), np.eye(6))
-    correct = lemma4(controller, RADIUS)
-    thesis = lemma4(controller, RADIUS, P=thesis_p)
+    correct = lemma4(controller, RADIUS, starts=starts)
+    thesis = lemma4(controller, RADIUS, P=thesis_p, starts=starts)
+    command = "python scripts/lemma4_psi.py" + (f" --starts {starts}" if starts != 12 else "")
     lines = [
         "# Lemma 4 on RABBIT",
         "",
-        "Command: `python scripts/lemma4_psi.py`",
+        f"Command: `{command}`",
         "",
         f"C1: centre (0, {rabbit.total_mass * rabbit.gravity:.1f}) N, radius {RADIUS} N; inside "
         f"the triangle (F_max = 700 N): {correct.circle_inside_triangle}, clearance "
         f"{correct.clearance:.2f} N.",
         "",
-        "| P | ψ (gaitstop, IPOPT, 12 seeded starts) | thesis ψ |",
+        f"| P | ψ (gaitstop, IPOPT, {starts} seeded starts) | thesis ψ |",
         "|---|---:|---:|",
         f"| correct, AᵀP + PA = −I | {correct.psi:.4f} | |",
         f"| thesis eq. 118, AP + PAᵀ = −I | {thesis.psi:.4f} | 0.57 |",

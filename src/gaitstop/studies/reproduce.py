@@ -78,7 +78,7 @@ EXPERIMENTS = (
     Experiment(
         "Thesis §3.5: LARC", "larc_rank.py", ("--states", "200"), "larc.md", ("--states", "20")
     ),
-    Experiment("Thesis Lemma 4: ψ", "lemma4_psi.py", (), "lemma4.md"),
+    Experiment("Thesis Lemma 4: ψ", "lemma4_psi.py", (), "lemma4.md", ("--starts", "2")),
     Experiment(
         "Thesis §5.4: scenario convergence",
         "scenario_convergence.py",
