@@ -92,6 +92,12 @@ class PlanarChain:
         return len(self.link_names)
 
 
+def plane_rotation(angle: float) -> np.ndarray:
+    """2×2 rotation of sagittal-plane coordinates (x, z) by ``angle``: +x towards +z."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
 def _spatial_inertia(mass: float, com: np.ndarray, inertia: float) -> pin.Inertia:
     lever = np.array([com[0], 0.0, com[1]])
     return pin.Inertia(mass, lever, inertia * np.eye(3))

@@ -18,17 +18,12 @@ import numpy as np
 from scipy.optimize import minimize
 
 from gaitstop.model.ground_clearance import TIP, link_outline
-from gaitstop.model.planar_chain import PlanarChain
+from gaitstop.model.planar_chain import PlanarChain, plane_rotation
 from gaitstop.model.standing_model import StandingModel
 
 STANDING_CLEARANCE = 0.06
 """Fraction of the upright tip height every point of the outline keeps at x*: the MPC's
 ground clearance (5 %) and its barrier's band (1 %), so that x* is not inside the barrier."""
-
-
-def _plane_rotation(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s], [s, c]])
 
 
 def _frame_rotation(angle: float) -> np.ndarray:
@@ -52,7 +47,7 @@ def offset_chain(chain: PlanarChain, offsets: np.ndarray) -> PlanarChain:
     joint_positions = chain.joint_positions.copy()
     coms = chain.coms.copy()
     for link in range(chain.n_links):
-        rotation = _plane_rotation(turns[link])
+        rotation = plane_rotation(turns[link])
         coms[link] = rotation @ chain.coms[link]
         if link + 1 < chain.n_links:
             joint_positions[link + 1] = rotation @ chain.joint_positions[link + 1]

@@ -20,7 +20,7 @@ from gaitstop.model.joint_selection import (
     kept_axis,
     tree_path,
 )
-from gaitstop.model.planar_chain import PlanarChain
+from gaitstop.model.planar_chain import PlanarChain, plane_rotation
 from gaitstop.model.reduction_report import ReductionReport
 from gaitstop.model.urdf_tree import KinematicTree, LinkInertia, TreeJoint, check_supported_joint
 
@@ -94,11 +94,6 @@ def _upper_chain(
         seen.add(group)
         left.discard(joint.name)
     return groups[1:], joints
-
-
-def _plane_rotation(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s], [s, c]])
 
 
 def reduce_to_planar_chain(
@@ -235,7 +230,7 @@ def reduce_to_planar_chain(
     if np.linalg.norm(joint_points[1]) < LENGTH_TOLERANCE:
         raise ChainStructureError("joint 1 coincides with the foot", [chain_joints[0].name])
     reference_angle = float(np.arctan2(joint_points[1][1], joint_points[1][0]))
-    to_link_frame = _plane_rotation(-reference_angle)
+    to_link_frame = plane_rotation(-reference_angle)
 
     members_of: dict[str, list[str]] = {}
     for link, group in group_of.items():
