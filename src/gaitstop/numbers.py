@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import types
 import typing
 
@@ -34,18 +35,29 @@ def check_field_types(settings) -> None:
         Naming the field and the kind it takes (``"1.0"`` for a float, ``True``
         for an int, a dict for a weights object).
     """
-    hints = typing.get_type_hints(type(settings))
-    for field in dataclasses.fields(settings):
-        hint, value = hints[field.name], getattr(settings, field.name)
+    for name, hint, classes in _field_kinds(type(settings)):
+        value = getattr(settings, name)
         if hint is float and not is_real(value):
-            raise SettingError(field.name, value, "a real number")
+            raise SettingError(name, value, "a real number")
         if hint is int and not is_whole(value):
-            raise SettingError(field.name, value, "a whole number")
+            raise SettingError(name, value, "a whole number")
         if hint is str and not isinstance(value, str):
-            raise SettingError(field.name, value, "text")
+            raise SettingError(name, value, "text")
+        if classes and not isinstance(value, classes):
+            names = " or ".join("None" if c is type(None) else c.__name__ for c in classes)
+            raise SettingError(name, value, f"a {names}")
+
+
+@functools.cache
+def _field_kinds(cls: type) -> tuple:
+    """Per field of a dataclass: its name, type hint and the classes its value must be of
+    (empty: a number, text or a tuple, checked otherwise). Read once per class."""
+    hints = typing.get_type_hints(cls)
+    kinds = []
+    for field in dataclasses.fields(cls):
+        hint = hints[field.name]
         allowed = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
         allowed = tuple(typing.get_origin(c) or c for c in allowed)  # tuple[float, ...] → tuple
         classes = tuple(c for c in allowed if isinstance(c, type) and c not in (float, int, str))
-        if classes and tuple not in classes and not isinstance(value, classes):
-            names = " or ".join("None" if c is type(None) else c.__name__ for c in classes)
-            raise SettingError(field.name, value, f"a {names}")
+        kinds.append((field.name, hint, () if tuple in classes else classes))
+    return tuple(kinds)
