@@ -111,9 +111,15 @@ def main() -> None:
     sweep_table = RESULTS / f"sweep_{ROBOT}.csv"
     if not sweep_table.is_file():
         raise SystemExit(f"no sweep table {sweep_table}: run scripts/sweep_study.py first")
-    # the study's library lives apart (its workers inherit the variable): the user's cached
-    # library of the robot is neither used nor replaced
-    os.environ[LIBRARIES_VARIABLE] = tempfile.mkdtemp(prefix="gaitstop-library-study-")
+    # the study's library lives apart (its workers inherit the variable), removed at the end:
+    # the user's cached library of the robot is neither used nor replaced
+    with tempfile.TemporaryDirectory(prefix="gaitstop-library-study-") as folder:
+        os.environ[LIBRARIES_VARIABLE] = folder
+        study(arguments, levels)
+
+
+def study(arguments: argparse.Namespace, levels: tuple) -> None:
+    """Build the library, sweep the controllers, write the report."""
     library, build_wall = build(arguments.library_states, arguments.workers, levels)
     cases = sweep_cases(ROBOT, CONTROLLERS, levels, arguments.states)
     started = time.perf_counter()
