@@ -9,7 +9,7 @@ This runs the MPC with ``PlannerWeights(terminal_command=f)`` for a few
 factors f: on the point-foot robots of ``robots.md`` from their standard push
 and on the first RABBIT sweep states of two levels, pinned foot, serially.
 
-Usage: python scripts/terminal_cost_study.py [--rabbit-states 10]
+Usage: python scripts/terminal_cost_study.py [--rabbit-states 10] [--robots bolt,solo8]
 """
 
 from __future__ import annotations
@@ -51,14 +51,25 @@ def run(biped, x0, factor: float) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rabbit-states", type=int, default=10)
+    parser.add_argument(
+        "--robots",
+        default=",".join(name for name in EXAMPLE_ROBOTS if name not in FLAT_FEET),
+        help="comma-separated point-foot robots of example-robot-data",
+    )
     arguments = parser.parse_args()
+    robots = [name for name in arguments.robots.split(",") if name]
+    unknown = sorted((set(robots) - set(EXAMPLE_ROBOTS)) | (set(robots) & set(FLAT_FEET)))
+    if unknown:
+        parser.error(f"not point-foot robots of example-robot-data: {', '.join(unknown)}")
+    command = f"python scripts/terminal_cost_study.py --rabbit-states {arguments.rabbit_states}"
+    if arguments.robots != parser.get_default("robots"):
+        command += f" --robots {arguments.robots}"
     started = time.perf_counter()
     header = " | ".join(f"f = {factor:g}" for factor in FACTORS)
     lines = [
         "# The MPC's terminal LQR with priced control (a probe)",
         "",
-        f"Produced by `python scripts/terminal_cost_study.py --rabbit-states"
-        f" {arguments.rabbit_states}` (serial, pinned foot, 10 s runs); see the script's"
+        f"Produced by `{command}` (serial, pinned foot, 10 s runs); see the script's"
         " docstring for why. f multiplies the command weight of the terminal LQR only;"
         " f = 1 is the default controller.",
         "",
@@ -66,9 +77,7 @@ def main() -> None:
         "|---|" + "---|" * len(FACTORS),
     ]
     counts = {factor: [0, 0] for factor in FACTORS}
-    for name in EXAMPLE_ROBOTS:
-        if name in FLAT_FEET:
-            continue
+    for name in robots:
         biped = load_example_robot(name)
         x0 = standard_push(biped, 0.1)
         cells = [run(biped, x0, factor) for factor in FACTORS]
@@ -81,11 +90,11 @@ def main() -> None:
                 outcome = run(rabbit, x0, factor)
                 counts[factor][0] += outcome == "✓"
                 counts[factor][1] += 1
-    lines.append(
-        f"| RABBIT, sweep states 0-{arguments.rabbit_states - 1} at {LEVELS} rad/s (successes) | "
-        + " | ".join(f"{ok}/{total}" for ok, total in counts.values())
-        + " |"
-    )
+    if arguments.rabbit_states:
+        lines.append(
+            f"| RABBIT, sweep states 0-{arguments.rabbit_states - 1} at {LEVELS} rad/s"
+            " (successes) | " + " | ".join(f"{ok}/{total}" for ok, total in counts.values()) + " |"
+        )
     lines += ["", f"Wall time {time.perf_counter() - started:.0f} s."]
     report = "\n".join(lines) + "\n"
     (RESULTS / "terminal_cost.md").write_text(report)

@@ -62,7 +62,7 @@ def _sweep(robot: str, states: int, robust_states: int) -> Experiment:
         f"sweep_{robot}.md",
         (
             *("--robot", robot, "--states", "1", "--levels", "0.25", "--robust-states", "1"),
-            *("--stages", "nominal,oracle,robustness"),
+            *("--stages", "nominal,oracle"),
         ),
     )
 
@@ -181,7 +181,7 @@ EXPERIMENTS = (
         "terminal_cost_study.py",
         ("--rabbit-states", "10"),
         "terminal_cost.md",
-        ("--rabbit-states", "1"),
+        ("--rabbit-states", "0", "--robots", "bolt"),
     ),
     Experiment(
         "Ground strikes: does a recovered run go through the floor?",
