@@ -290,7 +290,10 @@ def _reproduce_command(arguments: argparse.Namespace) -> int:
 
     out = writable_directory(Path(arguments.out))
     only = arguments.only.split(",") if arguments.only else None
-    print(f"report: {reproduce(out, quick=arguments.quick, only=only)}")
+    jobs = arguments.jobs
+    if jobs is None:
+        jobs = min(2, os.cpu_count() or 1) if arguments.quick else 1
+    print(f"report: {reproduce(out, quick=arguments.quick, only=only, jobs=jobs)}")
     return 0
 
 
@@ -636,6 +639,11 @@ def build_parser() -> argparse.ArgumentParser:
     experiments.add_argument(
         "--only",
         help="comma-separated results to rerun (their file names without .md, e.g. lemma4,fig5_8)",
+    )
+    experiments.add_argument(
+        "--jobs",
+        type=int,
+        help="experiments at once (default 2 with --quick, else 1: the benchmarks time alone)",
     )
     experiments.set_defaults(run=_reproduce_command)
     return parser

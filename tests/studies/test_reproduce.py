@@ -34,13 +34,39 @@ def test_every_script_that_writes_results_is_an_experiment():
     assert writers == {experiment.script for experiment in EXPERIMENTS}
 
 
-def test_experiment_names_are_unique_and_each_runs_after_what_it_reads():
+def test_experiment_names_are_unique_and_each_needs_earlier_ones_for_what_it_reads():
     names = experiment_names()
     assert len(set(names)) == len(names)
-    reads = ("sweep_rabbit", "sweep_acrobot", "sweep_chain4", "bench_stabilize", "bench_kd")
-    assert all(names.index(name) < names.index("mpc_goals") for name in reads)
+    for experiment in EXPERIMENTS:
+        assert all(names.index(need) < names.index(experiment.name) for need in experiment.needs)
+    needs = {experiment.name: set(experiment.needs) for experiment in EXPERIMENTS}
+    reads = {"sweep_rabbit", "sweep_acrobot", "sweep_chain4", "bench_stabilize", "bench_kd"}
+    assert reads <= needs["mpc_goals"]
+    assert {"sweep_rabbit", "oracle_strength_rabbit"} <= needs["basin_bounds_rabbit"]
     for robot in ("rabbit", "acrobot"):
-        assert names.index(f"sweep_{robot}") < names.index(f"oracle_strength_{robot}")
+        assert f"sweep_{robot}" in needs[f"oracle_strength_{robot}"]
+        assert f"sweep_{robot}" in needs[f"estimator_{robot}"]
+    assert "sweep_rabbit" in needs["library_rabbit"]
+
+
+def test_every_results_file_a_script_reads_is_one_its_experiment_needs():
+    """A script's ``RESULTS / "<name>.csv"`` (or ``f"<stem>_{robot}.csv"`` with the
+    experiment's own robot) of another experiment is among that experiment's needs."""
+    names = set(experiment_names())
+    reading = re.compile(r'RESULTS / f?"([a-z_0-9]+?)(_\{[^}]+\})?\.(?:csv|json)"')
+    checked = 0
+    for experiment in EXPERIMENTS:
+        text = (SCRIPTS / experiment.script).read_text()
+        robots = {"rabbit", "acrobot", "chain4"} & {
+            *experiment.arguments,
+            *experiment.name.split("_"),
+        }
+        for stem, templated in reading.findall(text):
+            read = {f"{stem}_{robot}" for robot in robots} if templated else {stem}
+            for name in (read & names) - {experiment.name}:
+                assert name in experiment.needs, (experiment.name, name)
+                checked += 1
+    assert checked >= 8
 
 
 def test_an_unknown_experiment_is_a_setting_error(tmp_path):
@@ -56,22 +82,33 @@ def test_results_go_where_the_variable_says(tmp_path, monkeypatch):
     assert results_directory(SCRIPTS / "lemma4_psi.py") == COMMITTED
 
 
+def test_jobs_below_one_is_a_setting_error(tmp_path):
+    with pytest.raises(SettingError, match="jobs"):
+        reproduce(tmp_path, jobs=0)
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
 def test_reproduce_runs_a_script_into_its_own_directory_and_goes_on_past_a_failure(
-    tmp_path, monkeypatch
+    tmp_path, monkeypatch, jobs
 ):
     """A real run: the script writes under the report's directory, not the committed one;
-    an experiment that fails is marked in the report and named in the error, after the rest ran."""
+    an experiment that fails is marked in the report and named in the error, after the rest
+    ran; one that needs it is marked failed without running."""
     from gaitstop.errors import GaitstopError
     from gaitstop.studies import reproduce as module
 
     broken = module.Experiment("A script that is not there", "no_such_script.py", (), "none.md")
+    after = module.Experiment(
+        "Reads the missing one", "no_such_script_either.py", (), "after.md", needs=("none",)
+    )
     larc = next(e for e in EXPERIMENTS if e.name == "larc")  # a quick run of ~2 s
-    monkeypatch.setattr(module, "EXPERIMENTS", (broken, larc))
+    monkeypatch.setattr(module, "EXPERIMENTS", (broken, after, larc))
     before = (COMMITTED / "larc.md").stat().st_mtime_ns
-    with pytest.raises(GaitstopError, match="1 of 2 experiments failed.*no_such_script.py"):
-        reproduce(tmp_path, quick=True)
+    with pytest.raises(GaitstopError, match="2 of 3 experiments failed.*no_such_script.py"):
+        reproduce(tmp_path, quick=True, jobs=jobs)
     report = (tmp_path / "report.md").read_text()
     assert "## A script that is not there" in report and "Failed:" in report
+    assert "Failed: `needs none, which failed`" in report
     assert (tmp_path / "larc.md").read_text() in report
-    assert "## Thesis §3.5: LARC" in report
+    assert report.index("## A script that is not there") < report.index("## Thesis §3.5: LARC")
     assert (COMMITTED / "larc.md").stat().st_mtime_ns == before

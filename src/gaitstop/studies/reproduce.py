@@ -2,10 +2,12 @@
 
 The experiments are gaitstop's scripts (the checkout's ``scripts/``, shipped
 in the wheel as package data; one per thesis figure or table). This runs
-them in turn, showing progress, with ``$GAITSTOP_RESULTS`` pointing at the
+them, showing progress, with ``$GAITSTOP_RESULTS`` pointing at the
 report's directory (so the committed ``scripts/results/`` stay as they are;
 ``{out}`` in a script's arguments is that directory too),
-and joins their Markdown into ``report.md`` beside their figures.
+and joins their Markdown into ``report.md`` beside their figures. ``jobs``
+experiments run at once, each started only after the experiments whose
+results it reads (:attr:`Experiment.needs`) have finished.
 """
 
 from __future__ import annotations
@@ -14,11 +16,13 @@ import os
 import subprocess
 import sys
 import time
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
 from gaitstop.errors import GaitstopError, SettingError
 from gaitstop.model.catalogue import data_directory
+from gaitstop.numbers import is_whole
 from gaitstop.studies.results import RESULTS_VARIABLE
 
 SCRIPTS = data_directory("scripts")
@@ -40,6 +44,8 @@ class Experiment:
         The Markdown file it writes in the results directory.
     quick : tuple of str or None
         Arguments of a short version (``--quick``); None runs ``arguments``.
+    needs : tuple of str
+        Names of the experiments whose results it reads (run first).
     """
 
     title: str
@@ -47,6 +53,7 @@ class Experiment:
     arguments: tuple[str, ...]
     result: str
     quick: tuple[str, ...] | None = None
+    needs: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:
@@ -62,7 +69,7 @@ def _sweep(robot: str, states: int, robust_states: int) -> Experiment:
         f"sweep_{robot}.md",
         (
             *("--robot", robot, "--states", "1", "--levels", "0.25", "--robust-states", "1"),
-            *("--stages", "nominal,oracle"),
+            *("--stages", "nominal,oracle", "--workers", "1"),
         ),
     )
 
@@ -84,7 +91,7 @@ EXPERIMENTS = (
         "scenario_convergence.py",
         (),
         "scenarios.md",
-        ("--duration", "0.5"),
+        ("--duration", "0.2"),
     ),
     Experiment(
         "Thesis Fig. 5.8: GRF with and without switching",
@@ -114,6 +121,7 @@ EXPERIMENTS = (
         ("--robot", "rabbit", "--per-level", "8", "--workers", "2"),
         "oracle_strength_rabbit.md",
         ("--robot", "rabbit", "--per-level", "1", "--workers", "1"),
+        needs=("sweep_rabbit",),
     ),
     Experiment(
         "The recovery library: the MPC from its nearest plan on unseen states",
@@ -121,6 +129,7 @@ EXPERIMENTS = (
         ("--library-states", "20", "--states", "30", "--workers", "2"),
         "library_rabbit.md",
         ("--library-states", "1", "--states", "1", "--workers", "1", "--levels", "0.25"),
+        needs=("sweep_rabbit",),
     ),
     Experiment(
         "The MPC's control step, planner inline and beside the loop",
@@ -145,6 +154,7 @@ EXPERIMENTS = (
             ("--robot", robot, "--states", "12", "--workers", "2"),
             f"estimator_{robot}.md",
             ("--robot", robot, "--states", "1", "--workers", "1"),
+            needs=(f"sweep_{robot}",),
         )
         for robot in ("rabbit", "acrobot")
     ),
@@ -154,13 +164,14 @@ EXPERIMENTS = (
         ("--robot", "acrobot", "--per-level", "8", "--workers", "2"),
         "oracle_strength_acrobot.md",
         ("--robot", "acrobot", "--per-level", "1", "--workers", "1"),
+        needs=("sweep_acrobot",),
     ),
     Experiment(
         "Sweep throughput on Dask",
         "bench_sweep.py",
         ("--states", "8", "--repeats", "3"),
         "bench_sweep.md",
-        ("--states", "2", "--repeats", "1"),
+        ("--states", "1", "--repeats", "1"),
     ),
     Experiment(
         "K_D activation times, Python and compiled",
@@ -174,7 +185,7 @@ EXPERIMENTS = (
         "robots_study.py",
         ("--workers", "1"),
         "robots.md",
-        ("--robots", "bolt,double_pendulum"),
+        ("--robots", "bolt", "--workers", "1"),
     ),
     Experiment(
         "The terminal LQR's command weight",
@@ -196,6 +207,7 @@ EXPERIMENTS = (
         ("--workers", "2", "--limit", "6"),
         "basin_bounds_rabbit.md",
         ("--workers", "1", "--limit", "1"),
+        needs=("sweep_rabbit", "oracle_strength_rabbit"),
     ),
     Experiment(
         "RABBIT's walking gaits (HZD, Poincaré check)",
@@ -225,10 +237,16 @@ EXPERIMENTS = (
         "bench_model.md",
         ("--blocks", "10", "--calls", "100"),
     ),
-    Experiment("The MPC's goals, measured", "mpc_goals.py", (), "mpc_goals.md"),
+    Experiment(
+        "The MPC's goals, measured",
+        "mpc_goals.py",
+        (),
+        "mpc_goals.md",
+        needs=("sweep_rabbit", "sweep_acrobot", "sweep_chain4", "bench_stabilize", "bench_kd"),
+    ),
 )
-"""Every experiment whose result is committed in ``scripts/results/``, in the order they run
-(``mpc_goals`` reads the sweeps' and benchmarks' files, so it runs last)."""
+"""Every experiment whose result is committed in ``scripts/results/``, in the order they start
+(each after its :attr:`~Experiment.needs`)."""
 
 
 def experiment_names() -> list[str]:
@@ -236,7 +254,9 @@ def experiment_names() -> list[str]:
     return [experiment.name for experiment in EXPERIMENTS]
 
 
-def reproduce(directory: Path, quick: bool = False, only: list[str] | None = None) -> Path:
+def reproduce(
+    directory: Path, quick: bool = False, only: list[str] | None = None, jobs: int = 1
+) -> Path:
     """Run the experiments and write ``directory/report.md``; returns its path.
 
     Parameters
@@ -248,53 +268,45 @@ def reproduce(directory: Path, quick: bool = False, only: list[str] | None = Non
         not the committed figures).
     only : list of str, optional
         Names (see :func:`experiment_names`) of the experiments to run; all by default.
+        An experiment's needs that are not chosen are read from ``directory`` as they are.
+    jobs : int
+        Experiments run at once (≥ 1). Above 1 the benchmarks share the machine
+        with other experiments, so their timings are not comparable with a
+        serial run's.
 
     Raises
     ------
     SettingError
-        ``only`` names an experiment there is not.
+        ``only`` names an experiment there is not, or ``jobs`` < 1.
     GaitstopError
         The scripts are not there (an installed package without its checkout),
-        or some failed: every experiment runs, the report marks the failed
-        ones, and the error names each with its last line of stderr.
+        or some failed: every experiment runs (one whose needs failed is
+        marked failed without running), the report marks the failed ones,
+        and the error names each with its last line of stderr.
     """
     names = experiment_names()
     unknown = sorted(set(only or ()) - set(names))
     if unknown:
         raise SettingError("only", unknown, f"no experiment named so; choose from {names}")
+    if not (is_whole(jobs) and jobs >= 1):
+        raise SettingError("jobs", jobs, "a whole number of experiments at once, at least 1")
     if not SCRIPTS.is_dir():
         raise GaitstopError(f"the experiment scripts are not in {SCRIPTS}; run from a checkout")
     chosen = [e for e in EXPERIMENTS if only is None or e.name in only]
     directory = directory.resolve()
     directory.mkdir(parents=True, exist_ok=True)
     environment = {**os.environ, RESULTS_VARIABLE: str(directory)}
+    outcomes = _run_all(chosen, directory, quick, jobs, environment)
     sections = ["# gaitstop: the thesis's experiments reproduced", ""]
     failures: list[str] = []
-    for index, experiment in enumerate(chosen, start=1):
-        arguments = (
-            experiment.quick if quick and experiment.quick is not None else experiment.arguments
-        )
-        print(f"[{index}/{len(chosen)}] {experiment.title} ({experiment.script}) ...", flush=True)
-        started = time.perf_counter()
-        completed = subprocess.run(
-            [
-                sys.executable,
-                str(SCRIPTS / experiment.script),
-                *(argument.format(out=directory) for argument in arguments),
-            ],
-            capture_output=True,
-            text=True,
-            env=environment,
-        )
-        elapsed = time.perf_counter() - started
-        if completed.returncode != 0:
-            last = (completed.stderr.strip().splitlines() or ["(no message)"])[-1]
-            failures.append(f"{experiment.script}: {last}")
-            print(f"      FAILED after {elapsed:.0f} s: {last}", flush=True)
-            sections += [f"## {experiment.title}", "", f"Failed: `{last}`", ""]
-            continue
-        print(f"      done in {elapsed:.0f} s", flush=True)
-        sections += [f"## {experiment.title}", "", (directory / experiment.result).read_text(), ""]
+    for experiment in chosen:
+        failure = outcomes[experiment.name]
+        sections += [f"## {experiment.title}", ""]
+        if failure is None:
+            sections += [(directory / experiment.result).read_text(), ""]
+        else:
+            failures.append(f"{experiment.script}: {failure}")
+            sections += [f"Failed: `{failure}`", ""]
     report = directory / "report.md"
     report.write_text("\n".join(sections))
     if failures:
@@ -303,3 +315,70 @@ def reproduce(directory: Path, quick: bool = False, only: list[str] | None = Non
             + "; ".join(failures)
         )
     return report
+
+
+def _run_all(
+    chosen: list[Experiment], directory: Path, quick: bool, jobs: int, environment: dict
+) -> dict[str, str | None]:
+    """Run the chosen experiments, ``jobs`` at once, each after its chosen needs.
+
+    Returns each experiment's failure (the last line of its stderr, or the need that
+    failed) or None, by name.
+    """
+    outcomes: dict[str, str | None] = {}
+    waiting = list(chosen)
+    running: dict[Future, Experiment] = {}
+    chosen_names = {experiment.name for experiment in chosen}
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        while waiting or running:
+            for experiment in list(waiting):
+                needs = [name for name in experiment.needs if name in chosen_names]
+                failed = [name for name in needs if outcomes.get(name, "") is not None]
+                if any(name not in outcomes for name in needs) or len(running) >= jobs:
+                    continue
+                waiting.remove(experiment)
+                position = f"[{chosen.index(experiment) + 1}/{len(chosen)}]"
+                if failed:
+                    outcomes[experiment.name] = f"needs {', '.join(failed)}, which failed"
+                    print(f"{position} {experiment.title}: {outcomes[experiment.name]}", flush=True)
+                    continue
+                print(f"{position} {experiment.title} ({experiment.script}) ...", flush=True)
+                running[pool.submit(_run_one, experiment, directory, quick, environment)] = (
+                    experiment
+                )
+            if not running:
+                continue
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                experiment = running.pop(future)
+                failure, elapsed = future.result()
+                outcomes[experiment.name] = failure
+                verdict = (
+                    f"FAILED after {elapsed:.0f} s: {failure}"
+                    if failure
+                    else (f"done in {elapsed:.0f} s")
+                )
+                print(f"      {experiment.name}: {verdict}", flush=True)
+    return outcomes
+
+
+def _run_one(
+    experiment: Experiment, directory: Path, quick: bool, environment: dict
+) -> tuple[str | None, float]:
+    """Run one experiment's script; returns (its failure or None, wall seconds)."""
+    arguments = experiment.quick if quick and experiment.quick is not None else experiment.arguments
+    started = time.perf_counter()
+    completed = subprocess.run(
+        [
+            sys.executable,
+            str(SCRIPTS / experiment.script),
+            *(argument.format(out=directory) for argument in arguments),
+        ],
+        capture_output=True,
+        text=True,
+        env=environment,
+    )
+    elapsed = time.perf_counter() - started
+    if completed.returncode == 0:
+        return None, elapsed
+    return (completed.stderr.strip().splitlines() or ["(no message)"])[-1], elapsed
