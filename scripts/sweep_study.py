@@ -15,7 +15,14 @@ import os
 
 from gaitstop.studies.results import results_directory
 from gaitstop.sweep.report import write_report
-from gaitstop.sweep.stages import LEVELS, STAGES, SweepProtocol, run_stages, wall_lines
+from gaitstop.sweep.stages import (
+    CONTROLLERS,
+    LEVELS,
+    STAGES,
+    SweepProtocol,
+    run_stages,
+    wall_lines,
+)
 
 RESULTS = results_directory(__file__)
 
@@ -43,6 +50,7 @@ def main() -> None:
     parser.add_argument("--torque-states", type=int, default=20)
     parser.add_argument("--knife-states", type=int, default=4)
     parser.add_argument("--stages", default=",".join(STAGES))
+    parser.add_argument("--controllers", default=",".join(CONTROLLERS))
     arguments = parser.parse_args()
     protocol = SweepProtocol(
         arguments.robot,
@@ -52,6 +60,7 @@ def main() -> None:
         slice_level=arguments.slice_level,
         torque_states=arguments.torque_states,
         knife_states=arguments.knife_states,
+        controllers=tuple(arguments.controllers.split(",")),
     )
     table = RESULTS / f"sweep_{arguments.robot}.csv"
     rows = run_stages(

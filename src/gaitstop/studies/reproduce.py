@@ -61,7 +61,9 @@ class Experiment:
         return self.result.removesuffix(".md")
 
 
-def _sweep(robot: str, states: int, robust_states: int) -> Experiment:
+def _sweep(robot: str, states: int, robust_states: int, *quick: str) -> Experiment:
+    """A robot's staged sweep; its quick form runs one state's nominal and oracle stages
+    (``quick``: more arguments of it)."""
     return Experiment(
         f"Recovery sweep ({robot}, {states} states per level)",
         "sweep_study.py",
@@ -69,7 +71,7 @@ def _sweep(robot: str, states: int, robust_states: int) -> Experiment:
         f"sweep_{robot}.md",
         (
             *("--robot", robot, "--states", "1", "--levels", "0.25", "--robust-states", "1"),
-            *("--stages", "nominal,oracle", "--workers", "1"),
+            *("--stages", "nominal,oracle", "--workers", "1", *quick),
         ),
     )
 
@@ -146,7 +148,8 @@ EXPERIMENTS = (
         ("--per-level", "1", "--repeats", "1"),
     ),
     _sweep("acrobot", 20, 4),
-    _sweep("chain4", 20, 4),
+    # without the MPC: its first build at n = 4 alone takes ~2 min (issue 22's cold-build goal)
+    _sweep("chain4", 20, 4, "--controllers", "balancing,switching"),
     *(
         Experiment(
             f"Sensor noise with and without the state estimator ({robot})",
