@@ -53,6 +53,35 @@ def test_builds_inside_the_cache_and_renames_atomically(cache, function, monkeyp
     assert _library(cache).with_suffix(".sha256").is_file()
 
 
+def test_two_at_once_build_the_library_once_and_both_load_it(cache, function, monkeypatch):
+    """Two threads (separate lock descriptions, as two processes) ask for it together: one
+    compiles while the other waits on the lock, then loads what the first built."""
+    import threading
+    import time
+
+    builds = []
+    real = codegen._compile
+
+    def slow(*arguments):
+        builds.append(threading.get_ident())
+        time.sleep(0.5)  # long enough for the other to arrive while this one builds
+        return real(*arguments)
+
+    monkeypatch.setattr(codegen, "_compile", slow)
+    loaded = []
+    threads = [
+        threading.Thread(target=lambda: loaded.append(codegen.compile_function(function)))
+        for _ in range(2)
+    ]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert len(builds) == 1
+    assert len(loaded) == 2 and all(f is not function and _agrees(f, function) for f in loaded)
+    assert not list(cache.glob("*.lock"))
+
+
 @pytest.mark.parametrize("damage", ["truncate", "garbage"])
 def test_a_damaged_library_is_rebuilt_before_loading(cache, function, damage):
     codegen.compile_function(function)

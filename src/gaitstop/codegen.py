@@ -10,7 +10,10 @@ The cache is never trusted blindly: a library is built in a scratch
 directory inside the cache (so the final rename is atomic, whatever
 filesystem /tmp is on) and recorded with the SHA-256 of its bytes; a library
 whose bytes do not match (truncated, overwritten) is removed and rebuilt
-before it is loaded, and one that still fails to load is dropped. Without a
+before it is loaded, and one that still fails to load is dropped. Processes
+that need the same library at once (a sweep's workers, two experiments)
+build it once: the others wait on a lock file beside it and load what the
+first built. Without a
 C compiler, or when the cache cannot be created or written, the function
 runs in CasADi's VM with a warning. ``gaitstop cache info`` / ``clear`` /
 ``prune`` inspect it, empty it, and drop what was not used for a while;
@@ -29,6 +32,7 @@ numbers are the same bit for bit; the test suite sets it.
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import hashlib
 import logging
 import os
@@ -38,6 +42,7 @@ import subprocess
 import tempfile
 import time
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 
 import casadi as ca
@@ -51,6 +56,7 @@ COMPILER_FLAGS = ("-O0", "-shared", "-fPIC")
 FAST_BUILD_VARIABLE = "GAITSTOP_FAST_BUILD"
 LIBRARY_SUFFIX = ".so"
 DIGEST_SUFFIX = ".sha256"
+LOCK_SUFFIX = ".lock"
 
 
 ABANDONED_BUILD_AGE = 3600.0
@@ -90,6 +96,23 @@ def _is_intact(library: Path) -> bool:
         return library.is_file() and record.read_text().strip() == _digest(library)
     except OSError:
         return False
+
+
+@contextlib.contextmanager
+def _building(library: Path) -> Iterator[None]:
+    """Hold the lock of ``library``'s build: one process (or thread) builds, the others wait.
+
+    The lock file is removed by the holder when it is done; a waiter then holds
+    the removed file's lock and re-checks the library, which is what it waited for.
+    """
+    lock = library.with_suffix(LOCK_SUFFIX)
+    descriptor = os.open(lock, os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        fcntl.flock(descriptor, fcntl.LOCK_EX)
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+        os.close(descriptor)
 
 
 def _remove(library: Path) -> None:
@@ -166,8 +189,12 @@ def compile_function(function: ca.Function, flags: tuple = COMPILER_FLAGS) -> ca
     for attempt in range(2):
         try:
             if not _is_intact(library):
-                _remove(library)
-                reason = _build(function, command, library, flags)
+                library.parent.mkdir(parents=True, exist_ok=True)
+                with _building(library):
+                    reason = None
+                    if not _is_intact(library):  # not built while this one waited
+                        _remove(library)
+                        reason = _build(function, command, library, flags)
                 if reason is not None:
                     break
             loaded = ca.external(name, str(library))
