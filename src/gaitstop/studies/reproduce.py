@@ -93,7 +93,7 @@ EXPERIMENTS = (
         "scenario_convergence.py",
         (),
         "scenarios.md",
-        ("--duration", "0.2"),
+        ("--duration", "0.1"),
     ),
     Experiment(
         "Thesis Fig. 5.8: GRF with and without switching",
@@ -115,6 +115,28 @@ EXPERIMENTS = (
         ("--repeats", "5"),
         "bench_ddp.md",
         ("--repeats", "1", "--problems", "pendulum", "--peers", "ipopt"),
+    ),
+    # the longest quick runs start early, so that two jobs finish together
+    Experiment(
+        "RABBIT's walking gaits (HZD, Poincaré check)",
+        "optimise_gaits.py",
+        ("--speeds", "0.4", "0.6", "0.8"),
+        "gaits.md",
+        ("--speeds", "0.6", "--gaits", "{out}/gaits"),
+    ),
+    Experiment(
+        "Walking in MuJoCo",
+        "walking_mujoco_study.py",
+        ("--steps", "10"),
+        "walking_mujoco.md",
+        ("--steps", "2"),
+    ),
+    Experiment(
+        "Walk, stop, stand (gait termination)",
+        "terminate_study.py",
+        ("--speeds", "0.4", "0.6", "0.8", "--phases", "10", "--workers", "2"),
+        "terminate.md",
+        ("--speeds", "0.4", "--phases", "1", "--workers", "1"),
     ),
     _sweep("rabbit", 60, 30),
     Experiment(
@@ -211,27 +233,6 @@ EXPERIMENTS = (
         "basin_bounds_rabbit.md",
         ("--workers", "1", "--limit", "1"),
         needs=("sweep_rabbit", "oracle_strength_rabbit"),
-    ),
-    Experiment(
-        "RABBIT's walking gaits (HZD, Poincaré check)",
-        "optimise_gaits.py",
-        ("--speeds", "0.4", "0.6", "0.8"),
-        "gaits.md",
-        ("--speeds", "0.6", "--gaits", "{out}/gaits"),
-    ),
-    Experiment(
-        "Walking in MuJoCo",
-        "walking_mujoco_study.py",
-        ("--steps", "10"),
-        "walking_mujoco.md",
-        ("--steps", "2"),
-    ),
-    Experiment(
-        "Walk, stop, stand (gait termination)",
-        "terminate_study.py",
-        ("--speeds", "0.4", "0.6", "0.8", "--phases", "10", "--workers", "2"),
-        "terminate.md",
-        ("--speeds", "0.4", "--phases", "1", "--workers", "1"),
     ),
     Experiment(
         "Standing-model call times",
