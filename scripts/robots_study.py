@@ -6,11 +6,13 @@ the outcome of the default controller (``mpc``) and of the thesis's
 switching controller from the standard push (x* with the top joint turning
 so that the centre of mass moves at 0.1 m/s per metre of its height, the
 actuators holding u*), on the pinned foot and on the MuJoCo plant, 10 s
-each. Runs go through ``gaitstop.sweep.run_sweep`` (a Dask LocalCluster) into
-the resumable table ``scripts/results/robots.csv``, with the recoverability
-oracle's verdict on each push; the report is ``scripts/results/robots.md``.
+each; then each robot's push family (:data:`gaitstop.sweep.states.PUSH_LEVELS`,
+forward and backward) under the default controller on both plants. Runs go
+through ``gaitstop.sweep.run_sweep`` (a Dask LocalCluster) into the resumable
+table ``scripts/results/robots.csv``, with the recoverability oracle's verdict
+on each push; the report is ``scripts/results/robots.md``.
 
-Usage: python scripts/robots_study.py [--workers 2]
+Usage: python scripts/robots_study.py [--workers 2] [--robots bolt,solo8] [--push-levels 0.1,0.2]
 """
 
 from __future__ import annotations
@@ -24,19 +26,24 @@ from gaitstop.recovery.stabilize import check_initial_state
 from gaitstop.studies.results import results_directory
 from gaitstop.sweep import ORACLE, SweepCase, run_sweep
 from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX
-from gaitstop.sweep.states import standard_push
+from gaitstop.sweep.states import PUSH_DIRECTIONS, PUSH_LEVELS, standard_push
 
 RESULTS = results_directory(__file__)
 PUSH = 0.1
 """m/s of centre of mass speed per metre of its height."""
 DURATION = 10.0
 CONTROLLERS = ("mpc", "switching")
+FAMILY_CONTROLLER = "mpc"
+"""The default controller: the one the push family measures."""
 PLANTS = ("pinned", "mujoco")
 
 
-def cases(robots: list[str]) -> list[SweepCase]:
-    """Every robot × controller × plant from the standard push (actuators holding), and the
-    recoverability oracle's verdict on each push."""
+def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> list[SweepCase]:
+    """Every robot × controller × plant from the standard push (actuators holding), the
+    default controller on both plants from each push of its family (``push_levels``, forward
+    and backward), and the recoverability oracle's verdict on each push."""
+    family = [(level, index) for level in push_levels for index in range(len(PUSH_DIRECTIONS))]
+    pushes = sorted({(PUSH, 0), *family})
     runs = [
         SweepCase(
             EXAMPLE_ROBOT_PREFIX + name,
@@ -51,11 +58,62 @@ def cases(robots: list[str]) -> list[SweepCase]:
         for controller in CONTROLLERS
         for plant in PLANTS
     ]
-    verdicts = [
-        SweepCase(EXAMPLE_ROBOT_PREFIX + name, ORACLE, PUSH, 0, "push", initial_torque="hold")
+    runs += [
+        SweepCase(
+            EXAMPLE_ROBOT_PREFIX + name,
+            FAMILY_CONTROLLER,
+            level,
+            index,
+            "push",
+            plant=plant,
+            initial_torque="hold",
+        )
         for name in robots
+        for level, index in family
+        for plant in PLANTS
+        if (level, index) != (PUSH, 0)
+    ]
+    verdicts = [
+        SweepCase(EXAMPLE_ROBOT_PREFIX + name, ORACLE, level, index, "push", initial_torque="hold")
+        for name in robots
+        for level, index in pushes
     ]
     return runs + verdicts
+
+
+def family_table(rows: list[dict], robots: list[str]) -> tuple[list[str], list[str]]:
+    """Markdown of each robot's push family, and the robots meeting its goal (≥ 90 % of the
+    pushes the oracle recovers, on both plants)."""
+    lines = [
+        "| robot | pushes | feasible at t = 0 | oracle: plan found | MPC pinned | MPC both"
+        " plants | MPC both plants, of the oracle's |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    met = []
+    for name in robots:
+        mine = [r for r in rows if r["robot"] == EXAMPLE_ROBOT_PREFIX + name]
+        verdicts = {(r["level"], r["index"]): r for r in mine if r["controller"] == ORACLE}
+        runs = {
+            (r["level"], r["index"], r["plant"]): r
+            for r in mine
+            if r["controller"] == FAMILY_CONTROLLER
+        }
+        pushes = sorted(verdicts, key=lambda key: (float(key[0]), key[1]))
+        feasible = [k for k in pushes if verdicts[k]["feasibility"] == "feasible"]
+        planned = [k for k in feasible if verdicts[k]["success"] == "True"]
+        pinned = [k for k in feasible if runs[(*k, "pinned")]["success"] == "True"]
+        both = [k for k in pinned if runs[(*k, "mujoco")]["success"] == "True"]
+        kept = [k for k in planned if k in both]
+        share = len(kept) / len(planned) if planned else float("nan")
+        if planned and share >= 0.9:
+            met.append(name)
+        lines.append(
+            f"| {name} | {len(pushes)} | {len(feasible)} | {len(planned)} | {len(pinned)} |"
+            f" {len(both)} | {len(kept)}/{len(planned)}"
+            + (f" ({100 * share:.0f} %)" if planned else "")
+            + " |"
+        )
+    return lines, met
 
 
 def _call(name: str) -> str:
@@ -98,15 +156,24 @@ def describe(name: str) -> dict:
     }
 
 
-def write_report(rows: list[dict], robots: list[str], wall_s: float, workers: int) -> str:
+def write_report(
+    rows: list[dict],
+    robots: list[str],
+    wall_s: float,
+    command: str,
+    push_levels: tuple[float, ...] = PUSH_LEVELS,
+) -> str:
     by_case = {
-        (r["robot"][len(EXAMPLE_ROBOT_PREFIX) :], r["controller"], r["plant"]): r for r in rows
+        (r["robot"][len(EXAMPLE_ROBOT_PREFIX) :], r["controller"], r["plant"]): r
+        for r in rows
+        if float(r["level"]) == PUSH and r["index"] == "0"
     }
+    family, family_met = family_table(rows, robots)
     worker_s = sum(float(row["wall_s"] or 0.0) for row in rows)
     lines = [
         "# Every legged robot of example-robot-data",
         "",
-        f"Produced by `python scripts/robots_study.py --workers {workers}` (Dask LocalCluster"
+        f"Produced by `{command}` (Dask LocalCluster"
         f" on this 2-core shared machine): {len(rows)} cases (runs of up to {DURATION:g} s"
         f" simulated, and oracle verdicts) took {worker_s:.0f} s of worker time (sum of per-case"
         f" wall times; this invocation {wall_s:.0f} s of wall time).",
@@ -161,6 +228,17 @@ def write_report(rows: list[dict], robots: list[str], wall_s: float, workers: in
         f"- Of those not recovered from a feasible start, the oracle found a recovery (tracked"
         f" in the pinned plant) for {len(planned)}: {', '.join(planned) or 'none'} — there the"
         " controller, not the push, is what fails.",
+        f"- Push family, ≥ 90 % of the pushes the oracle recovers recovered in both plants by"
+        f" the default controller: {len(family_met)} of {len(robots)} robots"
+        f" ({', '.join(family_met) or 'none'}).",
+        "",
+        "## Push family",
+        "",
+        f"Each robot's pushes at {', '.join(f'{v:g}' for v in push_levels)} m/s per metre of"
+        " height, forward and backward, actuators holding u*, the default controller"
+        f" (`{FAMILY_CONTROLLER}`) on both plants; the oracle's verdict on each (pinned foot).",
+        "",
+        *family,
     ]
     return "\n".join(lines) + "\n"
 
@@ -169,14 +247,27 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--robots", default=",".join(EXAMPLE_ROBOTS), help="comma-separated")
+    parser.add_argument(
+        "--push-levels",
+        default=",".join(f"{v:g}" for v in PUSH_LEVELS),
+        help="the push family's speeds, m/s per metre of height, comma-separated",
+    )
     arguments = parser.parse_args()
     robots = [name for name in arguments.robots.split(",") if name]
+    push_levels = tuple(float(v) for v in arguments.push_levels.split(",") if v)
     start = time.perf_counter()
     rows = run_sweep(
-        cases(robots), RESULTS / "robots.csv", workers=arguments.workers, duration=DURATION
+        cases(robots, push_levels),
+        RESULTS / "robots.csv",
+        workers=arguments.workers,
+        duration=DURATION,
     )
     wall = time.perf_counter() - start
-    report = write_report(rows, robots, wall, arguments.workers)
+    command = f"python scripts/robots_study.py --workers {arguments.workers}"
+    for name in ("robots", "push_levels"):
+        if getattr(arguments, name) != parser.get_default(name):
+            command += f" --{name.replace('_', '-')} {getattr(arguments, name)}"
+    report = write_report(rows, robots, wall, command, push_levels)
     (RESULTS / "robots.md").write_text(report)
     print(report)
 

@@ -193,6 +193,24 @@ def test_report_and_cli(tmp_path):
     assert main(["sweep", "--robot", "acrobot", "--states", "0", "--serial"]) == 2
 
 
+def test_a_push_family_sweep_runs_both_ways_and_has_its_own_table(tmp_path):
+    arguments = ["sweep", "--robot", "acrobot", "--family", "push", "--levels", "0.1,0.2"]
+    arguments += ["--states", "2", "--controllers", "balancing", "--initial-torques", "hold"]
+    arguments += ["--duration", str(DURATION), "--serial", "--no-progress"]
+    assert main([*arguments, "--out", str(tmp_path), "--name", "pushes"]) == 0
+    rows = read_table(tmp_path / "pushes.csv")
+    assert sorted((r["level"], r["index"]) for r in rows) == [
+        ("0.1", "0"),
+        ("0.1", "1"),
+        ("0.2", "0"),
+        ("0.2", "1"),
+    ]
+    report = (tmp_path / "pushes.md").read_text()
+    section = report.split("## Push family: forward and backward, actuators hold")[1]
+    assert "push (m/s per m)" in section and "| balancing | 0.2 | 2 |" in section
+    assert main([*arguments[:-4], "--states", "3", "--serial", "--out", str(tmp_path)]) == 2
+
+
 def test_mujoco_and_oracle_cases_fill_their_columns():
     mujoco = run_case(SweepCase("acrobot", "balancing", 0.25, 0, plant="mujoco"), DURATION)
     assert mujoco["outcome"] in ("timeout", "fell") and mujoco["max_slip_mm"] != ""
@@ -240,8 +258,12 @@ def test_standard_push_moves_the_centre_of_mass_at_the_asked_speed_per_metre():
         height = biped.com(x0[:n])[1]
         assert com_velocity[0] == pytest.approx(0.1 * height)
         np.testing.assert_array_equal(post_impact_state(biped, 0.1, 0, family="push"), x0)
-    with pytest.raises(SettingError, match="one state"):
-        post_impact_state(biped, 0.1, 1, family="push")
+        backward = post_impact_state(biped, 0.1, 1, family="push")
+        assert (biped.com_jacobian(backward[:n]) @ backward[n:])[0] == pytest.approx(-0.1 * height)
+    with pytest.raises(SettingError, match="two states"):
+        post_impact_state(biped, 0.1, 2, family="push")
+    with pytest.raises(SettingError, match="2 states"):
+        SweepCase("rabbit", "mpc", 0.1, 2, "push")
 
 
 def test_library_states_are_other_draws_than_the_sweeps_and_the_pushes(models):

@@ -210,14 +210,14 @@ EXPERIMENTS = (
         "robots_study.py",
         ("--workers", "1"),
         "robots.md",
-        ("--robots", "bolt", "--workers", "1"),
+        ("--robots", "bolt", "--workers", "1", "--push-levels", "0.1"),
     ),
     Experiment(
         "The terminal LQR's command weight",
         "terminal_cost_study.py",
         ("--rabbit-states", "10"),
         "terminal_cost.md",
-        ("--rabbit-states", "0", "--robots", "bolt"),
+        ("--rabbit-states", "0", "--robots", "double_pendulum"),
     ),
     Experiment(
         "Ground strikes: does a recovered run go through the floor?",

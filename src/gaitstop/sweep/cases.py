@@ -15,7 +15,7 @@ from gaitstop.errors import SettingError
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.recovery.factory import CONTROLLERS
 from gaitstop.sim.simulate import PLANTS
-from gaitstop.sweep.states import FAMILIES, SLICE_SIDE
+from gaitstop.sweep.states import FAMILIES, PUSH_DIRECTIONS, SLICE_SIDE
 
 ORACLE = "oracle-verdict"
 """The pseudo-controller of a case that asks the recoverability oracle about its state."""
@@ -100,7 +100,7 @@ class SweepCase:
             raise SettingError("level", self.level, "a finite velocity level, rad/s")
         if self.level <= 0.0:
             raise SettingError("level", self.level, "a velocity level above 0 rad/s")
-        size = {"slice": SLICE_SIDE**2, "push": 1}.get(self.family)
+        size = {"slice": SLICE_SIDE**2, "push": len(PUSH_DIRECTIONS)}.get(self.family)
         if not isinstance(self.index, int) or self.index < 0:
             raise SettingError("index", self.index, "a whole number >= 0")
         if size is not None and self.index >= size:

@@ -45,18 +45,22 @@ def _state(row) -> tuple:
     return (row["level"], row["index"], row["initial_torque"])
 
 
-def level_table(rows: list[dict], initial_torque: str = "zero") -> list[str]:
-    """Markdown: per controller and level, infeasible starts, success, success on recoverable."""
+def level_table(rows: list[dict], initial_torque: str = "zero", family: str = "box") -> list[str]:
+    """Markdown: per controller and level, infeasible starts, success, success on recoverable.
+
+    ``family`` ``"push"``: the levels are push speeds (m/s per metre of height), both ways.
+    """
     base = _select(
-        rows, family="box", perturbation="nominal", plant="pinned", initial_torque=initial_torque
+        rows, family=family, perturbation="nominal", plant="pinned", initial_torque=initial_torque
     )
     if not base:
         return ["(no runs)"]
     recoverable = _recoverable_states(base)
     has_oracle = any(r["controller"] == ORACLE for r in base)
     controllers = sorted({r["controller"] for r in base} - {ORACLE})
+    unit = "push (m/s per m)" if family == "push" else "level (rad/s)"
     lines = [
-        "| controller | level (rad/s) | states | infeasible at t = 0 | success (of feasible) "
+        f"| controller | {unit} | states | infeasible at t = 0 | success (of feasible) "
         + ("| oracle: recoverable | success on recoverable " if has_oracle else "")
         + "| converged | fell: slip / lift-off / F_max / toppled / ground strike "
         + "| diverged | stalled | timeout |",
@@ -418,6 +422,13 @@ def write_report(rows: list[dict], path: Path, *, title: str, preamble: list[str
             "## Actuators already at K_B's first command at t = 0 (nominal, pinned foot)",
             "",
             *level_table(rows, "balancing"),
+            "",
+        ]
+    for torque in sorted({r["initial_torque"] for r in _select(rows, family="push")}):
+        lines += [
+            f"## Push family: forward and backward, actuators {torque} (nominal, pinned foot)",
+            "",
+            *level_table(rows, torque, family="push"),
             "",
         ]
     lines += ["## Recoverability oracle against the controllers", ""]

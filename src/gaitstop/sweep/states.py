@@ -8,9 +8,11 @@ around that posture and a velocity level L give the distribution:
   sign uniform (so ‖q̇‖ = L √n);
 - ``"slice"`` states: a grid over the 2-D slice (q̇0, q̇1) ∈ [−L, L]² at the
   box's centre, the other velocities zero (for success maps);
-- ``"push"``: the standard push of the robot study (one state, index 0):
-  x* with the top joint turning so that the centre of mass moves
-  horizontally at L m/s per metre of its height (:func:`standard_push`);
+- ``"push"``: the standard push of the robot study, both ways: x* with the
+  top joint turning so that the centre of mass moves horizontally at L m/s
+  per metre of its height, forward (index 0) or backward (index 1)
+  (:func:`standard_push`); a robot's push family is these two at the levels
+  :data:`PUSH_LEVELS`, started with the actuators holding u*;
 - ``"nudged"`` states: each ``"box"`` state moved by :data:`NUDGE` along a
   seeded unit direction, to find outcomes on a knife edge (a run whose
   outcome changes under so small a change of x0 is chaotic there).
@@ -35,6 +37,10 @@ NUDGE = 1e-6
 """‖x0 − x0_box‖ of a ``"nudged"`` state (rad and rad/s)."""
 SLICE_SIDE = 9
 """Grid points per side of a velocity slice (index < SLICE_SIDE²)."""
+PUSH_DIRECTIONS = (1.0, -1.0)
+"""Sign of the push of each index of the ``"push"`` family: forward, backward."""
+PUSH_LEVELS = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
+"""m/s of centre of mass speed per metre of its height: a robot's push family."""
 
 
 @dataclass(frozen=True)
@@ -103,9 +109,9 @@ def post_impact_state(
         raise SettingError("index", index, "a whole number >= 0")
     n = biped.n_links
     if family == "push":
-        if index != 0:
-            raise SettingError("index", index, "the push family has one state, index 0")
-        return standard_push(biped, level)
+        if index >= len(PUSH_DIRECTIONS):
+            raise SettingError("index", index, "the push family has two states: 0 forward, 1 back")
+        return standard_push(biped, PUSH_DIRECTIONS[index] * level)
     box = post_impact_box(biped)
     if family == "slice":
         if index >= SLICE_SIDE**2:
@@ -128,7 +134,8 @@ def standard_push(biped: StandingModel, speed_per_metre: float = 0.1) -> np.ndar
     """x* with a velocity on the top joint giving the centre of mass a horizontal speed.
 
     The speed is ``speed_per_metre`` × the centre of mass height at x* (m/s),
-    so robots of every size get the same push in their own proportions.
+    so robots of every size get the same push in their own proportions; a
+    negative ``speed_per_metre`` pushes backwards.
     """
     n = biped.n_links
     x0 = biped.equilibrium.copy()
