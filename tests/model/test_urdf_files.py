@@ -29,6 +29,22 @@ def test_committed_urdf_equals_its_regeneration(name):
     )
 
 
+def test_regeneration_is_unchanged_after_a_xacro_file_elsewhere_was_loaded(tmp_path):
+    """xacro keeps its file stack in module globals: a xacro file expanded from another
+    folder (a user's robot) must not make later relative includes resolve from there."""
+    from gaitstop.model.xacro_source import expand_xacro
+
+    elsewhere = tmp_path / "description" / "urdf"
+    elsewhere.mkdir(parents=True)
+    source = elsewhere / "robot.urdf.xacro"
+    source.write_text(
+        '<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><link name="a"/></robot>'
+    )
+    assert '<link name="a"' in expand_xacro(source.read_text(), "robot", source, {})
+    committed = (REPOSITORY / "urdf" / "acrobot.urdf").read_text()
+    assert committed == BUILD.generate("acrobot")
+
+
 @pytest.mark.parametrize("name", sorted(builtin_robots()))
 def test_urdf_validates_with_yourdfpy(name):
     robot = yourdfpy.URDF.load(

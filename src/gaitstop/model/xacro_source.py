@@ -45,7 +45,9 @@ def expand_xacro(text: str, label: str, path: Path | None, arguments: Mapping[st
 
     A file's includes resolve from its own folder, text's from the working
     folder; ``$(find pkg)`` through xacrodoc's package search. xacro keeps
-    its file stack in module globals: one expansion at a time per process.
+    its file stack in module globals: one expansion at a time per process,
+    and the stack is emptied after each (else a later xacrodoc expansion
+    in the process resolves its includes from this file's folder).
 
     Raises
     ------
@@ -66,3 +68,5 @@ def expand_xacro(text: str, label: str, path: Path | None, arguments: Mapping[st
     except Exception as error:  # xacro raises XacroException, RuntimeError, XML errors …
         reason = " ".join(str(error).split()) or type(error).__name__  # one line
         raise XacroError(label, reason) from error
+    finally:
+        xacro.init_stacks(None)
