@@ -69,6 +69,7 @@ def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> li
             initial_torque="hold",
         )
         for name in robots
+        if name not in FLAT_FEET  # the family measures point feet; flat feet are not modelled
         for level, index in family
         for plant in PLANTS
         if (level, index) != (PUSH, 0)
@@ -76,21 +77,21 @@ def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> li
     verdicts = [
         SweepCase(EXAMPLE_ROBOT_PREFIX + name, ORACLE, level, index, "push", initial_torque="hold")
         for name in robots
-        for level, index in pushes
+        for level, index in (pushes if name not in FLAT_FEET else [(PUSH, 0)])
     ]
     return runs + verdicts
 
 
 def family_table(rows: list[dict], robots: list[str]) -> tuple[list[str], list[str]]:
-    """Markdown of each robot's push family, and the robots meeting its goal (≥ 90 % of the
-    pushes the oracle recovers, on both plants)."""
+    """Markdown of each point-foot robot's push family, and the robots meeting its goal
+    (≥ 90 % of the pushes the oracle recovers, on both plants)."""
     lines = [
         "| robot | pushes | feasible at t = 0 | oracle: plan found | MPC pinned | MPC both"
         " plants | MPC both plants, of the oracle's |",
         "|---|---|---|---|---|---|---|",
     ]
     met = []
-    for name in robots:
+    for name in (name for name in robots if name not in FLAT_FEET):
         mine = [r for r in rows if r["robot"] == EXAMPLE_ROBOT_PREFIX + name]
         verdicts = {(r["level"], r["index"]): r for r in mine if r["controller"] == ORACLE}
         runs = {
@@ -229,13 +230,13 @@ def write_report(
         f" in the pinned plant) for {len(planned)}: {', '.join(planned) or 'none'} — there the"
         " controller, not the push, is what fails.",
         f"- Push family, ≥ 90 % of the pushes the oracle recovers recovered in both plants by"
-        f" the default controller: {len(family_met)} of {len(robots)} robots"
+        f" the default controller: {len(family_met)} of {len(small_feet)} point-foot robots"
         f" ({', '.join(family_met) or 'none'}).",
         "",
         "## Push family",
         "",
-        f"Each robot's pushes at {', '.join(f'{v:g}' for v in push_levels)} m/s per metre of"
-        " height, forward and backward, actuators holding u*, the default controller"
+        f"Each point-foot robot's pushes at {', '.join(f'{v:g}' for v in push_levels)} m/s"
+        " per metre of height, forward and backward, actuators holding u*, the default controller"
         f" (`{FAMILY_CONTROLLER}`) on both plants; the oracle's verdict on each (pinned foot).",
         "",
         *family,
