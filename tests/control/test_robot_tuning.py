@@ -8,6 +8,7 @@ from gaitstop.control.balancing import BalancingGains
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.supervisor import SwitchingSettings
 from gaitstop.model import time_scale as scales
+from gaitstop.model.actuator import THESIS_BANDWIDTH, default_actuators
 from gaitstop.model.example_robots import load_example_robot
 
 
@@ -33,12 +34,30 @@ def test_per_robot_gains_have_the_same_poles_in_the_robots_own_time(name):
     assert BalancingGains.for_robot(robot).k * scales.time_scale(robot) == pytest.approx(
         BalancingGains().k * scales.REFERENCE_TIME_SCALE
     )
-    horizon = sum(MPCSettings.for_robot(robot).intervals) / scales.time_scale(robot)
-    assert horizon == pytest.approx(sum(MPCSettings().intervals) / scales.REFERENCE_TIME_SCALE)
+    # the horizon in units of the slower of √(ℓ/g) and the actuators' 1/a (RABBIT's a here):
+    # never shorter than RABBIT's in seconds, longer in proportion on a slower (taller) robot
+    horizon = sum(MPCSettings.for_robot(robot).intervals)
+    tuned = sum(MPCSettings().intervals)
+    body = tuned * scales.time_scale(robot) / scales.REFERENCE_TIME_SCALE
+    assert horizon == pytest.approx(max(body, tuned))
     duration = SwitchingSettings.for_robot(robot).max_grf_duration / scales.time_scale(robot)
     assert duration == pytest.approx(
         SwitchingSettings().max_grf_duration / scales.REFERENCE_TIME_SCALE
     )
+
+
+def test_the_horizon_follows_the_slower_of_the_body_and_the_actuators():
+    """Bolt's body is ~1.6 × RABBIT's speed: with RABBIT's actuators its horizon stays
+    RABBIT's 0.72 s (the actuators' time); with actuators twice as fast, its body's time."""
+    bolt = load_example_robot("bolt")
+    tuned = sum(MPCSettings().intervals)
+    assert scales.speed_ratio(bolt) > 1.5
+    assert sum(MPCSettings.for_robot(bolt).intervals) == pytest.approx(tuned)
+    fast = MPCSettings.for_robot(bolt, actuator_bandwidth=2 * THESIS_BANDWIDTH)
+    assert sum(fast.intervals) == pytest.approx(tuned / scales.speed_ratio(bolt))
+    actuators = default_actuators(bolt, 2 * THESIS_BANDWIDTH)
+    controller = gaitstop.make_controller(bolt, "mpc", actuators=actuators)
+    assert controller.settings.intervals == fast.intervals
 
 
 def test_given_fields_override_the_robots_defaults():

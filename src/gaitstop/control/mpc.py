@@ -44,9 +44,9 @@ from gaitstop.control.safety_filter import SafetyFilter
 from gaitstop.ddp.compiled_ilqr import CompiledILQR
 from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions
 from gaitstop.errors import SettingError
-from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.actuator import THESIS_BANDWIDTH, ActuatorModel
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.model.time_scale import speed_ratio
+from gaitstop.model.time_scale import planning_ratio, speed_ratio
 from gaitstop.numbers import check_field_types, is_real
 from gaitstop.protocols import ControllerLog, DDPActivation, Switch
 
@@ -144,20 +144,28 @@ class MPCSettings:
         return len(self.intervals)
 
     @classmethod
-    def for_robot(cls, biped: StandingModel, **given) -> MPCSettings:
-        """The default settings carried to ``biped``'s time scale, then ``given`` fields.
+    def for_robot(
+        cls, biped: StandingModel, actuator_bandwidth: float = THESIS_BANDWIDTH, **given
+    ) -> MPCSettings:
+        """The default settings carried to ``biped``'s time scales, then ``given`` fields.
 
         With λ = T_RABBIT / T (:func:`gaitstop.model.time_scale.speed_ratio`):
-        the planner's intervals are divided by λ (the same horizon in units of
-        √(ℓ/g)) and the velocity weight by λ² (the same trade-off between
-        angle error and velocity in the robot's own time). The cone margins
-        already come from the robot (:func:`~gaitstop.control.margins.uncertainty_margins`).
-        On RABBIT λ = 1 exactly and these are the defaults.
+        the velocity weight is divided by λ² (the same trade-off between angle
+        error and velocity in the robot's own time), and the planner's
+        intervals by min(λ, a / a_RABBIT)
+        (:func:`~gaitstop.model.time_scale.planning_ratio`): the same horizon
+        in units of the slower of √(ℓ/g) and the actuators' 1/a (by λ alone, a
+        small robot's horizon fell below what its actuators need: the double
+        pendulum's 0.31 s plan settled on a bent equilibrium; 0.61 s recovers
+        it). The cone margins already come from the robot
+        (:func:`~gaitstop.control.margins.uncertainty_margins`). On RABBIT with
+        its actuators both ratios are 1 exactly and these are the defaults.
         """
         rate = speed_ratio(biped)
+        planning = planning_ratio(biped, actuator_bandwidth)
         tuned = cls()
         scaled = cls(
-            intervals=tuple(interval / rate for interval in tuned.intervals),
+            intervals=tuple(interval / planning for interval in tuned.intervals),
             weights=replace(tuned.weights, velocity=tuned.weights.velocity / rate**2),
         )
         return replace(scaled, **given)
@@ -252,7 +260,9 @@ class MPCController:
             raise SettingError("start_plan_time", start_plan_time, "a finite time >= 0 s")
         self.start_plan_time = float(start_plan_time)
         self.library = library
-        self.settings = settings = settings or MPCSettings.for_robot(biped)
+        self.settings = settings = settings or MPCSettings.for_robot(
+            biped, actuator_bandwidth=actuators.bandwidth
+        )
         if actuators.ideal:
             raise SettingError(
                 "actuator_bandwidth", actuators.bandwidth, "the MPC models the actuator lag: finite"

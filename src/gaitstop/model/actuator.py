@@ -48,7 +48,11 @@ class ActuatorModel:
         return torque + self.blend(period) * (self.saturate(command) - torque)
 
 
-def default_actuators(biped, bandwidth: float = 30.0) -> ActuatorModel:
+THESIS_BANDWIDTH = 30.0
+"""a of the thesis's actuators a/(s + a), rad/s (eq. 117): RABBIT's, the default of every robot."""
+
+
+def default_actuators(biped, bandwidth: float = THESIS_BANDWIDTH) -> ActuatorModel:
     """The thesis's actuators (eq. 117) with the torque limits of ``biped`` (a StandingModel).
 
     Raises

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+from gaitstop.model.actuator import THESIS_BANDWIDTH
 from gaitstop.model.standing_model import StandingModel
 
 REFERENCE_TIME_SCALE = float.fromhex("0x1.11b32fa83e028p-2")
@@ -27,3 +28,14 @@ def time_scale(biped: StandingModel) -> float:
 def speed_ratio(biped: StandingModel) -> float:
     """λ = T_RABBIT / T: how much faster the robot's own dynamics are than RABBIT's."""
     return REFERENCE_TIME_SCALE / time_scale(biped)
+
+
+def planning_ratio(biped: StandingModel, actuator_bandwidth: float = THESIS_BANDWIDTH) -> float:
+    """min(λ, a / a_RABBIT): how much faster than RABBIT's the slower of the robot's two
+    time scales is, its body's √(ℓ/g) and its actuators' 1/a.
+
+    A plan must see both through: a horizon carried by λ alone shrinks on a small robot
+    below what its actuators (as slow as RABBIT's by default) need to move the torque.
+    Ideal actuators (a = ∞) leave λ.
+    """
+    return min(speed_ratio(biped), actuator_bandwidth / THESIS_BANDWIDTH)

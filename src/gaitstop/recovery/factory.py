@@ -122,7 +122,11 @@ def make_controller(
         if name == "mpc-oracle":
             library = OracleOnReset(biped)
         return MPCController(
-            biped, actuators, period, MPCSettings.for_robot(biped, **settings), library=library
+            biped,
+            actuators,
+            period,
+            MPCSettings.for_robot(biped, actuators.bandwidth, **settings),
+            library=library,
         )
     if balancing is not None and balancing.biped is not biped:
         raise SettingError(
