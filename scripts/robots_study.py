@@ -182,8 +182,9 @@ def write_report(
         f"Push: x* with the top joint turning so the centre of mass moves at {PUSH} m/s per"
         " metre of its height; the actuators start at the holding torques u*. Success:"
         " ‖x − x*‖ < 1e-2 with the GRF in the cone at every instant (pinned foot), and slip"
-        " under 1 mm in MuJoCo. Gains: each robot's own (K_B poles and MPC horizon carried by"
-        " its time scale √(ℓ/g); MPC cone margins from its own uncertainty). Quadrupeds stand"
+        " under 1 mm in MuJoCo. Gains: each robot's own (K_B poles carried by its time scale"
+        " √(ℓ/g), the MPC horizon by the slower of √(ℓ/g) and the actuators' 1/a; MPC cone"
+        " margins from its own uncertainty). Quadrupeds stand"
         " on their hind pair, the front legs locked at the posture.",
         "",
         "A start that `gaitstop.stabilize` refuses (column x0: below the ground, outside the"

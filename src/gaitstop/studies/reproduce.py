@@ -208,7 +208,7 @@ EXPERIMENTS = (
     Experiment(
         "Every legged robot of example-robot-data",
         "robots_study.py",
-        ("--workers", "1"),
+        ("--workers", "2"),
         "robots.md",
         ("--robots", "bolt", "--workers", "1", "--push-levels", "0.1"),
     ),
