@@ -142,6 +142,17 @@ def test_cli_errors_are_one_line_with_exit_2(arguments, message):
     assert message in lines[-1]
 
 
+def test_reproduce_refuses_fewer_than_one_job_before_running_anything(tmp_path):
+    out = tmp_path / "report"
+    arguments = ["reproduce", "--quick", "--jobs", "0", "--out", str(out)]
+    completed = subprocess.run(
+        [sys.executable, "-m", "gaitstop.cli", *arguments], capture_output=True, text=True
+    )
+    assert completed.returncode == 2 and "Traceback" not in completed.stderr
+    assert "jobs" in completed.stderr.strip().splitlines()[-1]
+    assert not list(out.glob("*.md"))
+
+
 @pytest.mark.parametrize(
     ("arguments", "message"),
     [
