@@ -142,7 +142,6 @@ def _build(function: ca.Function, command: str, library: Path, flags: tuple) -> 
 
 def _compile(function: ca.Function, command: str, library: Path, flags: tuple) -> str | None:
     name = function.name()
-    library.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as scratch:
         # generated straight into the scratch folder: an interrupted build leaves
         # nothing in the working directory

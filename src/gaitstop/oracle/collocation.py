@@ -82,7 +82,7 @@ from gaitstop.control.grf_qp import tightened_cone
 from gaitstop.control.margins import ConeMargins
 from gaitstop.control.plan import Plan
 from gaitstop.errors import SettingError
-from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.actuator import THESIS_BANDWIDTH, ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
@@ -219,7 +219,7 @@ class OracleSettings:
     retry_factors: tuple = (3.0, 8.0)
     cone_margins: ConeMargins | None = None
     ground_clearance: float = 0.0
-    actuator_bandwidth: float = 30.0
+    actuator_bandwidth: float = THESIS_BANDWIDTH
     period: float = 1e-3
     starts: tuple = ((1.0, "braking"), (1.0, "exponential"), (4.0 / 3.0, "previous"))
     homotopy: tuple = ()

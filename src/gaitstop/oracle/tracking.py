@@ -30,7 +30,7 @@ from gaitstop.control.balancing import BalancingController
 from gaitstop.control.plan import Plan
 from gaitstop.control.supervisor import ControllerMemory
 from gaitstop.errors import SettingError
-from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.oracle.collocation import OracleSettings, OracleVerdict, oracle_for
 from gaitstop.protocols import BALANCING, ControllerLog, Switch
@@ -167,7 +167,7 @@ class PlanTracker:
         if plan is not None and not np.isclose(plan.period, period, rtol=0.0, atol=1e-12):
             raise SettingError("period", period, f"the plan was built for {plan.period} s")
         self.biped, self.plan, self.period = biped, plan, period
-        self.actuators = actuators or ActuatorModel(30.0, biped.torque_limits)
+        self.actuators = actuators or default_actuators(biped)
         if self.actuators.ideal:
             raise SettingError("actuators", self.actuators.bandwidth, "a finite bandwidth")
         self.balancing = balancing or BalancingController(biped)
@@ -268,7 +268,7 @@ class OracleController:
         balancing: BalancingController | None = None,
     ):
         self.biped, self.period = biped, period
-        self.actuators = actuators or ActuatorModel(30.0, biped.torque_limits)
+        self.actuators = actuators or default_actuators(biped)
         self.settings = replace(
             settings or OracleSettings(),
             period=period,

@@ -12,7 +12,7 @@ from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.plan import Plan
 from gaitstop.control.supervisor import SwitchingSettings
 from gaitstop.errors import InfeasibleStateError, SettingError
-from gaitstop.model.actuator import default_actuators
+from gaitstop.model.actuator import THESIS_BANDWIDTH, default_actuators
 from gaitstop.model.ground_clearance import link_outline
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, require_model
@@ -88,7 +88,7 @@ def stabilize(
     plant: str = "pinned",
     duration: float = 10.0,
     period: float = 1e-3,
-    actuator_bandwidth: float = 30.0,
+    actuator_bandwidth: float = THESIS_BANDWIDTH,
     initial_torque: np.ndarray | None = None,
     perturbation: Perturbation | None = None,
     latency: float | str = 0.0,

@@ -45,7 +45,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.protocols import HELD, LIFT_OFF, OVERLOAD, SLIP, TIME_RESOLUTION, PlantMeasurement
 from gaitstop.sim.mjcf import (
@@ -192,7 +192,7 @@ class MujocoPlant:
         mujoco = import_mujoco()
         mu = contact_settings(biped.friction_cone, friction_coefficient, foot_radius, physics_step)
         self.biped = biped
-        self.actuators = actuators or ActuatorModel(30.0, biped.torque_limits)
+        self.actuators = actuators or default_actuators(biped)
         self.friction_coefficient = float(mu)
         self.foot_radius = float(foot_radius)
         self.physics_step = float(physics_step)

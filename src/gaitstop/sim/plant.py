@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from gaitstop.contact.friction_cone import FrictionCone
-from gaitstop.model.actuator import ActuatorModel
+from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.contact_dynamics import PointContactChain
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.protocols import HELD, LIFT_OFF, OVERLOAD, SLIP, PlantMeasurement
@@ -65,7 +65,7 @@ class PinnedFootPlant:
         self, biped: StandingModel, actuators: ActuatorModel | None = None, max_step: float = 1e-3
     ):
         self.biped = biped
-        self.actuators = actuators or ActuatorModel(30.0, biped.torque_limits)
+        self.actuators = actuators or default_actuators(biped)
         self.max_step = max_step
         self.contact = PointContactChain(biped.chain, biped.gravity)
         self.n = biped.n_links

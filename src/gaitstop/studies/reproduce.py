@@ -337,10 +337,10 @@ def _run_all(
         while waiting or running:
             for experiment in list(waiting):
                 needs = [name for name in experiment.needs if name in chosen_names]
-                failed = [name for name in needs if outcomes.get(name, "") is not None]
                 if any(name not in outcomes for name in needs) or len(running) >= jobs:
                     continue
                 waiting.remove(experiment)
+                failed = [name for name in needs if outcomes[name] is not None]
                 position = f"[{chosen.index(experiment) + 1}/{len(chosen)}]"
                 if failed:
                     outcomes[experiment.name] = f"needs {', '.join(failed)}, which failed"
