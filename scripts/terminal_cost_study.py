@@ -1,13 +1,18 @@
-"""Does pricing control in the MPC's terminal LQR help? A probe for the next tuning step.
+"""What the MPC's terminal LQR should price: its quadratic weights, or the running cost's expansion.
 
-The planner's terminal cost is the cost-to-go of its own LQR at (z*, u*). The
-LQR's control is nearly free there (R = h w_u / u_s², 1.6e-6 per (N m)² on
-ANYmal), so a plan that ends in a fast fall costs little more at its end
-than x* does, and on the heavy-bodied quadrupeds the real-time iteration
-settles into plans that hold an offset posture and fall after the horizon.
-This runs the MPC with ``PlannerWeights(terminal_command=f)`` for a few
-factors f: on the point-foot robots of ``robots.md`` from their standard push
-and on the first RABBIT sweep states of two levels, pinned foot, serially.
+The planner's terminal cost is the cost-to-go of its own LQR at (z*, u*).
+With the running cost's quadratic weights alone the LQR's control is nearly
+free (R = h w_u / u_s², 1.6e-6 per (N m)² on ANYmal) and the actuator torque
+τ costs nothing, so a plan that ends in a fast fall costs little more at
+its end than x* does: on the heavy-bodied quadrupeds the real-time
+iteration settled into plans that hold an offset posture and fall after the
+horizon. The default LQR takes the running cost's whole second-order
+expansion at x*, the barriers' curvature included (the cone prices τ, the
+torque rows the command): ``PlannerWeights.terminal_barriers``. This runs the
+MPC with both stage costs and a command factor f
+(``PlannerWeights.terminal_command``) on the point-foot robots of
+``robots.md`` from their standard push and on the first RABBIT sweep states
+of two levels, pinned foot, serially.
 
 Usage: python scripts/terminal_cost_study.py [--rabbit-states 10] [--robots bolt,solo8]
 """
@@ -27,14 +32,23 @@ from gaitstop.studies.results import results_directory
 from gaitstop.sweep.states import post_impact_state, standard_push
 
 RESULTS = results_directory(__file__)
-FACTORS = (1.0, 100.0, 10000.0)
+VARIANTS = {
+    "quadratic, f = 1": (False, 1.0),
+    "quadratic, f = 100": (False, 100.0),
+    "expansion, f = 1 (default)": (True, 1.0),
+    "expansion, f = 100": (True, 100.0),
+}
+"""Column → (terminal_barriers, terminal_command)."""
 LEVELS = (0.5, 1.0)
 
 
-def run(biped, x0, factor: float) -> str:
-    """The MPC's outcome from x0 with the terminal command weight times ``factor``."""
+def run(biped, x0, variant: str) -> str:
+    """The MPC's outcome from x0 with the terminal LQR of ``VARIANTS[variant]``."""
     settings = MPCSettings.for_robot(biped)
-    weights = dataclasses.replace(settings.weights, terminal_command=factor)
+    barriers, factor = VARIANTS[variant]
+    weights = dataclasses.replace(
+        settings.weights, terminal_barriers=barriers, terminal_command=factor
+    )
     try:
         result = stabilize(
             biped,
@@ -65,31 +79,39 @@ def main() -> None:
     if arguments.robots != parser.get_default("robots"):
         command += f" --robots {arguments.robots}"
     started = time.perf_counter()
-    header = " | ".join(f"f = {factor:g}" for factor in FACTORS)
     lines = [
-        "# The MPC's terminal LQR with priced control (a probe)",
+        "# The MPC's terminal LQR: what its stage cost prices",
         "",
         f"Produced by `{command}` (serial, pinned foot, 10 s runs); see the script's"
-        " docstring for why. f multiplies the command weight of the terminal LQR only;"
-        " f = 1 is the default controller.",
+        " docstring for why. quadratic: the LQR's stage cost is the running cost's"
+        " quadratic weights; expansion: the running cost's second-order expansion at x*,"
+        " barriers included (the default); f multiplies the LQR's command weight.",
         "",
-        f"| start | {header} |",
-        "|---|" + "---|" * len(FACTORS),
+        f"| start | {' | '.join(VARIANTS)} |",
+        "|---|" + "---|" * len(VARIANTS),
     ]
-    counts = {factor: [0, 0] for factor in FACTORS}
+    counts = {variant: [0, 0] for variant in VARIANTS}
+    pinned_successes = dict.fromkeys(VARIANTS, 0)
     for name in robots:
         biped = load_example_robot(name)
         x0 = standard_push(biped, 0.1)
-        cells = [run(biped, x0, factor) for factor in FACTORS]
+        cells = [run(biped, x0, variant) for variant in VARIANTS]
+        for variant, cell in zip(VARIANTS, cells):
+            pinned_successes[variant] += cell == "✓"
         lines.append(f"| {name}, standard push | " + " | ".join(cells) + " |")
     rabbit = load_biped("rabbit")
     for level in LEVELS:
         for index in range(arguments.rabbit_states):
             x0 = post_impact_state(rabbit, level, index)
-            for factor in FACTORS:
-                outcome = run(rabbit, x0, factor)
-                counts[factor][0] += outcome == "✓"
-                counts[factor][1] += 1
+            for variant in VARIANTS:
+                outcome = run(rabbit, x0, variant)
+                counts[variant][0] += outcome == "✓"
+                counts[variant][1] += 1
+    lines.append(
+        f"| robots recovered (of {len(robots)}) | "
+        + " | ".join(str(count) for count in pinned_successes.values())
+        + " |"
+    )
     if arguments.rabbit_states:
         lines.append(
             f"| RABBIT, sweep states 0-{arguments.rabbit_states - 1} at {LEVELS} rad/s"

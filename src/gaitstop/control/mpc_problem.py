@@ -13,8 +13,10 @@ actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
   keeping every joint and the tip above the ground by a clearance (the
   plants know no contact but the foot's: a plan through the floor is a fall);
 - terminal: the LQR cost-to-go ``½ δzᵀ P δz`` of the planner's own
-  linearisation at ``(z*, u*)`` (discrete Riccati equation), so a finite
-  horizon inherits the infinite-horizon regulator near x*, plus the barriers.
+  linearisation at ``(z*, u*)`` (discrete Riccati equation) with the running
+  cost's second-order expansion there as its stage cost, barriers included,
+  so a finite horizon inherits the infinite-horizon regulator near x* and
+  prices what the running cost prices; plus the barriers.
 """
 
 from __future__ import annotations
@@ -55,9 +57,11 @@ class PlannerWeights:
         of the limit for torque rows) the barrier turns quadratic.
     terminal_command : float
         Factor on the command weight in the terminal LQR only (its cost-to-go
-        is the terminal cost). With 1 a plan may end in a fast fall at little
-        terminal cost, the LQR's control being nearly free
-        (``scripts/terminal_cost_study.py`` measures larger factors).
+        is the terminal cost); ``scripts/terminal_cost_study.py`` measures
+        larger factors.
+    terminal_barriers : bool
+        Whether the terminal LQR's stage cost takes the barriers' curvature
+        at x* beside the quadratic weights (:func:`terminal_factor`).
     clearance : float
         How high every joint and the chain's tip stay above the foot, as a
         fraction of the tip's upright height
@@ -75,6 +79,7 @@ class PlannerWeights:
     barrier: float = 100.0
     relaxation: float = 0.05
     terminal_command: float = 1.0
+    terminal_barriers: bool = True
     clearance: float = 0.05
     clearance_barrier: float = 100.0
     clearance_relaxation: float = 0.01
@@ -223,24 +228,81 @@ def standing_rows(
     )
 
 
+def running_cost(pieces: StandingRows, weights: PlannerWeights) -> tuple:
+    """The running cost per second in (z, u), and the clearance barrier's pieces.
+
+    Returns
+    -------
+    cost : tuple
+        ``(L, [L_z, L_u], [[L_zz, L_zu], [L_uz, L_uu]])``: the quadratic
+        residuals plus the recentred barriers of the cone, torque and
+        joint-limit rows and the clearance rows.
+    centre : numpy.ndarray
+        The cone, torque and joint-limit rows at (z*, u*).
+    clearance : tuple
+        ``(rows, ρ, δ, rows at z*)`` of the clearance barrier.
+    """
+    z, u = pieces.z, pieces.u
+    rows = ca.vertcat(pieces.cone_rows, pieces.torque_rows, pieces.limit_rows)
+    centre = np.array(ca.Function("rows", [z, u], [rows])(pieces.z_star, pieces.u_star)).ravel()
+    clearance = (
+        pieces.clearance_rows,
+        weights.clearance_barrier,
+        weights.clearance_relaxation,
+        np.array(ca.Function("clearance", [z], [pieces.clearance_rows])(pieces.z_star)).ravel(),
+    )
+    cost = with_barrier(
+        gauss_newton_cost(
+            [z, u],
+            pieces.residuals,
+            pieces.running_weights,
+            rows,
+            weights.barrier,
+            weights.relaxation,
+            centre,
+        ),
+        [z, u],
+        *clearance,
+    )
+    return cost, centre, clearance
+
+
 def terminal_factor(
     pieces: StandingRows, terminal_interval: float, weights: PlannerWeights
 ) -> np.ndarray:
-    """L with ``L Lᵀ = P``: the planner's LQR cost-to-go ``½ δzᵀ P δz`` at (z*, u*)."""
+    """L with ``L Lᵀ = P``: the planner's LQR cost-to-go ``½ δzᵀ P δz`` at (z*, u*).
+
+    The LQR's stage cost is the running cost's own second-order expansion at
+    (z*, u*) over one interval: the quadratic weights and, with
+    ``weights.terminal_barriers``, the barriers' curvature there, so the
+    cost-to-go prices what the running cost prices near x*: the command and
+    its limits, the GRF's distance to the cone (which is what makes τ
+    costly) and the joint limits. The same rule for every robot; the
+    expansion is the Gauss-Newton one, positive semi-definite.
+    """
     n = (pieces.residuals.numel() - pieces.u.numel()) // 2
     z, u, h = pieces.z, pieces.u, pieces.interval
     jacobians = ca.Function(
         "AB", [z, u, h], [ca.jacobian(pieces.next_state, z), ca.jacobian(pieces.next_state, u)]
     )
     A, B = (np.array(J) for J in jacobians(pieces.z_star, pieces.u_star, terminal_interval))
-    Q = np.diag(
-        terminal_interval
-        * np.concatenate(
-            [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(u.numel(), 1e-6)]
+    torque_floor = np.diag(np.concatenate([np.zeros(2 * n), np.full(u.numel(), 1e-6)]))
+    if weights.terminal_barriers:
+        (_, _, hessian), _, _ = running_cost(pieces, weights)
+        blocks = ca.Function("H", [z, u], [hessian[0][0], hessian[0][1], hessian[1][1]])
+        Q, S, R = (np.array(H) for H in blocks(pieces.z_star, pieces.u_star))
+    else:
+        Q = np.diag(
+            np.concatenate(
+                [np.full(n, weights.angle), np.full(n, weights.velocity), np.zeros(u.numel())]
+            )
         )
+        S = np.zeros((z.numel(), u.numel()))
+        R = np.diag(weights.command / pieces.scale**2)
+    Q, R = Q + torque_floor, R * weights.terminal_command
+    P = solve_discrete_are(
+        A, B, terminal_interval * Q, terminal_interval * R, s=terminal_interval * S
     )
-    R = np.diag(terminal_interval * weights.command * weights.terminal_command / pieces.scale**2)
-    P = solve_discrete_are(A, B, Q, R)
     return np.linalg.cholesky(0.5 * (P + P.T))
 
 
@@ -275,31 +337,10 @@ def standing_problem(
     """
     pieces = standing_rows(biped, actuators, margins, weights, twin)
     z, u, interval, next_state = pieces.z, pieces.u, pieces.interval, pieces.next_state
-    z_star, u_star = pieces.z_star, pieces.u_star
+    z_star = pieces.z_star
     cone_rows = pieces.cone_rows
-    rows = ca.vertcat(cone_rows, pieces.torque_rows, pieces.limit_rows)
-    centre = np.array(ca.Function("rows", [z, u], [rows])(z_star, u_star)).ravel()
-    clearance_rows = pieces.clearance_rows
-    clearance = (
-        clearance_rows,
-        weights.clearance_barrier,
-        weights.clearance_relaxation,
-        np.array(ca.Function("clearance", [z], [clearance_rows])(z_star)).ravel(),
-    )
-    running_cost = with_barrier(
-        gauss_newton_cost(
-            [z, u],
-            pieces.residuals,
-            pieces.running_weights,
-            rows,
-            weights.barrier,
-            weights.relaxation,
-            centre,
-        ),
-        [z, u],
-        *clearance,
-    )
-    running = scaled_cost(running_cost, interval)
+    cost, centre, clearance = running_cost(pieces, weights)
+    running = scaled_cost(cost, interval)
     factor = terminal_factor(pieces, terminal_interval, weights)
     terminal = gauss_newton_cost(
         [z],
@@ -311,7 +352,7 @@ def standing_problem(
         centre[: cone_rows.numel()],
     )
     terminal = with_barrier(
-        terminal, [z], clearance_rows, terminal_interval * weights.clearance_barrier, *clearance[2:]
+        terminal, [z], clearance[0], terminal_interval * weights.clearance_barrier, *clearance[2:]
     )
     return CasadiProblem(
         z,

@@ -213,7 +213,7 @@ EXPERIMENTS = (
         ("--robots", "bolt", "--workers", "1", "--push-levels", "0.1"),
     ),
     Experiment(
-        "The terminal LQR's command weight",
+        "The terminal LQR: what its stage cost prices",
         "terminal_cost_study.py",
         ("--rabbit-states", "10"),
         "terminal_cost.md",
