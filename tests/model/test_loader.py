@@ -224,7 +224,7 @@ def test_visuals_follow_the_chain_links(models):
     """Each URDF visual lands in its chain link's frame: RABBIT's tibia cylinder is centred
     half-way along link 0, the 5-link RABBIT's two tibias coincide in the plane, and Bolt
     keeps all nine meshes with resolvable files."""
-    from gaitstop.viz.scene import resolve_mesh
+    from gaitstop.model.mesh_files import resolve_mesh
 
     rabbit, rabbit5, bolt = models["rabbit"], models["rabbit5"], models["bolt"]
     tibia, pose = rabbit.chain.visuals[0][0]

@@ -103,7 +103,7 @@ def test_a_bad_video_path_on_the_command_line_exits_2_before_simulating(capsys, 
 def test_meshes_are_read_only_from_the_robots_own_folders(tmp_path):
     """A shared page carries the robot's meshes, never another file the URDF points at."""
     from gaitstop.model.loader import mesh_roots
-    from gaitstop.viz.scene import resolve_mesh
+    from gaitstop.model.mesh_files import resolve_mesh
 
     package = tmp_path / "my_robot"
     (package / "urdf").mkdir(parents=True)
@@ -136,8 +136,8 @@ def test_meshes_are_read_only_from_the_robots_own_folders(tmp_path):
 def test_a_scene_whose_meshes_are_refused_says_so_and_draws_the_chain(models):
     import dataclasses
 
+    from gaitstop.model.mesh_files import resolve_mesh
     from gaitstop.model.standing_model import StandingModel
-    from gaitstop.viz.scene import resolve_mesh
 
     bolt = models["bolt"]
     chain = bolt.chain
@@ -162,7 +162,7 @@ def test_a_scene_whose_meshes_are_refused_says_so_and_draws_the_chain(models):
 def test_package_meshes_are_found_in_package_dirs_and_ros_package_path(tmp_path, monkeypatch):
     from gaitstop.errors import SettingError
     from gaitstop.model.loader import package_folders
-    from gaitstop.viz.scene import resolve_mesh
+    from gaitstop.model.mesh_files import resolve_mesh
 
     shelf = tmp_path / "src"  # a folder of packages, as a ROS workspace has
     mesh = shelf / "my_robot" / "meshes" / "shin.stl"

@@ -17,10 +17,11 @@ import numpy as np
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import NotUrdfError, SettingError
 from gaitstop.model.catalogue import StandingOptions, builtin_robot, builtin_robots
+from gaitstop.model.foot_geometry import sole_extent
 from gaitstop.model.joint_selection import ReductionWarning, choose_feet, select_joints
 from gaitstop.model.posture import parse_up_axis, resolve_posture
 from gaitstop.model.posture_search import clear_posture_offsets, offset_chain
-from gaitstop.model.reduction import reduce_to_planar_chain
+from gaitstop.model.reduction import foot_links, reduce_to_planar_chain
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.urdf_tree import KinematicTree, parse_urdf
 from gaitstop.model.xacro_source import expand_xacro, is_xacro, xacro_arguments
@@ -297,7 +298,10 @@ def load_biped(
         f_max=defaults.max_normal_force if max_normal_force is None else max_normal_force,
     )
     chain = reduce_to_planar_chain(tree, feet, selection, zeroed)
-    chain = dataclasses.replace(chain, mesh_roots=mesh_roots(given.path) + packages)
+    roots = mesh_roots(given.path) + packages
+    links = foot_links(tree, feet, selection)
+    sole = sole_extent(tree, links, roots, chain.reduction.sagittal_axis, feet.stance)
+    chain = dataclasses.replace(chain, mesh_roots=roots, sole=sole)
     model = StandingModel(chain, defaults.gravity if gravity is None else gravity, cone)
     return _off_the_ground(model)
 

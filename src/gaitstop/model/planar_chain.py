@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from gaitstop.model.foot_geometry import SoleExtent
 from gaitstop.model.reduction_report import ReductionReport
 
 SAGITTAL_AXIS = np.array([0.0, -1.0, 0.0])
@@ -67,6 +68,9 @@ class PlanarChain:
         Shape (n−1,): bounds of |q̇_k|, rad/s (None: unbounded).
     reduction : ReductionReport or None
         What the reduction kept, locked and merged (None for a chain built by hand).
+    sole : SoleExtent or None
+        The stance foot's footprint read from its URDF geometry, from the foot
+        point (None: no geometry, or a chain built by hand).
     """
 
     name: str
@@ -85,6 +89,7 @@ class PlanarChain:
     position_limits: np.ndarray | None = None
     velocity_limits: np.ndarray | None = None
     reduction: ReductionReport | None = None
+    sole: SoleExtent | None = None
 
     @property
     def n_links(self) -> int:

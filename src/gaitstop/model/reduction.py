@@ -44,6 +44,12 @@ def rigid_groups(tree: KinematicTree, locked: set[str]) -> dict[str, str]:
     return {link: find(link) for link in tree.links}
 
 
+def foot_links(tree: KinematicTree, feet: FeetChoice, selection: JointSelection) -> list[str]:
+    """The links rigidly joined to the stance foot (through fixed or locked joints)."""
+    group_of = rigid_groups(tree, set(selection.locked))
+    return sorted(link for link, group in group_of.items() if group == group_of[feet.stance])
+
+
 def _group_path(
     edges: dict[str, list[tuple[str, TreeJoint]]], start: str, goal: str | None
 ) -> tuple[list[str], list[TreeJoint]]:

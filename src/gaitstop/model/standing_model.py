@@ -343,6 +343,12 @@ class StandingModel:
             "holding torques u* = " + np.array2string(self.equilibrium_input, precision=4) + " N m",
             f"equilibrium GRF (F_T, F_N) = ({force[0]:.4g}, {force[1]:.4g}) N",
         ]
+        sole = self.chain.sole
+        if sole is not None:
+            lines.append(
+                f"stance foot's footprint: {sole.back:.3g} m behind and {sole.front:.3g} m ahead"
+                f" of the foot point ({sole.source}); the chain pivots on the foot point"
+            )
         if self.reduction is not None:
             lines.append(self.reduction.summary())
         return "\n".join(lines)

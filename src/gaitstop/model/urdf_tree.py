@@ -56,7 +56,7 @@ class LinkInertia:
 
 @dataclass(frozen=True)
 class LinkVisual:
-    """One ``<visual>`` of a link: its geometry and its pose in the link's frame.
+    """One ``<visual>`` (or ``<collision>``) of a link: its geometry and pose in the link's frame.
 
     Attributes
     ----------
@@ -134,6 +134,8 @@ class KinematicTree:
         Each link frame's orientation in the root frame.
     visuals : dict of str to list of LinkVisual
         Each link's visual geometry.
+    collisions : dict of str to list of LinkVisual
+        Each link's collision geometry (the foot's gives its sole).
     """
 
     name: str
@@ -143,6 +145,7 @@ class KinematicTree:
     joints: dict[str, TreeJoint]
     link_rotations: dict[str, np.ndarray]
     visuals: dict[str, list[LinkVisual]]
+    collisions: dict[str, list[LinkVisual]]
 
 
 def parse_urdf(
@@ -227,11 +230,12 @@ def parse_urdf(
             mimic="" if getattr(joint, "mimic", None) is None else str(joint.mimic.joint),
         )
     materials = {m.name: m for m in robot.materials}
-    links, visuals = {}, {}
+    links, visuals, collisions = {}, {}, {}
     for link in robot.links:
         position, rotation = link_poses[link.name]
         links[link.name] = _link_inertia(link, position, rotation)
-        visuals[link.name] = _link_visuals(link, materials)
+        visuals[link.name] = _link_geometry(link.visuals, materials)
+        collisions[link.name] = _link_geometry(link.collisions, materials)
     return KinematicTree(
         name=robot.name,
         root=root,
@@ -240,6 +244,7 @@ def parse_urdf(
         joints=joints,
         link_rotations={name: pose_[1] for name, pose_ in link_poses.items()},
         visuals=visuals,
+        collisions=collisions,
     )
 
 
@@ -392,15 +397,16 @@ def _link_inertia(link: yourdfpy.Link, position: np.ndarray, rotation: np.ndarra
     )
 
 
-def _link_visuals(link: yourdfpy.Link, materials: dict) -> list[LinkVisual]:
-    """The link's visuals (geometry yourdfpy does not know is skipped)."""
+def _link_geometry(elements: list, materials: dict) -> list[LinkVisual]:
+    """A link's ``<visual>`` or ``<collision>`` elements (geometry yourdfpy does not know is
+    skipped; a collision has no material and gets the default colour)."""
     visuals = []
-    for visual in link.visuals:
+    for visual in elements:
         geometry = visual.geometry
         if geometry is None:
             continue
         origin = np.eye(4) if visual.origin is None else np.asarray(visual.origin, dtype=float)
-        material = visual.material
+        material = getattr(visual, "material", None)
         if material is not None and material.color is None and material.name in materials:
             material = materials[material.name]
         rgba = (
