@@ -3,7 +3,9 @@
 For each robot of :data:`gaitstop.model.example_robots.EXAMPLE_ROBOTS`: the one call
 that loads it, the reduced chain (links, mass, kept and locked joints), and
 the outcome of the default controller (``mpc``) and of the thesis's
-switching controller from the standard push (x* with the top joint turning
+switching controller (point feet only: the humanoids with a sole frame stand
+on flat feet, :data:`~gaitstop.model.example_robots.FLAT_FEET`) from the
+standard push (x* with the top joint turning
 so that the centre of mass moves at 0.1 m/s per metre of its height, the
 actuators holding u*), on the pinned foot and on the MuJoCo plant, 10 s
 each; then each robot's push family (:data:`gaitstop.sweep.states.PUSH_LEVELS`,
@@ -21,7 +23,13 @@ import argparse
 import time
 
 from gaitstop.errors import GaitstopError
-from gaitstop.model.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
+from gaitstop.model.example_robots import (
+    EXAMPLE_ROBOTS,
+    FLAT_FEET,
+    HUMANOIDS,
+    load_example_robot,
+)
+from gaitstop.recovery.factory import FLAT_FOOT_CONTROLLERS
 from gaitstop.recovery.stabilize import check_initial_state
 from gaitstop.studies.results import results_directory
 from gaitstop.sweep import ORACLE, SweepCase, run_sweep
@@ -33,6 +41,8 @@ PUSH = 0.1
 """m/s of centre of mass speed per metre of its height."""
 DURATION = 10.0
 CONTROLLERS = ("mpc", "switching")
+HUMANOID_GOAL = ("talos", "icub", "romeo", "g1", "simple_humanoid")
+"""The humanoids of issue 23's goal (≥ 4 of 5 recover the push in both plants)."""
 FAMILY_CONTROLLER = "mpc"
 """The default controller: the one the push family measures."""
 PLANTS = ("pinned", "mujoco")
@@ -55,7 +65,7 @@ def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> li
             initial_torque="hold",
         )
         for name in robots
-        for controller in CONTROLLERS
+        for controller in controllers(name)
         for plant in PLANTS
     ]
     runs += [
@@ -69,7 +79,6 @@ def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> li
             initial_torque="hold",
         )
         for name in robots
-        if name not in FLAT_FEET  # the family measures point feet; flat feet are not modelled
         for level, index in family
         for plant in PLANTS
         if (level, index) != (PUSH, 0)
@@ -77,39 +86,52 @@ def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> li
     verdicts = [
         SweepCase(EXAMPLE_ROBOT_PREFIX + name, ORACLE, level, index, "push", initial_torque="hold")
         for name in robots
-        for level, index in (pushes if name not in FLAT_FEET else [(PUSH, 0)])
+        if name not in FLAT_FEET  # the oracle's model has a point foot
+        for level, index in pushes
     ]
     return runs + verdicts
 
 
+def controllers(name: str) -> tuple[str, ...]:
+    """The controllers run on robot ``name``: the thesis's switching one needs a point foot."""
+    return FLAT_FOOT_CONTROLLERS if name in FLAT_FEET else CONTROLLERS
+
+
 def family_table(rows: list[dict], robots: list[str]) -> tuple[list[str], list[str]]:
-    """Markdown of each point-foot robot's push family, and the robots meeting its goal
-    (≥ 90 % of the pushes the oracle recovers, on both plants)."""
+    """Markdown of each robot's push family, and the robots meeting its goal (≥ 90 % of the
+    pushes the oracle recovers, on both plants; a flat-footed robot has no oracle: of the
+    pushes feasible at t = 0)."""
     lines = [
         "| robot | pushes | feasible at t = 0 | oracle: plan found | MPC pinned | MPC both"
         " plants | MPC both plants, of the oracle's |",
         "|---|---|---|---|---|---|---|",
     ]
     met = []
-    for name in (name for name in robots if name not in FLAT_FEET):
+    for name in robots:
         mine = [r for r in rows if r["robot"] == EXAMPLE_ROBOT_PREFIX + name]
-        verdicts = {(r["level"], r["index"]): r for r in mine if r["controller"] == ORACLE}
         runs = {
             (r["level"], r["index"], r["plant"]): r
             for r in mine
             if r["controller"] == FAMILY_CONTROLLER
         }
-        pushes = sorted(verdicts, key=lambda key: (float(key[0]), key[1]))
-        feasible = [k for k in pushes if verdicts[k]["feasibility"] == "feasible"]
-        planned = [k for k in feasible if verdicts[k]["success"] == "True"]
+        pushes = sorted(
+            {(level, index) for level, index, _ in runs}, key=lambda key: (float(key[0]), key[1])
+        )
+        feasible = [k for k in pushes if runs[(*k, "pinned")]["feasibility"] == "feasible"]
         pinned = [k for k in feasible if runs[(*k, "pinned")]["success"] == "True"]
         both = [k for k in pinned if runs[(*k, "mujoco")]["success"] == "True"]
+        if name in FLAT_FEET:
+            planned, oracle = feasible, "n/a (point-foot oracle)"
+        else:
+            verdicts = {(r["level"], r["index"]): r for r in mine if r["controller"] == ORACLE}
+            planned = [k for k in feasible if verdicts[k]["success"] == "True"]
+            oracle = str(len(planned))
         kept = [k for k in planned if k in both]
         share = len(kept) / len(planned) if planned else float("nan")
         if planned and share >= 0.9:
             met.append(name)
         lines.append(
-            f"| {name} | {len(pushes)} | {len(feasible)} | {len(planned)} | {len(pinned)} |"
+            f"| {name} | {len(pushes)} | {len(feasible)} | {oracle} | {len(pinned)} |"
             f" {len(both)} | {len(kept)}/{len(planned)}"
             + (f" ({100 * share:.0f} %)" if planned else "")
             + " |"
@@ -197,23 +219,36 @@ def write_report(
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     small_feet, recovered, failures, planned = [], [], [], []
+    humanoids_recovered, humanoids_failed = [], []
     for name in robots:
         info = describe(name)
         biped = info["biped"]
-        feet = "flat" if name in FLAT_FEET else "point"
-        cells = [_outcome(by_case[(name, c, p)]) for c in CONTROLLERS for p in PLANTS]
-        verdict = by_case[(name, ORACLE, "pinned")]
-        plan = "plan found" if verdict["success"] == "True" else verdict["outcome"]
+        feet = "flat" if biped.is_flat_footed else "point"
+        cells = [
+            _outcome(by_case[(name, c, p)]) if c in controllers(name) else "n/a (point feet)"
+            for c in CONTROLLERS
+            for p in PLANTS
+        ]
+        verdict = by_case.get((name, ORACLE, "pinned"))
+        plan = (
+            "n/a (point feet)"
+            if verdict is None
+            else "plan found"
+            if verdict["success"] == "True"
+            else verdict["outcome"]
+        )
         lines.append(
             f"| {name} | {_call(name)} | {biped.n_links}, {biped.total_mass:.3g} kg |"
             f" {info['kept']} | {info['locked']} | {info['zeroed']} | {feet} |"
             f" {info['start']} | {plan} | " + " | ".join(cells) + " |"
         )
-        if feet == "point":
+        ok = info["start"] == "feasible" and all(
+            by_case[(name, "mpc", p)]["success"] == "True" for p in PLANTS
+        )
+        if name in HUMANOID_GOAL:
+            (humanoids_recovered if ok else humanoids_failed).append(name)
+        if name not in HUMANOIDS:
             small_feet.append(name)
-            ok = info["start"] == "feasible" and all(
-                by_case[(name, "mpc", p)]["success"] == "True" for p in PLANTS
-            )
             (recovered if ok else failures).append(name)
             if not ok and info["start"] == "feasible" and verdict["success"] == "True":
                 planned.append(name)
@@ -230,15 +265,20 @@ def write_report(
         f"- Of those not recovered from a feasible start, the oracle found a recovery (tracked"
         f" in the pinned plant) for {len(planned)}: {', '.join(planned) or 'none'} — there the"
         " controller, not the push, is what fails.",
-        f"- Push family, ≥ 90 % of the pushes the oracle recovers recovered in both plants by"
-        f" the default controller: {len(family_met)} of {len(small_feet)} point-foot robots"
-        f" ({', '.join(family_met) or 'none'}).",
+        f"- Humanoids ({', '.join(HUMANOID_GOAL)}) recovering the push in both plants:"
+        f" {len(humanoids_recovered)}/{len(HUMANOID_GOAL)} (goal ≥ 4:"
+        f" {'met' if len(humanoids_recovered) >= 4 else 'missed'})."
+        + (f" Not recovered: {', '.join(humanoids_failed)}." if humanoids_failed else ""),
+        f"- Push family, ≥ 90 % of the pushes the oracle recovers (a flat-footed robot: of the"
+        f" pushes feasible at t = 0) recovered in both plants by the default controller:"
+        f" {len(family_met)} of {len(robots)} robots ({', '.join(family_met) or 'none'}).",
         "",
         "## Push family",
         "",
-        f"Each point-foot robot's pushes at {', '.join(f'{v:g}' for v in push_levels)} m/s"
+        f"Each robot's pushes at {', '.join(f'{v:g}' for v in push_levels)} m/s"
         " per metre of height, forward and backward, actuators holding u*, the default controller"
-        f" (`{FAMILY_CONTROLLER}`) on both plants; the oracle's verdict on each (pinned foot).",
+        f" (`{FAMILY_CONTROLLER}`) on both plants; the oracle's verdict on each (pinned foot;"
+        " the oracle has no flat foot yet).",
         "",
         *family,
     ]

@@ -25,7 +25,7 @@ import time
 
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.errors import InfeasibleStateError
-from gaitstop.model.example_robots import EXAMPLE_ROBOTS, FLAT_FEET, load_example_robot
+from gaitstop.model.example_robots import EXAMPLE_ROBOTS, HUMANOIDS, load_example_robot
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.stabilize import stabilize
 from gaitstop.studies.results import results_directory
@@ -67,12 +67,12 @@ def main() -> None:
     parser.add_argument("--rabbit-states", type=int, default=10)
     parser.add_argument(
         "--robots",
-        default=",".join(name for name in EXAMPLE_ROBOTS if name not in FLAT_FEET),
+        default=",".join(name for name in EXAMPLE_ROBOTS if name not in HUMANOIDS),
         help="comma-separated point-foot robots of example-robot-data",
     )
     arguments = parser.parse_args()
     robots = [name for name in arguments.robots.split(",") if name]
-    unknown = sorted((set(robots) - set(EXAMPLE_ROBOTS)) | (set(robots) & set(FLAT_FEET)))
+    unknown = sorted((set(robots) - set(EXAMPLE_ROBOTS)) | (set(robots) & set(HUMANOIDS)))
     if unknown:
         parser.error(f"not point-foot robots of example-robot-data: {', '.join(unknown)}")
     command = f"python scripts/terminal_cost_study.py --rabbit-states {arguments.rabbit_states}"

@@ -130,6 +130,9 @@ def test_robot_flags_reach_the_loader(capsys):
     assert "mu = 0.5, F_max = 400.0 N" in capsys.readouterr().out
     assert main(["model", "--robot", "erd:bolt", "--posture", "FL_KFE=-1,FR_KFE=-1"]) == 0
     assert "posture: FL_KFE -1, FR_KFE -1" in capsys.readouterr().out
+    flat = ["model", "--robot", "erd:talos", "--contact", "flat"]
+    assert main([*flat, "--footprint", "0.05,0.15"]) == 0
+    assert "heel 0.05 m behind and toe 0.15 m ahead of the ankle" in capsys.readouterr().out
 
 
 def test_a_robot_without_rabbits_links_starts_from_its_standard_push(tmp_path, capsys):

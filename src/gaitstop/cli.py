@@ -56,6 +56,16 @@ def _posture(text: str | None):
     return values
 
 
+def _footprint(text: str | None) -> tuple[float, ...] | None:
+    """``--footprint BACK,FRONT`` as numbers (load_biped checks them)."""
+    if text is None:
+        return None
+    try:
+        return tuple(float(value) for value in text.split(","))
+    except ValueError as error:
+        raise SettingError("--footprint", text, "BACK,FRONT in m") from error
+
+
 def _load(arguments: argparse.Namespace):
     """The standing model the robot flags describe."""
     options = {
@@ -71,6 +81,8 @@ def _load(arguments: argparse.Namespace):
         "max_normal_force": arguments.f_max,
         "xacro_args": _xacro_arguments(arguments.xacro_arg),
         "package_dirs": arguments.package_dir,
+        "contact": arguments.contact,
+        "footprint": _footprint(arguments.footprint),
     }
     given = {key: value for key, value in options.items() if value is not None}
     if arguments.robot.startswith(EXAMPLE_ROBOT_PREFIX):
@@ -457,6 +469,18 @@ def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         metavar="FOLDER",
         help="a folder holding the packages of package:// meshes (repeat; and $ROS_PACKAGE_PATH)",
+    )
+    robot.add_argument(
+        "--contact",
+        choices=("point", "flat"),
+        help="stand on the foot point, or on a flat foot pivoting on the ankle (default: the"
+        " robot's; point)",
+    )
+    robot.add_argument(
+        "--footprint",
+        metavar="BACK,FRONT",
+        help="the sole's reach behind and ahead of the foot point, m (a flat foot whose URDF"
+        " has no foot geometry)",
     )
 
 

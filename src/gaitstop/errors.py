@@ -114,6 +114,20 @@ class FootFrameError(RobotDescriptionError):
         super().__init__(f"foot frame {frame!r}: {detail}; candidates: {list(self.candidates)}")
 
 
+class FootGeometryError(RobotDescriptionError):
+    """A flat foot cannot be made of the stance foot (no footprint, the ankle beside it).
+
+    Attributes
+    ----------
+    foot : str
+        The stance foot's link.
+    """
+
+    def __init__(self, foot: str, detail: str):
+        self.foot = foot
+        super().__init__(f"flat foot {foot!r}: {detail}")
+
+
 class InertiaError(RobotDescriptionError):
     """A link has a non-positive mass or a rotational inertia that is not positive definite."""
 

@@ -120,6 +120,8 @@ TIME_RESOLUTION = 1e-4
 """s: every plant honours step durations that are multiples of this."""
 
 HELD, SLIP, LIFT_OFF, OVERLOAD = "held", "slip", "lift-off", "overload"
+FOOT_ROLL = "foot roll"
+"""A flat foot's centre of pressure at its heel or toe: the foot would roll about that edge."""
 
 
 @dataclass

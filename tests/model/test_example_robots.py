@@ -22,7 +22,8 @@ def test_example_robot_loads_as_a_planar_chain_with_its_whole_mass(name):
     assert ground == set() or (report.swing_foot is None and ground == {full.frames[1].name})
     whole = sum(inertia.mass for inertia in full.inertias)
     grounded = sum(full.inertias[0].mass for _ in ground)
-    assert biped.total_mass == pytest.approx(whole - grounded, rel=1e-9)
+    # a flat foot's mass rests on the ground, below the chain
+    assert biped.total_mass + biped.foot.mass == pytest.approx(whole - grounded, rel=1e-9)
     assert biped.n_links >= 2
     com_height = biped.com(biped.equilibrium[: biped.n_links])
     assert abs(com_height[0]) < 1e-9 and com_height[1] > 0.0

@@ -62,7 +62,7 @@ def test_g1_stands_on_its_four_contact_spheres():
     # pitch axis is +y, so the chain's +x is the URDF's -x: 0.12 behind, 0.05 ahead
     g1 = load_example_robot("g1")
     assert (g1.chain.sole.back, g1.chain.sole.front) == pytest.approx((0.12, 0.05), abs=1e-6)
-    assert "footprint: 0.12 m behind and 0.05 m ahead" in g1.summary()
+    assert "footprint: 0.12 m behind" in load_example_robot("g1", contact="point").summary()
 
 
 def test_a_y_up_collada_foot_is_turned_upright():

@@ -206,3 +206,44 @@ def test_module_imports_mujoco_lazily():
         if isinstance(node, ast.Import):
             modules.update(alias.name for alias in node.names)
     assert "mujoco" not in modules
+
+
+@pytest.fixture(scope="module")
+def flat_talos():
+    from gaitstop.model.example_robots import load_example_robot
+
+    return load_example_robot("talos")
+
+
+def test_a_flat_foot_plant_carries_the_flat_model_and_holds_it_level(flat_talos):
+    biped = flat_talos
+    plant = MujocoPlant(biped)
+    n = biped.n_links
+    for x in random_states(biped, 3, seed=4):
+        D, bias = plant.mass_matrix_and_bias(x)
+        np.testing.assert_allclose(D, biped.mass_matrix(x[:n]), atol=1e-10)
+        np.testing.assert_allclose(bias, biped.nonlinear_effects(x[:n], x[n:]), atol=1e-9)
+    x_star, u_star = biped.equilibrium, biped.equilibrium_input
+    held = plant.reset(x_star, u_star)
+    pinned = PinnedFootPlant(biped).reset(x_star, u_star)
+    np.testing.assert_allclose(held.grf, pinned.grf, atol=0.1)
+    for _ in range(100):
+        held = plant.step(u_star, 1e-3)
+    assert held.contact == "held" and abs(held.slip) < 1e-6
+    np.testing.assert_allclose(held.x, x_star, atol=1e-4)
+
+
+def test_an_ankle_torque_past_the_toe_rolls_the_flat_foot(flat_talos):
+    biped = flat_talos
+    plant = MujocoPlant(biped)
+    x_star, u_star = biped.equilibrium, biped.equilibrium_input
+    normal = biped.grf(x_star, u_star)[1] + biped.foot.mass * biped.gravity
+
+    def contacts(factor):  # the pressure moved to factor × the toe, held for 60 ms
+        command = u_star.copy()
+        command[0] += factor * biped.foot.toe * normal
+        plant.reset(x_star, u_star)
+        return {plant.step(command, 1e-3).contact for _ in range(60)}
+
+    assert contacts(0.5) == {"held"}
+    assert "foot roll" in contacts(1.3)

@@ -48,21 +48,25 @@ class AdmissibleSet:
 
 
 def torque_space_inequalities(
-    A: np.ndarray, b: np.ndarray, cone: FrictionCone, torque_limits: np.ndarray
+    A: np.ndarray,
+    b: np.ndarray,
+    cone: FrictionCone | tuple[np.ndarray, np.ndarray],
+    torque_limits: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(G, h)`` of U(x) from the GRF's affine form ``F = A u + b``.
+    """``(G, h)`` of U(x) from the contact wrench's affine form ``w = A u + b``.
 
     Parameters
     ----------
     A : numpy.ndarray
-        Shape (2, m).
+        Shape (k, m): the GRF's (k = 2), or a flat foot's wrench (k = 3).
     b : numpy.ndarray
-        Shape (2,).
-    cone : FrictionCone
+        Shape (k,).
+    cone : FrictionCone or tuple of numpy.ndarray
+        The cone, or the contact's ``(G, h)`` on w.
     torque_limits : numpy.ndarray
         Shape (m,); infinite entries add no box row.
     """
-    cone_matrix, cone_bound = cone.inequalities()
+    cone_matrix, cone_bound = cone.inequalities() if isinstance(cone, FrictionCone) else cone
     m = A.shape[1]
     rows = [cone_matrix @ A]
     bounds = [cone_bound - cone_matrix @ b]
@@ -169,8 +173,8 @@ def admissible_set(biped, x: np.ndarray, cone: FrictionCone | None = None) -> Ad
     -------
     AdmissibleSet
     """
-    A, b = biped.grf_affine(biped.check_state(x))
-    G, h = torque_space_inequalities(A, b, cone or biped.friction_cone, biped.torque_limits)
+    A, b = biped.wrench_affine(biped.check_state(x))
+    G, h = torque_space_inequalities(A, b, biped.contact_inequalities(cone), biped.torque_limits)
     return polytope(G, h)
 
 
@@ -193,4 +197,6 @@ def initial_feasibility(biped, x0: np.ndarray, torque0: np.ndarray) -> str:
     """
     if is_blocked(biped, x0):
         return BLOCKED
-    return FEASIBLE if biped.friction_cone.contains(biped.grf(x0, torque0)) else OUTSIDE_THE_CONE
+    G, h = biped.contact_inequalities()
+    wrench = biped.contact_wrench(biped.grf(x0, torque0), torque0)
+    return FEASIBLE if np.all(G @ wrench <= h + 1e-9) else OUTSIDE_THE_CONE

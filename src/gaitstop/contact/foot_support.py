@@ -102,14 +102,15 @@ class FootSupport:
         return matrix, bound
 
     def wrench_inequalities(
-        self, cone: FrictionCone, gravity: float
+        self, cone: FrictionCone | tuple[np.ndarray, np.ndarray], gravity: float
     ) -> tuple[np.ndarray, np.ndarray]:
         """The sagittal contact wrench cone as ``G w ≤ h`` on ``w = (F_T, F_N, τ_a)``.
 
-        The friction cone's rows on the ground force ``(F_T, F_N + m_f g)``,
-        then the two pressure rows of :meth:`pressure_inequalities`.
+        The friction cone's rows (``cone``, or its ``(G, h)`` on (F_T, F_N):
+        a tightened one) on the ground force ``(F_T, F_N + m_f g)``, then the
+        two pressure rows of :meth:`pressure_inequalities`.
         """
-        cone_matrix, cone_bound = cone.inequalities()
+        cone_matrix, cone_bound = cone.inequalities() if isinstance(cone, FrictionCone) else cone
         offset = cone_matrix @ np.array([0.0, self.mass * gravity])
         friction = np.hstack([cone_matrix, np.zeros((cone_matrix.shape[0], 1))])
         pressure, pressure_bound = self.pressure_inequalities(gravity)

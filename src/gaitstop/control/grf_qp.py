@@ -52,13 +52,17 @@ class ConePrediction:
 def predict_grf(
     biped: StandingModel, actuators: ActuatorModel, x: np.ndarray, torque: np.ndarray, period: float
 ) -> ConePrediction:
-    """Affine prediction of the GRF one period ahead (and now, for ideal actuators)."""
+    """Affine prediction of the contact wrench one period ahead (and now, for ideal actuators).
+
+    The wrench is the GRF, and on a flat foot the ankle's torque after it
+    (:meth:`~gaitstop.model.standing_model.StandingModel.contact_wrench`).
+    """
     blend = actuators.blend(period)
     x_next = x + period * biped.dynamics(x, torque)
-    A, b = biped.grf_affine(x_next)
+    A, b = biped.wrench_affine(x_next)
     prediction_c = A @ ((1.0 - blend) * torque) + b
     if actuators.ideal:
-        now_A, now_b = biped.grf_affine(x)
+        now_A, now_b = biped.wrench_affine(x)
         return ConePrediction(blend * A, prediction_c, now_A, now_b)
     return ConePrediction(blend * A, prediction_c, None, None)
 

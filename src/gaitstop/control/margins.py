@@ -28,6 +28,7 @@ q the ``quantile`` of the samples. The ground's friction is itself uncertain
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +57,9 @@ class ConeMargins:
         q(|Δρ|) and ν from the samples.
     samples : int
         Sampled (state, torque, plant) triples.
+    pressure_error : float
+        On a flat foot, q(|Δp|) of the centre of pressure (m): the planned
+        support is the footprint shortened by it at the heel and the toe.
     """
 
     friction_coefficient: float
@@ -63,6 +67,7 @@ class ConeMargins:
     ratio_error: float
     normal_error: float
     samples: int
+    pressure_error: float = 0.0
 
     def inequalities(self, cone: FrictionCone) -> tuple[np.ndarray, np.ndarray]:
         """``(G, h)`` of the tightened cone as ``G F ≤ h`` (same rows as ``cone``'s)."""
@@ -73,6 +78,24 @@ class ConeMargins:
             rows.append([0.0, 1.0])
             bounds.append(cone.f_max - self.normal_floor)
         return np.array(rows), np.array(bounds)
+
+    def contact_inequalities(self, biped: StandingModel) -> tuple[np.ndarray, np.ndarray]:
+        """``(G, h)`` on the contact wrench (:meth:`StandingModel.contact_wrench`), tightened.
+
+        A point foot: :meth:`inequalities`. A flat foot: the tightened cone on
+        the ground force, and the centre of pressure kept ``pressure_error``
+        inside the heel and the toe.
+        """
+        cone = self.inequalities(biped.friction_cone)
+        if not biped.is_flat_footed:
+            return cone
+        foot = biped.foot
+        support = dataclasses.replace(
+            foot,
+            heel=max(foot.heel - self.pressure_error, 0.0),
+            toe=max(foot.toe - self.pressure_error, 0.0),
+        )
+        return support.wrench_inequalities(cone, biped.gravity)
 
 
 def _check_fraction(name: str, value: float, upper: float) -> float:
@@ -132,12 +155,12 @@ def uncertainty_margins(
     weight = biped.total_mass * biped.gravity
     x_star, u_star = biped.equilibrium, biped.equilibrium_input
     torque_scale = biped.torque_scale
-    ratio_errors, normal_errors = [], []
+    ratio_errors, normal_errors, pressure_errors = [], [], []
     for _ in range(samples):
         x = x_star.copy()
         x[:n] += rng.uniform(-CONFIGURATION_SPREAD, CONFIGURATION_SPREAD, n)
         x[n:] = rng.uniform(-VELOCITY_SPREAD, VELOCITY_SPREAD, n)
-        torque = u_star + TORQUE_SPREAD * torque_scale * rng.uniform(-1.0, 1.0, n - 1)
+        torque = u_star + TORQUE_SPREAD * torque_scale * rng.uniform(-1.0, 1.0, biped.n_inputs)
         force = biped.grf(x, torque)
         if not biped.friction_cone.contains(force) or force[1] <= 0.0:
             continue
@@ -145,6 +168,14 @@ def uncertainty_margins(
             other = plant.grf(x, torque)
             if other[1] > 0.0:
                 ratio_errors.append(abs(other[0] / other[1] - force[0] / force[1]))
+            if biped.is_flat_footed:  # the ankle's torque is torque[0]
+                foot, g = biped.foot, biped.gravity
+                pressure_errors.append(
+                    abs(
+                        foot.centre_of_pressure(other, torque[0], g)
+                        - foot.centre_of_pressure(force, torque[0], g)
+                    )
+                )
             normal_errors.append(abs(other[1] - force[1]) / weight)
     if not normal_errors:
         return ConeMargins(mu - friction_uncertainty, 0.0, 0.0, 0.0, 0)
@@ -157,6 +188,13 @@ def uncertainty_margins(
             friction_uncertainty,
             f"with the model's ratio error {ratio_error:.3g} it leaves no cone of μ = {mu}",
         )
+    pressure_errors = [error for error in pressure_errors if np.isfinite(error)]
+    pressure_error = float(np.quantile(pressure_errors, quantile)) if pressure_errors else 0.0
     return ConeMargins(
-        coefficient, normal_error * weight, ratio_error, normal_error, len(normal_errors)
+        coefficient,
+        normal_error * weight,
+        ratio_error,
+        normal_error,
+        len(normal_errors),
+        pressure_error,
     )

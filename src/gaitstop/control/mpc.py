@@ -286,7 +286,7 @@ class MPCController:
         self.options = SolverOptions(line_search_steps=LINE_SEARCH_STEPS)
         self.solver = CompiledILQR(problem, self.options)
         self.filter = SafetyFilter(
-            biped, actuators, period, self.margins.inequalities(biped.friction_cone)
+            biped, actuators, period, self.margins.contact_inequalities(biped)
         )
         self.z_star = np.concatenate([biped.equilibrium, biped.equilibrium_input])
         self.lqr_gain = self._lqr_gain(problem)

@@ -132,7 +132,7 @@ def filtered_dynamics(
     twin: SymbolicTwin | None = None,
 ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
     """``(z, u, z⁺, F)``: symbols, the RK4 step over ``interval`` and the GRF ``F(z)``."""
-    twin = twin or SymbolicTwin(biped.pin_model)
+    twin = twin or SymbolicTwin(biped.pin_model, biped.is_flat_footed)
     n, m = biped.n_links, biped.n_inputs
     q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", m)
     u = ca.SX.sym("u", m)
@@ -206,8 +206,13 @@ def standing_rows(
     x_star, u_star = biped.equilibrium, biped.equilibrium_input
     limits = np.where(np.isfinite(actuators.torque_limits), actuators.torque_limits, 1e3)
     scale = np.minimum(limits, biped.torque_scale)
-    G, h = margins.inequalities(biped.friction_cone)
+    G, h = margins.contact_inequalities(biped)
     weight = biped.total_mass * biped.gravity
+    row_scale = np.full(h.size, weight)
+    wrench = force
+    if biped.is_flat_footed:  # the ankle's actual torque, and its pressure rows per foot length
+        wrench = ca.vertcat(force, z[2 * n])
+        row_scale[-2:] *= biped.foot.length
     return StandingRows(
         z=z,
         u=u,
@@ -217,7 +222,7 @@ def standing_rows(
         running_weights=np.concatenate(
             [np.full(n, weights.angle), np.full(n, weights.velocity), np.full(m, weights.command)]
         ),
-        cone_rows=(ca.DM(h) - ca.mtimes(ca.DM(G), force)) / weight,
+        cone_rows=(ca.DM(h) - ca.mtimes(ca.DM(G), wrench)) / ca.DM(row_scale),
         torque_rows=ca.vertcat(1.0 - u / ca.DM(limits), 1.0 + u / ca.DM(limits)),
         limit_rows=joint_limit_rows(biped, q),
         clearance_rows=clearance_expressions(biped, q) - weights.clearance,

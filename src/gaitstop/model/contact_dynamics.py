@@ -3,7 +3,9 @@
 An independent route to the ground reaction force: instead of pinning the
 foot with a revolute pivot, link 0 rides on a free-flyer joint and the foot is
 held by a 3-D point contact solved by Pinocchio's ``constraintDynamics``. The
-contact force it returns is the GRF.
+contact force it returns is the GRF. A flat-footed chain's ankle (its
+actuated pivot) turns link 0 against the foot: its torque is a moment on the
+free-flyer.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ class PointContactChain:
         self.model = build_floating_base_model(chain, gravity)
         self.data = self.model.createData()
         self.n_links = chain.n_links
+        self.actuated_pivot = chain.ankle is not None
         contact = pin.RigidConstraintModel(
             pin.ContactType.CONTACT_3D,
             self.model,
@@ -60,9 +63,17 @@ class PointContactChain:
         return q, v
 
     def solve(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Joint accelerations q̈ (n,) and GRF (F_T, F_N) with the foot held by the contact."""
+        """Joint accelerations q̈ (n,) and GRF (F_T, F_N) with the foot held by the contact.
+
+        ``u``: the joints' torques, the ankle's first on a flat-footed chain.
+        """
         q, v = self.floating_state(x)
-        tau = np.concatenate([np.zeros(6), u])
+        tau = np.zeros(self.model.nv)
+        if self.actuated_pivot:
+            tau[3:6] = u[0] * SAGITTAL_AXIS
+            tau[6:] = u[1:]
+        else:
+            tau[6:] = u
         acceleration = pin.constraintDynamics(
             self.model, self.data, q, v, tau, self.contacts, self.contact_datas, self.settings
         )

@@ -2,8 +2,9 @@
 
 ``EXAMPLE_ROBOTS`` maps an example-robot-data name to the keyword arguments of
 :func:`gaitstop.load_biped` its URDF needs: at most the foot frames, a posture
-name from its SRDF and, for ``human``, its up axis. Quadrupeds stand on their
-hind pair (the front legs locked at the posture, merged into the body).
+name from its SRDF, the contact and, for ``human``, its up axis. Quadrupeds
+stand on their hind pair (the front legs locked at the posture, merged into
+the body); the humanoids whose foot frame is a sole stand on flat feet.
 """
 
 from __future__ import annotations
@@ -21,17 +22,30 @@ EXAMPLE_ROBOTS: dict[str, dict] = {
         "foot_frame": "left_sole_link",
         "swing_foot_frame": "right_sole_link",
         "posture": "half_sitting",
+        "contact": "flat",
     },
-    "romeo": {"posture": "half_sitting"},
-    "icub": {"foot_frame": "l_sole", "swing_foot_frame": "r_sole", "posture": "half_sitting"},
-    "g1": {"foot_frame": "left_ankle_roll_link", "swing_foot_frame": "right_ankle_roll_link"},
+    "romeo": {"posture": "half_sitting", "contact": "flat"},
+    "icub": {
+        "foot_frame": "l_sole",
+        "swing_foot_frame": "r_sole",
+        "posture": "half_sitting",
+        "contact": "flat",
+    },
+    "g1": {
+        "foot_frame": "left_ankle_roll_link",
+        "swing_foot_frame": "right_ankle_roll_link",
+        "contact": "flat",
+    },
     "alexander": {
         "foot_frame": "LEFT_FOOT",
         "swing_foot_frame": "RIGHT_FOOT",
         "posture": "default",
+        "contact": "flat",
     },
-    # its SRDF's half_sitting bends the knees to 0.873 rad, beyond the URDF's 0.7 rad limit
+    # its SRDF's half_sitting bends the knees to 0.873 rad, beyond the URDF's 0.7 rad limit;
+    # its feet have no geometry and its foot frames sit at the ankles: point feet
     "simple_humanoid": {"foot_frame": "l_ankle", "swing_foot_frame": "r_ankle"},
+    # its foot frames sit at the ankles (the ankle joints lie on the foot point): point feet
     "human": {"foot_frame": "left_foot", "swing_foot_frame": "right_foot", "up_axis": "y"},
     "solo8": {"foot_frame": "HL_FOOT", "swing_foot_frame": "HR_FOOT", "posture": "standing"},
     "solo12": {"foot_frame": "HL_FOOT", "swing_foot_frame": "HR_FOOT", "posture": "standing"},
@@ -46,9 +60,10 @@ EXAMPLE_ROBOTS: dict[str, dict] = {
 """example-robot-data name → keyword arguments of :func:`gaitstop.load_biped`."""
 
 QUADRUPEDS = ("solo8", "solo12", "a1", "go1", "go2", "anymal", "anymal_c", "hyq")
-FLAT_FEET = ("talos", "romeo", "icub", "g1", "alexander", "simple_humanoid", "human")
-"""The humanoids, whose soles the standing chain reduces to a point at the sole frame
-(the others stand on point or ball feet, or, the double pendulum, on a pivot)."""
+HUMANOIDS = ("talos", "romeo", "icub", "g1", "alexander", "simple_humanoid", "human")
+FLAT_FEET = tuple(name for name in HUMANOIDS if EXAMPLE_ROBOTS[name].get("contact") == "flat")
+"""The humanoids standing on flat feet (the others, and every other robot, stand on point
+or ball feet, or, the double pendulum, on a pivot)."""
 
 
 URDF_FILES = {

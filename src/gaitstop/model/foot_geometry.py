@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitstop.errors import SettingError
 from gaitstop.model.joint_selection import VERTICAL
 from gaitstop.model.mesh_files import resolve_mesh
 from gaitstop.model.urdf_tree import KinematicTree, LinkVisual
@@ -52,16 +53,32 @@ class SoleExtent:
         How far it reaches ahead, along the chain's +x, m (≥ 0).
     source : str
         The links and the kind of geometry it was read from.
+    tilt : float
+        The sole's normal from the vertical at the posture, in the chain's
+        plane (rad, counter-clockwise from +x towards +z): the turn that
+        would level the foot is −tilt.
     """
 
     back: float
     front: float
     source: str
+    tilt: float = 0.0
 
     @property
     def length(self) -> float:
         """Back to front, m."""
         return self.back + self.front
+
+
+def given_footprint(footprint) -> SoleExtent:
+    """A footprint given as ``(back, front)`` in m, or :class:`SettingError`."""
+    try:
+        back, front = (float(value) for value in footprint)
+    except (TypeError, ValueError):
+        raise SettingError("footprint", footprint, "(back, front) in m") from None
+    if not (np.isfinite([back, front]).all() and back >= 0.0 and front >= 0.0):
+        raise SettingError("footprint", footprint, "(back, front), each finite and >= 0 m")
+    return SoleExtent(back, front, "given")
 
 
 def _collada_up(path) -> np.ndarray:
@@ -144,6 +161,9 @@ def sole_extent(
     normal = sole_normal(tree, foot)
     horizontal = np.cross(normal, sagittal_axis)
     horizontal /= np.linalg.norm(horizontal)
+    level = np.cross(VERTICAL, sagittal_axis)
+    level /= np.linalg.norm(level)
+    tilt = float(np.arctan2(-(normal @ level), normal @ VERTICAL))
     foot_point = tree.link_origins[foot]
     kinds = ("collision", "visual")
     for kind in kinds:
@@ -184,4 +204,5 @@ def sole_extent(
         back=float(max(0.0, -along.min())),
         front=float(max(0.0, along.max())),
         source=f"{kind} {'/'.join(kinds_read)} of {', '.join(sorted(links))}",
+        tilt=tilt,
     )

@@ -39,7 +39,9 @@ def clearance_expressions(biped: StandingModel, q) -> ca.SX | ca.MX:
     angles = [q[0]]
     for i in range(1, biped.n_links):
         angles.append(angles[-1] + q[i])
-    joints = _link_origin_heights(outline.joint_offsets, angles, ca.sin, ca.cos)
+    joints = _link_origin_heights(
+        outline.joint_offsets, angles, ca.sin, ca.cos, outline.pivot_height
+    )
     rows = []
     for link, (a, b), radius, axis in zip(
         outline.links, outline.points, outline.radii, outline.axes
@@ -78,6 +80,8 @@ class LinkOutline:
         (K, 3) a cylinder's axis in the link's frame (zero for spheres and points).
     names : tuple of str
         (K,) what each point is, for the fall's message.
+    pivot_height : float
+        The pivot above the ground, m: 0 on a point foot, a flat foot's ankle height.
     """
 
     joint_offsets: np.ndarray
@@ -86,13 +90,15 @@ class LinkOutline:
     radii: np.ndarray
     axes: np.ndarray
     names: tuple[str, ...]
+    pivot_height: float = 0.0
 
     def heights(self, q: np.ndarray) -> np.ndarray:
-        """(K,) the lowest height above the foot each point reaches at configuration q, m."""
+        """(K,) the lowest height above the ground each point reaches at configuration q, m."""
         q = np.asarray(q, dtype=float)
         angles = np.cumsum(q)
         joint_heights = np.array(
-            _link_origin_heights(self.joint_offsets, angles, np.sin, np.cos), dtype=float
+            _link_origin_heights(self.joint_offsets, angles, np.sin, np.cos, self.pivot_height),
+            dtype=float,
         )
         theta = angles[self.links]
         sin, cos = np.sin(theta), np.cos(theta)
@@ -112,12 +118,12 @@ class LinkOutline:
         return float(heights[index]), self.names[index]
 
 
-def _link_origin_heights(offsets: np.ndarray, angles, sin, cos) -> list:
-    """Height of each link's joint (link 0's the pivot, 0) from the joints' offsets.
+def _link_origin_heights(offsets: np.ndarray, angles, sin, cos, pivot_height: float) -> list:
+    """Height of each link's joint above the ground (link 0's the pivot) from the offsets.
 
     ``angles`` are the links' world angles; ``sin``, ``cos`` numpy's or CasADi's.
     """
-    heights = [0.0]
+    heights = [pivot_height]
     for i in range(1, len(angles)):
         offset = offsets[i]
         heights.append(
@@ -179,4 +185,5 @@ def link_outline(chain: PlanarChain) -> LinkOutline:
         np.array(radii),
         np.array(axes).reshape(-1, 3),
         tuple(names),
+        0.0 if chain.foot is None else chain.foot.ankle_height,
     )

@@ -17,7 +17,8 @@ import numpy as np
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import NotUrdfError, SettingError
 from gaitstop.model.catalogue import StandingOptions, builtin_robot, builtin_robots
-from gaitstop.model.foot_geometry import sole_extent
+from gaitstop.model.flat_foot import stand_on_flat_foot
+from gaitstop.model.foot_geometry import given_footprint, sole_extent
 from gaitstop.model.joint_selection import ReductionWarning, choose_feet, select_joints
 from gaitstop.model.posture import parse_up_axis, resolve_posture
 from gaitstop.model.posture_search import clear_posture_offsets, offset_chain
@@ -28,6 +29,8 @@ from gaitstop.model.xacro_source import expand_xacro, is_xacro, xacro_arguments
 
 ENCODING_DECLARATION = re.compile(rb"""^\s*<\?xml[^>]*encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""")
 OPTIONS_ELEMENT = "gaitstop"
+CONTACTS = ("point", "flat")
+"""What a chain may stand on (``load_biped(contact=…)``)."""
 
 
 def read_urdf_file(path: Path) -> str:
@@ -201,6 +204,8 @@ def load_biped(
     max_normal_force: float | None = None,
     xacro_args: Mapping[str, str | float] | None = None,
     package_dirs: Sequence[str | Path] | None = None,
+    contact: str = "point",
+    footprint: tuple[float, float] | None = None,
 ) -> StandingModel:
     """Load a standing model from a built-in name, a URDF or xacro path, or their text.
 
@@ -249,6 +254,16 @@ def load_biped(
         loaders take them; ``$ROS_PACKAGE_PATH``'s are added). The viewer
         reads meshes from these, the URDF's folder and its package only, and
         warns of any it could not find.
+    contact : {"point", "flat"}
+        What the chain stands on. "point": it pivots on the foot point (the
+        sole frame), its foot link part of link 0. "flat": the foot lies flat,
+        its footprint read from its URDF geometry (``model.chain.sole``), and
+        the chain pivots on the ankle (the first kept joint, now actuated;
+        :func:`~gaitstop.model.flat_foot.stand_on_flat_foot`).
+    footprint : tuple of float, optional
+        ``(back, front)``, m: how far the stance foot's sole reaches behind and
+        ahead of the foot point along the chain's +x, for a foot whose URDF
+        geometry does not give it (or gives it wrong).
 
     Returns
     -------
@@ -260,10 +275,16 @@ def load_biped(
         With the offending joint, link or frame named (see :mod:`gaitstop.errors`).
     gaitstop.errors.XacroError
         A xacro source did not expand (a missing argument, an unknown macro).
+    gaitstop.errors.FootGeometryError
+        ``contact="flat"`` for a foot without a footprint or an ankle above it.
     gaitstop.errors.SettingError
         ``gravity``, ``friction_coefficient`` or ``max_normal_force`` not a number > 0;
-        ``xacro_args`` for a source that is not xacro.
+        ``xacro_args`` for a source that is not xacro; an unknown ``contact``.
     """
+    if contact not in CONTACTS:
+        raise SettingError("contact", contact, f"one of {CONTACTS}")
+    if footprint is not None:
+        given_footprint(footprint)  # refused before anything is read
     gravity = _positive("gravity", gravity, "m/s²")
     friction_coefficient = _positive("friction_coefficient", friction_coefficient, "")
     max_normal_force = _positive("max_normal_force", max_normal_force, "N", infinite=True)
@@ -299,9 +320,14 @@ def load_biped(
     )
     chain = reduce_to_planar_chain(tree, feet, selection, zeroed)
     roots = mesh_roots(given.path) + packages
-    links = foot_links(tree, feet, selection)
-    sole = sole_extent(tree, links, roots, chain.reduction.sagittal_axis, feet.stance)
+    if footprint is None:
+        links = foot_links(tree, feet, selection)
+        sole = sole_extent(tree, links, roots, chain.reduction.sagittal_axis, feet.stance)
+    else:
+        sole = given_footprint(footprint)
     chain = dataclasses.replace(chain, mesh_roots=roots, sole=sole)
+    if contact == "flat":
+        chain = stand_on_flat_foot(chain)
     model = StandingModel(chain, defaults.gravity if gravity is None else gravity, cone)
     return _off_the_ground(model)
 

@@ -15,11 +15,39 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from gaitstop.contact.foot_support import FootSupport
 from gaitstop.model.foot_geometry import SoleExtent
 from gaitstop.model.reduction_report import ReductionReport
 
 SAGITTAL_AXIS = np.array([0.0, -1.0, 0.0])
 """Pinocchio joint axis that turns +x towards +z: a positive, counter-clockwise angle."""
+
+
+@dataclass(frozen=True)
+class Ankle:
+    """The actuated joint a flat-footed chain pivots on (its foot flat on the ground).
+
+    Attributes
+    ----------
+    name : str
+        The source joint.
+    torque_limit : float
+        N m (both legs' ankles together; inf: none).
+    foot_angle : float
+        θ_f, the angle the foot's frame keeps from the horizontal while flat
+        (rad): the ankle's angle is ``q0 − θ_f``.
+    lower, upper : float
+        Bounds of the ankle's angle ``q0 − θ_f``, rad (∓inf: none).
+    velocity_limit : float
+        Bound of |q̇0|, rad/s (inf: none).
+    """
+
+    name: str
+    torque_limit: float
+    foot_angle: float
+    lower: float = -np.inf
+    upper: float = np.inf
+    velocity_limit: float = np.inf
 
 
 @dataclass(frozen=True)
@@ -71,6 +99,11 @@ class PlanarChain:
     sole : SoleExtent or None
         The stance foot's footprint read from its URDF geometry, from the foot
         point (None: no geometry, or a chain built by hand).
+    foot : FootSupport or None
+        A flat foot the chain stands on, at its ankle (None: the chain pivots
+        on a point foot).
+    ankle : Ankle or None
+        The actuated pivot of a flat-footed chain (None for a point foot).
     """
 
     name: str
@@ -90,6 +123,8 @@ class PlanarChain:
     velocity_limits: np.ndarray | None = None
     reduction: ReductionReport | None = None
     sole: SoleExtent | None = None
+    foot: FootSupport | None = None
+    ankle: Ankle | None = None
 
     @property
     def n_links(self) -> int:
@@ -115,9 +150,9 @@ def _translation(point: np.ndarray) -> pin.SE3:
 def build_fixed_base_model(chain: PlanarChain, gravity: float) -> pin.Model:
     """Pinocchio model of the chain with the foot pinned at the world origin.
 
-    Joint 1 (Pinocchio numbering) is the unactuated pivot q0, measured from the
-    horizontal; joints 2..n are the relative angles q1..q_{n−1}. A frame
-    ``foot`` marks the pivot.
+    Joint 1 (Pinocchio numbering) is the pivot q0, measured from the
+    horizontal (unactuated on a point foot, the ankle on a flat one); joints
+    2..n are the relative angles q1..q_{n−1}. A frame ``foot`` marks the pivot.
 
     Parameters
     ----------
@@ -148,7 +183,8 @@ def build_fixed_base_model(chain: PlanarChain, gravity: float) -> pin.Model:
             pin.Frame(chain.link_names[index], parent, pin.SE3.Identity(), pin.FrameType.BODY)
         )
     model.addFrame(pin.Frame("foot", 1, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
-    model.effortLimit = np.concatenate([[0.0], chain.torque_limits])
+    pivot_limit = 0.0 if chain.ankle is None else chain.ankle.torque_limit
+    model.effortLimit = np.concatenate([[pivot_limit], chain.torque_limits])
     return model
 
 

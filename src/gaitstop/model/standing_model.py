@@ -1,8 +1,12 @@
 """The standing model: an n-link chain pivoting on the stance foot (thesis §3.2).
 
 ``x = (q, q̇)`` with ``q0`` the absolute angle of link 0 from the horizontal
-(unactuated) and ``q1..q_{n-1}`` relative joint angles; ``u`` are the n−1
-joint torques, ``B = [0; I]``. Pinocchio supplies the rigid-body algorithms.
+and ``q1..q_{n-1}`` relative joint angles. On a point foot the pivot is
+unactuated: ``u`` are the n−1 joint torques, ``B = [0; I]``. On a flat foot
+the chain pivots on the ankle, which is actuated: ``u = (τ_ankle, τ_1, …)``,
+``B = I``, the ankle's torque bounded by the centre of pressure
+(:class:`~gaitstop.contact.foot_support.FootSupport`). Pinocchio supplies the
+rigid-body algorithms.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from gaitstop.contact.foot_support import FootSupport
 from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import SettingError, StateError
 from gaitstop.model.planar_chain import PlanarChain, build_fixed_base_model
@@ -33,7 +38,7 @@ def state_error(x: np.ndarray, x_star: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class DynamicsDerivatives:
-    """Jacobians of ``ẋ = f(x, u)``: ``state`` (2n × 2n) and ``input`` (2n × n−1)."""
+    """Jacobians of ``ẋ = f(x, u)``: ``state`` (2n × 2n) and ``input`` (2n × m)."""
 
     state: np.ndarray
     input: np.ndarray
@@ -64,7 +69,7 @@ def require_model(biped, name: str = "biped") -> StandingModel:
 
 
 class StandingModel:
-    """A point-foot biped in double support, as a planar chain on Pinocchio.
+    """A biped in double support, as a planar chain on Pinocchio (point or flat feet).
 
     Parameters
     ----------
@@ -79,15 +84,19 @@ class StandingModel:
     ----------
     chain : PlanarChain
     pin_model : pinocchio.Model
-        Fixed-base model, joint 1 the foot pivot.
+        Fixed-base model, joint 1 the foot pivot (the ankle on a flat foot).
     n_links : int
     n_inputs : int
-        n − 1 actuated joints.
+        m, the actuated joints: n − 1 on a point foot, n on a flat foot.
+    foot : FootSupport
+        What the chain stands on (a point foot: zero extent).
+    actuated : slice
+        The joints u drives, as a slice of the n joints (1: on a point foot).
     total_mass : float
     gravity : float
     friction_cone : FrictionCone
     torque_limits : numpy.ndarray
-        Shape (n − 1,), N m.
+        Shape (m,), N m (the ankle's first on a flat foot).
     equilibrium : numpy.ndarray
         The upright equilibrium x* (relative joints at zero, CoM above the foot).
     equilibrium_input : numpy.ndarray
@@ -106,9 +115,11 @@ class StandingModel:
         self._data = self.pin_model.createData()
         self.cache: dict = {}
         self.n_links = chain.n_links
-        self.n_inputs = self.n_links - 1
+        self.foot = chain.foot if chain.foot is not None else FootSupport()
+        self.actuated = slice(0 if chain.ankle is not None else 1, self.n_links)
+        self.n_inputs = self.n_links - self.actuated.start
         self.total_mass = float(np.sum(chain.masses))
-        self.torque_limits = chain.torque_limits.copy()
+        self.torque_limits = self.pin_model.effortLimit[self.actuated].copy()
         self._tau = np.zeros(self.n_links)
         self._zero_torque = np.zeros(self.n_links)
         self._state_jacobian_template = np.zeros((2 * self.n_links, 2 * self.n_links))
@@ -117,7 +128,7 @@ class StandingModel:
         self.equilibrium = self._upright_equilibrium()
         self.equilibrium_input = pin.computeGeneralizedGravity(
             self.pin_model, self._data, self.equilibrium[: self.n_links]
-        )[1:].copy()
+        )[self.actuated].copy()
 
     def __getstate__(self) -> dict:
         """The model without its cache (a copy sent to a worker builds its own)."""
@@ -137,14 +148,14 @@ class StandingModel:
     def position_limits(self) -> np.ndarray:
         """Bounds of the actuated joints' angles q1..q_{n−1}, shape (n−1, 2), rad (±inf: none)."""
         if self.chain.position_limits is None:
-            return np.tile([-np.inf, np.inf], (self.n_inputs, 1))
+            return np.tile([-np.inf, np.inf], (self.n_links - 1, 1))
         return self.chain.position_limits
 
     @property
     def velocity_limits(self) -> np.ndarray:
         """Bounds of the joint speeds q̇1 … q̇_{n−1} in absolute value, (n−1,), rad/s (inf: none)."""
         if self.chain.velocity_limits is None:
-            return np.full(self.n_inputs, np.inf)
+            return np.full(self.n_links - 1, np.inf)
         return self.chain.velocity_limits
 
     @property
@@ -211,7 +222,7 @@ class StandingModel:
         return offset
 
     def check_input(self, u: np.ndarray, name: str = "u") -> np.ndarray:
-        """Return ``u`` as a float array of shape (n−1,), or raise :class:`StateError`."""
+        """Return ``u`` as a float array of shape (m,), or raise :class:`StateError`."""
         u = _numbers(u, name)
         if u.shape != (self.n_inputs,):
             raise StateError(name, f"expected shape ({self.n_inputs},), got {u.shape}")
@@ -233,7 +244,7 @@ class StandingModel:
         n = self.n_links
         try:
             tau = self._tau
-            tau[1:] = u
+            tau[self.actuated] = u
             acceleration = pin.aba(self.pin_model, self._data, x[:n], x[n:], tau)
         except Exception:
             self._refuse(x, u)
@@ -250,7 +261,7 @@ class StandingModel:
         """∂ẋ/∂x and ∂ẋ/∂u from Pinocchio's analytic ABA derivatives."""
         n = self.n_links
         tau = self._tau
-        tau[1:] = u
+        tau[self.actuated] = u
         ddq_dq, ddq_dv, ddq_dtau = pin.computeABADerivatives(
             self.pin_model, self._data, x[:n], x[n:], tau
         )
@@ -258,7 +269,7 @@ class StandingModel:
         state[n:, :n] = ddq_dq
         state[n:, n:] = ddq_dv
         control = np.zeros((2 * n, self.n_inputs))
-        control[n:] = ddq_dtau[:, 1:]
+        control[n:] = ddq_dtau[:, self.actuated]
         return DynamicsDerivatives(state=state, input=control)
 
     def com(self, q: np.ndarray) -> np.ndarray:
@@ -275,7 +286,7 @@ class StandingModel:
         try:
             q, v = x[:n], x[n:]
             tau = self._tau
-            tau[1:] = u
+            tau[self.actuated] = u
             a = pin.aba(self.pin_model, self._data, q, v, tau)
         except Exception:  # name the bad argument (the good path pays nothing for the check)
             self._refuse(x, u)
@@ -289,7 +300,7 @@ class StandingModel:
         Returns
         -------
         A : numpy.ndarray
-            Shape (2, n−1): ``m J_c D⁻¹ B``.
+            Shape (2, m): ``m J_c D⁻¹ B``.
         b : numpy.ndarray
             Shape (2,): the GRF with zero torque.
         """
@@ -304,12 +315,46 @@ class StandingModel:
         b = self.total_mass * (self._data.acom[0][PLANE] - self._gravity_vector)
         jacobian = pin.jacobianCenterOfMass(self.pin_model, self._data, q)[PLANE]
         inverse = pin.computeMinverse(self.pin_model, self._data, q)
-        return self.total_mass * (jacobian @ inverse[:, 1:]), b
+        return self.total_mass * (jacobian @ inverse[:, self.actuated]), b
 
     def joint_heights(self, q: np.ndarray) -> np.ndarray:
-        """Height of every joint above the foot (the ground), m; the pivot's is 0."""
+        """Height of every joint above the ground, m; the pivot's is 0 (a flat foot's ankle: d)."""
         pin.forwardKinematics(self.pin_model, self._data, q)
-        return np.array([placement.translation[2] for placement in self._data.oMi[1:]])
+        heights = np.array([placement.translation[2] for placement in self._data.oMi[1:]])
+        return heights + self.foot.ankle_height
+
+    @property
+    def is_flat_footed(self) -> bool:
+        """Whether the chain stands on a flat foot, pivoting on its actuated ankle."""
+        return self.chain.ankle is not None
+
+    def wrench_affine(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, b)`` with the contact wrench ``w = A u + b`` at x (:meth:`grf_affine`, and
+        on a flat foot the ankle's torque u[0] as a last row)."""
+        A, b = self.grf_affine(x)
+        if not self.is_flat_footed:
+            return A, b
+        return np.vstack([A, np.eye(1, self.n_inputs)]), np.r_[b, 0.0]
+
+    def contact_wrench(self, grf: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """w, what the contact must carry: (F_T, F_N), and on a flat foot τ_ankle = u[0] after."""
+        if not self.is_flat_footed:
+            return np.asarray(grf, dtype=float)
+        return np.array([grf[0], grf[1], u[0]], dtype=float)
+
+    def contact_inequalities(
+        self, cone: FrictionCone | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(G, h)`` with the contact kept as ``G w ≤ h`` on w of :meth:`contact_wrench`.
+
+        A point foot: the friction cone. A flat foot: the sagittal contact
+        wrench cone (:meth:`FootSupport.wrench_inequalities`), the friction
+        rows first, then the pressure at the toe and at the heel.
+        """
+        cone = cone or self.friction_cone
+        if not self.is_flat_footed:
+            return cone.inequalities()
+        return self.foot.wrench_inequalities(cone, self.gravity)
 
     def energy(self, x: np.ndarray) -> float:
         """Kinetic plus potential energy, J."""
@@ -343,8 +388,13 @@ class StandingModel:
             "holding torques u* = " + np.array2string(self.equilibrium_input, precision=4) + " N m",
             f"equilibrium GRF (F_T, F_N) = ({force[0]:.4g}, {force[1]:.4g}) N",
         ]
-        sole = self.chain.sole
-        if sole is not None:
+        sole, ankle = self.chain.sole, self.chain.ankle
+        if ankle is not None:
+            lines.append(
+                f"contact: {self.foot.describe()}; the chain pivots on the ankle {ankle.name!r},"
+                f" actuated (±{ankle.torque_limit:.4g} N m)"
+            )
+        elif sole is not None:
             lines.append(
                 f"stance foot's footprint: {sole.back:.3g} m behind and {sole.front:.3g} m ahead"
                 f" of the foot point ({sole.source}); the chain pivots on the foot point"

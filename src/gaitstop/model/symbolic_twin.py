@@ -27,11 +27,14 @@ class SymbolicTwin:
     pin_model : pinocchio.Model
         A fixed-base planar chain as built by
         :func:`gaitstop.model.planar_chain.build_fixed_base_model`.
+    actuated_pivot : bool
+        Whether the pivot is driven too (a flat foot's ankle): u has n
+        entries, the pivot's first; else n − 1.
 
     Attributes
     ----------
     q, v, u : casadi.SX
-        Symbols of the configuration (n), velocity (n) and torques (n−1).
+        Symbols of the configuration (n), velocity (n) and torques (n − 1, or n).
     D : casadi.SX
         Inertia matrix D(q) (eq. 4).
     n : casadi.SX
@@ -50,11 +53,11 @@ class SymbolicTwin:
         ``grf(q, v, u)``.
     """
 
-    def __init__(self, pin_model: pin.Model):
+    def __init__(self, pin_model: pin.Model, actuated_pivot: bool = False):
         n_links = pin_model.njoints - 1
         self.q = ca.SX.sym("q", n_links)
         self.v = ca.SX.sym("v", n_links)
-        self.u = ca.SX.sym("u", n_links - 1)
+        self.u = ca.SX.sym("u", n_links if actuated_pivot else n_links - 1)
         gravity = -float(pin_model.gravity.linear[2])
 
         joint = ca.SX.zeros(2)
@@ -87,7 +90,7 @@ class SymbolicTwin:
         )
         self.com = weighted_com / total_mass
         self.conjugate_momentum = ca.mtimes(self.D[0, :], self.v)
-        torques = ca.vertcat(ca.SX(0), self.u)
+        torques = self.u if actuated_pivot else ca.vertcat(ca.SX(0), self.u)
         self.acceleration = ca.solve(self.D, torques - self.n)
         com_velocity = ca.jtimes(self.com, self.q, self.v)
         com_acceleration = ca.jtimes(com_velocity, self.q, self.v) + ca.mtimes(

@@ -17,6 +17,8 @@ from gaitstop.model.standing_model import StandingModel, require_model
 
 CONTROLLERS = ("mpc", "mpc-library", "mpc-oracle", "switching", "balancing", "ddp", "oracle")
 """Names accepted by :func:`make_controller`."""
+FLAT_FOOT_CONTROLLERS = ("mpc",)
+"""The controllers a flat-footed model runs (its ankle is actuated)."""
 
 _DDP_ONLY_SETTINGS = ("horizon", "alpha", "max_iterations", "control_weight", "margin")
 
@@ -110,6 +112,13 @@ def make_controller(
     if name not in CONTROLLERS:
         raise SettingError("controller", name, f"choose from {CONTROLLERS}")
     period = check_period(period)
+    if biped.is_flat_footed and name not in FLAT_FOOT_CONTROLLERS:
+        raise SettingError(
+            "controller",
+            name,
+            f"one of {FLAT_FOOT_CONTROLLERS} for a flat-footed model (the thesis's controllers"
+            " and the recoverability oracle assume an unactuated point foot)",
+        )
     actuators = actuators or default_actuators(biped)
     if name in ("mpc", "mpc-library", "mpc-oracle"):
         from gaitstop.control.mpc import MPCController, MPCSettings

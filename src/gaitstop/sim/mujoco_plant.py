@@ -47,7 +47,15 @@ import numpy as np
 
 from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.protocols import HELD, LIFT_OFF, OVERLOAD, SLIP, TIME_RESOLUTION, PlantMeasurement
+from gaitstop.protocols import (
+    FOOT_ROLL,
+    HELD,
+    LIFT_OFF,
+    OVERLOAD,
+    SLIP,
+    TIME_RESOLUTION,
+    PlantMeasurement,
+)
 from gaitstop.sim.mjcf import (
     CONTACT_SOLREF,
     LIFT_CLEARANCE,
@@ -68,7 +76,16 @@ cone is too small moves at 1e-2 to 0.4 m/s.
 SLIDE_X, SLIDE_Z = 0, 1
 """Indices of the foot's horizontal and vertical slides in qpos and qvel."""
 HINGES = slice(2, None)
-"""qpos and qvel entries of the standing coordinates q0..q_{n−1}."""
+"""qpos and qvel entries of the standing coordinates q0..q_{n−1} (a point foot)."""
+FOOT_PITCH = 2
+"""qpos and qvel entry of a flat foot's own turn (its chain's hinges follow it)."""
+ROLL_ANGLE = 1e-3
+"""rad a flat foot may turn from level before it has rolled onto its heel or toe (the soft
+contact's own tilt under a load shifted to one edge is below 1e-5 rad)."""
+FOOT_THICKNESS = 0.01
+"""m: the flat foot's box, heel to toe long, this thick (its top is not touched)."""
+FOOT_WIDTH = 0.1
+"""m: the box's width (a planar chain: only its length matters)."""
 
 
 def chain_mjcf(
@@ -78,7 +95,7 @@ def chain_mjcf(
     foot_radius: float,
     physics_step: float,
 ) -> str:
-    """MJCF text of the standing chain on a sphere foot resting on the ground plane.
+    """MJCF text of the standing chain on a sphere foot (or a flat box foot) on the ground.
 
     Parameters
     ----------
@@ -97,7 +114,9 @@ def chain_mjcf(
     Returns
     -------
     str
-        The model; qpos is (foot x, foot z, q0, …, q_{n−1}).
+        The model; qpos is (foot x, foot z, q0, …, q_{n−1}); on a flat foot
+        (foot x, foot z, foot pitch, ankle, q1, …), the ankle's hinge turning
+        link 0 from the foot, and every joint's actuator, the ankle's first.
     """
     chain = biped.chain
     root, contact = mjcf_root(
@@ -105,15 +124,13 @@ def chain_mjcf(
     )
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "geom", name="ground", type="plane", size="0 0 1", **contact)
-    parent = world
+    parent = _flat_foot_body(world, biped, contact) if biped.is_flat_footed else world
     for index in range(chain.n_links):
-        body = ET.SubElement(
-            parent,
-            "body",
-            name=f"link{index}",
-            pos=mjcf_plane_point(chain.joint_positions[index]) if index else "0 0 0",
-        )
-        if index == 0:
+        position = chain.joint_positions[index] if index else np.zeros(2)
+        if index == 0 and biped.is_flat_footed:
+            position = np.array([0.0, biped.foot.ankle_height])
+        body = ET.SubElement(parent, "body", name=f"link{index}", pos=mjcf_plane_point(position))
+        if index == 0 and not biped.is_flat_footed:
             ET.SubElement(body, "joint", name="foot_x", type="slide", axis="1 0 0")
             ET.SubElement(body, "joint", name="foot_z", type="slide", axis="0 0 1")
         ET.SubElement(body, "joint", name=f"q{index}", type="hinge", axis="0 -1 0")
@@ -125,7 +142,7 @@ def chain_mjcf(
             mass=repr(float(chain.masses[index])),
             diaginertia=mjcf_numbers(inertia, inertia, inertia),
         )
-        if index == 0:
+        if index == 0 and not biped.is_flat_footed:
             ET.SubElement(
                 body, "geom", name="foot", type="sphere", size=repr(float(foot_radius)), **contact
             )
@@ -136,9 +153,42 @@ def chain_mjcf(
         if actuators.ideal
         else {"dyntype": "filterexact", "dynprm": repr(1.0 / float(actuators.bandwidth))}
     )
-    for index in range(1, chain.n_links):
+    for index in range(biped.actuated.start, chain.n_links):
         ET.SubElement(actuator, "general", name=f"u{index}", joint=f"q{index}", **dynamics)
     return ET.tostring(root, encoding="unicode")
+
+
+def _flat_foot_body(world: ET.Element, biped: StandingModel, contact: dict) -> ET.Element:
+    """The flat foot: a box from heel to toe on slides and its own hinge, the ankle above.
+
+    Its origin is the ankle's foot print on the ground; the box's bottom lies
+    on it; it carries the foot's mass at its centre of mass (half the ankle's
+    height up, which a foot at rest does not feel).
+    """
+    foot = biped.foot
+    body = ET.SubElement(world, "body", name="sole", pos="0 0 0")
+    ET.SubElement(body, "joint", name="foot_x", type="slide", axis="1 0 0")
+    ET.SubElement(body, "joint", name="foot_z", type="slide", axis="0 0 1")
+    ET.SubElement(body, "joint", name="foot_pitch", type="hinge", axis="0 -1 0")
+    mass = max(foot.mass, 1e-3)
+    inertia = mass * (foot.length**2 + FOOT_THICKNESS**2) / 12.0
+    ET.SubElement(
+        body,
+        "inertial",
+        pos=mjcf_plane_point((foot.com_forward, 0.5 * foot.ankle_height)),
+        mass=repr(mass),
+        diaginertia=mjcf_numbers(inertia, inertia, inertia),
+    )
+    ET.SubElement(
+        body,
+        "geom",
+        name="foot",
+        type="box",
+        pos=mjcf_plane_point((0.5 * (foot.toe - foot.heel), 0.5 * FOOT_THICKNESS)),
+        size=mjcf_numbers(0.5 * foot.length, 0.5 * FOOT_WIDTH, 0.5 * FOOT_THICKNESS),
+        **contact,
+    )
+    return body
 
 
 class MujocoPlant:
@@ -206,6 +256,9 @@ class MujocoPlant:
         self._query = mujoco.MjData(self.model)
         self._foot_geom = self.model.geom("foot").id
         self._foot_body = int(self.model.geom_bodyid[self._foot_geom])
+        self.flat = biped.is_flat_footed
+        self._hinges = slice(FOOT_PITCH + 1, None) if self.flat else HINGES
+        self._touching = 0.0 if self.flat else self.foot_radius
         self._point_jacobian = np.zeros((3, self.model.nv))
         self._steps = 0
         self._start: tuple[float, float] | None = None
@@ -227,16 +280,17 @@ class MujocoPlant:
         torque0 = self.biped.check_input(torque0, "torque0")
         n = self.biped.n_links
         mujoco.mj_resetData(self.model, data)
-        data.qpos[HINGES] = x0[:n]
-        data.qvel[HINGES] = x0[n:]
-        data.qvel[SLIDE_X] = -self.foot_radius * x0[n]
+        data.qpos[self._hinges] = x0[:n]
+        data.qvel[self._hinges] = x0[n:]
+        if not self.flat:  # the sphere rolls
+            data.qvel[SLIDE_X] = -self.foot_radius * x0[n]
         data.ctrl[:] = torque0
         if not self.actuators.ideal:
             data.act[:] = torque0
         data.qpos[SLIDE_Z] = self._resting_height()
         mujoco.mj_forward(self.model, data)
         self._steps = 0
-        self._start = (float(data.qpos[SLIDE_X]), float(data.qpos[HINGES][0]))
+        self._start = (float(data.qpos[SLIDE_X]), float(data.qpos[self._hinges][0]))
         return self._measure()
 
     def _vertical_acceleration(self, height: float) -> float:
@@ -251,7 +305,7 @@ class MujocoPlant:
         nearly linear in the normal force; the sphere just touches (height r)
         when the state would lift the foot whatever the penetration.
         """
-        touching = self.foot_radius
+        touching = self._touching
         low, high = touching - 1e-6, touching - 1e-8
         acceleration_low = self._vertical_acceleration(low)
         acceleration_high = self._vertical_acceleration(high)
@@ -310,30 +364,47 @@ class MujocoPlant:
     def _sliding_speed(self) -> float:
         """Horizontal speed (m/s) of the foot's material point touching the ground.
 
-        The sphere touches the plane directly below its centre.
+        The sphere touches the plane directly below its centre; a flat foot's
+        sole is taken at its middle.
         """
         data = self.data
-        lowest = data.geom_xpos[self._foot_geom] - np.array([0.0, 0.0, self.foot_radius])
+        below = FOOT_THICKNESS / 2.0 if self.flat else self.foot_radius
+        lowest = data.geom_xpos[self._foot_geom] - np.array([0.0, 0.0, below])
         self._mujoco.mj_jac(self.model, data, self._point_jacobian, None, lowest, self._foot_body)
         return float(abs(self._point_jacobian[0] @ data.qvel))
 
     def _measure(self) -> PlantMeasurement:
+        """The standing state, the GRF on the chain and the contact state.
+
+        On a flat foot the chain's q0 is the foot's pitch plus the ankle's
+        angle, and its GRF the ground's force less the foot's weight (the
+        force at the ankle while the foot stays put); the foot has rolled when
+        it turns more than :data:`ROLL_ANGLE` from level.
+        """
         data = self.data
-        x = np.concatenate([data.qpos[HINGES], data.qvel[HINGES]])
+        x = np.concatenate([data.qpos[self._hinges], data.qvel[self._hinges]])
         torque = data.ctrl.copy() if self.actuators.ideal else data.act.copy()
         contacts = self._foot_contacts()
         force = sum((self._ground_force(index) for index in contacts), np.zeros(3))
         grf = force[[0, 2]]
-        if not contacts and data.qpos[SLIDE_Z] - self.foot_radius > LIFT_CLEARANCE:
+        if self.flat:
+            n = self.biped.n_links
+            x[0] += data.qpos[FOOT_PITCH]
+            x[n] += data.qvel[FOOT_PITCH]
+            grf = grf - np.array([0.0, self.biped.foot.mass * self.biped.gravity])
+        if not contacts and data.qpos[SLIDE_Z] - self._touching > LIFT_CLEARANCE:
             state = LIFT_OFF
+        elif self.flat and abs(data.qpos[FOOT_PITCH]) > ROLL_ANGLE:
+            state = FOOT_ROLL
         elif self._sliding_speed() > self.slip_speed:
             state = SLIP
-        elif grf[1] > self.biped.friction_cone.f_max:
+        elif force[2] > self.biped.friction_cone.f_max:
             state = OVERLOAD
         else:
             state = HELD
         start_x, start_q0 = self._start
-        slip = float(data.qpos[SLIDE_X] - start_x + self.foot_radius * (x[0] - start_q0))
+        rolled = 0.0 if self.flat else self.foot_radius * (x[0] - start_q0)
+        slip = float(data.qpos[SLIDE_X] - start_x + rolled)
         return PlantMeasurement(self._steps * self.physics_step, x, torque, grf, state, slip)
 
     def mass_matrix_and_bias(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -353,10 +424,11 @@ class MujocoPlant:
         query = self._query
         query.qpos[:] = 0.0
         query.qvel[:] = 0.0
-        query.qpos[SLIDE_Z] = self.foot_radius
-        query.qpos[HINGES] = x[:n]
-        query.qvel[HINGES] = x[n:]
+        query.qpos[SLIDE_Z] = self._touching
+        query.qpos[self._hinges] = x[:n]
+        query.qvel[self._hinges] = x[n:]
         self._mujoco.mj_forward(self.model, query)
         full = np.zeros((self.model.nv, self.model.nv))
         self._mujoco.mj_fullM(self.model, query, full)
-        return full[HINGES, HINGES].copy(), query.qfrc_bias[HINGES].copy()
+        hinges = self._hinges
+        return full[hinges, hinges].copy(), query.qfrc_bias[hinges].copy()

@@ -28,7 +28,24 @@ from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.contact_dynamics import PointContactChain
 from gaitstop.model.standing_model import StandingModel
-from gaitstop.protocols import HELD, LIFT_OFF, OVERLOAD, SLIP, PlantMeasurement
+from gaitstop.protocols import FOOT_ROLL, HELD, LIFT_OFF, OVERLOAD, SLIP, PlantMeasurement
+
+
+def contact_state(biped: StandingModel, grf: np.ndarray, torque: np.ndarray) -> str:
+    """The contact state of the biped's foot under ``grf`` with actual torques ``torque``.
+
+    A point foot: :func:`cone_contact_state`. A flat foot: the friction cone
+    on the ground's force under it, then the centre of pressure (beyond the
+    heel or toe: :data:`~gaitstop.protocols.FOOT_ROLL`).
+    """
+    if not biped.is_flat_footed:
+        return cone_contact_state(biped.friction_cone, grf)
+    state = cone_contact_state(biped.friction_cone, biped.foot.ground_force(grf, biped.gravity))
+    if state != HELD:
+        return state
+    G, h = biped.foot.pressure_inequalities(biped.gravity)
+    inside = G @ biped.contact_wrench(grf, torque) <= h + 1e-9
+    return HELD if np.all(inside) else FOOT_ROLL
 
 
 def cone_contact_state(cone: FrictionCone, grf: np.ndarray, tolerance: float = 1e-9) -> str:
@@ -76,7 +93,7 @@ class PinnedFootPlant:
         x, torque = state[: 2 * n], state[2 * n :]
         if self.actuators.ideal:
             acceleration, _ = self.contact.solve(x, command)
-            return np.concatenate([x[n:], acceleration, np.zeros(n - 1)])
+            return np.concatenate([x[n:], acceleration, np.zeros(self.biped.n_inputs)])
         acceleration, _ = self.contact.solve(x, torque)
         return np.concatenate([x[n:], acceleration, self.actuators.rate(torque, command)])
 
@@ -86,7 +103,7 @@ class PinnedFootPlant:
 
     def _measure(self, time: float, x: np.ndarray, torque: np.ndarray) -> PlantMeasurement:
         grf = self.grf(x, torque)
-        contact = cone_contact_state(self.biped.friction_cone, grf)
+        contact = contact_state(self.biped, grf, torque)
         self._state = PlantMeasurement(time, x, torque, grf, contact)
         return self._state
 

@@ -11,7 +11,7 @@ from gaitstop.errors import OptionalDependencyError, SettingError
 from gaitstop.model.standing_model import StandingModel, state_error
 from gaitstop.protocols import ControllerLog
 
-FALL_CAUSES = ("slip", "lift-off", "overload", "toppled", "ground strike")
+FALL_CAUSES = ("slip", "lift-off", "overload", "foot roll", "toppled", "ground strike")
 SLIP_TOLERANCE = 1e-3
 """m: a run whose foot slipped more than this is not a success (a free foot only)."""
 SETTLING_TOLERANCE = 1e-2

@@ -273,7 +273,11 @@ def simulate(
     actuators = actuators or default_actuators(biped)
     plant = build_plant(biped, plant, actuators, perturbation)
     rng = np.random.default_rng(perturbation.seed)
-    cone = plant.biped.friction_cone
+    cone, ground_force, gravity = (
+        plant.biped.friction_cone,
+        plant.biped.foot.ground_force,
+        biped.gravity,
+    )
     x_star = biped.equilibrium
     pinned = plant.pinned
 
@@ -355,7 +359,7 @@ def simulate(
         log=controller.log,
         step_times=np.array(cpu),
         equilibrium=x_star,
-        cone_margin=np.array([cone.margin(f) for f in records.grf[:kept]]),
+        cone_margin=np.array([cone.margin(ground_force(f, gravity)) for f in records.grf[:kept]]),
         slip=records.slip[:kept].copy(),
         contact=np.array(records.contact[:kept].tolist()),
         foot_pinned=pinned,
