@@ -15,6 +15,7 @@ table ``scripts/results/robots.csv``, with the recoverability oracle's verdict
 on each push; the report is ``scripts/results/robots.md``.
 
 Usage: python scripts/robots_study.py [--workers 2] [--robots bolt,solo8] [--push-levels 0.1,0.2]
+       [--report robots]
 """
 
 from __future__ import annotations
@@ -194,7 +195,8 @@ def write_report(
     family, family_met = family_table(rows, robots)
     worker_s = sum(float(row["wall_s"] or 0.0) for row in rows)
     lines = [
-        "# Every legged robot of example-robot-data",
+        f"# {'Every legged robot' if set(robots) == set(EXAMPLE_ROBOTS) else 'Legged robots'}"
+        " of example-robot-data",
         "",
         f"Produced by `{command}` (Dask LocalCluster"
         f" on this 2-core shared machine): {len(rows)} cases (runs of up to {DURATION:g} s"
@@ -253,22 +255,29 @@ def write_report(
             if not ok and info["start"] == "feasible" and verdict["success"] == "True":
                 planned.append(name)
     share = len(recovered) / max(len(small_feet), 1)
+    goals = [f"- All load: {len(robots)}/{len(robots)} (met)."]
+    if small_feet:
+        goals += [
+            f"- Point or small feet recovering the push with the default controller in both"
+            f" plants: {len(recovered)}/{len(small_feet)} ({100 * share:.0f} %; goal ≥ 90 %:"
+            f" {'met' if share >= 0.9 else 'missed'})."
+            + (f" Not recovered: {', '.join(failures)}." if failures else ""),
+            f"- Of those not recovered from a feasible start, the oracle found a recovery"
+            f" (tracked in the pinned plant) for {len(planned)}: {', '.join(planned) or 'none'}"
+            " — there the controller, not the push, is what fails.",
+        ]
+    if set(HUMANOID_GOAL) <= set(robots):
+        goals.append(
+            f"- Humanoids ({', '.join(HUMANOID_GOAL)}) recovering the push in both plants:"
+            f" {len(humanoids_recovered)}/{len(HUMANOID_GOAL)} (goal ≥ 4:"
+            f" {'met' if len(humanoids_recovered) >= 4 else 'missed'})."
+            + (f" Not recovered: {', '.join(humanoids_failed)}." if humanoids_failed else "")
+        )
     lines += [
         "",
         "## Goals",
         "",
-        f"- All load: {len(robots)}/{len(robots)} (met).",
-        f"- Point or small feet recovering the push with the default controller in both plants:"
-        f" {len(recovered)}/{len(small_feet)} ({100 * share:.0f} %; goal ≥ 90 %:"
-        f" {'met' if share >= 0.9 else 'missed'})."
-        + (f" Not recovered: {', '.join(failures)}." if failures else ""),
-        f"- Of those not recovered from a feasible start, the oracle found a recovery (tracked"
-        f" in the pinned plant) for {len(planned)}: {', '.join(planned) or 'none'} — there the"
-        " controller, not the push, is what fails.",
-        f"- Humanoids ({', '.join(HUMANOID_GOAL)}) recovering the push in both plants:"
-        f" {len(humanoids_recovered)}/{len(HUMANOID_GOAL)} (goal ≥ 4:"
-        f" {'met' if len(humanoids_recovered) >= 4 else 'missed'})."
-        + (f" Not recovered: {', '.join(humanoids_failed)}." if humanoids_failed else ""),
+        *goals,
         f"- Push family, ≥ 90 % of the pushes the oracle recovers (a flat-footed robot: of the"
         f" pushes feasible at t = 0) recovered in both plants by the default controller:"
         f" {len(family_met)} of {len(robots)} robots ({', '.join(family_met) or 'none'}).",
@@ -294,23 +303,28 @@ def main() -> None:
         default=",".join(f"{v:g}" for v in PUSH_LEVELS),
         help="the push family's speeds, m/s per metre of height, comma-separated",
     )
+    parser.add_argument(
+        "--report",
+        default="robots",
+        help="results file stem: <report>.csv (the resumable table) and <report>.md",
+    )
     arguments = parser.parse_args()
     robots = [name for name in arguments.robots.split(",") if name]
     push_levels = tuple(float(v) for v in arguments.push_levels.split(",") if v)
     start = time.perf_counter()
     rows = run_sweep(
         cases(robots, push_levels),
-        RESULTS / "robots.csv",
+        RESULTS / f"{arguments.report}.csv",
         workers=arguments.workers,
         duration=DURATION,
     )
     wall = time.perf_counter() - start
     command = f"python scripts/robots_study.py --workers {arguments.workers}"
-    for name in ("robots", "push_levels"):
+    for name in ("robots", "push_levels", "report"):
         if getattr(arguments, name) != parser.get_default(name):
             command += f" --{name.replace('_', '-')} {getattr(arguments, name)}"
     report = write_report(rows, robots, wall, command, push_levels)
-    (RESULTS / "robots.md").write_text(report)
+    (RESULTS / f"{arguments.report}.md").write_text(report)
     print(report)
 
 
