@@ -282,3 +282,43 @@ class StoppingError(GaitstopError):
         self.time = float(time)
         self.reason = reason
         super().__init__(f"cannot stop at t = {self.time:.4g} s: {reason}")
+
+
+class ProblemDefinitionError(GaitstopError, ValueError):
+    """An optimal control problem posed to :class:`gaitstop.ddp.Problem` is malformed.
+
+    A wrong shape, a cost that is not a scalar, an expression in symbols
+    other than the state and the control, a non-finite initial state.
+
+    Attributes
+    ----------
+    name : str
+        The part of the problem at fault (``"x0"``, ``"running_cost"``, ...).
+    detail : str
+        What is wrong with it.
+    """
+
+    def __init__(self, name: str, detail: str):
+        self.name = name
+        self.detail = detail
+        super().__init__(f"{name}: {detail}")
+
+
+class UnsupportedConstraintError(GaitstopError):
+    """A solver cannot hold a constraint of the problem the way it is posed.
+
+    The compiled iLQR keeps control bounds by clipping and takes other rows
+    only as relaxed barrier costs: asked for hard rows, it refuses instead of
+    solving a different problem.
+
+    Attributes
+    ----------
+    solver : str
+    constraint : str
+        The constraint's name.
+    """
+
+    def __init__(self, solver: str, constraint: str, detail: str):
+        self.solver = solver
+        self.constraint = constraint
+        super().__init__(f"the {solver} solver cannot hold {constraint!r}: {detail}")
