@@ -61,3 +61,8 @@ class Solution:
     def iterations(self) -> int:
         """Iterations the solver ran."""
         return self.result.iterations
+
+    @property
+    def iteration_times(self) -> list:
+        """Wall time of each iteration, s."""
+        return self.result.iteration_times
