@@ -46,6 +46,13 @@ def test_the_sweep_example_writes_a_table_and_its_rates(tmp_path):
     assert "| mpc | 0.25 | 1 |" in output and "| switching | 0.25 | 1 |" in output
 
 
+def test_the_pendulum_example_solves_the_thesis_problem_with_the_bound_kept(tmp_path):
+    output = run("pendulum_ddp.py", "--horizon", "150", cwd=tmp_path)
+    assert output.startswith("converged after")
+    max_speed = float(output.split("max ω = ")[1].split(",")[0])
+    assert 0.9 < max_speed < 1.0
+
+
 @pytest.mark.slow  # a Jupyter kernel runs the whole notebook: ~45 s
 def test_the_notebook_executes_and_shows_the_viewer_and_figures(tmp_path):
     notebook = nbformat.read(EXAMPLES / "gaitstop_tour.ipynb", as_version=4)
