@@ -59,10 +59,10 @@ def inverted_pendulum(horizon: int = 500) -> Problem:
 
 
 def car_one_obstacle(horizon: int = 500) -> Problem:
-    """§4.4.2, eq. 62-65: the car around one obstacle, |ω| ≤ π/2, |a| ≤ 8."""
+    """§4.4.2, eq. 62-65: the car around one obstacle, ``|ω| ≤ π/2``, ``|a| ≤ 8``."""
     return posed(reference_car_one_obstacle(horizon))
 
 
 def car_three_obstacles(horizon: int = 200) -> Problem:
-    """§4.4.2.2, eq. 62, 66-67: the car between three obstacles, |ω| ≤ π/2."""
+    """§4.4.2.2, eq. 62, 66-67: the car between three obstacles, ``|ω| ≤ π/2``."""
     return posed(reference_car_three_obstacles(horizon))

@@ -7,12 +7,15 @@
 - :func:`solve_csqp`: mim-solvers' CSQP with the same inequality rows.
 
 Each returns ``(us, iterations, converged)``; the caller evaluates cost and
-violation with gaitstop's own functions. These peers are optional
-dependencies of the benchmark only.
+violation with gaitstop's own functions. crocoddyl's and CSQP's take
+``callbacks``, called by the solver after every iteration (crocoddyl's or
+mim-solvers' ``CallbackAbstract``, see :func:`iteration_recorder`). These
+peers are optional dependencies of the benchmark only.
 """
 
 from __future__ import annotations
 
+import time
 from types import SimpleNamespace
 
 import casadi as ca
@@ -154,18 +157,39 @@ def _shooting_problem(problem, with_constraints):
     return crocoddyl.ShootingProblem(problem.x0, [running] * problem.horizon, terminal)
 
 
-def solve_crocoddyl_box_fddp(problem, initial_controls, max_iterations=500):
+def iteration_recorder(base: type):
+    """A callback of class ``base`` that records ``(time, us)`` after every iteration.
+
+    ``base`` is ``crocoddyl.CallbackAbstract`` for box-FDDP and
+    ``mim_solvers.CallbackAbstract`` for CSQP; the record is the callback's
+    ``iterations`` list (``time.perf_counter()`` and a copy of the controls).
+    """
+
+    class IterationRecorder(base):
+        def __init__(self):
+            base.__init__(self)
+            self.iterations = []
+
+        def __call__(self, solver, *_):
+            self.iterations.append((time.perf_counter(), np.array(solver.us)))
+
+    return IterationRecorder()
+
+
+def solve_crocoddyl_box_fddp(problem, initial_controls, max_iterations=500, callbacks=()):
     """crocoddyl's box-FDDP with the control bounds only (state constraints ignored)."""
     import crocoddyl
 
     solver = crocoddyl.SolverBoxFDDP(_shooting_problem(problem, with_constraints=False))
     solver.th_stop = 1e-9
+    if callbacks:
+        solver.setCallbacks(list(callbacks))
     xs = list(problem.rollout(initial_controls))
     converged = solver.solve(xs, list(initial_controls), max_iterations, True, 1.0)
     return np.array(solver.us), int(solver.iter), bool(converged)
 
 
-def solve_csqp(problem, initial_controls, max_iterations=500, tolerance=1e-8):
+def solve_csqp(problem, initial_controls, max_iterations=500, tolerance=1e-8, callbacks=()):
     """mim-solvers' CSQP (merit line search) with the same eq. 57 rows and bounds.
 
     The tolerance is absolute on CSQP's KKT value; looser ones (1e-4, 1e-6)
@@ -178,6 +202,8 @@ def solve_csqp(problem, initial_controls, max_iterations=500, tolerance=1e-8):
     solver.use_filter_line_search = False
     solver.termination_tolerance = tolerance
     solver.max_qp_iters = 1000
+    if callbacks:
+        solver.setCallbacks(list(callbacks))
     xs = list(problem.rollout(initial_controls))
     converged = solver.solve(xs, list(initial_controls), max_iterations, True)
     return np.array(solver.us), int(solver.iter), bool(converged)

@@ -116,6 +116,13 @@ EXPERIMENTS = (
         "bench_ddp.md",
         ("--repeats", "1", "--problems", "pendulum", "--peers", "ipopt"),
     ),
+    Experiment(
+        "Thesis §4.4: the compiled iLQR against the Python DDP and peers",
+        "bench_ddp_compiled.py",
+        ("--repeats", "3"),
+        "bench_ddp_compiled.md",
+        ("--repeats", "1", "--problems", "pendulum", "--horizon", "60", "--peers", "none"),
+    ),
     # the longest quick runs start early, so that two jobs finish together
     Experiment(
         "RABBIT's walking gaits (HZD, Poincaré check)",
