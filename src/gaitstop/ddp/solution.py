@@ -20,7 +20,9 @@ class Solution:
         "python" or "compiled".
     result : DDPResult
         The solver's own record. Its ``costs`` are those of the problem the
-        solver minimised: with a barrier, the posed cost plus the barrier's.
+        solver minimised: with a barrier, the posed cost plus the barrier's;
+        its ``constraint_violation`` is the solver's own (the compiled iLQR
+        reports none): read this object's instead.
     cost : float
         J of the posed problem (without any barrier) at the final ``(xs, us)``.
     constraint_violation : float
