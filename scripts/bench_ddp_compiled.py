@@ -25,7 +25,7 @@ reference's final cost.
 Writes scripts/results/bench_ddp_compiled.md and .json.
 
 Usage: python scripts/bench_ddp_compiled.py [--repeats 5] [--problems pendulum,car1,car3]
-       [--horizon N] [--peers crocoddyl,csqp | none]
+       [--horizon N] [--peers crocoddyl,csqp | none] [--peer-iterations 200]
 Needs the benchmark extras for the peers: pip install -e ".[bench]".
 """
 
@@ -62,7 +62,7 @@ PROBLEMS = {
 BARRIERS = {
     "pendulum": RelaxedBarrier(weight=1e-3, relaxation=1e-5),
     "car1": RelaxedBarrier(weight=1e-5, relaxation=1e-5),
-    "car3": RelaxedBarrier(weight=1e-5, relaxation=1e-5),
+    "car3": RelaxedBarrier(weight=1e-5, relaxation=1e-6),
 }
 """Per problem, the barrier of the lowest posed cost among those tried (see the notes)."""
 TARGET_FACTOR = 1.01
@@ -125,26 +125,34 @@ def compiled_time_to_target(problem, barrier_problem, controls, trace, target):
     solver = barrier_problem.compiled_solver()
     for k in range(1, len(trace) + 1):
         result = solver.solve(problem.x0, controls, max_iterations=k)
-        judged = problem.judge("compiled", result)
-        if judged.cost <= target and judged.constraint_violation <= FEASIBLE:
+        if meets(problem, result.xs, result.us, target):
             return float(np.sum(trace[:k]))
         if result.iterations < k:
             break
     return None
 
 
-def peer_row(key, name, function, reference, problem, controls, target):
+def meets(problem, xs, us, target):
+    """Whether ``(xs, us)`` reaches J ≤ target with every posed constraint kept (cost first)."""
+    shooting = problem.shooting_problem()
+    if shooting.cost(xs, us) > target:
+        return False
+    return ConstrainedDDP(shooting).violation(xs, us) <= FEASIBLE
+
+
+def peer_row(key, name, function, reference, problem, controls, target, max_iterations):
     """One peer solve, with its iterates recorded: cost, violation, time to J*."""
     base = importlib.import_module(PEER_CALLBACKS[key]).CallbackAbstract
     recorder = ddp_peers.iteration_recorder(base)
     started = time.perf_counter()
-    us, iterations, converged = function(reference, controls, callbacks=[recorder])
+    us, iterations, converged = function(
+        reference, controls, max_iterations=max_iterations, callbacks=[recorder]
+    )
     solve_time = time.perf_counter() - started
     stamps = np.array([started] + [stamp for stamp, _ in recorder.iterations])
     to_target = None
     for stamp, iterate in recorder.iterations:
-        judged = problem.judge(name, _Iterate(reference, iterate))
-        if judged.cost <= target and judged.constraint_violation <= FEASIBLE:
+        if meets(problem, reference.rollout(iterate), iterate, target):
             to_target = stamp - started
             break
     final = problem.judge(name, _Iterate(reference, us, int(iterations)))
@@ -175,7 +183,7 @@ def unbounded_agreement(reference, barrier, horizon=60):
     return agreement(compiled.result.costs, python.result.costs)
 
 
-def run_problem(key, repeats, horizon, peer_names):
+def run_problem(key, repeats, horizon, peer_names, peer_iterations):
     make_reference, make_posed = PROBLEMS[key]
     reference = make_reference() if horizon is None else make_reference(horizon)
     problem = make_posed(reference.horizon)
@@ -258,7 +266,9 @@ def run_problem(key, repeats, horizon, peer_names):
 
     for name in peer_names:
         label, function = PEERS[name]
-        rows.append(peer_row(name, label, function, reference, problem, controls, target))
+        rows.append(
+            peer_row(name, label, function, reference, problem, controls, target, peer_iterations)
+        )
         print(f"  {label}: {rows[-1]['iterations']} it, J = {rows[-1]['cost']:.5g}", flush=True)
 
     checks["compiled vs Python (barrier form, bounds lifted, N ≤ 60)"] = unbounded_agreement(
@@ -294,7 +304,13 @@ def goals(summary, peer_names):
         peer = next(r for r in summary["rows"] if r["solver"] == PEERS[name][0])
         ours, theirs = compiled["to_target_s"], peer["to_target_s"]
         if ours is None:
-            verdict = "missed: the compiled iLQR does not reach J* with the constraints kept"
+            gap = 100 * (compiled["cost"] / summary["target"] - 1)
+            verdict = (
+                f"missed: the compiled iLQR stops at J = {compiled['cost']:.5g}, {gap:.1f}% above"
+                f" J* (peer: {_seconds(theirs)}"
+                + ("" if theirs is not None else f", J = {peer['cost']:.4g} after its whole solve")
+                + ")"
+            )
         elif theirs is None:
             verdict = (
                 f"met: the peer never reaches J* with the constraints kept (its whole solve"
@@ -310,7 +326,7 @@ def goals(summary, peer_names):
     return lines
 
 
-def report(summaries, command, wall, peer_names, repeats):
+def report(summaries, command, wall, peer_names, repeats, peer_iterations):
     versions = ", ".join(
         f"{package} {_version(package)}" for package in ("casadi", "crocoddyl", "mim-solvers")
     )
@@ -330,7 +346,8 @@ def report(summaries, command, wall, peer_names, repeats):
         "violation ≤ 1e-6) at a posed cost ≤ J*. Costs and violations are of the posed",
         "problem (a barrier's own cost left out). The compiled iLQR cannot hold rows: it",
         "solves the barrier form (each eq. 57 row a relaxed barrier ρ Σ β(c), the control",
-        "bounds kept by clipping in every rollout).",
+        "bounds kept by clipping in every rollout). The peers stop after",
+        f"{peer_iterations} iterations at most.",
         "",
     ]
     for summary in summaries.values():
@@ -397,7 +414,11 @@ def notes():
         "  1e-5, 1e-5: 10.237, 15 (1e-4, 1e-3 and 1e-5, 1e-3 break ω < 1 by 0.02-0.26);",
         "  car, one obstacle 1e-5, 1e-5: 1.0457, 98; 1e-4, 1e-5: 1.0474, 112; 1e-3, 1e-4:",
         "  1.0815, 117; car, three obstacles 1e-5, 1e-5: 0.2338, 169; 1e-4, 1e-5: 0.2398,",
-        "  65; 1e-3, 1e-4: 1.205, 118. The one of lowest J is kept for each problem.",
+        "  65; 1e-3, 1e-4: 1.205, 118. On that car the compiled iLQR's path parts from the",
+        "  Python DDP's (a bound binds), so its barrier was chosen on the compiled route:",
+        "  1e-5, 1e-5: 0.2386, 121; 3e-5, 1e-5: 0.2366, 121; 1e-5, 1e-6: 0.2344, 170;",
+        "  3e-6, 1e-5: 0.2402, 155 (violation 2e-5); 1e-4, 1e-6: 0.2397, 80. The one of",
+        "  lowest J is kept for each problem.",
         "- **The peers' time.** crocoddyl's and CSQP's solvers are C++, but here they call",
         "  gaitstop's numpy models node by node through Python (gaitstop.ddp.peers), as in",
         "  scripts/bench_ddp.py: their per-iteration time is mostly those calls. The",
@@ -413,6 +434,7 @@ def main():
     parser.add_argument("--problems", default=",".join(PROBLEMS))
     parser.add_argument("--horizon", type=int, default=None, help="N for every problem")
     parser.add_argument("--peers", default=",".join(PEERS), help="peers, or none")
+    parser.add_argument("--peer-iterations", type=int, default=200, help="peers' iteration cap")
     arguments = parser.parse_args()
     peer_names = [name for name in arguments.peers.split(",") if name and name != "none"]
     for name in peer_names:
@@ -429,11 +451,18 @@ def main():
         + ([] if arguments.problems == ",".join(PROBLEMS) else ["--problems", arguments.problems])
         + ([] if arguments.horizon is None else ["--horizon", str(arguments.horizon)])
         + ([] if arguments.peers == ",".join(PEERS) else ["--peers", arguments.peers])
+        + (
+            []
+            if arguments.peer_iterations == 200
+            else ["--peer-iterations", str(arguments.peer_iterations)]
+        )
     )
     summaries = {}
     for key in arguments.problems.split(","):
         print(key, flush=True)
-        summaries[key] = run_problem(key, arguments.repeats, arguments.horizon, peer_names)
+        summaries[key] = run_problem(
+            key, arguments.repeats, arguments.horizon, peer_names, arguments.peer_iterations
+        )
     wall = time.perf_counter() - started
     for summary in summaries.values():
         for row in summary["rows"]:
@@ -441,7 +470,9 @@ def main():
     (RESULTS / "bench_ddp_compiled.json").write_text(
         json.dumps({"command": command, "wall_s": wall, "problems": summaries}, indent=2)
     )
-    text = report(summaries, command, wall, peer_names, arguments.repeats)
+    text = report(
+        summaries, command, wall, peer_names, arguments.repeats, arguments.peer_iterations
+    )
     (RESULTS / "bench_ddp_compiled.md").write_text(text)
     print(f"wrote {RESULTS / 'bench_ddp_compiled.md'} ({wall:.0f} s)")
 

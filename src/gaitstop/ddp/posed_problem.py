@@ -130,6 +130,35 @@ class Problem:
         an unknown integrator, a state inequality that depends on u or a
         control inequality that does not, α not positive.
 
+    Attributes
+    ----------
+    state, control, next_state : casadi.SX
+        The symbols and F (discretised when posed continuous).
+    running_model, terminal_model : tuple
+        Each cost with its gradients and Hessian blocks, the layout of
+        :class:`~gaitstop.ddp.casadi_problem.CasadiProblem` (exact Hessians,
+        which may be indefinite: the solvers' regularisation handles that).
+    x0 : numpy.ndarray
+    horizon : int
+    time_step : float
+    lower, upper : numpy.ndarray
+        The control bounds (±inf where none).
+    constraints : tuple
+        The inequalities, checked.
+    name : str
+
+    Notes
+    -----
+    What the compiled route does differently, so that no different problem
+    is solved unasked: it keeps the control bounds by clipping every rollout
+    (its iterates equal the Python DDP's while no bound binds in the Python
+    DDP's box QP, and part from them where one does); it holds no rows (they
+    raise :class:`~gaitstop.errors.UnsupportedConstraintError` unless a
+    :class:`~gaitstop.ddp.inequalities.RelaxedBarrier` is given, which
+    solves the stated :meth:`barrier_form`); it is first-order iLQR with
+    control regularisation (``SolverOptions.second_order`` and
+    ``regularisation="state"`` raise ``ValueError``).
+
     Examples
     --------
     >>> import casadi as ca
