@@ -119,7 +119,7 @@ EXPERIMENTS = (
     Experiment(
         "Thesis §4.4: the compiled iLQR against the Python DDP and peers",
         "bench_ddp_compiled.py",
-        ("--repeats", "3"),
+        ("--repeats", "5"),
         "bench_ddp_compiled.md",
         ("--repeats", "1", "--problems", "pendulum", "--horizon", "60", "--peers", "none"),
     ),
