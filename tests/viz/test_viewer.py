@@ -181,3 +181,20 @@ def test_package_meshes_are_found_in_package_dirs_and_ros_package_path(tmp_path,
             package_folders(bad)
     model = gaitstop.load_biped("acrobot", package_dirs=[shelf])
     assert shelf.resolve() in model.chain.mesh_roots
+
+
+def test_a_flat_foot_is_drawn_on_the_ground_under_an_ankle_at_its_height():
+    from gaitstop.model.example_robots import load_example_robot
+
+    g1 = load_example_robot("g1")
+    _, commands = recorded(g1)
+    foot = [c for c in commands if c["path"].endswith("robot/foot")]
+    assert any(c["type"] == "set_object" for c in foot)
+    placed = [c for c in foot if c["type"] == "set_transform"][-1]
+    centre = np.array(placed["matrix"]).reshape(4, 4).T[:3, 3]
+    assert centre[0] == pytest.approx(0.5 * (g1.foot.toe - g1.foot.heel))
+    links = [
+        c for c in commands if c["type"] == "set_transform" and c["path"].endswith("robot/link0")
+    ]
+    ankle = np.array(links[-1]["matrix"]).reshape(4, 4).T[:3, 3]
+    assert ankle[2] == pytest.approx(g1.foot.ankle_height)

@@ -65,6 +65,8 @@ class RecoveryScene:
         drawn = self._draw_visuals() if any(model.chain.visuals) else False
         if not drawn:
             self._draw_segments(rest)
+        if model.is_flat_footed:
+            self._draw_flat_foot()
         self.marker = ModeMarker(vis, MODE_COLOURS, 2.0 * self.radius)
         hide_meshcat_helpers(self.vis)
         vis.set_transform(translation([0.0, 0.0, -CAMERA_TARGET_FRACTION * height]))
@@ -107,6 +109,17 @@ class RecoveryScene:
                 stacklevel=3,
             )
         return count > 0
+
+    def _draw_flat_foot(self) -> None:
+        """A flat foot as a box on the ground from heel to toe, up to the ankle (it stays put)."""
+        foot = self.biped.foot
+        height = max(foot.ankle_height, 0.01)
+        node = self.root["robot/foot"]
+        node.set_object(
+            geometry.Box([foot.length, 0.5 * foot.length, height]),
+            geometry.MeshLambertMaterial(color=0x303A4A),
+        )
+        node.set_transform(translation([0.5 * (foot.toe - foot.heel), 0.0, 0.5 * height]))
 
     def _draw_segments(self, rest: np.ndarray) -> None:
         """Cylinders from each joint to the next (when the source has no visuals)."""

@@ -6,7 +6,9 @@ import numpy as np
 
 
 def chain_points(biped, q: np.ndarray) -> np.ndarray:
-    """Plane positions of the foot, every joint and the chain's tip, shape (n + 1, 2).
+    """Plane positions of the pivot, every joint and the chain's tip, shape (n + 1, 2).
+
+    The pivot is the foot point on the ground, or a flat foot's ankle above it.
 
     Parameters
     ----------
@@ -17,7 +19,7 @@ def chain_points(biped, q: np.ndarray) -> np.ndarray:
         Link 0's angle from the horizontal, then the relative joint angles (rad).
     """
     chain = biped.chain
-    points = [np.zeros(2)]
+    points = [np.array([0.0, biped.foot.ankle_height])]
     angle = 0.0
     for i in range(chain.n_links):
         angle += q[i]
