@@ -2,17 +2,20 @@
 
 import dataclasses
 
+import casadi as ca
 import numpy as np
 import pytest
 
 import gaitstop
 from gaitstop.contact.admissible_set import admissible_set
 from gaitstop.contact.foot_support import FootSupport
-from gaitstop.errors import FootGeometryError, SettingError
+from gaitstop.control.mpc_problem import joint_limit_rows
+from gaitstop.errors import FootGeometryError, InfeasibleStateError, SettingError
 from gaitstop.model.example_robots import load_example_robot
 from gaitstop.model.planar_chain import Ankle
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.protocols import FOOT_ROLL, HELD
+from gaitstop.recovery.stabilize import check_initial_state
 from gaitstop.sim.plant import PinnedFootPlant, contact_state
 from helpers import random_states, random_torques
 
@@ -102,3 +105,17 @@ def test_what_cannot_stand_flat_is_refused_by_name(models):
     flat = load_example_robot("g1")
     with pytest.raises(SettingError, match="flat-footed"):
         gaitstop.make_controller(flat, "switching")
+
+
+def test_the_ankle_keeps_its_limits_from_the_level_foot(talos_feet):
+    point, flat = talos_feet
+    ankle = flat.chain.ankle
+    beyond = flat.equilibrium.copy()
+    beyond[0] = ankle.foot_angle + ankle.upper + 0.01
+    with pytest.raises(InfeasibleStateError, match="ankle"):
+        check_initial_state(flat, beyond, flat.equilibrium_input)
+    q = ca.SX.sym("q", flat.n_links)
+    rows = ca.Function("rows", [q], [joint_limit_rows(flat, q)])
+    at_limit = np.array(rows(np.r_[ankle.foot_angle + ankle.upper, np.zeros(flat.n_links - 1)]))
+    assert at_limit[1, 0] == pytest.approx(0.0, abs=1e-12)  # the ankle's upper row, second
+    assert joint_limit_rows(flat, q).numel() == joint_limit_rows(point, ca.SX.sym("p", 4)).numel()

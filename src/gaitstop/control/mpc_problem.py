@@ -106,14 +106,18 @@ def joint_limit_rows(biped: StandingModel, q: ca.SX) -> ca.SX:
     A limit less than π from the chain's zero (the posture) is one the
     standing task can meet (a knee's straight-leg stop); one at π or beyond
     needs a half turn and gets no row, so robots without such limits plan as
-    before.
+    before. A flat foot's ankle (``q0 − θ_f``) has its rows first.
     """
+    angles = [(q[k], bounds) for k, bounds in enumerate(biped.position_limits, start=1)]
+    ankle = biped.chain.ankle
+    if ankle is not None:  # a flat foot's ankle turns link 0 from the level foot
+        angles.insert(0, (q[0] - ankle.foot_angle, (ankle.lower, ankle.upper)))
     rows = []
-    for k, (lower, upper) in enumerate(biped.position_limits, start=1):
+    for angle, (lower, upper) in angles:
         if abs(lower) < np.pi:
-            rows.append(q[k] - lower)
+            rows.append(angle - lower)
         if abs(upper) < np.pi:
-            rows.append(upper - q[k])
+            rows.append(upper - angle)
     return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
 

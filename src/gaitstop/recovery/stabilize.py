@@ -65,6 +65,16 @@ def _check_joint_limits(biped: StandingModel, x0: np.ndarray) -> None:
     n = biped.n_links
     angles, speeds = x0[1:n], x0[n + 1 :]
     names = biped.chain.joint_names
+    ankle = biped.chain.ankle
+    if (
+        ankle is not None
+        and not ankle.lower - 1e-9 <= x0[0] - ankle.foot_angle <= ankle.upper + 1e-9
+    ):
+        raise InfeasibleStateError(
+            x0,
+            f"the ankle ({ankle.name}) at {x0[0] - ankle.foot_angle:.4g} rad from the level foot"
+            f" is outside its limits [{ankle.lower:.4g}, {ankle.upper:.4g}] rad",
+        )
     for k, ((low, high), speed) in enumerate(zip(biped.position_limits, biped.velocity_limits)):
         if not low - 1e-9 <= angles[k] <= high + 1e-9:
             raise InfeasibleStateError(
