@@ -3,6 +3,8 @@
 - :func:`inverted_pendulum`: eq. 58-61, ω < 1 through eq. 57 with α = 0.1.
 - :func:`car_one_obstacle`: eq. 62-65.
 - :func:`car_three_obstacles`: eq. 62, 66-67.
+- :func:`with_alpha_reading`: the same problem under another reading of eq. 57.
+- :func:`initial_controls`, :func:`seeded_starts`: the seeded starts (§4.4).
 
 The car's costs are written in the thesis on x, y, θ, v; with a nonzero
 target (three obstacles) they are read as deviations from the target. The
@@ -12,6 +14,7 @@ and CasADi (the IPOPT reference).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -311,7 +314,30 @@ def car_three_obstacles(horizon: int = 200) -> ShootingProblem:
     )
 
 
+def with_alpha_reading(problem: ShootingProblem, reading: str) -> ShootingProblem:
+    """A copy of ``problem`` whose state constraints read eq. 57 as ``reading``.
+
+    The thesis's α are kept; ``"per_second"`` takes Δt from the dynamics (see
+    :class:`~gaitstop.ddp.constraints.StateConstraint` for the readings).
+    """
+    constraints = tuple(
+        dataclasses.replace(c, reading=reading, time_step=problem.dynamics.time_step)
+        if isinstance(c, StateConstraint)
+        else c
+        for c in problem.constraints
+    )
+    return dataclasses.replace(problem, constraints=constraints)
+
+
 def initial_controls(problem: ShootingProblem, seed: int = 0, scale: float = 0.01) -> np.ndarray:
     """Small seeded random controls, the thesis's start (§4.4): ``scale · N(0, 1)``."""
     rng = np.random.default_rng(seed)
     return scale * rng.standard_normal((problem.horizon, problem.dynamics.control_dimension))
+
+
+def seeded_starts(problem: ShootingProblem, count: int, scale: float = 0.01) -> list[np.ndarray]:
+    """The multi-start set: :func:`initial_controls` of seeds 0, 1, …, count − 1.
+
+    Seed 0 is the single seeded run's start, so that run is one of the set.
+    """
+    return [initial_controls(problem, seed, scale) for seed in range(count)]

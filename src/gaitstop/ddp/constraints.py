@@ -8,11 +8,11 @@ recomputed at every nominal state).
 - :class:`ControlBounds`: ``lower ≤ u ≤ upper``.
 - :class:`ControlConstraint`: ``h(x, u) ≥ 0`` (eq. 48).
 - :class:`StateConstraint`: ``h(x) ≥ 0`` of relative degree one, enforced as
-  eq. 57, ``∂h/∂x · (f(x, u) − x) + α h(x) ≥ 0``. In Chapter 4 ``f`` is the
-  discrete map ``x_{i+1} = f(x_i, u_i)`` (eq. 40), so ``ḣ`` is read as the
-  one-step change ``∂h/∂x (f(x, u) − x)`` and α is a rate per step. (Read as
-  a rate per second, eq. 57 with α = 0.1 caps the pendulum's ω̇ at
-  0.1 (1 − ω) and the thesis's costs cannot be approached; see the benchmark.)
+  eq. 56-57, ``ḣ(x) + α h(x) ≥ 0`` with ``ḣ = ∂h/∂x f(x, u)``. In Chapter 4
+  ``f`` is the discrete map ``x_{i+1} = f(x_i, u_i)`` (eq. 40), so ``ḣ`` and
+  α need a reading in discrete time; :data:`ALPHA_READINGS` lists the ones
+  implemented (the default, ``"per_step"``: ``ḣ`` the one-step change
+  ``∂h/∂x (f(x, u) − x)``, α a rate per step).
 """
 
 from __future__ import annotations
@@ -74,9 +74,37 @@ class ControlConstraint:
         return float(max(0.0, max(-np.min(self.function(x, u)) for x, u in zip(xs[:-1], us))))
 
 
+ALPHA_READINGS = ("per_step", "per_second", "difference", "normalised")
+"""The readings of eq. 57 in discrete time (:class:`StateConstraint`)."""
+
+
 @dataclass(frozen=True)
 class StateConstraint:
-    """``h(x) ≥ 0`` of relative degree one, through eq. 57 with per-step rate ``alpha``.
+    """``h(x) ≥ 0`` of relative degree one, through eq. 57 with rate ``alpha``.
+
+    With ``Δx = f(x, u) − x`` and ``∇h = ∂h/∂x (x)``, the row ``c ≥ 0`` is, by
+    ``reading``:
+
+    - ``"per_step"`` (default): ``∇h Δx + α h(x)``: ``ḣ`` is the linearised
+      one-step change and α a rate per step. The decay it allows,
+      ``h(x_N) ≳ (1 − α)^N h(x_0)``, is the only one under which the thesis's
+      pendulum cost (10.11) can be approached with its α (see below).
+    - ``"per_second"``: ``∇h Δx + α Δt h(x)``: α a rate per second of the
+      continuous eq. 56, ``ḣ`` approximated by ``Δx / Δt``. Its rows are the
+      per-step ones with α·Δt < α, a smaller feasible set: its optimum costs
+      at least as much.
+    - ``"difference"``: ``h(f(x, u)) − (1 − α) h(x)``: ``ḣ`` the exact
+      one-step change, the discrete-time control barrier function. For a
+      convex h it contains the per-step set (``h(x⁺) ≥ h(x) + ∇h Δx``); the
+      same decay bound holds; α = 1 is the hard constraint ``h(x⁺) ≥ 0``.
+    - ``"normalised"``: the per-step row on ``g = h / ‖∇h‖`` (row by row),
+      α taken from the constraint's gradient: the rate acts on the
+      first-order distance to the boundary, so that α no longer depends on
+      how h is scaled away from it. For a circle of radius r,
+      ``g = (d² − r²) / 2d``: it lets the distance d shrink up to
+      ``2d² / (d² + r²)`` times faster than the per-step row, the same on the
+      boundary. ``c_x`` is exact for h at most quadratic (the thesis's
+      constraints): the third derivatives of h are taken as zero.
 
     Attributes
     ----------
@@ -85,10 +113,19 @@ class StateConstraint:
     state_jacobian : callable
         ``∂h/∂x (x) -> (p, nx)``.
     alpha : float or numpy.ndarray
-        α > 0 per row (eq. 56).
+        α > 0 per row (eq. 56), per step, or per second under ``"per_second"``.
     state_hessian : callable, optional
         ``∂²h/∂x² (x) -> (p, nx, nx)`` for the exact ``c_x`` (omitted: zero).
     name : str
+    reading : str
+        One of :data:`ALPHA_READINGS`.
+    time_step : float, optional
+        Δt of the dynamics, s; needed by ``"per_second"`` only.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``reading``, or ``"per_second"`` without ``time_step``.
     """
 
     function: Callable[[np.ndarray], np.ndarray]
@@ -96,21 +133,85 @@ class StateConstraint:
     alpha: float | np.ndarray
     state_hessian: Callable[[np.ndarray], np.ndarray] | None = None
     name: str = "h(x)"
+    reading: str = "per_step"
+    time_step: float | None = None
+
+    def __post_init__(self):
+        if self.reading not in ALPHA_READINGS:
+            raise ValueError(
+                f"unknown reading {self.reading!r} of eq. 57; choose from {ALPHA_READINGS}"
+            )
+        if self.reading == "per_second" and self.time_step is None:
+            raise ValueError("the per-second reading of α needs the time step")
+
+    @property
+    def rate(self) -> np.ndarray:
+        """α per step, per row: α, or α·Δt under ``"per_second"``."""
+        alpha = np.atleast_1d(np.asarray(self.alpha, dtype=float))
+        return alpha * self.time_step if self.reading == "per_second" else alpha
 
     def value(self, x, u, x_next):
-        """c = ∂h/∂x (f(x, u) − x) + α h(x) (eq. 57)."""
-        return self.state_jacobian(x) @ (x_next - x) + self.alpha * self.function(x)
+        """The row c of eq. 57 under :attr:`reading`."""
+        if self.reading == "difference":
+            return self.function(x_next) - (1.0 - self.rate) * self.function(x)
+        gradient, h = self._barrier(x)
+        return gradient @ (x_next - x) + self.rate * h
 
     def evaluate(self, x, u, x_next, fx, fu):
-        """``(c, c_x, c_u)`` of eq. 57 at a node (one evaluation of ∂h/∂x)."""
+        """``(c, c_x, c_u)`` of eq. 57 at a node, under :attr:`reading`."""
+        rate = self.rate
+        if self.reading == "difference":
+            gradient, gradient_next = (
+                np.atleast_2d(self.state_jacobian(x)),
+                np.atleast_2d(self.state_jacobian(x_next)),
+            )
+            value = np.atleast_1d(self.function(x_next)) - (1.0 - rate) * np.atleast_1d(
+                self.function(x)
+            )
+            cx = gradient_next @ fx - (1.0 - rate)[:, None] * gradient
+            return value, cx, gradient_next @ fu
+        step = x_next - x
+        gradient, h = self._barrier(x)
+        value = gradient @ step + rate * h
+        cx = gradient @ fx - gradient + rate[:, None] * gradient
+        curvature = self._barrier_hessian(x)
+        if curvature is not None:
+            cx = cx + np.einsum("pij,i->pj", curvature, step)
+        return value, cx, gradient @ fu
+
+    def _hessian(self, x) -> np.ndarray | None:
+        return None if self.state_hessian is None else np.asarray(self.state_hessian(x))
+
+    def _barrier(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """The function the rate acts on and its gradient: ``(∇h, h)``, or ``(∇g, g)``."""
         gradient = np.atleast_2d(self.state_jacobian(x))
         h = np.atleast_1d(self.function(x))
-        alpha = np.atleast_1d(self.alpha)
-        value = gradient @ (x_next - x) + alpha * h
-        cx = gradient @ fx - gradient + alpha[:, None] * gradient
-        if self.state_hessian is not None:
-            cx = cx + np.einsum("pij,i->pj", self.state_hessian(x), x_next - x)
-        return value, cx, gradient @ fu
+        if self.reading != "normalised":
+            return gradient, h
+        norm = np.linalg.norm(gradient, axis=1)
+        hessian = self._hessian(x)
+        g_gradient = gradient / norm[:, None]
+        if hessian is not None:
+            curved = np.einsum("pij,pj->pi", hessian, gradient)
+            g_gradient = g_gradient - (h / norm**3)[:, None] * curved
+        return g_gradient, h / norm
+
+    def _barrier_hessian(self, x) -> np.ndarray | None:
+        """``∂²h/∂x²``, or ``∂²g/∂x²`` (h's third derivatives taken as zero); None if unknown."""
+        hessian = self._hessian(x)
+        if hessian is None or self.reading != "normalised":
+            return hessian
+        gradient = np.atleast_2d(self.state_jacobian(x))
+        h = np.atleast_1d(self.function(x))
+        norm = np.linalg.norm(gradient, axis=1)
+        curved = np.einsum("pij,pj->pi", hessian, gradient)
+        outer = np.einsum("pi,pj->pij", gradient, curved)
+        return (
+            hessian / norm[:, None, None]
+            - (outer + outer.transpose(0, 2, 1)) / norm[:, None, None] ** 3
+            - (h / norm**3)[:, None, None] * np.einsum("pij,pjk->pik", hessian, hessian)
+            + (3.0 * h / norm**5)[:, None, None] * np.einsum("pi,pj->pij", curved, curved)
+        )
 
     def violation(self, xs: np.ndarray, us: np.ndarray) -> float:
         """Largest ``−h(x_i)`` over the states (0 if all hold)."""

@@ -25,6 +25,21 @@ CASADI = SimpleNamespace(
 )
 
 
+def _symbolic_row(constraint: StateConstraint, nx: int) -> ca.Function:
+    """CasADi ``(x, x⁺) -> c``: the constraint's eq. 57 row under its reading."""
+    x, x_next = ca.SX.sym("x", nx), ca.SX.sym("x_next", nx)
+    h = constraint.function(x, ops=CASADI)
+    rate = ca.DM(constraint.rate)
+    if constraint.reading == "difference":
+        row = constraint.function(x_next, ops=CASADI) - (1.0 - rate) * h
+    else:
+        if constraint.reading == "normalised":
+            gradient = ca.jacobian(h, x)
+            h = h / ca.sqrt(ca.sum2(gradient**2))
+        row = ca.mtimes(ca.jacobian(h, x), x_next - x) + rate * h
+    return ca.Function("row", [x, x_next], [row])
+
+
 def solve_ipopt(problem, initial_controls, tolerance=1e-10, max_iterations=3000):
     """Multiple shooting with IPOPT from the rollout of ``initial_controls``."""
     dynamics = problem.dynamics
@@ -35,24 +50,13 @@ def solve_ipopt(problem, initial_controls, tolerance=1e-10, max_iterations=3000)
     opti.subject_to(X[:, 0] == problem.x0)
     cost = 0
     lower, upper = control_box(problem.constraints, nu)
-    symbol = ca.MX.sym("x", nx)
-    barriers = []
-    for constraint in problem.constraints:
-        if isinstance(constraint, StateConstraint):
-            h = constraint.function(symbol, ops=CASADI)
-            barriers.append(
-                (
-                    ca.Function("h", [symbol], [h]),
-                    ca.Function("dh", [symbol], [ca.jacobian(h, symbol)]),
-                    constraint.alpha,
-                )
-            )
+    barriers = [_symbolic_row(c, nx) for c in problem.constraints if isinstance(c, StateConstraint)]
     for i in range(N):
         x, u, x_next = X[:, i], U[:, i], X[:, i + 1]
         opti.subject_to(x_next == dynamics.step(x, u, CASADI))
         cost = cost + problem.running_cost.value(x, u, ops=CASADI)
-        for h, dh, alpha in barriers:
-            opti.subject_to(ca.mtimes(dh(x), x_next - x) + alpha * h(x) >= 0)
+        for row in barriers:
+            opti.subject_to(row(x, x_next) >= 0)
         for j in range(nu):
             if np.isfinite(lower[j]):
                 opti.subject_to(u[j] >= lower[j])
@@ -65,7 +69,7 @@ def solve_ipopt(problem, initial_controls, tolerance=1e-10, max_iterations=3000)
     opti.set_initial(U, np.asarray(initial_controls).T)
     opti.solver(
         "ipopt",
-        {"print_time": False},
+        {"print_time": False, "expand": True},
         {"tol": tolerance, "max_iter": max_iterations, "print_level": 0, "sb": "yes"},
     )
     try:
