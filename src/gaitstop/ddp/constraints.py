@@ -18,7 +18,7 @@ recomputed at every nominal state).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -135,6 +135,8 @@ class StateConstraint:
     name: str = "h(x)"
     reading: str = "per_step"
     time_step: float | None = None
+    rate: np.ndarray = field(init=False, repr=False, compare=False)
+    """α per step, per row: α, or α·Δt under ``"per_second"``."""
 
     def __post_init__(self):
         if self.reading not in ALPHA_READINGS:
@@ -143,12 +145,9 @@ class StateConstraint:
             )
         if self.reading == "per_second" and self.time_step is None:
             raise ValueError("the per-second reading of α needs the time step")
-
-    @property
-    def rate(self) -> np.ndarray:
-        """α per step, per row: α, or α·Δt under ``"per_second"``."""
         alpha = np.atleast_1d(np.asarray(self.alpha, dtype=float))
-        return alpha * self.time_step if self.reading == "per_second" else alpha
+        scale = self.time_step if self.reading == "per_second" else 1.0
+        object.__setattr__(self, "rate", alpha * scale)
 
     def value(self, x, u, x_next):
         """The row c of eq. 57 under :attr:`reading`."""
