@@ -13,6 +13,7 @@ from gaitstop.ddp.benchmark_problems import (
     with_alpha_reading,
 )
 from gaitstop.ddp.constraints import ALPHA_READINGS, StateConstraint
+from gaitstop.ddp.peers import symbolic_row
 from helpers import assert_jacobian_matches
 
 
@@ -95,3 +96,16 @@ def test_seeded_starts_are_reproducible_and_distinct():
         np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(first[0], initial_controls(problem, seed=0))
     assert len({a.tobytes() for a in first}) == 4
+
+
+@pytest.mark.parametrize("reading", ALPHA_READINGS)
+def test_ipopt_poses_the_same_row_as_the_solver(reading):
+    problem = with_alpha_reading(car_three_obstacles(horizon=3), reading)
+    nx = problem.dynamics.state_dimension
+    for constraint in _state_constraints(problem):
+        symbolic = symbolic_row(constraint, nx)
+        for x, u in _nodes(problem, 2, seed=60):
+            x_next = problem.dynamics.step(x, u)
+            np.testing.assert_allclose(
+                np.array(symbolic(x, x_next)).ravel(), constraint.value(x, u, x_next), rtol=1e-12
+            )

@@ -1,7 +1,8 @@
 """Peer solvers for scripts/bench_ddp.py, on gaitstop's own problem objects.
 
 - :func:`solve_ipopt`: CasADi + IPOPT, direct multiple shooting, the same
-  dynamics, costs and eq. 57 rows (the reference optimum).
+  dynamics, costs and eq. 57 rows (the reference optimum; :func:`symbolic_row`
+  poses a state constraint's row under its reading of α).
 - :func:`solve_crocoddyl_box_fddp`: crocoddyl's box-FDDP with the control
   bounds only (no state constraints: the baseline).
 - :func:`solve_csqp`: mim-solvers' CSQP with the same inequality rows.
@@ -25,7 +26,7 @@ CASADI = SimpleNamespace(
 )
 
 
-def _symbolic_row(constraint: StateConstraint, nx: int) -> ca.Function:
+def symbolic_row(constraint: StateConstraint, nx: int) -> ca.Function:
     """CasADi ``(x, x⁺) -> c``: the constraint's eq. 57 row under its reading."""
     x, x_next = ca.SX.sym("x", nx), ca.SX.sym("x_next", nx)
     h = constraint.function(x, ops=CASADI)
@@ -50,7 +51,7 @@ def solve_ipopt(problem, initial_controls, tolerance=1e-10, max_iterations=3000)
     opti.subject_to(X[:, 0] == problem.x0)
     cost = 0
     lower, upper = control_box(problem.constraints, nu)
-    barriers = [_symbolic_row(c, nx) for c in problem.constraints if isinstance(c, StateConstraint)]
+    barriers = [symbolic_row(c, nx) for c in problem.constraints if isinstance(c, StateConstraint)]
     for i in range(N):
         x, u, x_next = X[:, i], U[:, i], X[:, i + 1]
         opti.subject_to(x_next == dynamics.step(x, u, CASADI))
