@@ -295,12 +295,14 @@ def study(key, problem, main, runs):
     """The box variant from seed 0 under each reading of α, the hard constraint, and the knobs.
 
     Each configuration's best known cost is the least feasible one found for its
-    problem: its own run, IPOPT warm-started from it and from the default
-    reading's best solution, and (default reading) every multi-start run.
+    problem: its own run, IPOPT warm-started from it, from the default reading's
+    best solution and from crocoddyl's (state constraints ignored: the low-cost
+    side), and (default reading) every multi-start run.
     """
     default = next(r for r in main if r["solver"] == "gaitstop box")
+    unconstrained = [r["us"] for r in runs.get(PEERS["crocoddyl"][0], [])[:1]]
     pool = [r for rows in runs.values() for r in rows] + [main[-1]]
-    best_default = best_feasible(pool)
+    best_default = best_feasible(pool + [polish(problem, us) for us in unconstrained])
     rows = []
     variants = {reading: with_alpha_reading(problem, reading) for reading in ALPHA_READINGS}
     variants["hard constraint h(x⁺) ≥ 0"] = hard_constraint(problem)
@@ -312,7 +314,8 @@ def study(key, problem, main, runs):
             row = measure(
                 posed, label, _gaitstop(GAITSTOP["gaitstop box"]), initial_controls(posed)
             )
-            warm = [polish(posed, row["us"]), polish(posed, best_default["us"])]
+            starts = [row["us"], best_default["us"], *unconstrained]
+            warm = [polish(posed, us) for us in starts]
             best = best_feasible([row, *warm])
         rows.append(
             {
@@ -579,7 +582,8 @@ def main():
             "### Readings of α and the other knobs (gaitstop box, seed 0)",
             "",
             "Best known: the least feasible J found for the configuration's problem (IPOPT",
-            "warm-started from the run and from the default reading's best solution).",
+            "warm-started from the run, from the default reading's best solution and from",
+            "crocoddyl's, which ignores the state constraints).",
             "",
         ]
         lines += study_table(study_rows[key]) + [""]
