@@ -86,9 +86,13 @@ class StateConstraint:
     ``reading``:
 
     - ``"per_step"`` (default): ``∇h Δx + α h(x)``: ``ḣ`` is the linearised
-      one-step change and α a rate per step. The decay it allows,
-      ``h(x_N) ≳ (1 − α)^N h(x_0)``, is the only one under which the thesis's
-      pendulum cost (10.11) can be approached with its α (see below).
+      one-step change and α a rate per step, the plain discretisation of eq.
+      56. It stays the default because no other reading matches the thesis
+      better (``scripts/results/bench_ddp.md``): ``"per_second"`` cannot
+      approach the thesis's pendulum cost (J 25.6 against its 10.11);
+      ``"difference"`` and ``"normalised"`` equal it on the pendulum's linear
+      h and lower the cars' costs by a few per cent, leaving the thesis's
+      three-obstacle 0.0761 as far out of reach (about twice their best known).
     - ``"per_second"``: ``∇h Δx + α Δt h(x)``: α a rate per second of the
       continuous eq. 56, ``ḣ`` approximated by ``Δx / Δt``. Its rows are the
       per-step ones with α·Δt < α, a smaller feasible set: its optimum costs
