@@ -91,8 +91,8 @@ class StateConstraint:
       better (``scripts/results/bench_ddp.md``): ``"per_second"`` cannot
       approach the thesis's pendulum cost (J 25.6 against its 10.11);
       ``"difference"`` and ``"normalised"`` equal it on the pendulum's linear
-      h and lower the cars' costs by a few per cent, leaving the thesis's
-      three-obstacle 0.0761 as far out of reach (about twice their best known).
+      h and lower the cars' best known J by 0.2-6 %, leaving the thesis's
+      three-obstacle 0.0761 out of reach (their best known is twice it).
     - ``"per_second"``: ``∇h Δx + α Δt h(x)``: α a rate per second of the
       continuous eq. 56, ``ḣ`` approximated by ``Δx / Δt``. Its rows are the
       per-step ones with α·Δt < α, a smaller feasible set: its optimum costs
