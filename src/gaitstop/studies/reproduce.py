@@ -112,9 +112,9 @@ EXPERIMENTS = (
     Experiment(
         "Thesis §4.4, Figs. 4.3-4.5: constrained DDP",
         "bench_ddp.py",
-        ("--repeats", "5"),
+        ("--repeats", "1", "--starts", "3"),
         "bench_ddp.md",
-        ("--repeats", "1", "--problems", "pendulum", "--peers", "ipopt"),
+        ("--repeats", "1", "--starts", "1", "--problems", "pendulum", "--peers", "ipopt"),
     ),
     Experiment(
         "Thesis §4.4: the compiled iLQR against the Python DDP and peers",
