@@ -6,7 +6,7 @@ free (R = h w_u / u_s², 1.6e-6 per (N m)² on ANYmal) and the actuator torque
 τ costs nothing, so a plan that ends in a fast fall costs little more at
 its end than x* does: on the heavy-bodied quadrupeds the real-time
 iteration settled into plans that hold an offset posture and fall after the
-horizon. The default LQR takes the running cost's whole second-order
+horizon. The alternative takes the running cost's whole second-order
 expansion at x*, the barriers' curvature included (the cone prices τ, the
 torque rows the command): ``PlannerWeights.terminal_barriers``. This runs the
 MPC with both stage costs and a command factor f
@@ -33,9 +33,9 @@ from gaitstop.sweep.states import post_impact_state, standard_push
 
 RESULTS = results_directory(__file__)
 VARIANTS = {
-    "quadratic, f = 1": (False, 1.0),
+    "quadratic, f = 1 (default)": (False, 1.0),
     "quadratic, f = 100": (False, 100.0),
-    "expansion, f = 1 (default)": (True, 1.0),
+    "expansion, f = 1": (True, 1.0),
     "expansion, f = 100": (True, 100.0),
 }
 """Column → (terminal_barriers, terminal_command)."""
@@ -84,8 +84,8 @@ def main() -> None:
         "",
         f"Produced by `{command}` (serial, pinned foot, 10 s runs); see the script's"
         " docstring for why. quadratic: the LQR's stage cost is the running cost's"
-        " quadratic weights; expansion: the running cost's second-order expansion at x*,"
-        " barriers included (the default); f multiplies the LQR's command weight.",
+        " quadratic weights (the default); expansion: the running cost's second-order"
+        " expansion at x*, barriers included; f multiplies the LQR's command weight.",
         "",
         f"| start | {' | '.join(VARIANTS)} |",
         "|---|" + "---|" * len(VARIANTS),

@@ -19,7 +19,11 @@ def planner_pieces(request, models):
     pieces = standing_rows(
         biped, default_actuators(biped), uncertainty_margins(biped), settings.weights
     )
-    return pieces, settings.weights, float(settings.intervals[-1])
+    return (
+        pieces,
+        dataclasses.replace(settings.weights, terminal_barriers=True),
+        float(settings.intervals[-1]),
+    )
 
 
 def _cost_to_go(pieces, weights, h):

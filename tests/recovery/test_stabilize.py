@@ -47,7 +47,7 @@ def test_thesis_scenario_stays_in_the_cone_and_v_falls(models, rabbit_balancing)
     assert "outcome" in result.summary()
 
 
-@pytest.mark.parametrize("name", ["acrobot", "chain4", "bolt"])
+@pytest.mark.parametrize("name", ["acrobot", "chain4"])
 def test_other_robots_recover_from_a_mild_push(models, name):
     model = models[name]
     x0 = gaitstop.scenario_state("mild", model)

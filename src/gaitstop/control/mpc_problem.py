@@ -13,10 +13,10 @@ actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
   keeping every joint and the tip above the ground by a clearance (the
   plants know no contact but the foot's: a plan through the floor is a fall);
 - terminal: the LQR cost-to-go ``½ δzᵀ P δz`` of the planner's own
-  linearisation at ``(z*, u*)`` (discrete Riccati equation) with the running
-  cost's second-order expansion there as its stage cost, barriers included,
-  so a finite horizon inherits the infinite-horizon regulator near x* and
-  prices what the running cost prices; plus the barriers.
+  linearisation at ``(z*, u*)`` (discrete Riccati equation), so a finite
+  horizon inherits the infinite-horizon regulator near x*, its stage cost the
+  running cost's quadratic weights (or, with ``terminal_barriers``, the
+  running cost's whole second-order expansion there); plus the barriers.
 """
 
 from __future__ import annotations
@@ -61,7 +61,10 @@ class PlannerWeights:
         larger factors.
     terminal_barriers : bool
         Whether the terminal LQR's stage cost takes the barriers' curvature
-        at x* beside the quadratic weights (:func:`terminal_factor`).
+        at x* beside the quadratic weights (:func:`terminal_factor`). Off by
+        default: on, it prices τ and the command as the running cost does and
+        recovers 8 of 10 point-foot pushes against 7, but RABBIT's standing
+        MPC after walk → stop then slips (``scripts/terminal_cost_study.py``).
     clearance : float
         How high every joint and the chain's tip stay above the foot, as a
         fraction of the tip's upright height
@@ -79,7 +82,7 @@ class PlannerWeights:
     barrier: float = 100.0
     relaxation: float = 0.05
     terminal_command: float = 1.0
-    terminal_barriers: bool = True
+    terminal_barriers: bool = False
     clearance: float = 0.05
     clearance_barrier: float = 100.0
     clearance_relaxation: float = 0.01
