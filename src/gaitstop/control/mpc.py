@@ -160,13 +160,21 @@ class MPCSettings:
         it). The cone margins already come from the robot
         (:func:`~gaitstop.control.margins.uncertainty_margins`). On RABBIT with
         its actuators both ratios are 1 exactly and these are the defaults.
+        On a flat foot the terminal LQR prices the barriers too
+        (``terminal_barriers``): the ankle's torque moves the centre of
+        pressure, and a terminal cost that leaves τ free lets a plan end with
+        the pressure at an edge (``scripts/results/robots_humanoids.md``).
         """
         rate = speed_ratio(biped)
         planning = planning_ratio(biped, actuator_bandwidth)
         tuned = cls()
         scaled = cls(
             intervals=tuple(interval / planning for interval in tuned.intervals),
-            weights=replace(tuned.weights, velocity=tuned.weights.velocity / rate**2),
+            weights=replace(
+                tuned.weights,
+                velocity=tuned.weights.velocity / rate**2,
+                terminal_barriers=biped.is_flat_footed,
+            ),
         )
         return replace(scaled, **given)
 

@@ -62,9 +62,11 @@ class PlannerWeights:
     terminal_barriers : bool
         Whether the terminal LQR's stage cost takes the barriers' curvature
         at x* beside the quadratic weights (:func:`terminal_factor`). Off by
-        default: on, it prices τ and the command as the running cost does and
-        recovers 8 of 10 point-foot pushes against 7, but RABBIT's standing
-        MPC after walk → stop then slips (``scripts/terminal_cost_study.py``).
+        default (``MPCSettings.for_robot`` turns it on for a flat foot): on a
+        point foot it recovers 8 of 10 pushes against 7, but RABBIT's standing
+        MPC after walk → stop then slips (``scripts/terminal_cost_study.py``);
+        on a flat foot it is what keeps the centre of pressure off the edges
+        (5 of 5 humanoids recover against 2).
     clearance : float
         How high every joint and the chain's tip stay above the foot, as a
         fraction of the tip's upright height
