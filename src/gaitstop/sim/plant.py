@@ -31,19 +31,26 @@ from gaitstop.model.standing_model import StandingModel
 from gaitstop.protocols import FOOT_ROLL, HELD, LIFT_OFF, OVERLOAD, SLIP, PlantMeasurement
 
 
-def contact_state(biped: StandingModel, grf: np.ndarray, torque: np.ndarray) -> str:
+def contact_state(
+    biped: StandingModel,
+    grf: np.ndarray,
+    torque: np.ndarray,
+    pressure: tuple[np.ndarray, np.ndarray] | None = None,
+) -> str:
     """The contact state of the biped's foot under ``grf`` with actual torques ``torque``.
 
     A point foot: :func:`cone_contact_state`. A flat foot: the friction cone
     on the ground's force under it, then the centre of pressure (beyond the
-    heel or toe: :data:`~gaitstop.protocols.FOOT_ROLL`).
+    heel or toe: :data:`~gaitstop.protocols.FOOT_ROLL`); ``pressure`` is the
+    foot's :meth:`~gaitstop.contact.foot_support.FootSupport.pressure_inequalities`
+    when the caller has them (a plant, every step).
     """
     if not biped.is_flat_footed:
         return cone_contact_state(biped.friction_cone, grf)
     state = cone_contact_state(biped.friction_cone, biped.foot.ground_force(grf, biped.gravity))
     if state != HELD:
         return state
-    G, h = biped.foot.pressure_inequalities(biped.gravity)
+    G, h = pressure or biped.foot.pressure_inequalities(biped.gravity)
     inside = G @ biped.contact_wrench(grf, torque) <= h + 1e-9
     return HELD if np.all(inside) else FOOT_ROLL
 
@@ -85,6 +92,7 @@ class PinnedFootPlant:
         self.actuators = actuators or default_actuators(biped)
         self.max_step = max_step
         self.contact = PointContactChain(biped.chain, biped.gravity)
+        self._pressure = biped.foot.pressure_inequalities(biped.gravity)
         self.n = biped.n_links
         self._state: PlantMeasurement | None = None
 
@@ -103,7 +111,7 @@ class PinnedFootPlant:
 
     def _measure(self, time: float, x: np.ndarray, torque: np.ndarray) -> PlantMeasurement:
         grf = self.grf(x, torque)
-        contact = contact_state(self.biped, grf, torque)
+        contact = contact_state(self.biped, grf, torque, self._pressure)
         self._state = PlantMeasurement(time, x, torque, grf, contact)
         return self._state
 
