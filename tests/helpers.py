@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from pathlib import Path
 
@@ -11,6 +12,23 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 """The checkout's root (tests/ is one level below it)."""
 
 ROBOT_NAMES = ("acrobot", "rabbit", "chain4", "rabbit5", "bolt")
+
+WALK_STOP_STAND = "gaitstop.terminate("
+"""What marks the README's walk → stop → stand example: tests/termination/test_late_stop.py
+runs that block (its one run is what every late-stop test checks), tests/test_readme.py the rest."""
+
+
+def readme_python_blocks() -> list[str]:
+    """The README's Python examples, in order."""
+    text = (REPOSITORY / "README.md").read_text()
+    return re.findall(r"```python\n(.*?)```", text, re.S)
+
+
+def run_readme_blocks(blocks: list[str], namespace: dict) -> dict:
+    """Execute README blocks as written in one namespace (each needs the earlier ones' names)."""
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README's own code
+    return namespace
 
 
 def finite_difference_jacobian(

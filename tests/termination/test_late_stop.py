@@ -1,8 +1,8 @@
 """One late stop command, many checks: the extra step, the MPC standing, what the run shows.
 
-One ``terminate`` run (a stopping NLP rejected, one extra step, the standing
-plan, the MPC to standstill) is shared by every test of the file: each
-assertion on it once cost its own 30-50 s run.
+One ``terminate`` run, the README's example (a stopping NLP rejected, one
+extra step, the standing plan, the MPC to standstill), is shared by every
+test of the file: each assertion on it once cost its own 30-50 s run.
 """
 
 import json
@@ -18,24 +18,19 @@ from gaitstop.viz.recording import RecordingWindow
 from gaitstop.viz.skeleton import standing_skeleton
 from gaitstop.viz.termination_scene import TerminationScene
 from gaitstop.viz.termination_track import termination_track
+from helpers import WALK_STOP_STAND, readme_python_blocks, run_readme_blocks
 
 
 @pytest.fixture(scope="module")
 def stopped():
-    """RABBIT at 0.6 m/s told to stop in the middle of its second step, the MPC standing.
+    """The README's walk → stop → stand example, run as written: RABBIT at 0.6 m/s told to
+    stop in the middle of its second step, the MPC standing.
 
     Too late to stop in that step: the stopping NLP from there is rejected and
     the robot takes one more step.
     """
-    duration = gaitstop.walking.load_gait(0.6).properties["step_duration"]
-    return gaitstop.terminate(
-        "rabbit5",
-        0.6,
-        1.5 * duration,
-        controller="mpc",
-        standing_duration=4.0,
-        stop_on_convergence=True,
-    )
+    (block,) = [b for b in readme_python_blocks() if WALK_STOP_STAND in b]
+    return run_readme_blocks([block], {"gaitstop": gaitstop})["stopped"]
 
 
 def test_a_late_stop_takes_one_more_step(stopped):
