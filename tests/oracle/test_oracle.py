@@ -171,30 +171,39 @@ def test_bad_settings_and_states_raise_typed_errors(rabbit):
         recoverability(rabbit, np.zeros(5))
 
 
-def test_a_plan_whose_tracking_fails_is_solved_again_with_a_wider_margin(rabbit, monkeypatch):
-    """A slip of the tracking retries the same start, warm-started, at each retry margin
-    until a solve gives no plan; each wider margin keeps the plan's GRF further inside (a
-    plan that leaves the cone between its nodes is widened untracked, as the next test says)."""
+def test_a_plan_outside_between_nodes_or_slipping_is_solved_again_with_a_wider_margin(
+    rabbit, monkeypatch
+):
+    """The sampled plan's GRF is checked first: outside the cone, the margin widens untracked;
+    a slip of the tracking retries the same start, warm-started, at the next margin too, until
+    a solve gives no plan; each wider margin keeps the plan's GRF further inside."""
     from gaitstop.oracle.collocation import BETWEEN_NODES, RecoverabilityOracle
 
     settings = OracleSettings(starts=((1.0, "braking"),), retry_factors=(3.0, 8.0), escalation=())
     oracle = RecoverabilityOracle(rabbit, settings)
-    plans = []
+    checked, tracked = [], []
+    sampled_violation = oracle._violation
+
+    def first_outside(plan):
+        checked.append(plan)
+        return 1.0 if len(checked) == 1 else sampled_violation(plan)
 
     def slipping(plan, x0, torque0):
-        plans.append(plan)
+        tracked.append(plan)
         return "tracking fell (slip)", np.nan
 
+    monkeypatch.setattr(oracle, "_violation", first_outside)
     monkeypatch.setattr(oracle, "_track", slipping)
     verdict = oracle.verdict(DROPPED)
     assert verdict.status == "unknown" and verdict.starts_tried == 1
     margins = [report.margin for report in verdict.starts]
-    assert margins == [5.0, 15.0, 40.0][: len(margins)] and len(plans) >= 2
+    assert margins == [5.0, 15.0, 40.0][: len(margins)] and len(checked) >= 2
     outcomes = [report.outcome for report in verdict.starts]
+    assert outcomes[0] == BETWEEN_NODES and not any(plan is checked[0] for plan in tracked)
     assert all(outcome in ("tracking fell (slip)", BETWEEN_NODES) for outcome in outcomes[:-1])
-    assert outcomes.count("tracking fell (slip)") == len(plans)
+    assert outcomes.count("tracking fell (slip)") == len(tracked)
     G, h = rabbit.friction_cone.inequalities()
-    slack = [np.min((h - plan.grf @ G.T) / np.linalg.norm(G, axis=1)) for plan in plans]
+    slack = [np.min((h - plan.grf @ G.T) / np.linalg.norm(G, axis=1)) for plan in checked]
     assert all(wider > narrower for narrower, wider in zip(slack, slack[1:]))
 
 
@@ -205,22 +214,6 @@ def test_retries_widen_the_margin():
         OracleSettings(retry_factors=(0.5,))
     with pytest.raises(SettingError, match="retry_factors"):
         OracleSettings(retry_factors=(np.inf,))
-
-
-def test_a_plan_that_leaves_the_cone_between_its_nodes_is_widened_before_any_tracking(
-    rabbit, monkeypatch
-):
-    """The sampled plan's GRF is checked first: outside the cone, the margin widens untracked."""
-    from gaitstop.oracle.collocation import BETWEEN_NODES, RecoverabilityOracle
-
-    oracle = RecoverabilityOracle(rabbit, OracleSettings(starts=((1.0, "braking"),), escalation=()))
-    monkeypatch.setattr(oracle, "_violation", lambda plan: 1.0)
-    monkeypatch.setattr(oracle, "_track", lambda *args: pytest.fail("tracked a plan outside"))
-    verdict = oracle.verdict(DROPPED)
-    assert verdict.status == "unknown"
-    outcomes = [report.outcome for report in verdict.starts]
-    assert len(outcomes) >= 2 and set(outcomes[:-1]) == {BETWEEN_NODES}  # the last: no plan
-    assert [report.margin for report in verdict.starts] == [5.0, 15.0, 40.0][: len(verdict.starts)]
 
 
 def test_a_found_plan_keeps_the_cone_at_every_control_period(rabbit, dropped_verdict):
