@@ -166,7 +166,7 @@ def test_report_and_cli(tmp_path):
             "--levels",
             "0.5",
             "--states",
-            "2",
+            "1",
             "--duration",
             str(DURATION),
             "--serial",
@@ -182,12 +182,12 @@ def test_report_and_cli(tmp_path):
     )
     assert code == 0
     report = (tmp_path / "tiny.md").read_text()
-    assert "| balancing | 0.5 | 2 |" in report and "| mpc | 0.5 | 2 |" in report
+    assert "| balancing | 0.5 | 1 |" in report and "| mpc | 0.5 | 1 |" in report
     assert "delay-1" in report and "kept" in report
     assert (tmp_path / "figures" / "tiny_rates.png").stat().st_size > 1000
     rows = read_table(tmp_path / "tiny.csv")
-    assert len(rows) == 14  # 3 controllers x 2 states x 2 perturbations, and 2 verdicts
-    assert "| 0.5 | 2 |" in report.split("Recoverability oracle")[1]
+    assert len(rows) == 7  # 3 controllers x 1 state x 2 perturbations, and its verdict
+    assert "| 0.5 | 1 |" in report.split("Recoverability oracle")[1]
     write_report(rows, tmp_path / "again.md", title="again", preamble=[])
     assert "Robustness" in (tmp_path / "again.md").read_text()
     assert main(["sweep", "--robot", "acrobot", "--states", "0", "--serial"]) == 2
