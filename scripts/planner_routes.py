@@ -196,7 +196,8 @@ def main() -> None:
     kinds = row_kinds(pieces)
 
     def ilqr(z, xs, us):
-        plan = mpc._improve(z, (xs, us, np.tile(mpc.lqr_gain, (len(us), 1, 1))))
+        gains = np.tile(mpc.lqr_gain, (len(us), 1, 1))
+        plan = mpc._improve(z, (xs, us, gains), mpc.parameters)
         return plan[0], plan[1], mpc.settings.iterations
 
     def sqp_step(sqp):

@@ -23,9 +23,9 @@ def _slowed(controller, seconds: float):
     """The controller with every replan taking at least ``seconds`` longer."""
     improve = controller._improve
 
-    def slow(z, reference):
+    def slow(z, reference, parameters):
         time.sleep(seconds)
-        return improve(z, reference)
+        return improve(z, reference, parameters)
 
     controller._improve = slow
     return controller

@@ -38,7 +38,8 @@ from scipy.linalg import solve_discrete_are
 
 from gaitstop.control.estimator import StateEstimator
 from gaitstop.control.margins import ConeMargins, uncertainty_margins
-from gaitstop.control.mpc_problem import PlannerWeights, standing_problem
+from gaitstop.control.mpc_problem import PlannerWeights, standing_problem, standing_rows
+from gaitstop.control.multipliers import RowMultipliers
 from gaitstop.control.plan import Plan, PlanLibrary
 from gaitstop.control.safety_filter import SafetyFilter
 from gaitstop.ddp.compiled_ilqr import CompiledILQR
@@ -46,12 +47,14 @@ from gaitstop.ddp.solver import RegularisationSchedule, SolverOptions
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import THESIS_BANDWIDTH, ActuatorModel
 from gaitstop.model.standing_model import StandingModel
+from gaitstop.model.symbolic_twin import SymbolicTwin
 from gaitstop.model.time_scale import planning_ratio, speed_ratio
 from gaitstop.numbers import check_field_types, is_real
 from gaitstop.protocols import ControllerLog, DDPActivation, Switch
 
 PLANNER, FILTER = "MPC", "filter"
 PLANNING = ("inline", "simulated", "thread")
+CONSTRAINTS = ("barriers", "multipliers")
 MPC_MODES = (PLANNER, FILTER)
 LINE_SEARCH_STEPS = (1.0, 0.5, 0.25, 0.1, 0.03)
 REGULARISATION_CEILING = 1e4
@@ -100,6 +103,14 @@ class MPCSettings:
         loop meanwhile following the last plan (before the first: the
         planner's LQR at x*); ``"thread"``: the same with the planner in a
         thread, for deployment (the loop never waits for it).
+    constraints : str
+        How the plan keeps its rows: ``"barriers"``, relaxed log barriers
+        alone on every row (the tightened cone, torque and joint limits,
+        ground clearance); ``"multipliers"``, beside them an augmented
+        Lagrangian on the joint limits and the ground clearance whose
+        multipliers are updated at every replan
+        (:mod:`gaitstop.control.multipliers`), so a kinematic row a plan
+        crosses is held more firmly replan by replan.
     """
 
     intervals: tuple = field(default_factory=planner_grid)
@@ -111,11 +122,14 @@ class MPCSettings:
     friction_uncertainty: float = 0.05
     measurement_noise: float = 0.0
     planning: str = "inline"
+    constraints: str = "barriers"
 
     def __post_init__(self):
         check_field_types(self)
         if self.planning not in PLANNING:
             raise SettingError("planning", self.planning, f"choose from {PLANNING}")
+        if self.constraints not in CONSTRAINTS:
+            raise SettingError("constraints", self.constraints, f"choose from {CONSTRAINTS}")
         if not (np.isfinite(self.measurement_noise) and self.measurement_noise >= 0.0):
             raise SettingError(
                 "measurement_noise", self.measurement_noise, "must be finite and >= 0"
@@ -185,6 +199,7 @@ class _Plan:
     xs: np.ndarray
     us: np.ndarray
     gains: np.ndarray
+    multipliers: np.ndarray | None = None
 
     def locate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Interval index and fraction of each time in ``t`` (clamped to the plan)."""
@@ -288,9 +303,23 @@ class MPCController:
         self.margins: ConeMargins = uncertainty_margins(
             biped, settings.mass_uncertainty, settings.friction_uncertainty
         )
+        holding = settings.constraints == "multipliers"
+        twin = SymbolicTwin(biped.pin_model, biped.is_flat_footed) if holding else None
         problem = standing_problem(
-            biped, actuators, self.margins, settings.horizon, self.intervals[-1], settings.weights
+            biped,
+            actuators,
+            self.margins,
+            settings.horizon,
+            self.intervals[-1],
+            settings.weights,
+            twin,
+            multipliers=holding,
         )
+        self.multipliers: RowMultipliers | None = None
+        if holding:
+            pieces = standing_rows(biped, actuators, self.margins, settings.weights, twin)
+            penalty = settings.weights.multiplier_penalty
+            self.multipliers = RowMultipliers(pieces, settings.horizon, penalty)
         self.options = SolverOptions(line_search_steps=LINE_SEARCH_STEPS)
         self.solver = CompiledILQR(problem, self.options)
         self.filter = SafetyFilter(
@@ -310,7 +339,8 @@ class MPCController:
     def _lqr_gain(self, problem) -> np.ndarray:
         """K∞ of the planner's own LQR at (z*, u*), as the policy's ``−K``."""
         u_star = self.biped.equilibrium_input
-        node = problem.node(self.z_star, u_star, self.intervals[-1:])
+        held = np.zeros(problem.np - 1)  # no multiplier holds a row at x*
+        node = problem.node(self.z_star, u_star, np.r_[self.intervals[-1], held])
         A, B = np.array(node[1]), np.array(node[2])
         Q, R = np.array(node[6]), np.array(node[7])
         P = solve_discrete_are(A, B, Q + 1e-9 * np.eye(A.shape[0]), R)
@@ -413,18 +443,39 @@ class MPCController:
         started = time.perf_counter()
         self._startup_left = max(self._startup_left - 1, 0)
         references = self._references(t, z)
+        multipliers = self._shifted_multipliers(t)
+        parameters = self._node_parameters(multipliers)
         schedule = copy.copy(self.schedule)
         best = None
         for reference in references:
             self.schedule = copy.copy(schedule)
-            candidate = (*self._improve(z, reference), self.schedule)
+            candidate = (*self._improve(z, reference, parameters), self.schedule)
             if best is None or candidate[3] < best[3]:
                 best = candidate
         xs, us, gains, cost, self.schedule = best
+        if multipliers is not None and np.isfinite(cost):
+            multipliers = self.multipliers.updated(multipliers, xs, us)
         activation = DDPActivation(
             t, self.settings.iterations, time.perf_counter() - started, "planned", cost
         )
-        return _Plan(t + self.offsets, xs, us, gains), activation
+        return _Plan(t + self.offsets, xs, us, gains, multipliers), activation
+
+    def _shifted_multipliers(self, t: float) -> np.ndarray | None:
+        """The last plan's multipliers at the nodes of a replan at t (None without them)."""
+        if self.multipliers is None:
+            return None
+        plan = self.plan
+        if plan is None or plan.multipliers is None:
+            return self.multipliers.zeros()
+        times = t + self.offsets[:-1]
+        interval, _ = plan.locate(times)
+        return self.multipliers.shifted(plan.multipliers, interval, times >= plan.times[-1])
+
+    def _node_parameters(self, multipliers: np.ndarray | None) -> np.ndarray:
+        """The problem's parameters node by node: h, and the multipliers when there are."""
+        if multipliers is None:
+            return self.parameters
+        return np.hstack([self.parameters, multipliers])
 
     def _plan_beside(self, t: float, z: np.ndarray, due: bool) -> None:
         """Asynchronous planning: adopt a finished plan, and ask for the next one.
@@ -457,7 +508,7 @@ class MPCController:
             self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mpc-planner")
         return self._executor
 
-    def _improve(self, z: np.ndarray, reference: tuple) -> tuple:
+    def _improve(self, z: np.ndarray, reference: tuple, parameters: np.ndarray) -> tuple:
         """``(xs, us, gains, cost)`` after the settings' iterations from ``reference``.
 
         A plan that is not finite falls back to the reference (cost ∞).
@@ -466,7 +517,7 @@ class MPCController:
         cost = np.nan
         for _ in range(self.settings.iterations):
             result = self.solver.iterate(
-                z, xs, us, gains, self.schedule.value, self.parameters, multiple_shooting=True
+                z, xs, us, gains, self.schedule.value, parameters, multiple_shooting=True
             )
             cost = result.cost
             if not result.positive_definite:

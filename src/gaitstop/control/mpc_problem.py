@@ -16,7 +16,10 @@ actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
   linearisation at ``(z*, u*)`` (discrete Riccati equation), so a finite
   horizon inherits the infinite-horizon regulator near x*, its stage cost the
   running cost's quadratic weights (or, with ``terminal_barriers``, the
-  running cost's whole second-order expansion there); plus the barriers.
+  running cost's whole second-order expansion there); plus the barriers;
+- optionally (``multipliers``): an augmented Lagrangian's term on the joint
+  limits and the ground clearance, its multipliers parameters of each node
+  (:mod:`gaitstop.control.multipliers` updates them between replans).
 """
 
 from __future__ import annotations
@@ -28,7 +31,14 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from gaitstop.control.margins import ConeMargins
-from gaitstop.ddp.casadi_problem import CasadiProblem, gauss_newton_cost, scaled_cost, with_barrier
+from gaitstop.ddp.casadi_problem import (
+    CasadiProblem,
+    gauss_newton_cost,
+    multiplier_cost,
+    scaled_cost,
+    with_barrier,
+    with_terms,
+)
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
@@ -76,6 +86,10 @@ class PlannerWeights:
     clearance_relaxation : float
         δ of the clearance rows' barriers (a fraction of the height): small,
         so that a plan through the floor costs far more than any detour.
+    multiplier_penalty : float
+        ρ of the augmented Lagrangian on the joint-limit and clearance rows,
+        per second per unit row² (with ``MPCSettings.constraints="multipliers"``);
+        the multipliers are capped at ρ (the slope of a whole unit's violation).
     """
 
     angle: float = 400.0
@@ -88,6 +102,7 @@ class PlannerWeights:
     clearance: float = 0.05
     clearance_barrier: float = 100.0
     clearance_relaxation: float = 0.01
+    multiplier_penalty: float = 1e4
 
     def __post_init__(self):
         check_field_types(self)
@@ -97,7 +112,7 @@ class PlannerWeights:
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise SettingError(name, value, "a planner weight must be finite and >= 0")
-        for name in ("relaxation", "clearance_relaxation"):
+        for name in ("relaxation", "clearance_relaxation", "multiplier_penalty"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0.0):
                 raise SettingError(name, value, "must be finite and > 0")
@@ -320,6 +335,24 @@ def terminal_factor(
     return np.linalg.cholesky(0.5 * (P + P.T))
 
 
+def held_rows(pieces: StandingRows) -> tuple[ca.SX, ca.SX, np.ndarray]:
+    """The rows the multipliers hold: ``(running, terminal, terminal_index)``.
+
+    The kinematic rows, functions of the configuration alone: the reachable
+    joint limits and the ground clearance of every joint and the tip (at
+    nodes 0..N−1), the clearance at node N, ``running[terminal_index]``. A
+    plan can always keep them given time, unlike the cone's rows, which the
+    actuators' lag can leave out of reach for the first nodes (an augmented
+    Lagrangian on those pushed the commands to their limits and slipped more
+    often: ``scripts/results/planner_routes.md``). The multipliers of
+    :func:`standing_problem` with ``multipliers=True`` follow this order.
+    """
+    running = ca.vertcat(pieces.limit_rows, pieces.clearance_rows)
+    clearance = pieces.clearance_rows.numel()
+    index = running.numel() - clearance + np.arange(clearance)
+    return running, pieces.clearance_rows, index
+
+
 def standing_problem(
     biped: StandingModel,
     actuators: ActuatorModel,
@@ -328,12 +361,20 @@ def standing_problem(
     terminal_interval: float,
     weights: PlannerWeights,
     twin: SymbolicTwin | None = None,
+    multipliers: bool = False,
 ) -> CasadiProblem:
     """The recovery problem to x* over ``horizon`` intervals.
 
-    The problem's one parameter is the length h of each interval (s), given
+    The problem's first parameter is the length h of each interval (s), given
     node by node, so the grid can be fine where the GRF changes fast (the
     first tens of milliseconds) and coarse further out; costs are per second.
+    With ``multipliers`` every node's parameters go on with one multiplier
+    per row of :func:`held_rows` (the terminal node reads those of its rows),
+    and the cost takes the augmented Lagrangian's term
+    (:func:`~gaitstop.ddp.casadi_problem.multiplier_cost`, ρ
+    ``weights.multiplier_penalty``) beside the barriers: the barriers shape
+    the plan inside, the multipliers, updated between replans, hold the
+    joint limits and the ground clearance a plan would cross.
 
     Parameters
     ----------
@@ -348,13 +389,14 @@ def standing_problem(
     weights : PlannerWeights
     twin : SymbolicTwin, optional
         Reuse a built twin.
+    multipliers : bool
+        Whether the rows have multipliers (parameters ``(h, λ)``, else ``h``).
     """
     pieces = standing_rows(biped, actuators, margins, weights, twin)
     z, u, interval, next_state = pieces.z, pieces.u, pieces.interval, pieces.next_state
     z_star = pieces.z_star
     cone_rows = pieces.cone_rows
     cost, centre, clearance = running_cost(pieces, weights)
-    running = scaled_cost(cost, interval)
     factor = terminal_factor(pieces, terminal_interval, weights)
     terminal = gauss_newton_cost(
         [z],
@@ -368,15 +410,24 @@ def standing_problem(
     terminal = with_barrier(
         terminal, [z], clearance[0], terminal_interval * weights.clearance_barrier, *clearance[2:]
     )
+    parameters = interval
+    if multipliers:
+        running_rows, terminal_rows, index = held_rows(pieces)
+        held = ca.SX.sym("multipliers", running_rows.numel())
+        penalty = weights.multiplier_penalty
+        cost = with_terms(cost, multiplier_cost([z, u], running_rows, held, penalty))
+        terminal_term = multiplier_cost([z], terminal_rows, held[index.tolist()], penalty)
+        terminal = with_terms(terminal, scaled_cost(terminal_term, terminal_interval))
+        parameters = ca.vertcat(interval, held)
     return CasadiProblem(
         z,
         u,
         next_state,
-        running,
+        scaled_cost(cost, interval),
         terminal,
         horizon,
         -actuators.torque_limits,
         actuators.torque_limits,
-        parameters=interval,
+        parameters=parameters,
         time_step=terminal_interval,
     )

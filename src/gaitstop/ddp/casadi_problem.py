@@ -125,8 +125,47 @@ def with_barrier(
     centre: np.ndarray | None = None,
 ) -> tuple:
     """A :func:`gauss_newton_cost` result plus ``ρ Σ β(c_j)`` of further rows (their own ρ, δ)."""
+    return with_terms(cost, barrier_cost(variables, rows, weight, relaxation, centre))
+
+
+def multiplier_cost(
+    variables: list[ca.SX], rows: ca.SX, multipliers: ca.SX, penalty: float
+) -> tuple[ca.SX, list[ca.SX], list[list[ca.SX]]]:
+    """The augmented Lagrangian's term ``Σ ψ(c_j, λ_j)`` of rows ``c_j ≥ 0``, with derivatives.
+
+    ``ψ(c, λ) = (max(0, λ − ρ c)² − λ²) / (2ρ)`` (Powell-Hestenes-Rockafellar):
+    its slope in c is ``−max(0, λ − ρ c)``, so a row that a multiplier λ ≥ 0
+    holds is priced by λ at c = 0 and the minimiser keeps it exactly once λ has
+    converged; a row far inside (ρ c > λ) costs nothing. The multipliers are
+    parameters, updated between iterations by :func:`updated_multipliers`.
+    The Hessian is the Gauss-Newton one, ``ρ ∇c ∇cᵀ`` on the rows held.
+    """
+    held = ca.fmax(0.0, multipliers - penalty * rows)
+    active = ca.if_else(held > 0.0, 1.0, 0.0)
+    jacobians = [ca.jacobian(rows, v) for v in variables]
+    gradient = [-ca.mtimes(J.T, held) for J in jacobians]
+    hessian = [
+        [penalty * ca.mtimes(Ja.T, ca.mtimes(ca.diag(active), Jb)) for Jb in jacobians]
+        for Ja in jacobians
+    ]
+    return ca.sum1(held**2 - multipliers**2) / (2.0 * penalty), gradient, hessian
+
+
+def updated_multipliers(
+    multipliers: np.ndarray, rows: np.ndarray, penalty: float, ceiling: float
+) -> np.ndarray:
+    """The first-order update ``λ ← min(max(0, λ − ρ c), λ_max)`` of :func:`multiplier_cost`.
+
+    The ceiling keeps a row no plan can keep (one the current state already
+    breaks) from growing a multiplier without bound.
+    """
+    return np.clip(multipliers - penalty * rows, 0.0, ceiling)
+
+
+def with_terms(cost: tuple, term: tuple) -> tuple:
+    """The sum of two :func:`gauss_newton_cost`-like results in the same variables."""
     value, gradient, hessian = cost
-    extra, extra_gradient, extra_hessian = barrier_cost(variables, rows, weight, relaxation, centre)
+    extra, extra_gradient, extra_hessian = term
     return (
         value + extra,
         [g + e for g, e in zip(gradient, extra_gradient)],
