@@ -110,7 +110,11 @@ class MPCSettings:
         Lagrangian on the joint limits and the ground clearance whose
         multipliers are updated at every replan
         (:mod:`gaitstop.control.multipliers`), so a kinematic row a plan
-        crosses is held more firmly replan by replan.
+        crosses is held more firmly replan by replan. Measured on RABBIT's
+        basin with nudged twins it recovers no more than the barriers
+        (297 against 304 of 393 runs, ground strikes 41 against 43:
+        ``scripts/results/planner_variants_rabbit.md``), so it is not the
+        default.
     """
 
     intervals: tuple = field(default_factory=planner_grid)

@@ -267,6 +267,14 @@ EXPERIMENTS = (
         needs=("sweep_rabbit", "oracle_strength_rabbit"),
     ),
     Experiment(
+        "MPC planner variants on the whole basin, each state with nudged twins",
+        "planner_variants.py",
+        ("--workers", "2", "--nudges", "2"),
+        "planner_variants_rabbit.md",
+        ("--workers", "1", "--nudges", "0", "--limit", "1"),
+        needs=("sweep_rabbit", "oracle_strength_rabbit"),
+    ),
+    Experiment(
         "Standing-model call times",
         "bench_model.py",
         ("--blocks", "30", "--calls", "200"),
