@@ -26,6 +26,7 @@ from gaitstop.recovery.stabilize import CONTROLLERS, stabilize
 from gaitstop.sim.simulate import PLANTS
 from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, INITIAL_TORQUES
 from gaitstop.sweep.states import FAMILIES, LIBRARY_PUSHES
+from gaitstop.termination.stop_table import POINTS as STOP_TABLE_POINTS
 
 
 class DefaultsFormatter(argparse.HelpFormatter):
@@ -241,6 +242,7 @@ def _terminate_command(arguments: argparse.Namespace) -> int:
         walk_steps=arguments.walk_steps,
         standing_duration=arguments.standing_duration,
         stop_on_convergence=arguments.stop_on_convergence,
+        table=_cached_table(arguments.robot) if arguments.stop_table else None,
     )
     print(result.summary())
     paths = write_termination_report(result, Path(arguments.out), camera=arguments.camera)
@@ -248,6 +250,21 @@ def _terminate_command(arguments: argparse.Namespace) -> int:
     if arguments.video is not None:
         _record_video(arguments, Path(arguments.out) / "animation.html")
     return 0
+
+
+def _cached_table(walker_name: str):
+    """The walker's cached stop table, or a SettingError naming the command that builds it."""
+    from gaitstop.termination.stop_table import cached_stop_table
+    from gaitstop.walking import load_walker
+
+    table = cached_stop_table(load_walker(walker_name))
+    if table is None:
+        raise SettingError(
+            "--stop-table",
+            walker_name,
+            f"no cached stop table: build it with `gaitstop library build --walker {walker_name}`",
+        )
+    return table
 
 
 def _view_command(arguments: argparse.Namespace) -> int:
@@ -340,10 +357,45 @@ def _cache_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
+def _stop_table_command(arguments: argparse.Namespace) -> int:
+    from gaitstop.termination.stop_table import (
+        build_stop_table,
+        cached_stop_table,
+        stop_table_path,
+    )
+    from gaitstop.walking import load_walker
+
+    walker = load_walker(arguments.walker)
+    cached = cached_stop_table(walker, points=arguments.points)
+    if arguments.action == "info":
+        found = "none" if cached is None else _table_summary(cached)
+        print(f"{walker.name}'s stop table ({arguments.points} times per step): {found}")
+        return 0
+    started = time.perf_counter()
+    table = build_stop_table(
+        walker,
+        points=arguments.points,
+        workers=arguments.workers,
+        progress=not arguments.no_progress,
+    )
+    path = table.save(stop_table_path(walker, table.fingerprint))
+    wall = time.perf_counter() - started
+    print(f"{_table_summary(table)} in {wall:.0f} s: {path}")
+    return 0
+
+
+def _table_summary(table) -> str:
+    usable = sum(entry.usable for entry in table.entries)
+    speeds = ", ".join(f"{speed:g}" for speed in table.speeds())
+    return f"{usable} of {len(table.entries)} stops usable (gaits {speeds} m/s)"
+
+
 def _library_command(arguments: argparse.Namespace) -> int:
     from gaitstop.oracle.library import build_library, cached_library, library_path
     from gaitstop.sweep.states import library_states
 
+    if arguments.walker is not None:
+        return _stop_table_command(arguments)
     biped = _load(arguments)
     path = library_path(biped)
     if arguments.action == "info":
@@ -590,6 +642,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--stop-on-convergence", action="store_true", help="end once ||x - x*|| < 1e-2"
     )
     _add_viewer_arguments(stop)
+    stop.add_argument(
+        "--stop-table",
+        action="store_true",
+        help="answer the stop command from the walker's cached stop table (a lookup)",
+    )
     stop.add_argument("--out", default="out/terminate", help="output directory")
     stop.set_defaults(run=_terminate_command)
 
@@ -638,6 +695,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     library.add_argument(
         "--seed", type=int, default=1, help="of the states (the sweeps' are seed 0: unseen)"
+    )
+    library.add_argument(
+        "--walker",
+        help="a walker (rabbit5, or a walker URDF): its stop table instead of a robot's library",
+    )
+    library.add_argument(
+        "--points", type=int, default=STOP_TABLE_POINTS, help="a stop table's times per step"
     )
     library.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes")
     library.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -1,10 +1,12 @@
-"""Gait termination: the stopping step (eq. 38), the too-late rule, terminate() on both plants."""
+"""Gait termination: the stopping step (eq. 38), the too-late rule, terminate() on both plants,
+a stop answered from the stop table."""
 
 import numpy as np
 import pytest
 
 import gaitstop
 from gaitstop.errors import RobotDescriptionError, SettingError, StepFailureError
+from gaitstop.termination.stop_table import StopTable, orbit, stop_entry
 from gaitstop.termination.stopping_impact import StoppingImpact
 from gaitstop.termination.stopping_step import StoppingPlanner
 from gaitstop.walking import HZDController, load_gait, load_walker, simulate_step
@@ -236,3 +238,42 @@ def test_the_robot_argument_is_read_and_parsed_once(monkeypatch):
     with pytest.raises(SettingError, match="speed"):  # after the robot is loaded, before walking
         gaitstop.walk_to_stop("rabbit5", speed=0.5)
     assert len(calls) == 1
+
+
+@pytest.fixture(scope="module")
+def quarter_table(walker, planner):
+    """A table of the 0.4 m/s gait with one stop, a quarter into the step, solved as built."""
+    rows = orbit(walker, 0.4, 4, 1e-3)
+    return StopTable("rabbit5", "test", 1e-3, (stop_entry(planner, *rows[1]),))
+
+
+def test_a_stop_command_is_answered_from_the_table_on_the_tabulated_state(
+    walker, quarter_table, monkeypatch
+):
+    """Nothing is solved: the walker walks on to the tabulated time and stops from the very
+    state the table's stop was planned from (the orbit is periodic)."""
+    entry = quarter_table.entries[0]
+    assert entry.usable and 0.2 < entry.phase < 0.3
+    monkeypatch.setattr(StoppingPlanner, "__init__", lambda *a: pytest.fail("built a planner"))
+    duration = load_gait(0.4).properties["step_duration"]
+    command = duration + 0.5 * entry.elapsed  # in the second step, before the table's time
+    record = gaitstop.walk_to_stop(walker, 0.4, command, table=quarter_table)
+    kinds = [kind for _, kind, _ in record.events]
+    assert kinds == [
+        "impact",
+        "stop command",
+        "table stop",
+        "standing plan",
+        "touchdown",
+        "hand-over",
+    ]
+    stop_time = record.events[2][0]
+    assert stop_time == pytest.approx(record.impacts[0][0] + entry.elapsed)
+    assert record.plan is entry.plan and record.standing_plan is entry.standing_plan
+    walked = record.state[record.time < stop_time][-1]
+    assert np.linalg.norm(walked - entry.state) < 0.05  # the last walking sample, 1 ms before
+    np.testing.assert_allclose(record.state[record.phase == "stop step"][0], entry.state, atol=1e-6)
+    # a command after the step's last tabulated stop: the next step's first
+    late = gaitstop.walk_to_stop(walker, 0.4, duration + 1.5 * entry.elapsed, table=quarter_table)
+    assert late.extra_steps == 1 and late.plan is entry.plan
+    assert "no stop later in this step" in dict((k, d) for _, k, d in late.events)["extra step"]

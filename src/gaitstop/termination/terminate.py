@@ -43,8 +43,10 @@ from gaitstop.recovery.factory import CONTROLLERS
 from gaitstop.recovery.stabilize import stabilize
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.sim.simulate import PLANTS
+from gaitstop.termination.legs_together import LegsTogether
 from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco, with_mujoco_handover
 from gaitstop.termination.result import StopRecord, TerminationResult
+from gaitstop.termination.stop_table import StopTable
 from gaitstop.termination.stopping_impact import StoppingImpact
 from gaitstop.termination.stopping_step import StoppingPlanner
 from gaitstop.walking.hzd.controller import HZDController
@@ -209,6 +211,7 @@ def walk_to_stop(
     planner: StoppingPlanner | None = None,
     time_step: float = 1e-3,
     plan_standing: bool = True,
+    table: StopTable | None = None,
 ) -> StopRecord:
     """Walk, and stop at ``stop_at``: :func:`terminate` up to the hand-over.
 
@@ -216,7 +219,11 @@ def walk_to_stop(
     with ``plan_standing`` the standing recovery is planned at the stop
     command too, from the stopping step's predicted hand-over (the oracle's
     collocation in the MPC's own tightened cone, :func:`~gaitstop.oracle.library.mpc_plan_settings`:
-    ``StopRecord.standing_plan``, the MPC's start plan).
+    ``StopRecord.standing_plan``, the MPC's start plan). With a ``table`` of
+    the walker's gait (:mod:`gaitstop.termination.stop_table`) the command is
+    answered from it: the walker walks on to the table's next usable stop in
+    this step (or the next step's first) and stops from there with the
+    tabulated stopping step and standing plan; nothing is solved then.
 
     Returns
     -------
@@ -228,7 +235,6 @@ def walk_to_stop(
     speeds = sorted(builtin_gaits(walker.name))
     gait = load_gait(_gait_speed(walker.name, speed), walker.name)
     walking_speed = gait.target_speed
-    planner = StoppingPlanner(walker, biped) if planner is None else planner
     impact_map = ImpactMap(walker)
     timeline = _Timeline(walker)
     n = walker.n_links
@@ -261,7 +267,31 @@ def walk_to_stop(
     standing_settings = mpc_plan_settings(biped) if plan_standing else None
     plan_time, extra, rejected = command_time, 0, []
     at_step_start = command_time == start
-    while True:
+    tabulated = None
+    if table is not None and table.has_gait(walking_speed):
+        tabulated = table.next_stop(walking_speed, command_time - start)
+        if tabulated is None and max_extra_steps > 0:  # none left in this step: walk it out
+            timeline.events.append(
+                (command_time, "extra step", "the stop table has no stop later in this step")
+            )
+            timeline.record(start, step, WALK, since=command_time)
+            start += step.duration
+            timeline.walking_impact(start, step.impact)
+            x_c, plan_time, extra, at_step_start = step.impact.state, start, 1, True
+            walking = _walking_controller(walker, gait, x_c)
+            step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
+            step_gaits.append(gait)
+            tabulated = table.next_stop(walking_speed, 0.0)
+    if tabulated is not None:
+        stop_time = start + tabulated.elapsed
+        timeline.record(start, step, WALK, since=plan_time, until=stop_time)
+        x_c, plan_time = _state_at(walking, step, tabulated.elapsed), stop_time
+        plan, standing_plan = tabulated.plan, tabulated.standing_plan
+        timeline.events.append(
+            (stop_time, "table stop", f"the stop table's stop at s = {tabulated.phase:.3f}")
+        )
+    planner = StoppingPlanner(walker, biped) if planner is None and not tabulated else planner
+    while tabulated is None:
         plan = planner.plan(x_c, walking.constraints)
         last_chance = extra == max_extra_steps
         standing_plan, reason = None, f"no stopping step ({plan.status})"
@@ -302,7 +332,8 @@ def walk_to_stop(
                 plan_time,
                 "standing plan",
                 f"from the predicted hand-over: {standing_plan.reason} "
-                f"in {standing_plan.solve_time:.2f} s",
+                f"in {standing_plan.solve_time:.2f} s"
+                + (" (ahead, in the stop table)" if tabulated else ""),
             )
         )
     stopping = simulate_step(
@@ -315,7 +346,7 @@ def walk_to_stop(
     touchdown_time = plan_time + stopping.duration
     touchdown = stopping.impact
     timeline.impacts.append((touchdown_time, touchdown))
-    legs = planner.legs
+    legs = LegsTogether(walker, biped) if planner is None else planner.legs
     mismatch = legs.mismatch(stopping.states[-1])
     timeline.events.append(
         (
@@ -371,6 +402,7 @@ def terminate(
     stop_on_convergence: bool = False,
     planner: StoppingPlanner | None = None,
     time_step: float = 1e-3,
+    table: StopTable | None = None,
 ) -> TerminationResult:
     """Walk, stop at ``stop_at`` and stand: the whole gait termination.
 
@@ -417,6 +449,11 @@ def terminate(
         Reuse a built planner (building it compiles the NLP).
     time_step : float
         RK4 step of the walking and stopping steps, s.
+    table : StopTable, optional
+        The walker's stop table (:func:`~gaitstop.termination.stop_table.cached_stop_table`,
+        built by ``gaitstop library build --walker``): the stop command is
+        answered by a lookup, the walker stopping at the table's next usable
+        time, instead of solving the stopping step and the standing plan there.
 
     Returns
     -------
@@ -450,6 +487,7 @@ def terminate(
         max_extra_steps=max_extra_steps,
         planner=planner,
         time_step=time_step,
+        table=table,
     )
     if plant == "mujoco":
         try:
