@@ -35,8 +35,8 @@ def test_the_next_stop_is_the_first_usable_entry_at_or_after_the_command():
     table = StopTable("rabbit5", "test", 1e-3, entries)
     assert table.next_stop(SPEED, 0.0).elapsed == 0.0
     assert table.next_stop(SPEED, 0.05).elapsed == 0.2  # 0.1 has no standing plan
-    assert table.next_stop(SPEED, 0.2004).elapsed == 0.2  # within half a time step
-    assert table.next_stop(SPEED, 0.21) is None  # 0.3 has no stopping step
+    assert table.next_stop(SPEED, 0.2).elapsed == 0.2
+    assert table.next_stop(SPEED, 0.2001) is None  # never before the command; 0.3: no step
     assert table.next_stop(0.6, 0.0) is None and not table.has_gait(0.6)
     assert table.has_gait(SPEED + 1e-9) and table.speeds() == [SPEED]
 

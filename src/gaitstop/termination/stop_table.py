@@ -46,6 +46,8 @@ POINTS = 20
 """Default number of tabulated times per step (the step's start included)."""
 SPEED_MATCH = 1e-6
 """m/s within which a gait's speed is a tabulated one."""
+TIME_MATCH = 1e-9
+"""s by which a tabulated stop may precede the command (rounding only: never before it)."""
 
 
 @dataclass(frozen=True)
@@ -112,7 +114,8 @@ class StopTable:
         return any(abs(entry.speed - speed) < SPEED_MATCH for entry in self.entries)
 
     def next_stop(self, speed: float, elapsed: float) -> StopEntry | None:
-        """The first usable entry of the gait at or after ``elapsed`` s into the step, or None.
+        """The first usable entry of the gait at or after ``elapsed`` s into the step, or None
+        (never one before the command: the walker cannot stop in its past).
 
         Parameters
         ----------
@@ -125,7 +128,7 @@ class StopTable:
             entry
             for entry in self.entries
             if abs(entry.speed - speed) < SPEED_MATCH
-            and entry.elapsed >= elapsed - 0.5 * self.time_step
+            and entry.elapsed >= elapsed - TIME_MATCH
             and entry.usable
         ]
         return min(later, key=lambda entry: entry.elapsed) if later else None
