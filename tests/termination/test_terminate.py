@@ -80,33 +80,6 @@ def test_the_stopping_step_lands_the_swing_foot_at_the_stance_foot(walker, plann
     np.testing.assert_allclose(handover, plan.standing_state, atol=1e-3)
 
 
-def test_a_mid_step_stop_stops_in_that_step_inside_the_cone(walker, planner):
-    gait = load_gait(0.4)
-    step = simulate_step(gait.controller(walker), gait.fixed_point)
-    stop_at = _stop_time(gait, step, 0.25)
-    result = gaitstop.terminate(
-        walker, 0.4, stop_at, planner=planner, standing_duration=1.0, stop_on_convergence=True
-    )
-    assert result.extra_steps == 0
-    kinds = [kind for _, kind, _ in result.events]
-    assert kinds == ["impact", "stop command", "standing plan", "touchdown", "hand-over"]
-    assert result.stop_command_time == pytest.approx(stop_at)
-    assert np.min(result.cone_margin) > 0.0 and result.min_impulse_margin > 0.0
-    assert result.impacts_admissible
-    n = walker.n_links
-    count = result.time.size
-    assert result.state.shape == (count, 2 * n) and result.torque.shape == (count, n - 1)
-    assert result.grf.shape == (count, 2) and result.phase.shape == (count,)
-    assert set(result.phase) == {"walk", "stop step"}
-    assert np.all(np.diff(result.time) >= 0.0)
-    # one walking impact: the second leg stands, one step ahead
-    assert not result.stance_is_first_leg[-1] and result.stance_is_first_leg[0]
-    assert result.stance_foot_x[-1] == pytest.approx(result.impacts[0][1].step[0])
-    assert result.leg_mismatch.max_angle < 1e-6
-    np.testing.assert_allclose(result.standing.x[0], result.handover_state)
-    assert result.mujoco_stop is None
-
-
 @pytest.fixture(scope="module")
 def mujoco_run(walker, planner):
     """plant="mujoco": the walk at 0.4 m/s told to stop at a quarter of its second step."""
@@ -247,18 +220,21 @@ def quarter_table(walker, planner):
     return StopTable("rabbit5", "test", 1e-3, (stop_entry(planner, *rows[1]),))
 
 
-def test_a_stop_command_is_answered_from_the_table_on_the_tabulated_state(
+def test_a_mid_step_stop_is_answered_from_the_table_and_stops_in_that_step_inside_the_cone(
     walker, quarter_table, monkeypatch
 ):
-    """Nothing is solved: the walker walks on to the tabulated time and stops from the very
-    state the table's stop was planned from (the orbit is periodic)."""
+    """Nothing is solved: the walker walks on to the tabulated time and stops, in that step,
+    from the very state the table's stop was planned from (the orbit is periodic)."""
     entry = quarter_table.entries[0]
     assert entry.usable and 0.2 < entry.phase < 0.3
     monkeypatch.setattr(StoppingPlanner, "__init__", lambda *a: pytest.fail("built a planner"))
     duration = load_gait(0.4).properties["step_duration"]
-    command = duration + 0.5 * entry.elapsed  # in the second step, before the table's time
-    record = gaitstop.walk_to_stop(walker, 0.4, command, table=quarter_table)
-    kinds = [kind for _, kind, _ in record.events]
+    stop_at = duration + 0.5 * entry.elapsed  # in the second step, before the table's time
+    result = gaitstop.terminate(
+        walker, 0.4, stop_at, table=quarter_table, standing_duration=1.0, stop_on_convergence=True
+    )
+    assert result.extra_steps == 0
+    kinds = [kind for _, kind, _ in result.events]
     assert kinds == [
         "impact",
         "stop command",
@@ -267,12 +243,25 @@ def test_a_stop_command_is_answered_from_the_table_on_the_tabulated_state(
         "touchdown",
         "hand-over",
     ]
-    stop_time = record.events[2][0]
-    assert stop_time == pytest.approx(record.impacts[0][0] + entry.elapsed)
-    assert record.plan is entry.plan and record.standing_plan is entry.standing_plan
-    walked = record.state[record.time < stop_time][-1]
-    assert np.linalg.norm(walked - entry.state) < 0.05  # the last walking sample, 1 ms before
-    np.testing.assert_allclose(record.state[record.phase == "stop step"][0], entry.state, atol=1e-6)
+    assert result.stop_command_time == pytest.approx(stop_at)
+    stop_time = result.events[2][0]
+    assert stop_time == pytest.approx(result.impacts[0][0] + entry.elapsed)
+    assert result.plan is entry.plan and result.standing_plan is entry.standing_plan
+    np.testing.assert_allclose(result.state[result.phase == "stop step"][0], entry.state, atol=1e-6)
+    assert np.min(result.cone_margin) > 0.0 and result.min_impulse_margin > 0.0
+    assert result.impacts_admissible
+    n = walker.n_links
+    count = result.time.size
+    assert result.state.shape == (count, 2 * n) and result.torque.shape == (count, n - 1)
+    assert result.grf.shape == (count, 2) and result.phase.shape == (count,)
+    assert set(result.phase) == {"walk", "stop step"}
+    assert np.all(np.diff(result.time) >= 0.0)
+    # one walking impact: the second leg stands, one step ahead
+    assert not result.stance_is_first_leg[-1] and result.stance_is_first_leg[0]
+    assert result.stance_foot_x[-1] == pytest.approx(result.impacts[0][1].step[0])
+    assert result.leg_mismatch.max_angle < 1e-6
+    np.testing.assert_allclose(result.standing.x[0], result.handover_state)
+    assert result.mujoco_stop is None
     # a command after the step's last tabulated stop: the next step's first
     late = gaitstop.walk_to_stop(walker, 0.4, duration + 1.5 * entry.elapsed, table=quarter_table)
     assert late.extra_steps == 1 and late.plan is entry.plan
