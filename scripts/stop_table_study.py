@@ -10,8 +10,9 @@ folder (the user's cache is left alone), and measures:
   standing plan from its hand-over) and where in the step they lie;
 - the lookup that answers a stop command (:meth:`StopTable.next_stop`),
   timed over 100 000 commands at random times of a step: median and p99.9;
-- ``terminate(..., table=...)`` for stop commands at ``--commands`` evenly
-  spread times of the walk's second step of every gait (pinned walker, the
+- ``terminate(..., table=...)`` for ``--commands`` stop commands spread over
+  the walk's second step of every gait (one at a seeded random time in each
+  of as many equal parts) (pinned walker, the
   MPC standing up to 10 s): answered from the table or not (with no usable
   stop in this step or at the next step's first, the walker solves as
   without a table), upright or not, the extra steps, the delay from the
@@ -81,6 +82,13 @@ def run_command(job: tuple[str, float, float]) -> dict:
         wall_s=round(time.perf_counter() - started, 1),
     )
     return row
+
+
+def command_fractions(count: int) -> np.ndarray:
+    """Fractions of a step for ``count`` stop commands: one at a seeded random time in each of
+    ``count`` equal parts of the step (not on the table's grid, as a user's command is not)."""
+    rng = np.random.default_rng(1)
+    return (np.arange(count) + rng.uniform(size=count)) / count
 
 
 def lookup_times(table: StopTable) -> np.ndarray:
@@ -165,7 +173,7 @@ def main() -> None:
         path = table.save(Path(scratch) / "stop_table.pkl")
         size = path.stat().st_size
         lookups = lookup_times(table)
-        fractions = (np.arange(arguments.commands) + 0.5) / arguments.commands
+        fractions = command_fractions(arguments.commands)
         jobs = [(str(path), s, float(f)) for s in table.speeds() for f in fractions]
         with ProcessPoolExecutor(arguments.workers) as pool:
             rows = list(pool.map(run_command, jobs))
