@@ -181,7 +181,8 @@ class MPCSettings:
         On a flat foot the terminal LQR prices the barriers too
         (``terminal_barriers``): the ankle's torque moves the centre of
         pressure, and a terminal cost that leaves τ free lets a plan end with
-        the pressure at an edge (``scripts/results/robots_humanoids.md``).
+        the pressure at an edge (``scripts/results/robots.md``; without it 2 of the
+        5 goal humanoids recover the standard push, with it 4).
         """
         rate = speed_ratio(biped)
         planning = planning_ratio(biped, actuator_bandwidth)
