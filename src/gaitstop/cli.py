@@ -233,8 +233,11 @@ def _terminate_command(arguments: argparse.Namespace) -> int:
         + " ...",
         flush=True,
     )
+    walker, table = arguments.robot, None
+    if arguments.stop_table:  # the walker parsed once, for the table and the walk
+        walker, table = _cached_table(arguments.robot)
     result = terminate(
-        arguments.robot,
+        walker,
         arguments.speed,
         arguments.stop_at,
         controller=arguments.controller,
@@ -242,7 +245,7 @@ def _terminate_command(arguments: argparse.Namespace) -> int:
         walk_steps=arguments.walk_steps,
         standing_duration=arguments.standing_duration,
         stop_on_convergence=arguments.stop_on_convergence,
-        table=_cached_table(arguments.robot) if arguments.stop_table else None,
+        table=table,
     )
     print(result.summary())
     paths = write_termination_report(result, Path(arguments.out), camera=arguments.camera)
@@ -252,19 +255,20 @@ def _terminate_command(arguments: argparse.Namespace) -> int:
     return 0
 
 
-def _cached_table(walker_name: str):
-    """The walker's cached stop table, or a SettingError naming the command that builds it."""
+def _cached_table(walker_name: str) -> tuple:
+    """The walker and its cached stop table, or a SettingError naming the command that builds it."""
     from gaitstop.termination.stop_table import cached_stop_table
     from gaitstop.walking import load_walker
 
-    table = cached_stop_table(load_walker(walker_name))
+    walker = load_walker(walker_name)
+    table = cached_stop_table(walker)
     if table is None:
         raise SettingError(
             "--stop-table",
             walker_name,
             f"no cached stop table: build it with `gaitstop library build --walker {walker_name}`",
         )
-    return table
+    return walker, table
 
 
 def _view_command(arguments: argparse.Namespace) -> int:
