@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitstop.atomic_files import write_atomically
 from gaitstop.codegen import cache_directory
 from gaitstop.control.margins import uncertainty_margins
 from gaitstop.control.mpc import MPCSettings
@@ -32,6 +33,7 @@ from gaitstop.errors import SettingError, StateError
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.time_scale import time_scale
 from gaitstop.oracle.collocation import OracleSettings, recoverability
+from gaitstop.parallel import map_ahead
 
 FORMAT = 1
 """Version of the file layout (part of the fingerprint)."""
@@ -154,11 +156,7 @@ class RecoveryLibrary:
             "format": FORMAT,
         }
         arrays["header"] = np.asarray(json.dumps(header))
-        partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
-        with open(partial, "wb") as stream:
-            np.savez_compressed(stream, **arrays)
-        os.replace(partial, path)
-        return path
+        return write_atomically(path, lambda stream: np.savez_compressed(stream, **arrays))
 
     @classmethod
     def load(cls, path: Path) -> RecoveryLibrary:
@@ -278,37 +276,12 @@ def build_library(
     SettingError
         ``workers`` below 1, or no states.
     """
-    from tqdm import tqdm
-
     settings = settings or mpc_plan_settings(biped)
     states = [np.asarray(x, dtype=float) for x in states]
     if not states:
         raise SettingError("states", 0, "a library needs at least one state")
-    if not (isinstance(workers, (int, np.integer)) and workers >= 1):
-        raise SettingError("workers", workers, "a whole number >= 1")
-    plans: list = [None] * len(states)
-    with tqdm(total=len(states), unit="state", disable=not progress) as bar:
-        if workers == 1:
-            for index, x0 in enumerate(states):
-                plans[index] = _verdict(biped, x0, settings)
-                bar.update(1)
-        else:
-            from distributed import Client, LocalCluster, as_completed
-
-            with (
-                LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-                ) as cluster,
-                Client(cluster) as client,
-            ):
-                shared = client.scatter(biped, broadcast=True)
-                futures = {
-                    client.submit(_verdict, shared, x0, settings, pure=False): index
-                    for index, x0 in enumerate(states)
-                }
-                for future in as_completed(futures):
-                    plans[futures[future]] = future.result()
-                    bar.update(1)
+    jobs = [(x0, settings) for x0 in states]
+    plans = map_ahead(_verdict, biped, jobs, workers=workers, progress=progress, unit="state")
     kept = [index for index, plan in enumerate(plans) if plan is not None]
     return RecoveryLibrary(
         biped.name,

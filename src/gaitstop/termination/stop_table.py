@@ -27,11 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitstop.atomic_files import write_atomically
 from gaitstop.codegen import cache_directory
 from gaitstop.errors import SettingError
 from gaitstop.oracle import recoverability
 from gaitstop.oracle.collocation import OracleVerdict
 from gaitstop.oracle.library import LIBRARIES_VARIABLE, model_fingerprint, mpc_plan_settings
+from gaitstop.parallel import map_ahead
 from gaitstop.termination.stopping_step import StoppingPlan, StoppingPlanner, StoppingSpec
 from gaitstop.walking.hzd.controller import HZDController
 from gaitstop.walking.hzd.gait import builtin_gaits, load_gait
@@ -135,11 +137,8 @@ class StopTable:
 
     def save(self, path: Path) -> Path:
         """Write the table to ``path`` atomically; returns the path."""
-        path = Path(path)
-        partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
-        partial.write_bytes(pickle.dumps({"format": FORMAT, "table": self}))
-        os.replace(partial, path)
-        return path
+        content = pickle.dumps({"format": FORMAT, "table": self})
+        return write_atomically(path, lambda stream: stream.write(content))
 
     @classmethod
     def load(cls, path: Path) -> StopTable:
@@ -305,40 +304,17 @@ def build_stop_table(
     SettingError
         A speed without a built-in gait, ``points`` or ``workers`` below 1.
     """
-    from tqdm import tqdm
-
     spec = spec or StoppingSpec()
     known = sorted(builtin_gaits(walker.name))
     speeds = tuple(known) if speeds is None else tuple(float(s) for s in speeds)
     unknown = [s for s in speeds if min(abs(s - k) for k in known) > 1e-9]
     if unknown or not speeds:
         raise SettingError("speeds", speeds, f"built-in gait speeds of {walker.name!r}: {known}")
-    for name, value in (("points", points), ("workers", workers)):
-        if not (isinstance(value, int | np.integer) and value >= 1):
-            raise SettingError(name, value, "a whole number >= 1")
-    jobs = [row for speed in speeds for row in orbit(walker, speed, points, time_step)]
-    entries: list = [None] * len(jobs)
-    with tqdm(total=len(jobs), unit="stop", disable=not progress) as bar:
-        if workers == 1:
-            for index, job in enumerate(jobs):
-                entries[index] = _worker_entry(walker, spec, *job)
-                bar.update(1)
-        else:
-            from distributed import Client, LocalCluster, as_completed
-
-            with (
-                LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-                ) as cluster,
-                Client(cluster) as client,
-            ):
-                shared = client.scatter(walker, broadcast=True)
-                futures = {
-                    client.submit(_worker_entry, shared, spec, *job, pure=False): index
-                    for index, job in enumerate(jobs)
-                }
-                for future in as_completed(futures):
-                    entries[futures[future]] = future.result()
-                    bar.update(1)
+    if not (isinstance(points, int | np.integer) and points >= 1):
+        raise SettingError("points", points, "a whole number >= 1")
+    jobs = [(spec, *row) for speed in speeds for row in orbit(walker, speed, points, time_step)]
+    entries = map_ahead(
+        _worker_entry, walker, jobs, workers=workers, progress=progress, unit="stop"
+    )
     fingerprint = table_fingerprint(walker, speeds, points, time_step, spec)
     return StopTable(walker.name, fingerprint, float(time_step), tuple(entries))
