@@ -52,7 +52,7 @@ from gaitstop.oracle.library import cached_library, mpc_plan_settings
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
 from gaitstop.studies.results import results_directory
-from gaitstop.sweep import ORACLE, nominal_start, read_table
+from gaitstop.sweep import ORACLE, evenly_spaced, nominal_start, read_table
 from gaitstop.sweep.states import post_impact_state
 
 RESULTS = results_directory(__file__)
@@ -95,13 +95,6 @@ def hard_states() -> tuple[list[tuple[float, int]], list[tuple[float, int]]]:
         if r["outcome"] == "recoverable"
     )
     return [s for s in missed if s not in won], [s for s in found if s not in won]
-
-
-def evenly_spaced(states: list, limit: int | None) -> list:
-    """``limit`` of the states spread evenly over the sorted list (every level kept), or all."""
-    if limit is None or limit >= len(states):
-        return states
-    return [states[i * len(states) // limit] for i in range(limit)]
 
 
 def _outcome(result) -> str:

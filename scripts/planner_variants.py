@@ -33,7 +33,7 @@ from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
 from gaitstop.studies.results import results_directory
-from gaitstop.sweep import read_table
+from gaitstop.sweep import evenly_spaced, read_table
 from gaitstop.sweep.states import NUDGE, post_impact_state
 
 RESULTS = results_directory(__file__)
@@ -60,13 +60,6 @@ def basin_states() -> list[tuple[float, int]]:
         and r["outcome"] == "recoverable"
     }
     return sorted(found)
-
-
-def evenly_spaced(states: list, limit: int | None) -> list:
-    """``limit`` of the states spread evenly over the sorted list, or all."""
-    if limit is None or limit >= len(states):
-        return states
-    return [states[i * len(states) // limit] for i in range(limit)]
 
 
 def twin(x0: np.ndarray, state: tuple[float, int], nudge: int) -> np.ndarray:

@@ -138,3 +138,13 @@ def nominal_start(row: dict) -> bool:
         and row["perturbation"] == "nominal"
         and row["initial_torque"] == "zero"
     )
+
+
+def evenly_spaced(states: list, limit: int | None) -> list:
+    """``limit`` of the states spread evenly over the sorted list (every level kept), or all.
+
+    How a study runs a quick subset of a committed table's states, none chosen by hand.
+    """
+    if limit is None or limit >= len(states):
+        return states
+    return [states[i * len(states) // limit] for i in range(limit)]
