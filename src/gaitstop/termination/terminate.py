@@ -267,20 +267,24 @@ def walk_to_stop(
     standing_settings = mpc_plan_settings(biped) if plan_standing else None
     plan_time, extra, rejected = command_time, 0, []
     at_step_start = command_time == start
+
+    def extra_step(detail: str) -> None:
+        """Walk the step out from plan_time; the gait's next step starts, nothing planned yet."""
+        nonlocal start, step, walking, x_c, plan_time, extra, at_step_start
+        timeline.events.append((plan_time, "extra step", detail))
+        timeline.record(start, step, WALK, since=plan_time)
+        start += step.duration
+        timeline.walking_impact(start, step.impact)
+        x_c, plan_time, extra, at_step_start = step.impact.state, start, extra + 1, True
+        walking = _walking_controller(walker, gait, x_c)
+        step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
+        step_gaits.append(gait)
+
     tabulated = None
     if table is not None and table.has_gait(walking_speed):
         tabulated = table.next_stop(walking_speed, command_time - start)
         if tabulated is None and max_extra_steps > 0:  # none left in this step: walk it out
-            timeline.events.append(
-                (command_time, "extra step", "the stop table has no stop later in this step")
-            )
-            timeline.record(start, step, WALK, since=command_time)
-            start += step.duration
-            timeline.walking_impact(start, step.impact)
-            x_c, plan_time, extra, at_step_start = step.impact.state, start, 1, True
-            walking = _walking_controller(walker, gait, x_c)
-            step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
-            step_gaits.append(gait)
+            extra_step("the stop table has no stop later in this step")
             tabulated = table.next_stop(walking_speed, 0.0)
     if tabulated is not None:
         stop_time = start + tabulated.elapsed
@@ -317,14 +321,7 @@ def walk_to_stop(
             step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
             step_gaits[-1], gait = blend, target
             detail += f", towards the slower gait ({gait.target_speed} m/s)"
-        timeline.events.append((plan_time, "extra step", detail))
-        timeline.record(start, step, WALK, since=plan_time)
-        start += step.duration
-        timeline.walking_impact(start, step.impact)
-        x_c, plan_time, extra, at_step_start = step.impact.state, start, extra + 1, True
-        walking = _walking_controller(walker, gait, x_c)
-        step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
-        step_gaits.append(gait)
+        extra_step(detail)
 
     if standing_plan is not None:
         timeline.events.append(
