@@ -42,8 +42,9 @@ import subprocess
 import tempfile
 import time
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import BinaryIO
 
 import casadi as ca
 import numpy as np
@@ -325,3 +326,16 @@ class BufferedFunction:
             array[...] = value
         self._evaluate()
         return self.results
+
+
+def write_atomically(path: Path, write: Callable[[BinaryIO], None]) -> Path:
+    """Write ``path`` through ``write(stream)`` into a private file, then rename it into place.
+
+    A reader sees the old file or the new one, never a partial one; returns the path.
+    """
+    path = Path(path)
+    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    with open(partial, "wb") as stream:
+        write(stream)
+    os.replace(partial, path)
+    return path

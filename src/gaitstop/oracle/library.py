@@ -24,16 +24,15 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitstop.atomic_files import write_atomically
-from gaitstop.codegen import cache_directory
+from gaitstop.codegen import cache_directory, write_atomically
 from gaitstop.control.margins import uncertainty_margins
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.plan import Plan
 from gaitstop.errors import SettingError, StateError
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.time_scale import time_scale
+from gaitstop.oracle.ahead import map_ahead
 from gaitstop.oracle.collocation import OracleSettings, recoverability
-from gaitstop.parallel import map_ahead
 
 FORMAT = 1
 """Version of the file layout (part of the fingerprint)."""

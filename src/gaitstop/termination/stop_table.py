@@ -27,13 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitstop.atomic_files import write_atomically
-from gaitstop.codegen import cache_directory
+from gaitstop.codegen import cache_directory, write_atomically
 from gaitstop.errors import SettingError
 from gaitstop.oracle import recoverability
+from gaitstop.oracle.ahead import map_ahead
 from gaitstop.oracle.collocation import OracleVerdict
 from gaitstop.oracle.library import LIBRARIES_VARIABLE, model_fingerprint, mpc_plan_settings
-from gaitstop.parallel import map_ahead
 from gaitstop.termination.stopping_step import StoppingPlan, StoppingPlanner, StoppingSpec
 from gaitstop.walking.hzd.controller import HZDController
 from gaitstop.walking.hzd.gait import builtin_gaits, load_gait

@@ -1,4 +1,4 @@
-"""Work computed ahead over many inputs: serially, or on a Dask LocalCluster, with a progress bar.
+"""Plans computed ahead over many inputs: serially, or on a Dask LocalCluster, with a progress bar.
 
 The recovery library and the stop table each ask a slow solver about many
 independent inputs; :func:`map_ahead` runs them in this process or on worker
