@@ -1,6 +1,7 @@
 """Optimise RABBIT's periodic HZD walking gaits and check each on the closed loop.
 
-For each target speed: IPOPT over the hybrid zero dynamics
+For each target speed (:func:`gaitstop.walking.hzd.gait_family.make_gait`): IPOPT
+over the hybrid zero dynamics
 (:func:`gaitstop.walking.hzd.gait_optimisation.optimise_gait`), then, on the
 Pinocchio plant under the HZD controller, the Poincaré return map's fixed
 point (Newton), the eigenvalues of its numerical Jacobian, the torques, the
@@ -10,7 +11,7 @@ single-support GRF and the impact impulse
 Writes robots/gaits/rabbit5_<speed>.json (the gaits gaitstop loads with
 ``gaitstop.walking.load_gait``) and scripts/results/gaits.md.
 
-Usage: python scripts/optimise_gaits.py [--speeds 0.4 0.6 0.8] [--gaits DIR]
+Usage: python scripts/optimise_gaits.py [--speeds 0.3 0.4 ... 0.9] [--gaits DIR]
 """
 
 from __future__ import annotations
@@ -19,27 +20,20 @@ import argparse
 import time
 from pathlib import Path
 
-import numpy as np
-
+from gaitstop.errors import GaitError
 from gaitstop.studies.results import results_directory
-from gaitstop.walking import Gait, GaitSpec, check_gait, load_walker, optimise_gait
-from gaitstop.walking.hzd.controller import HZDController, HZDGains
+from gaitstop.walking import load_walker
+from gaitstop.walking.hzd.controller import HZDGains
 from gaitstop.walking.hzd.gait import gait_directory, gait_file_name
+from gaitstop.walking.hzd.gait_family import KNEE_BOUNDS, gait_spec, make_gait
 
 RESULTS = results_directory(__file__)
-KNEE = (-1.3, -0.05)
-"""RABBIT's knees (q[1] and q[4]) bend backwards: negative angles, never straight."""
-HIP = (-np.pi, np.pi)
-
-
-def spec_for(speed: float) -> GaitSpec:
-    """RABBIT's gait requirements at ``speed`` (the defaults of GaitSpec otherwise)."""
-    return GaitSpec(speed=speed, joint_bounds=(KNEE, HIP, HIP, KNEE))
+DEFAULT_SPEEDS = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--speeds", type=float, nargs="+", default=[0.4, 0.6, 0.8])
+    parser.add_argument("--speeds", type=float, nargs="+", default=list(DEFAULT_SPEEDS))
     parser.add_argument("--gaits", type=Path, default=gait_directory())
     arguments = parser.parse_args()
     walker = load_walker("rabbit5")
@@ -47,32 +41,14 @@ def main():
     arguments.gaits.mkdir(parents=True, exist_ok=True)
     rows, spectra = [], []
     for speed in arguments.speeds:
-        spec = spec_for(speed)
         start = time.perf_counter()
-        solution = optimise_gait(walker, spec)
-        solve_time = time.perf_counter() - start
-        if not solution.success:
-            rows.append(f"| {speed:.1f} | IPOPT failed: {solution.status} |" + " |" * 11)
+        try:
+            made = make_gait(walker, speed, gains)
+        except GaitError as error:
+            rows.append(f"| {speed:.1f} | {error.reason} |" + " |" * 11)
             continue
-        controller = HZDController(walker, solution.constraints, gains)
-        check = check_gait(controller, solution.post_impact_state)
-        properties = check.properties() | {
-            "restricted_eigenvalue": solution.restricted_eigenvalue,
-            "optimiser_cost": solution.cost,
-            "optimiser_iterations": solution.iterations,
-            "optimiser_fixed_point_gap": float(
-                np.abs(check.fixed_point - solution.post_impact_state).max()
-            ),
-        }
-        gait = Gait(
-            robot=walker.name,
-            coordinates=walker.chain.joint_names,
-            target_speed=speed,
-            constraints=solution.constraints,
-            gains=gains,
-            fixed_point=check.fixed_point,
-            properties=properties,
-        )
+        solve_time = time.perf_counter() - start
+        gait, solution, check = made.gait, made.solution, made.check
         gait.save(arguments.gaits / gait_file_name(walker.name, speed))
         mu = walker.friction_cone.mu
         rows.append(
@@ -87,7 +63,7 @@ def main():
             f"- {speed:.1f} m/s: " + ", ".join(f"{abs(value):.2e}" for value in check.eigenvalues)
         )
         print(rows[-1], flush=True)
-    spec = spec_for(arguments.speeds[0])
+    spec = gait_spec(arguments.speeds[0])
     lines = [
         "# RABBIT's periodic walking gaits (HZD)",
         "",
@@ -103,7 +79,7 @@ def main():
         f"(μ − {spec.friction_margin}) F_N with μ = {walker.friction_cone.mu} in single "
         f"support and at the impact, F_N ≥ {spec.min_normal_force:g} N, |u| ≤ "
         f"{spec.torque_fraction:g} × 100 N m, swing-foot clearance {spec.clearance:g} m at "
-        f"mid-step, knees in [{KNEE[0]}, {KNEE[1]}] rad, torso within "
+        f"mid-step, knees in [{KNEE_BOUNDS[0]}, {KNEE_BOUNDS[1]}] rad, torso within "
         f"±{spec.torso_bounds[1]} rad of upright, δ² ≤ {spec.max_restricted_eigenvalue}.",
         "",
         "Margins are μ − |F_T/F_N| (≥ 0: no slip). The lift velocity is the old stance "
@@ -115,7 +91,7 @@ def main():
         "",
         "| target m/s | speed m/s | step m | duration s | max \\|u\\| N m | min F_N N | "
         "cone margin, step | cone margin, impact | lift m/s | \\|λ\\|max | δ² | "
-        "residual | IPOPT iterations / time |",
+        "residual | IPOPT iterations / time (with the check) |",
         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         *rows,
         "",

@@ -625,7 +625,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="walk, stop on command, stand: the whole gait termination",
     )
     stop.add_argument("--robot", default="rabbit5", help="built-in walker or a walker URDF")
-    stop.add_argument("--speed", type=float, default=0.6, help="built-in gait, m/s")
+    stop.add_argument(
+        "--speed",
+        type=float,
+        default=0.6,
+        help="gait speed, m/s (0.3-0.9; off the 0.1 grid optimised on first use)",
+    )
     stop.add_argument(
         "--stop-at", type=float, help="stop command, s from the walk's start (default: end of walk)"
     )

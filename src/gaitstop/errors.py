@@ -336,3 +336,19 @@ class UnsupportedConstraintError(GaitstopError):
         self.solver = solver
         self.constraint = constraint
         super().__init__(f"the {solver} solver cannot hold {constraint!r}: {detail}")
+
+
+class GaitError(GaitstopError):
+    """No checked periodic gait at a speed: the optimiser found none, or it failed its check.
+
+    Attributes
+    ----------
+    speed : float
+        m/s.
+    reason : str
+    """
+
+    def __init__(self, speed: float, reason: str):
+        self.speed = float(speed)
+        self.reason = reason
+        super().__init__(f"no walking gait at {self.speed:g} m/s: {reason}")

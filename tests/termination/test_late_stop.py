@@ -131,8 +131,8 @@ def test_the_scene_draws_two_legs_that_swap_stance_at_every_impact(stopped):
 def test_bad_terminate_requests_on_the_command_line_are_one_line_and_exit_2(capsys, tmp_path):
     from gaitstop.cli import main
 
-    assert main(["terminate", "--speed", "0.55", "--out", str(tmp_path)]) == 2
-    assert "0.4" in capsys.readouterr().err
+    assert main(["terminate", "--speed", "1.5", "--out", str(tmp_path)]) == 2
+    assert "[0.3, 0.9]" in capsys.readouterr().err
     assert main(["terminate", "--stop-at", "-1", "--out", str(tmp_path)]) == 2
     assert "stop" in capsys.readouterr().err
     assert main(["terminate", "--robot", "urdf/acrobot.urdf", "--out", str(tmp_path)]) == 2

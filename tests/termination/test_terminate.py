@@ -130,7 +130,7 @@ def test_a_fall_while_walking_on_mujoco_is_a_step_failure_that_says_so(monkeypat
         ({"stop_at": float("nan")}, SettingError),
         ({"stop_at": float("inf")}, SettingError),
         ({"stop_at": "soon"}, SettingError),
-        ({"speed": 0.5}, SettingError),
+        ({"speed": 1.5}, SettingError),
         ({"speed": float("nan")}, SettingError),
         ({"standing_duration": float("nan")}, SettingError),
         ({"controller": "pid"}, SettingError),
@@ -147,8 +147,8 @@ def test_bad_requests_are_typed_errors(request_, error):
         gaitstop.terminate(**request_)
 
 
-def test_an_unknown_speed_lists_the_gaits():
-    with pytest.raises(SettingError, match=r"0\.4, 0\.6, 0\.8"):
+def test_a_speed_outside_the_gaits_names_their_range():
+    with pytest.raises(SettingError, match=r"\[0\.3, 0\.9\] m/s"):
         gaitstop.terminate(speed=1.3)
 
 
@@ -209,7 +209,7 @@ def test_the_robot_argument_is_read_and_parsed_once(monkeypatch):
 
         monkeypatch.setattr(module, "parse_urdf", counting)
     with pytest.raises(SettingError, match="speed"):  # after the robot is loaded, before walking
-        gaitstop.walk_to_stop("rabbit5", speed=0.5)
+        gaitstop.walk_to_stop("rabbit5", speed=1.5)
     assert len(calls) == 1
 
 

@@ -127,7 +127,7 @@ EXPERIMENTS = (
     Experiment(
         "RABBIT's walking gaits (HZD, Poincaré check)",
         "optimise_gaits.py",
-        ("--speeds", "0.4", "0.6", "0.8"),
+        ("--speeds", "0.3", "0.4", "0.5", "0.6", "0.7", "0.8", "0.9"),
         "gaits.md",
         ("--speeds", "0.6", "--gaits", "{out}/gaits"),
     ),

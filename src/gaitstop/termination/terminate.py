@@ -51,6 +51,7 @@ from gaitstop.termination.stopping_impact import StoppingImpact
 from gaitstop.termination.stopping_step import StoppingPlanner
 from gaitstop.walking.hzd.controller import HZDController
 from gaitstop.walking.hzd.gait import SPEED_TOLERANCE, builtin_gaits, load_gait
+from gaitstop.walking.hzd.gait_family import gait_at
 from gaitstop.walking.hzd.hybrid_simulation import StepResult, rk4_step, simulate_step
 from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
 from gaitstop.walking.model.impact import ImpactMap, ImpactResult
@@ -159,6 +160,9 @@ MAX_EXTRA_STEPS = 100
 """Most steps taken after the stop command before giving up."""
 MAX_TIME_STEP = 1e-2
 """Coarsest integration step of the walk, s."""
+SLOWING_DROP = 0.2
+"""m/s: a late stop slows the walker to the fastest built-in gait at least this much slower
+(one blended step: RABBIT's 0.8 → 0.6 and 0.6 → 0.4 m/s stay in the cone)."""
 
 
 def _check_walk(stop_at, walk_steps, max_extra_steps, time_step) -> None:
@@ -193,14 +197,6 @@ def _check_standing(standing_duration, controller, plant) -> None:
         raise SettingError("plant", plant, f"one of {PLANTS}")
 
 
-def _gait_speed(robot: str, speed) -> float:
-    """The built-in gait's speed equal to ``speed``, or :class:`SettingError` listing them."""
-    speeds = sorted(builtin_gaits(robot))
-    if not _is_finite(speed) or all(abs(s - float(speed)) >= SPEED_TOLERANCE for s in speeds):
-        raise SettingError("speed", speed, f"a built-in gait speed of {robot!r}: {speeds} m/s")
-    return min(speeds, key=lambda s: abs(s - float(speed)))
-
-
 def walk_to_stop(
     walker_or_name: str | Path | Walker = "rabbit5",
     speed: float = 0.6,
@@ -233,7 +229,7 @@ def walk_to_stop(
     walker = walker_or_name if isinstance(walker_or_name, Walker) else load_walker(walker_or_name)
     biped = walker.standing_model()
     speeds = sorted(builtin_gaits(walker.name))
-    gait = load_gait(_gait_speed(walker.name, speed), walker.name)
+    gait = gait_at(walker, speed)
     walking_speed = gait.target_speed
     impact_map = ImpactMap(walker)
     timeline = _Timeline(walker)
@@ -313,7 +309,7 @@ def walk_to_stop(
             f"from s = {walking.constraints.phase_fraction(x_c[:n]):.3f}: {reason}; "
             "one more walking step"
         )
-        slower = [s for s in speeds if s < gait.target_speed - 0.05]
+        slower = [s for s in speeds if s <= gait.target_speed - SLOWING_DROP + SPEED_TOLERANCE]
         if at_step_start and slower and gait.target_speed == walking_speed:
             target = load_gait(slower[-1], walker.name)
             blend = replace(target, constraints=_blend(gait.constraints, target.constraints))
@@ -410,7 +406,9 @@ def terminate(
         (its URDF is parsed once: the standing model is
         :meth:`~gaitstop.walking.Walker.standing_model`).
     speed : float
-        The built-in gait to walk with, m/s.
+        The gait to walk with, m/s: a built-in one, or between them (in
+        :data:`~gaitstop.walking.hzd.gait_family.SPEED_RANGE`) one optimised
+        and checked on first use and cached (:func:`~gaitstop.walking.hzd.gait_family.gait_at`).
     stop_at : float, optional
         The stop command t_c, s from the walk's start; default: at the end of
         ``walk_steps`` steps (right after the walk_steps-th impact).
@@ -433,8 +431,8 @@ def terminate(
     max_extra_steps : int
         Walking steps allowed after a stop command that comes too late. When
         no stopping step exists even from the start of a step, the walker
-        goes on towards the next slower built-in gait, one gait down at most
-        (a step on the blend of the two, then the slower gait; a change of
+        goes on towards the fastest built-in gait :data:`SLOWING_DROP` slower,
+        once at most (a step on the blend of the two, then the slower gait; a change of
         gait is a transient of the HZD controller: from RABBIT's 0.6 m/s
         transient a step straight onto 0.4 m/s leaves the cone by 82 N). A
         stopping step counts only when the standing recovery from its
@@ -459,11 +457,13 @@ def terminate(
     Raises
     ------
     SettingError
-        A stop time that is negative or not finite, a speed without a
-        built-in gait (the message lists them), an unknown controller or
+        A stop time that is negative or not finite, a speed outside the
+        gaits' range (the message names it), an unknown controller or
         plant, a bad number of steps or duration.
     WalkerStructureError
         The URDF is not a walker (one foot, legs not identical, …).
+    GaitError
+        No checked gait at an off-grid speed.
     StoppingError
         No stopping step even after ``max_extra_steps`` more steps.
     StepFailureError

@@ -13,7 +13,7 @@ from helpers import REPOSITORY
 
 
 def test_three_builtin_rabbit_gaits():
-    assert sorted(builtin_gaits("rabbit5")) == [0.4, 0.6, 0.8]
+    assert sorted(builtin_gaits("rabbit5")) == [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
     gait = load_gait(0.8)
     assert gait.robot == "rabbit5" and gait.target_speed == 0.8
     assert gait.constraints.coefficients.shape == (4, 7)

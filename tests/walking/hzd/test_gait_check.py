@@ -6,14 +6,16 @@ import pytest
 from gaitstop.walking import builtin_gaits, check_gait, load_gait
 from gaitstop.walking.hzd.zero_dynamics import ZeroDynamics
 
-SPEEDS = (0.4, 0.6, 0.8)
+SPEEDS = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 FRICTION_MARGIN = 0.05
 """The optimiser's margin (μ − 0.05); between its constraint points the margin may shrink a
 little, never below 0.045."""
 
 
-CHECKED = (0.4, *(pytest.param(speed, marks=pytest.mark.slow) for speed in SPEEDS[1:]))
-"""The default run checks the slowest gait (12 s a check); ``pytest -m slow`` the others.
+CHECKED = tuple(
+    speed if speed == 0.4 else pytest.param(speed, marks=pytest.mark.slow) for speed in SPEEDS
+)
+"""The default run checks the 0.4 m/s gait (12 s a check); ``pytest -m slow`` the others.
 The termination tests walk the 0.6 m/s gait inside the cone in every run."""
 
 

@@ -12,25 +12,15 @@ from gaitstop.walking import (
     load_gait,
     optimise_gait,
 )
+from gaitstop.walking.hzd.gait_family import gait_guess, gait_spec
 from gaitstop.walking.hzd.gait_optimisation import initial_guess
-
-KNEE, HIP = (-1.3, -0.05), (-np.pi, np.pi)
 
 
 @pytest.fixture(scope="module")
 def solution(walker):
     """0.7 m/s from the 0.6 m/s gait (α, θ⁻ and ζ⁻ from its fixed point)."""
-    gait = load_gait(0.6)
-    sigma = walker.mass_matrix(gait.fixed_point[:5])[0] @ gait.fixed_point[5:]
-    zeta_minus = sigma**2 / 2 / gait.properties["restricted_eigenvalue"]
-    guess = np.concatenate(
-        [
-            gait.constraints.coefficients.reshape(-1, order="F"),
-            [gait.constraints.theta_minus, zeta_minus],
-        ]
-    )
-    spec = GaitSpec(speed=0.7, joint_bounds=(KNEE, HIP, HIP, KNEE))
-    return optimise_gait(walker, spec, guess), spec
+    spec = gait_spec(0.7)
+    return optimise_gait(walker, spec, gait_guess(walker, load_gait(0.6))), spec
 
 
 def test_warm_started_solve_reaches_the_new_speed(solution):

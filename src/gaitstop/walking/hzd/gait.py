@@ -113,9 +113,13 @@ class Gait:
         except KeyError as error:
             raise GaitFileError(source, f"missing field {error}") from error
 
+    def to_text(self) -> str:
+        """The gait file's text (JSON)."""
+        return json.dumps(self.to_json(), indent=1) + "\n"
+
     def save(self, path: Path) -> None:
         """Write the gait as JSON."""
-        path.write_text(json.dumps(self.to_json(), indent=1) + "\n")
+        path.write_text(self.to_text())
 
     @classmethod
     def load(cls, path: Path) -> Gait:
