@@ -81,6 +81,7 @@ def upright(walker):
         handover_torque=np.zeros(2),
         standing_plan=None,
         step_gaits=(),
+        push=None,
         standing=standing,
     )
     assert result.success and result.outcome == "upright"

@@ -15,6 +15,7 @@ from gaitstop.termination.legs_together import LegMismatch
 from gaitstop.termination.stopping_impact import StoppingImpactResult
 from gaitstop.termination.stopping_step import StoppingPlan
 from gaitstop.walking.model.impact import ImpactResult
+from gaitstop.walking.model.push import WalkingPush
 from gaitstop.walking.model.walker import Walker
 
 if TYPE_CHECKING:  # mujoco_stop imports StopRecord from here
@@ -96,6 +97,9 @@ class StopRecord:
         The gait of each step from the walk's start, the stopping step last
         (the gait it was commanded in: its walking part before t_c and its
         HZD gains); a step that changes gait walks a blend of the two.
+    push : WalkingPush or None
+        The push on the hip during the walk (its force is in ``grf``'s
+        balance: the GRF is m (c̈ − g) less the push).
     """
 
     walker: Walker
@@ -120,6 +124,7 @@ class StopRecord:
     handover_torque: np.ndarray
     standing_plan: OracleVerdict | None
     step_gaits: tuple
+    push: WalkingPush | None
 
     def __repr__(self) -> str:
         return (

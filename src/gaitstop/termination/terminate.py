@@ -55,6 +55,7 @@ from gaitstop.walking.hzd.gait_family import gait_at
 from gaitstop.walking.hzd.hybrid_simulation import StepResult, rk4_step, simulate_step
 from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
 from gaitstop.walking.model.impact import ImpactMap, ImpactResult
+from gaitstop.walking.model.push import WalkingPush
 from gaitstop.walking.model.walker import Walker, load_walker
 
 WALK, STOP_STEP = "walk", "stop step"
@@ -86,13 +87,13 @@ class _Timeline:
         until: float = np.inf,
     ) -> None:
         """Append the samples of ``step`` (its times from ``start``) in [since, until)."""
-        for t, x, u in zip(step.times, step.states, step.torques):
+        for index, (t, x, u) in enumerate(zip(step.times, step.states, step.torques)):
             if not since <= start + t < until:
                 continue
             self.time.append(start + t)
             self.state.append(x)
             self.torque.append(u)
-            self.grf.append(self.walker.grf(x, u))
+            self.grf.append(self.walker.grf(x, u, step.hip_force(index)))
             self.foot.append(self.stance_foot_x)
             self.first_leg.append(self.stance_is_first_leg)
             self.phase.append(phase)
@@ -208,6 +209,7 @@ def walk_to_stop(
     time_step: float = 1e-3,
     plan_standing: bool = True,
     table: StopTable | None = None,
+    push: WalkingPush | None = None,
 ) -> StopRecord:
     """Walk, and stop at ``stop_at``: :func:`terminate` up to the hand-over.
 
@@ -219,7 +221,10 @@ def walk_to_stop(
     the walker's gait (:mod:`gaitstop.termination.stop_table`) the command is
     answered from it: the walker walks on to the table's next usable stop in
     this step (or the next step's first) and stops from there with the
-    tabulated stopping step and standing plan; nothing is solved then.
+    tabulated stopping step and standing plan; nothing is solved then. A
+    ``push`` (on the hip, while walking: it ends before the stop command)
+    takes the walker off its gait's orbit, where the table's stops were not
+    made: the stop is then solved as without a table.
 
     Returns
     -------
@@ -235,10 +240,18 @@ def walk_to_stop(
     timeline = _Timeline(walker)
     n = walker.n_links
 
+    if push is not None and not isinstance(push, WalkingPush):
+        raise SettingError("push", push, "a gaitstop.walking.WalkingPush")
+
+    def walking_step(controller: HZDController, x: np.ndarray, begin: float) -> StepResult:
+        return simulate_step(
+            controller, x, impact_map=impact_map, time_step=time_step, push=push, start=begin
+        )
+
     x, start, steps, step_gaits = gait.fixed_point.copy(), 0.0, 0, []
     while True:
         walking = _walking_controller(walker, gait, x)
-        step = simulate_step(walking, x, impact_map=impact_map, time_step=time_step)
+        step = walking_step(walking, x, start)
         reached = steps == walk_steps if stop_at is None else start + step.duration > stop_at
         if reached:
             break
@@ -250,6 +263,12 @@ def walk_to_stop(
         x = step.impact.state
     step_gaits.append(gait)
     command_time = start if stop_at is None else float(stop_at)
+    if push is not None and push.end > command_time:
+        raise SettingError("push", push, f"must end before the stop command at {command_time} s")
+    if push is not None:
+        timeline.events.append(
+            (push.time, "push", f"{push.impulse:g} N s on the hip over {push.duration:g} s")
+        )
     x_c = _state_at(walking, step, command_time - start)
     timeline.record(start, step, WALK, until=command_time)
     timeline.events.append(
@@ -273,11 +292,11 @@ def walk_to_stop(
         timeline.walking_impact(start, step.impact)
         x_c, plan_time, extra, at_step_start = step.impact.state, start, extra + 1, True
         walking = _walking_controller(walker, gait, x_c)
-        step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
+        step = walking_step(walking, x_c, start)
         step_gaits.append(gait)
 
     tabulated = None
-    if table is not None and table.has_gait(walking_speed):
+    if table is not None and push is None and table.has_gait(walking_speed):
         tabulated = table.next_stop(walking_speed, command_time - start)
         if tabulated is None and max_extra_steps > 0:  # none left in this step: walk it out
             extra_step("the stop table has no stop later in this step")
@@ -314,7 +333,7 @@ def walk_to_stop(
             target = load_gait(slower[-1], walker.name)
             blend = replace(target, constraints=_blend(gait.constraints, target.constraints))
             walking = _walking_controller(walker, blend, x_c)
-            step = simulate_step(walking, x_c, impact_map=impact_map, time_step=time_step)
+            step = walking_step(walking, x_c, start)
             step_gaits[-1], gait = blend, target
             detail += f", towards the slower gait ({gait.target_speed} m/s)"
         extra_step(detail)
@@ -379,6 +398,7 @@ def walk_to_stop(
         handover_torque=legs.torque_to_standing(stopping.torques[-1]),
         standing_plan=standing_plan,
         step_gaits=tuple(step_gaits),
+        push=push,
     )
 
 
@@ -396,6 +416,7 @@ def terminate(
     planner: StoppingPlanner | None = None,
     time_step: float = 1e-3,
     table: StopTable | None = None,
+    push: WalkingPush | None = None,
 ) -> TerminationResult:
     """Walk, stop at ``stop_at`` and stand: the whole gait termination.
 
@@ -449,6 +470,10 @@ def terminate(
         built by ``gaitstop library build --walker``): the stop command is
         answered by a lookup, the walker stopping at the table's next usable
         time, instead of solving the stopping step and the standing plan there.
+    push : WalkingPush, optional
+        A push on the hip during the walk, ending before the stop command
+        (pinned walker only); the stop is then solved at the command (the
+        table's stops lie on the undisturbed orbit).
 
     Returns
     -------
@@ -476,6 +501,8 @@ def terminate(
         model's GRF outside the cone).
     """
     _check_standing(standing_duration, controller, plant)
+    if push is not None and plant != "pinned":
+        raise SettingError("push", push, "a push while walking runs on the pinned walker only")
     record = walk_to_stop(
         walker_or_name,
         speed,
@@ -485,6 +512,7 @@ def terminate(
         planner=planner,
         time_step=time_step,
         table=table,
+        push=push,
     )
     if plant == "mujoco":
         try:

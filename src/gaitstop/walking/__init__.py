@@ -16,6 +16,7 @@ from gaitstop.walking.hzd.hybrid_simulation import StepResult, simulate_step, si
 from gaitstop.walking.hzd.poincare import ReturnMap
 from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
 from gaitstop.walking.model.impact import ImpactMap, ImpactResult
+from gaitstop.walking.model.push import WalkingPush
 from gaitstop.walking.model.walker import Walker, load_walker
 from gaitstop.walking.mujoco.closed_loop import MujocoStep, MujocoWalk, simulate_walk_mujoco
 from gaitstop.walking.mujoco.walker import MujocoWalker
@@ -36,6 +37,7 @@ __all__ = [
     "StepResult",
     "VirtualConstraints",
     "Walker",
+    "WalkingPush",
     "builtin_gaits",
     "check_gait",
     "load_gait",

@@ -16,6 +16,7 @@ from scipy.optimize import brentq
 from gaitstop.errors import StepFailureError
 from gaitstop.walking.hzd.controller import HZDController
 from gaitstop.walking.model.impact import ImpactMap, ImpactResult
+from gaitstop.walking.model.push import WalkingPush
 
 MIN_PHASE = 0.5
 """Touchdowns count only after this phase fraction s (the lift-off at s = 0 is not one)."""
@@ -37,12 +38,22 @@ class StepResult:
         (N, n − 1), the controller's torque at each state, N m.
     impact : ImpactResult
         The impact at the touchdown; ``impact.state`` starts the next step.
+    hip_forces : numpy.ndarray or None
+        (N, 2), a push's force on the hip over the RK4 step from each sample, N
+        (None: no push in the step).
     """
 
     times: np.ndarray
     states: np.ndarray
     torques: np.ndarray
     impact: ImpactResult
+    hip_forces: np.ndarray | None = None
+
+    def hip_force(self, index: int) -> np.ndarray | None:
+        """The push's force on the hip from sample ``index`` on (None: none)."""
+        if self.hip_forces is None or not np.any(self.hip_forces[index]):
+            return None
+        return self.hip_forces[index]
 
     @property
     def duration(self) -> float:
@@ -66,6 +77,8 @@ def simulate_step(
     impact_map: ImpactMap | None = None,
     time_step: float = 1e-3,
     max_duration: float = 3.0,
+    push: WalkingPush | None = None,
+    start: float = 0.0,
 ) -> StepResult:
     """Simulate one step of the closed loop from the post-impact state ``x0``.
 
@@ -81,6 +94,11 @@ def simulate_step(
         RK4 step, s.
     max_duration : float
         s; no touchdown by then is a failure.
+    push : WalkingPush, optional
+        A push on the hip; its force over each RK4 step is the one at the
+        step's start (on the walk's clock).
+    start : float
+        s of the walk at this step's start (the push's clock).
 
     Returns
     -------
@@ -99,38 +117,47 @@ def simulate_step(
     x = walker.check_state(x0, "x0")
     hip_floor = 0.5 * walker.hip_position(np.zeros(n))[1]
 
+    hip_force = None
+
     def closed_loop(state: np.ndarray) -> np.ndarray:
-        return walker.dynamics(state, controller(state))
+        return walker.dynamics(state, controller(state), hip_force)
 
     def height(state: np.ndarray) -> float:
         return float(walker.swing_foot_position(state[:n])[1])
 
-    times, states, torques = [0.0], [x], [controller(x)]
+    times, states, torques, forces = [0.0], [x], [controller(x)], []
     time, previous_height = 0.0, height(x)
     while time < max_duration:
-        start = x
-        x = rk4_step(closed_loop, start, time_step)
+        if push is not None:
+            hip_force = push.hip_force(start + time)
+            forces.append(np.zeros(2) if hip_force is None else hip_force)
+        begin = x
+        x = rk4_step(closed_loop, begin, time_step)
         if not np.all(np.isfinite(x)):
             raise StepFailureError(time, "the state diverged")
         current_height = height(x)
         phase = controller.constraints.phase_fraction(x[:n])
         if phase >= MIN_PHASE and current_height < 0.0 <= previous_height:
             fraction = brentq(
-                lambda tau, start=start: height(rk4_step(closed_loop, start, tau)),
+                lambda tau, begin=begin: height(rk4_step(closed_loop, begin, tau)),
                 0.0,
                 time_step,
                 xtol=1e-15,
                 rtol=1e-15,
             )
-            x = rk4_step(closed_loop, start, fraction)
+            x = rk4_step(closed_loop, begin, fraction)
             times.append(time + fraction)
             states.append(x)
             torques.append(controller(x))
+            if push is not None:
+                forces.append(np.zeros(2))  # the touchdown: the step is over
+            pushed = push is not None and bool(np.any(forces))
             return StepResult(
                 times=np.array(times),
                 states=np.array(states),
                 torques=np.array(torques),
                 impact=impact_map(x),
+                hip_forces=np.array(forces) if pushed else None,
             )
         time += time_step
         if phase < MIN_PHASE and current_height < -SCUFF_DEPTH:

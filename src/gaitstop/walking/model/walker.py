@@ -119,15 +119,22 @@ class Walker:
         """h(q, q̇) = C(q, q̇) q̇ + G(q), shape (n,)."""
         return pin.nonLinearEffects(self.pin_model, self._data, q, v).copy()
 
-    def acceleration(self, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """q̈ = M⁻¹ (B u − h) by Pinocchio's ABA."""
+    def acceleration(
+        self, q: np.ndarray, v: np.ndarray, u: np.ndarray, hip_force: np.ndarray | None = None
+    ) -> np.ndarray:
+        """q̈ = M⁻¹ (B u + J_hipᵀ F − h) by Pinocchio's ABA (F: a push on the hip, N)."""
         self._tau[1:] = u
-        return pin.aba(self.pin_model, self._data, q, v, self._tau).copy()
+        if hip_force is None:
+            return pin.aba(self.pin_model, self._data, q, v, self._tau).copy()
+        tau = self._tau + self.hip_jacobian(q).T @ hip_force
+        return pin.aba(self.pin_model, self._data, q, v, tau).copy()
 
-    def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """ẋ = (q̇, q̈) in single support."""
+    def dynamics(
+        self, x: np.ndarray, u: np.ndarray, hip_force: np.ndarray | None = None
+    ) -> np.ndarray:
+        """ẋ = (q̇, q̈) in single support (``hip_force``: a push on the hip, (F_x, F_z) N)."""
         n = self.n_links
-        return np.concatenate([x[n:], self.acceleration(x[:n], x[n:], u)])
+        return np.concatenate([x[n:], self.acceleration(x[:n], x[n:], u, hip_force)])
 
     def phase(self, q: np.ndarray) -> float:
         """The phase variable θ = c q, rad, increasing as the walker moves forward.
@@ -169,21 +176,30 @@ class Walker:
         pin.framesForwardKinematics(self.pin_model, self._data, q)
         return self._data.oMf[self._hip].translation[PLANE].copy()
 
+    def hip_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """∂p_hip/∂q, shape (2, n)."""
+        jacobian = pin.computeFrameJacobian(
+            self.pin_model, self._data, q, self._hip, LOCAL_WORLD_ALIGNED
+        )
+        return jacobian[PLANE].copy()
+
     def com(self, q: np.ndarray) -> np.ndarray:
         """Centre of mass (forward, up) relative to the stance foot, m."""
         return pin.centerOfMass(self.pin_model, self._data, q)[PLANE].copy()
 
-    def grf(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Stance-foot GRF (F_T, F_N) = m (c̈ − g) in single support (eq. 26), N.
+    def grf(self, x: np.ndarray, u: np.ndarray, hip_force: np.ndarray | None = None) -> np.ndarray:
+        """Stance-foot GRF (F_T, F_N) = m (c̈ − g) − F in single support (eq. 26), N.
 
-        Newton's law on the whole body: the pin is the only external force
-        besides gravity, so this is the pin's constraint force.
+        Newton's law on the whole body: besides gravity the pin is the only
+        external force but a push F on the hip (``hip_force``), so this is the
+        pin's constraint force.
         """
         n = self.n_links
         q, v = x[:n], x[n:]
-        a = self.acceleration(q, v, u)
+        a = self.acceleration(q, v, u, hip_force)
         pin.centerOfMass(self.pin_model, self._data, q, v, a)
-        return self.total_mass * (self._data.acom[0][PLANE] - self._gravity_vector)
+        force = self.total_mass * (self._data.acom[0][PLANE] - self._gravity_vector)
+        return force if hip_force is None else force - hip_force
 
     def energy(self, x: np.ndarray) -> float:
         """Kinetic plus potential energy, J."""
