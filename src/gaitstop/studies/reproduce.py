@@ -257,6 +257,13 @@ EXPERIMENTS = (
         ("--workers", "1", "--points", "1", "--commands", "1"),
     ),
     Experiment(
+        "Disturbed walks: pushed while walking, then told to stop",
+        "disturbed_walking_study.py",
+        ("--impulses", "2", "4", "6", "8", "--phases", "4", "--speed", "0.6", "--workers", "2"),
+        "disturbed_walking_rabbit5.md",
+        ("--impulses", "2", "--phases", "1", "--speed", "0.6", "--workers", "1"),
+    ),
+    Experiment(
         "Standing-model call times",
         "bench_model.py",
         ("--blocks", "30", "--calls", "200"),
