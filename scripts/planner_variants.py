@@ -39,10 +39,10 @@ from gaitstop.sweep.states import NUDGE, post_impact_state
 RESULTS = results_directory(__file__)
 ROBOT = "rabbit"
 DURATION = 10.0
-DEFAULT = "barriers (default)"
+DEFAULT = "two iterations (default)"
 VARIANTS = {
     DEFAULT: {},
-    "multipliers": {"constraints": "multipliers"},
+    "one iteration": {"iterations": 1},
 }
 """Each variant's MPCSettings fields (the rest are the robot's defaults)."""
 

@@ -78,7 +78,7 @@ def test_the_mpc_replans_every_period_at_the_start_then_every_third(rabbit, mpc)
     result = gaitstop.simulate(rabbit, mpc, x0, duration=0.1)
     assert set(np.unique(result.mode)) <= {"MPC", "filter"}
     activations = result.log.ddp_activations
-    assert all(a.iterations == 1 for a in activations)
+    assert all(a.iterations == mpc.settings.iterations for a in activations)
     startup = mpc.settings.startup_iterations
     # a replan every period at the start, then one per 3 ms
     np.testing.assert_allclose(np.diff([a.time for a in activations[:startup]]), 1e-3)

@@ -1,11 +1,11 @@
 """The deployable recovery controller: receding-horizon iLQR with a safety filter.
 
 Every replanning period (3 ms by default) the plan is moved to the new
-grid (:func:`planner_grid`, fine first, 0.72 s long) and improved by one
-iteration of the compiled iLQR (:class:`~gaitstop.ddp.compiled_ilqr.CompiledILQR`,
+grid (:func:`planner_grid`, fine first, 0.72 s long) and improved by two
+iterations of the compiled iLQR (:class:`~gaitstop.ddp.compiled_ilqr.CompiledILQR`,
 multiple shooting) from the measured state:
 the real-time-iteration scheme, where the warm start carries the work of
-earlier periods and each period's computation is bounded by one iteration.
+earlier periods and each period's computation is bounded by its iterations.
 At the start of a run the plan, from a straight-line guess, is improved at
 every control period for ``startup_iterations`` periods (anytime planning:
 the first commands come from the first, rough plans, none waits for a
@@ -82,9 +82,15 @@ class MPCSettings:
     replan_period : float
         s between replans (a whole number of control periods).
     startup_iterations : int
-        Control periods at the start of a run with a replan (one iteration) each.
+        Control periods at the start of a run with a replan (``iterations`` each).
     iterations : int
-        iLQR iterations in every replan.
+        iLQR iterations in every replan. Two: measured on RABBIT's basin with
+        nudged twins (``scripts/results/planner_variants_rabbit.md``) one
+        iteration recovered 304 of 393 runs with 21 of 131 states on a knife
+        edge (recovered from some twins 1e-6 apart, not others), two 326 with
+        5, three 325 with 7 at half as much again of the replan's time: the
+        plan one iteration leaves is far enough from its optimum that the
+        closed loop follows whichever side of a constraint it lands on.
     weights : PlannerWeights
     mass_uncertainty : float
         Relative mass and inertia error the cone margins allow for.
@@ -111,16 +117,16 @@ class MPCSettings:
         multipliers are updated at every replan
         (:mod:`gaitstop.control.multipliers`), so a kinematic row a plan
         crosses is held more firmly replan by replan. Measured on RABBIT's
-        basin with nudged twins it recovers no more than the barriers
-        (297 against 304 of 393 runs, ground strikes 41 against 43:
-        ``scripts/results/planner_variants_rabbit.md``), so it is not the
-        default.
+        basin with nudged twins, both with one iteration per replan, it
+        recovered no more than the barriers (297 against 304 of 393 runs,
+        ground strikes 41 against 43: ``planner_variants_rabbit.md`` of
+        stop 33), so it is not the default.
     """
 
     intervals: tuple = field(default_factory=planner_grid)
     replan_period: float = 0.003
     startup_iterations: int = 10
-    iterations: int = 1
+    iterations: int = 2
     weights: PlannerWeights = field(default_factory=PlannerWeights)
     mass_uncertainty: float = 0.1
     friction_uncertainty: float = 0.05
