@@ -1,7 +1,7 @@
 """RABBIT's stop table: its build, its size, the lookup's time, and the stops it answers.
 
 Builds the walker's stop table (:func:`gaitstop.termination.stop_table.build_stop_table`:
-every built-in gait, ``--points`` times per step, the stopping step and the
+every built-in gait or the ``--speeds``, ``--points`` times per step, the stopping step and the
 standing plan solved at each) on ``--workers`` Dask processes into a scratch
 folder (the user's cache is left alone), and measures:
 
@@ -21,6 +21,7 @@ folder (the user's cache is left alone), and measures:
 Writes ``stop_table_rabbit5.md`` and ``.csv``.
 
 Usage: python scripts/stop_table_study.py [--workers 2] [--points 20] [--commands 10]
+[--speeds 0.4 0.6 0.8] (default: every built-in gait)
 """
 
 from __future__ import annotations
@@ -164,11 +165,16 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--points", type=int, default=20)
     parser.add_argument("--commands", type=int, default=10)
+    parser.add_argument(
+        "--speeds", type=float, nargs="+", default=None, help="default: every built-in gait"
+    )
     arguments = parser.parse_args()
     walker = load_walker(WALKER)
     with tempfile.TemporaryDirectory() as scratch:
         started = time.perf_counter()
-        table = build_stop_table(walker, points=arguments.points, workers=arguments.workers)
+        table = build_stop_table(
+            walker, arguments.speeds, points=arguments.points, workers=arguments.workers
+        )
         build_wall = time.perf_counter() - started
         path = table.save(Path(scratch) / "stop_table.pkl")
         size = path.stat().st_size
@@ -186,6 +192,8 @@ def main() -> None:
         f"python scripts/stop_table_study.py --workers {arguments.workers}"
         f" --points {arguments.points} --commands {arguments.commands}"
     )
+    if arguments.speeds:
+        command += " --speeds " + " ".join(f"{speed:g}" for speed in arguments.speeds)
     text = report(table, build_wall, size, lookups, rows, command, arguments.workers)
     (RESULTS / f"stop_table_{WALKER}.md").write_text(text)
     print(text)

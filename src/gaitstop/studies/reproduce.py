@@ -252,9 +252,9 @@ EXPERIMENTS = (
     Experiment(
         "RABBIT's stop table: build, size, lookup time, the stops it answers",
         "stop_table_study.py",
-        ("--workers", "2", "--points", "20", "--commands", "10"),
+        ("--workers", "2", "--points", "20", "--commands", "10", "--speeds", "0.4", "0.6", "0.8"),
         "stop_table_rabbit5.md",
-        ("--workers", "1", "--points", "1", "--commands", "1"),
+        ("--workers", "1", "--points", "1", "--commands", "1", "--speeds", "0.6"),
     ),
     Experiment(
         "Disturbed walks: pushed while walking, then told to stop",
