@@ -10,9 +10,9 @@ Measures, in one process, on the built-in RABBIT (compiled K_B), from the
   alone), instant latency, and ``"mpc"`` again with ``latency="measured"``
   (each command applied after its own compute time): the outcome and the
   compute time of a control step (median, p99, p99.9, max); for mpc the
-  planner's replans, each one iLQR iteration (one at each of the first
-  ``MPCSettings.startup_iterations`` = 10 control periods, the start-up, then
-  one every ``replan_period`` = 5 ms): the median and max over all of a run's
+  planner's replans, each ``MPCSettings.iterations`` iLQR iterations (a replan
+  at each of the first ``MPCSettings.startup_iterations`` = 10 control periods,
+  the start-up, then one every ``replan_period`` = 3 ms): the median and max over all of a run's
   replans and the median of the 10 start-up ones; for both switching runs the
   K_D activation median (iterations and ms) and the K_B + K_G step median;
   all against the goals (step median ≤ 200 µs, worst ≤ 1 ms, K_D activation
@@ -78,6 +78,7 @@ KD_SOLVERS = {"switching": "Python constrained DDP", COMPILED_KD: "compiled iLQR
 STARTUP = MPCSettings().startup_iterations
 """Control periods at the start of an mpc run with a replan each (the start-up)."""
 REPLAN_STEPS = round(MPCSettings().replan_period / PERIOD)
+ITERATIONS = MPCSettings().iterations
 """Control periods between the mpc's replans after the start-up."""
 LATENCY_LABELS = {0.0: "instant", "measured": "simulated"}
 GOALS = {
@@ -201,7 +202,7 @@ def step_distribution(times: np.ndarray) -> dict:
 
 
 def planner_statistics(result: StabilizeResult) -> dict:
-    """The MPC's replans (one iLQR iteration each), all of them and the start-up's.
+    """The MPC's replans (``MPCSettings.iterations`` iLQR iterations each), all and the start-up's.
 
     Parameters
     ----------
@@ -695,8 +696,9 @@ def controller_section(summary: dict, arguments: argparse.Namespace) -> list:
         )
     lines += [
         "",
-        f"The MPC's planner: every replan is one iLQR iteration, one at each of the first "
-        f"{STARTUP} control periods (the start-up), then one every {REPLAN_STEPS} ms; the "
+        f"The MPC's planner: every replan is {ITERATIONS} iLQR iteration(s), a replan at each "
+        f"of the first {STARTUP} control periods (the start-up), then one every "
+        f"{REPLAN_STEPS} ms; the "
         "median and max are over all of a run's replans, the start-up median over its first "
         f"{STARTUP}:",
         "",
@@ -774,8 +776,9 @@ def controller_section(summary: dict, arguments: argparse.Namespace) -> list:
             parts.append(part)
         worst.append(f"    - {label}, {latency} latency: " + "; ".join(parts) + ".")
     lines.append(
-        "  - Where the worst step is, and its mode: an mpc run replans (one iLQR iteration) at "
-        f"each of its first {STARTUP} steps (the start-up), then at every {REPLAN_STEPS}th step "
+        f"  - Where the worst step is, and its mode: an mpc run replans ({ITERATIONS} iLQR "
+        f"iteration(s)) at each of its first {STARTUP} steps (the start-up), then at every "
+        f"{REPLAN_STEPS}th step "
         f"(the planner table's replanning step), the {REPLAN_STEPS - 1} between running only "
         "the policy and the safety filter; a switching K_D step solves the whole DDP at once "
         "(Python or compiled)."
@@ -805,8 +808,8 @@ def controller_section(summary: dict, arguments: argparse.Namespace) -> list:
             f"{verdict(kd['median_ms'], GOALS['kd_median_ms'], 'ms')}."
         )
     lines.append(
-        "  - The MPC's planner replan, its counterpart (one iteration), instant latency: "
-        f"median {replans}."
+        f"  - The MPC's planner replan, its counterpart ({ITERATIONS} iteration(s)), instant "
+        f"latency: median {replans}."
     )
     limit = GOALS["kbkg_median_us"]
     lines.append(f"- K_B + K_G step ≤ {GOALS['kbkg_median_us']:.0f} µs median:")
