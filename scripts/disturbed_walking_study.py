@@ -36,6 +36,7 @@ import numpy as np
 import gaitstop
 from gaitstop.errors import GaitstopError
 from gaitstop.studies.results import results_directory
+from gaitstop.sweep import stratified_fractions
 from gaitstop.walking import HZDController, ImpactMap, WalkingPush, load_walker, simulate_step
 from gaitstop.walking.hzd.gait_family import gait_at
 
@@ -124,12 +125,6 @@ def run_case(job: tuple[float, float, float]) -> dict:
     return row | {"wall_s": round(time.perf_counter() - started, 1)}
 
 
-def push_fractions(count: int) -> np.ndarray:
-    """One seeded random phase fraction in each of ``count`` equal parts of the step."""
-    rng = np.random.default_rng(2)
-    return (np.arange(count) + rng.uniform(size=count)) / count
-
-
 def _share(rows: list[dict], key: str) -> str:
     hits = sum(bool(r[key]) for r in rows)
     return f"{hits}/{len(rows)}"
@@ -205,7 +200,7 @@ def main() -> None:
     parser.add_argument("--speed", type=float, default=0.6)
     parser.add_argument("--workers", type=int, default=2)
     arguments = parser.parse_args()
-    fractions = push_fractions(arguments.phases)
+    fractions = stratified_fractions(arguments.phases, seed=2)
     jobs = [
         (arguments.speed, sign * size, float(fraction))
         for size in arguments.impulses

@@ -39,6 +39,7 @@ import numpy as np
 import gaitstop
 from gaitstop.errors import GaitstopError
 from gaitstop.studies.results import results_directory
+from gaitstop.sweep import stratified_fractions
 from gaitstop.termination.stop_table import StopTable, build_stop_table
 from gaitstop.walking import load_gait, load_walker
 
@@ -83,13 +84,6 @@ def run_command(job: tuple[str, float, float]) -> dict:
         wall_s=round(time.perf_counter() - started, 1),
     )
     return row
-
-
-def command_fractions(count: int) -> np.ndarray:
-    """Fractions of a step for ``count`` stop commands: one at a seeded random time in each of
-    ``count`` equal parts of the step (not on the table's grid, as a user's command is not)."""
-    rng = np.random.default_rng(1)
-    return (np.arange(count) + rng.uniform(size=count)) / count
 
 
 def lookup_times(table: StopTable) -> np.ndarray:
@@ -179,7 +173,7 @@ def main() -> None:
         path = table.save(Path(scratch) / "stop_table.pkl")
         size = path.stat().st_size
         lookups = lookup_times(table)
-        fractions = command_fractions(arguments.commands)
+        fractions = stratified_fractions(arguments.commands, seed=1)
         jobs = [(str(path), s, float(f)) for s in table.speeds() for f in fractions]
         with ProcessPoolExecutor(arguments.workers) as pool:
             rows = list(pool.map(run_command, jobs))

@@ -13,6 +13,7 @@ from gaitstop.sweep import (
     run_case,
     run_sweep,
     runner,
+    stratified_fractions,
     sweep_cases,
 )
 from gaitstop.sweep.report import write_report
@@ -322,3 +323,10 @@ def test_a_foreign_csv_is_not_taken_for_a_sweep_table(tmp_path):
     with pytest.raises(SettingError, match="not a gaitstop sweep table"):
         run_sweep(sweep_cases("acrobot", ["balancing"], [0.5], 1), table, serial=True)
     assert table.read_text() == "name,value\nx,1\n"
+
+
+def test_stratified_fractions_put_one_seeded_fraction_in_each_part():
+    fractions = stratified_fractions(20, seed=1)
+    np.testing.assert_array_equal(np.floor(20 * fractions), np.arange(20))
+    np.testing.assert_array_equal(fractions, stratified_fractions(20, seed=1))
+    assert not np.array_equal(fractions, stratified_fractions(20, seed=2))

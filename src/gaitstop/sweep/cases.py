@@ -148,3 +148,13 @@ def evenly_spaced(states: list, limit: int | None) -> list:
     if limit is None or limit >= len(states):
         return states
     return [states[i * len(states) // limit] for i in range(limit)]
+
+
+def stratified_fractions(count: int, seed: int) -> np.ndarray:
+    """``count`` fractions in [0, 1): one at a seeded random point of each of ``count`` equal parts.
+
+    How a study spreads stop commands or pushes over a step without putting
+    them on any grid the method was built on.
+    """
+    rng = np.random.default_rng(seed)
+    return (np.arange(count) + rng.uniform(size=count)) / count
