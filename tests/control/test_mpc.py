@@ -177,14 +177,17 @@ def test_a_plan_that_runs_away_never_reaches_the_robot(models):
 
 def test_the_planner_keeps_a_joint_inside_a_reachable_limit():
     """From the mild push RABBIT's knee bends to 0.09 rad; with the knee limited to 0.05 rad
-    in its URDF the MPC recovers without reaching it. Limits a half turn away add no rows."""
+    in its URDF the MPC recovers without reaching it. The URDF's ±π ranges are rows too."""
     import casadi as ca
 
     from gaitstop.control.mpc_problem import joint_limit_rows
     from gaitstop.model.catalogue import builtin_robot
 
     free = gaitstop.load_biped("rabbit")
-    assert joint_limit_rows(free, ca.SX.sym("q", 3)).numel() == 0
+    q = ca.SX.sym("q", 3)
+    rows = ca.Function("rows", [q], [joint_limit_rows(free, q)])
+    folded = np.array(rows([np.pi / 2, np.pi, -np.pi])).ravel()
+    assert folded == pytest.approx([2 * np.pi, 0.0, 0.0, 2 * np.pi])
     text = builtin_robot("rabbit").urdf.read_text()
     limit = '<limit effort="200.0" lower="-3.141592653589793" upper="3.141592653589793"'
     assert text.count(limit) == 2
@@ -220,10 +223,10 @@ def test_terminal_command_factor_is_checked_and_prices_the_terminal_lqr():
 
 
 def test_a_start_plan_replaces_the_straight_line_and_leads_the_recovery(rabbit):
-    # From this state the MPC's straight-line start ends in a plan that folds the
-    # chain (a ground strike before the clearance rows); the oracle finds a
-    # recovery, and the MPC started from it follows it to x*.
-    x0 = post_impact_state(rabbit, 0.25, 2)
+    # The oracle finds a recovery from this state within the joints' ranges, and the MPC
+    # started from it follows it to x*. (The state used before, (0.25, 2), had only a
+    # plan that turned the hip more than π, the torso through the legs.)
+    x0 = post_impact_state(rabbit, 0.25, 0)
     verdict = recoverability(rabbit, x0, np.zeros(rabbit.n_inputs))
     assert verdict.recoverable
     plan = verdict.plan

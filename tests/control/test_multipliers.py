@@ -82,9 +82,11 @@ def test_the_rows_at_the_nodes_are_the_clearance_of_the_chain(acrobot, problems)
     rows = multipliers.rows(xs, np.tile(u, (HORIZON, 1)))
     assert rows.shape == (HORIZON + 1, multipliers.size)
     clearance = PlannerWeights().clearance
-    # the first row is the elbow's height over the tip's upright height, less the clearance
+    # the elbow's ±π range leads (two rows; node N holds no range), then the elbow's height
+    # over the tip's upright height, less the clearance
+    np.testing.assert_allclose(rows[:-1, :2], [[z[1] + np.pi, np.pi - z[1]]] * HORIZON)
     elbows = [acrobot.joint_heights(xs[k, : acrobot.n_links])[1] for k in (0, HORIZON)]
-    heights = [elbow / (rows[k, 0] + clearance) for elbow, k in zip(elbows, (0, HORIZON))]
+    heights = [elbow / (rows[k, 2] + clearance) for elbow, k in zip(elbows, (0, HORIZON))]
     assert elbows[0] != pytest.approx(elbows[1], rel=0.05)
     assert heights[0] == pytest.approx(heights[1], rel=1e-9)
     assert heights[0] > acrobot.joint_heights(acrobot.equilibrium[: acrobot.n_links])[1]

@@ -9,17 +9,24 @@ import gaitstop
 from gaitstop.control.balancing import BalancingController
 from gaitstop.errors import SettingError, StateError
 from gaitstop.model.actuator import ActuatorModel
-from gaitstop.oracle import OracleController, OracleSettings, PlanTracker, recoverability
+from gaitstop.oracle import (
+    OracleController,
+    OracleSettings,
+    PlanTracker,
+    RecoverabilityOracle,
+    recoverability,
+)
 from gaitstop.oracle.tracking import augmented_jacobian, discrete_linearisation
 from gaitstop.protocols import Controller
 from helpers import assert_jacobian_matches
 
-# Draw 1 of np.random.default_rng(2026) from the post-impact box (q0 ∈ [1.3, 1.7],
-# q1 ∈ [−0.2, 0.6], q2 ∈ [−0.8, 0.3], then a level ∈ [0.5, 1] rad/s, then each
-# velocity ±level with random signs; not blocked, GRF inside the cone at zero torque):
-# gaitstop.stabilize(rabbit, x0, controller="switching", duration=3) falls.
-DROPPED = np.array([1.66205753, -0.05811745, -0.08193672, 0.64915138, -0.64915138, 0.64915138])
-# Draw 5 of np.random.default_rng(7) from the same box with velocities ±3 rad/s:
+# post_impact_state(rabbit, 0.25, 0) of the committed sweep:
+# gaitstop.stabilize(rabbit, x0, controller="switching", duration=3) falls. (The state
+# used before, a draw from the post-impact box, was "recovered" only by turning the hip
+# 6.8 rad, the torso through the legs; within the joints' ranges no start finds a plan.)
+DROPPED = np.array([1.37847043, 0.51943924, 0.13821379, 0.25, -0.25, 0.25])
+# Draw 5 of np.random.default_rng(7) from the post-impact box (q0 ∈ [1.3, 1.7],
+# q1 ∈ [−0.2, 0.6], q2 ∈ [−0.8, 0.3]) with velocities ±3 rad/s:
 # the first with U(x) = ∅.
 BLOCKED = np.array([1.3175768, -0.17145578, -0.2336223, 3.0, 3.0, -3.0])
 
@@ -291,3 +298,23 @@ def test_a_models_oracles_live_and_die_with_it():
     del biped, oracle
     gc.collect()
     assert gone() is None
+
+
+def test_the_oracles_plans_keep_every_joint_in_its_urdf_range(rabbit, dropped_verdict):
+    """Both transcriptions bound the angles at every node (the hip's and the knee's ±π: past
+    them a link passes through its neighbour), and the verified plan keeps them."""
+    from gaitstop.model.joint_limits import angle_bounds, limit_violation
+
+    lower, upper = angle_bounds(rabbit)
+    n = rabbit.n_links
+    for transcription in ("hermite-simpson", "multiple-shooting"):
+        oracle = RecoverabilityOracle(
+            rabbit, OracleSettings(transcription=transcription, shooting_intervals=20)
+        )
+        bounds = oracle._problem().bounds
+        nodes = 20 if transcription == "multiple-shooting" else 2 * oracle.settings.intervals
+        size = nodes * (2 * n + n - 1)  # the node states z = (q, q̇, τ) lead the variables
+        for bound, expected in ((bounds["lbx"], lower), (bounds["ubx"], upper)):
+            angles = bound[:size].reshape(nodes, -1)[:, :n]
+            np.testing.assert_array_equal(angles, np.tile(expected, (nodes, 1)))
+    assert all(limit_violation(rabbit, x[:n]) is None for x in dropped_verdict.plan.states)

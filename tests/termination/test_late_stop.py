@@ -23,7 +23,7 @@ from helpers import WALK_STOP_STAND, readme_python_blocks, run_readme_blocks
 
 @pytest.fixture(scope="module")
 def stopped():
-    """The README's walk → stop → stand example, run as written: RABBIT at 0.6 m/s told to
+    """The README's walk → stop → stand example, run as written: RABBIT at 0.5 m/s told to
     stop in the middle of its second step, the MPC standing.
 
     Too late to stop in that step: the stopping NLP from there is rejected and

@@ -8,7 +8,7 @@ actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
 - running, per second: ``½ (‖q − q*‖²_{w_q} + ‖q̇‖²_{w_v} + ‖u − u*‖²_{w_u})``
   plus relaxed log barriers (weight ρ) on the tightened cone rows, scaled by
   the weight ``m g``, on the torque limits and on the joint position limits
-  within reach (:func:`joint_limit_rows`), recentred so that they have no
+  (every finite range, :func:`joint_limit_rows`), recentred so that they have no
   gradient at x* (the optimum stays at x*); and steep ones (their own ρ, δ)
   keeping every joint and the tip above the ground by a clearance (the
   plants know no contact but the foot's: a plan through the floor is a fall);
@@ -42,6 +42,7 @@ from gaitstop.ddp.casadi_problem import (
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
+from gaitstop.model.joint_limits import joint_ranges
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
 from gaitstop.numbers import check_field_types
@@ -121,23 +122,21 @@ class PlannerWeights:
 
 
 def joint_limit_rows(biped: StandingModel, q: ca.SX) -> ca.SX:
-    """Barrier rows ``q_k − lower_k ≥ 0`` and ``upper_k − q_k ≥ 0`` (rad) of the reachable limits.
+    """Barrier rows ``angle − lower ≥ 0`` and ``upper − angle ≥ 0`` (rad) of every finite range.
 
-    A limit less than π from the chain's zero (the posture) is one the
-    standing task can meet (a knee's straight-leg stop); one at π or beyond
-    needs a half turn and gets no row, so robots without such limits plan as
-    before. A flat foot's ankle (``q0 − θ_f``) has its rows first.
+    The ranges are :func:`~gaitstop.model.joint_limits.joint_ranges` (a flat
+    foot's ankle, ``q0 − θ_f``, first), the plants' own: ±π included, where a
+    link folds onto its neighbour (without those rows RABBIT's plans recovered
+    22 of 131 basin states by turning the torso through the legs, up to 6 rad).
+    A continuous joint (±inf) has none.
     """
-    angles = [(q[k], bounds) for k, bounds in enumerate(biped.position_limits, start=1)]
-    ankle = biped.chain.ankle
-    if ankle is not None:  # a flat foot's ankle turns link 0 from the level foot
-        angles.insert(0, (q[0] - ankle.foot_angle, (ankle.lower, ankle.upper)))
     rows = []
-    for angle, (lower, upper) in angles:
-        if abs(lower) < np.pi:
-            rows.append(angle - lower)
-        if abs(upper) < np.pi:
-            rows.append(upper - angle)
+    for joint in joint_ranges(biped):
+        angle = q[joint.index] + joint.offset
+        if np.isfinite(joint.lower):
+            rows.append(angle - joint.lower)
+        if np.isfinite(joint.upper):
+            rows.append(joint.upper - angle)
     return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
 
@@ -191,7 +190,7 @@ class StandingRows:
     torque_rows : casadi.SX
         ``1 ∓ u / u_max ≥ 0``.
     limit_rows : casadi.SX
-        Reachable joint position limits, rad (:func:`joint_limit_rows`).
+        Joint ranges, rad (:func:`joint_limit_rows`).
     clearance_rows : casadi.SX
         Heights of every joint and the tip above the clearance, per upright height.
     z_star, u_star : numpy.ndarray
@@ -338,8 +337,8 @@ def terminal_factor(
 def held_rows(pieces: StandingRows) -> tuple[ca.SX, ca.SX, np.ndarray]:
     """The rows the multipliers hold: ``(running, terminal, terminal_index)``.
 
-    The kinematic rows, functions of the configuration alone: the reachable
-    joint limits and the ground clearance of every joint and the tip (at
+    The kinematic rows, functions of the configuration alone: the
+    joint ranges and the ground clearance of every joint and the tip (at
     nodes 0..N−1), the clearance at node N, ``running[terminal_index]``. A
     plan can always keep them given time, unlike the cone's rows, which the
     actuators' lag can leave out of reach for the first nodes (an augmented

@@ -84,6 +84,7 @@ from gaitstop.control.plan import Plan
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import THESIS_BANDWIDTH, ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
+from gaitstop.model.joint_limits import angle_bounds
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
 from gaitstop.numbers import check_field_types
@@ -612,17 +613,15 @@ class RecoverabilityOracle:
         nlp = {"x": variables, "p": parameters, "f": cost, "g": constraints}
         solver = ca.nlpsol("recoverability", "ipopt", nlp, self._ipopt_options())
         limits = np.where(np.isfinite(biped.torque_limits), 1.0, np.inf)
-        z_bound = np.concatenate([np.full(2 * n, np.inf), limits])
-        upper = np.concatenate(
-            [
-                np.tile(z_bound, 2 * N),
-                np.full(n * (2 * N + 1), np.inf),
-                np.tile(limits, N + 1),
-            ]
-        )
+        angle_lower, angle_upper = angle_bounds(biped)
+        z_upper = np.concatenate([angle_upper, np.full(n, np.inf), limits])
+        z_lower = np.concatenate([angle_lower, np.full(n, -np.inf), -limits])
+        accelerations = np.full(n * (2 * N + 1), np.inf)
+        upper = np.concatenate([np.tile(z_upper, 2 * N), accelerations, np.tile(limits, N + 1)])
+        lower = np.concatenate([np.tile(z_lower, 2 * N), -accelerations, -np.tile(limits, N + 1)])
         n_equal, n_cone = equalities.numel(), cone_values.numel()
         bounds = {
-            "lbx": -upper,
+            "lbx": lower,
             "ubx": upper,
             "lbg": np.concatenate([np.zeros(n_equal), np.full(n_cone, -np.inf)]),
             "ubg": np.zeros(n_equal + n_cone),

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from gaitstop.model.joint_limits import angle_bounds
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
 
@@ -141,11 +142,13 @@ def build_shooting(
     options = {**ipopt_options, "expand": False}
     solver = ca.nlpsol("recoverability_shooting", "ipopt", nlp, options)
     limits = np.where(np.isfinite(biped.torque_limits), 1.0, np.inf)
-    upper = np.concatenate([np.tile(np.r_[np.full(2 * n, np.inf), limits], N), np.tile(limits, N)])
+    angle_lower, angle_upper = angle_bounds(biped)
+    z_upper = np.concatenate([angle_upper, np.full(n, np.inf), limits])
+    z_lower = np.concatenate([angle_lower, np.full(n, -np.inf), -limits])
     n_equal, n_rows = equalities.numel(), rows.numel()
     bounds = {
-        "lbx": -upper,
-        "ubx": upper,
+        "lbx": np.concatenate([np.tile(z_lower, N), -np.tile(limits, N)]),
+        "ubx": np.concatenate([np.tile(z_upper, N), np.tile(limits, N)]),
         "lbg": np.concatenate([np.zeros(n_equal), np.full(n_rows, -np.inf)]),
         "ubg": np.zeros(n_equal + n_rows),
     }

@@ -14,6 +14,7 @@ from gaitstop.control.supervisor import SwitchingSettings
 from gaitstop.errors import InfeasibleStateError, SettingError
 from gaitstop.model.actuator import THESIS_BANDWIDTH, default_actuators
 from gaitstop.model.ground_clearance import link_outline
+from gaitstop.model.joint_limits import limit_violation
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, require_model
 from gaitstop.recovery.factory import CONTROLLERS, make_controller
@@ -63,30 +64,21 @@ def check_initial_state(biped: StandingModel, x0: np.ndarray, torque0: np.ndarra
 def _check_joint_limits(biped: StandingModel, x0: np.ndarray) -> None:
     """Raise :class:`InfeasibleStateError` naming the first joint of x0 beyond its limits."""
     n = biped.n_links
-    angles, speeds = x0[1:n], x0[n + 1 :]
-    names = biped.chain.joint_names
-    ankle = biped.chain.ankle
-    if (
-        ankle is not None
-        and not ankle.lower - 1e-9 <= x0[0] - ankle.foot_angle <= ankle.upper + 1e-9
-    ):
+    violation = limit_violation(biped, x0[:n])
+    if violation is not None:
+        joint, angle = violation
         raise InfeasibleStateError(
             x0,
-            f"the ankle ({ankle.name}) at {x0[0] - ankle.foot_angle:.4g} rad from the level foot"
-            f" is outside its limits [{ankle.lower:.4g}, {ankle.upper:.4g}] rad",
+            f"{joint.label} at {angle:.4g} rad is outside its limits"
+            f" [{joint.lower:.4g}, {joint.upper:.4g}] rad",
         )
-    for k, ((low, high), speed) in enumerate(zip(biped.position_limits, biped.velocity_limits)):
-        if not low - 1e-9 <= angles[k] <= high + 1e-9:
+    names = biped.chain.joint_names
+    for k, (speed, limit) in enumerate(zip(x0[n + 1 :], biped.velocity_limits)):
+        if abs(speed) > limit + 1e-9:
             raise InfeasibleStateError(
                 x0,
-                f"joint q{k + 1} ({names[k]}) at {angles[k]:.4g} rad is outside its limits"
-                f" [{low:.4g}, {high:.4g}] rad",
-            )
-        if abs(speeds[k]) > speed + 1e-9:
-            raise InfeasibleStateError(
-                x0,
-                f"joint q{k + 1} ({names[k]}) turns at {speeds[k]:.4g} rad/s, beyond its"
-                f" velocity limit {speed:.4g} rad/s",
+                f"joint q{k + 1} ({names[k]}) turns at {speed:.4g} rad/s, beyond its"
+                f" velocity limit {limit:.4g} rad/s",
             )
 
 

@@ -11,7 +11,15 @@ from gaitstop.errors import OptionalDependencyError, SettingError
 from gaitstop.model.standing_model import StandingModel, state_error
 from gaitstop.protocols import ControllerLog
 
-FALL_CAUSES = ("slip", "lift-off", "overload", "foot roll", "toppled", "ground strike")
+FALL_CAUSES = (
+    "slip",
+    "lift-off",
+    "overload",
+    "foot roll",
+    "toppled",
+    "ground strike",
+    "joint limit",
+)
 SLIP_TOLERANCE = 1e-3
 """m: a run whose foot slipped more than this is not a success (a free foot only)."""
 SETTLING_TOLERANCE = 1e-2
@@ -32,7 +40,9 @@ class StabilizeResult:
         F_max), "toppled" (link 0 more than π/2 from upright) or "ground
         strike" (a joint, the tip or a link's shape below the ground:
         :func:`~gaitstop.model.ground_clearance.link_outline`; the plants know no
-        contact but the foot's, so the run would go on through the floor).
+        contact but the foot's, so the run would go on through the floor) or
+        "joint limit" (a joint beyond its URDF range, ±π included: the link
+        would pass through its neighbour; :mod:`gaitstop.model.joint_limits`).
     t, x, command, torque, grf, mode, lyapunov : numpy.ndarray
         Time series at the control instants: time (s), the plant's true state,
         commanded and actual torque, GRF (F_T, F_N), active controller, V.

@@ -16,6 +16,7 @@ import numpy as np
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.ground_clearance import link_outline
+from gaitstop.model.joint_limits import limit_violation
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, require_model, state_error
 from gaitstop.numbers import is_real
@@ -419,6 +420,14 @@ class _ContactWatch:
             cause = "ground strike"
             if self.first_cause != cause:
                 events.append(f"{moment}: {part} {-lowest:.3f} m below the ground (ground strike)")
+        elif violation := limit_violation(self.biped, measurement.x[: self.biped.n_links]):
+            cause = "joint limit"
+            if self.first_cause != cause:
+                joint, angle = violation
+                events.append(
+                    f"{moment}: {joint.label} at {angle:.3f} rad, beyond its range"
+                    f" [{joint.lower:.3g}, {joint.upper:.3g}] rad (joint limit)"
+                )
         elif contact != HELD and (self.pinned or contact != SLIP):
             cause = contact
         elif contact == SLIP and abs(measurement.slip) > SLIP_LIMIT:

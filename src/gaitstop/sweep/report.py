@@ -62,7 +62,7 @@ def level_table(rows: list[dict], initial_torque: str = "zero", family: str = "b
     lines = [
         f"| controller | {unit} | states | infeasible at t = 0 | success (of feasible) "
         + ("| oracle: recoverable | success on recoverable " if has_oracle else "")
-        + "| converged | fell: slip / lift-off / F_max / toppled / ground strike "
+        + f"| converged | fell: {' / '.join(FALL_CAUSES)} "
         + "| diverged | stalled | timeout |",
         "|---" * (10 + (2 if has_oracle else 0)) + "|",
     ]
