@@ -79,3 +79,14 @@ def test_a_run_past_the_knees_range_falls_there(short_knee):
     result = gaitstop.stabilize(short_knee, x0, controller="balancing", duration=1.5)
     assert result.fall_cause == "joint limit"
     assert result.x[-1, 1] > 0.05 and np.all(result.x[:-1, 1] <= 0.05 + 1e-9)
+
+
+def test_cached_plans_are_keyed_by_the_ranges(rabbit, short_knee):
+    """A recovery library or stop table made under other ranges is not reused."""
+    from gaitstop.oracle import OracleSettings
+    from gaitstop.oracle.library import model_fingerprint
+
+    settings = OracleSettings()
+    same_text = gaitstop.load_biped(builtin_robot("rabbit").urdf.read_text())
+    assert model_fingerprint(same_text, settings) == model_fingerprint(rabbit, settings)
+    assert model_fingerprint(short_knee, settings) != model_fingerprint(rabbit, settings)

@@ -29,6 +29,7 @@ from gaitstop.control.margins import uncertainty_margins
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.plan import Plan
 from gaitstop.errors import SettingError, StateError
+from gaitstop.model.joint_limits import angle_bounds
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.time_scale import time_scale
 from gaitstop.oracle.ahead import map_ahead
@@ -67,7 +68,8 @@ def mpc_plan_settings(biped: StandingModel) -> OracleSettings:
 
 
 def model_fingerprint(biped: StandingModel, settings: OracleSettings) -> str:
-    """A digest of everything a plan depends on: the chain, gravity, the cone, the oracle."""
+    """A digest of everything a plan depends on: the chain and its joint ranges, gravity, the
+    cone, the oracle."""
     chain = biped.chain
     parts = [
         f"format {FORMAT}",
@@ -82,6 +84,7 @@ def model_fingerprint(biped: StandingModel, settings: OracleSettings) -> str:
         chain.coms,
         chain.inertias,
         chain.torque_limits,
+        *angle_bounds(biped),
         np.asarray(chain.reference_angle),
         biped.equilibrium,
     ]
