@@ -37,7 +37,7 @@ def test_rabbits_ranges_are_its_urdfs_half_turns(rabbit):
     ranges = joint_ranges(rabbit)
     assert [(j.name, j.index) for j in ranges] == [("knee", 1), ("hip", 2)]
     for joint in ranges:
-        assert (joint.lower, joint.upper) == (-np.pi, np.pi)
+        assert (joint.minimum, joint.maximum) == (-np.pi, np.pi)
     lower, upper = angle_bounds(rabbit)
     np.testing.assert_array_equal(lower, [-np.inf, -np.pi, -np.pi])
     np.testing.assert_array_equal(upper, [np.inf, np.pi, np.pi])
@@ -51,7 +51,7 @@ def test_a_joint_past_its_range_is_named_with_its_angle(rabbit, short_knee):
     assert joint.name == "hip" and angle == pytest.approx(np.pi + 0.01)
     assert limit_violation(rabbit, upright + [0.0, 0.0, np.pi]) is None  # folded, not past
     joint, angle = limit_violation(short_knee, upright + [0.0, 0.06, 0.0])
-    assert joint.label == "joint q1 (knee)" and joint.upper == 0.05
+    assert joint.label == "joint q1 (knee)" and joint.maximum == 0.05
 
 
 def test_a_start_past_a_range_is_refused(rabbit):

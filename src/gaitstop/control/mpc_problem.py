@@ -133,10 +133,10 @@ def joint_limit_rows(biped: StandingModel, q: ca.SX) -> ca.SX:
     rows = []
     for joint in joint_ranges(biped):
         angle = q[joint.index] + joint.offset
-        if np.isfinite(joint.lower):
-            rows.append(angle - joint.lower)
-        if np.isfinite(joint.upper):
-            rows.append(joint.upper - angle)
+        if np.isfinite(joint.minimum):
+            rows.append(angle - joint.minimum)
+        if np.isfinite(joint.maximum):
+            rows.append(joint.maximum - angle)
     return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
 

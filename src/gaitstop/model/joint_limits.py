@@ -20,7 +20,7 @@ from gaitstop.model.standing_model import StandingModel
 
 @dataclass(frozen=True)
 class JointRange:
-    """One joint's range in the chain's angles: ``lower ≤ offset + q[index] ≤ upper``.
+    """One joint's range in the chain's angles: ``minimum ≤ offset + q[index] ≤ maximum``.
 
     Attributes
     ----------
@@ -31,15 +31,15 @@ class JointRange:
     offset : float
         Added to q[index] before the bounds apply (minus the level foot's angle
         for an ankle, else 0), rad.
-    lower, upper : float
-        The range, rad (±inf: none).
+    minimum, maximum : float
+        The range (the URDF limit's ``lower`` and ``upper``), rad (±inf: none).
     """
 
     name: str
     index: int
     offset: float
-    lower: float
-    upper: float
+    minimum: float
+    maximum: float
 
     @property
     def label(self) -> str:
@@ -87,7 +87,7 @@ def limit_violation(
     q = np.asarray(q, dtype=float)
     for joint in joint_ranges(biped):
         angle = joint.angle(q)
-        if not joint.lower - tolerance <= angle <= joint.upper + tolerance:
+        if not joint.minimum - tolerance <= angle <= joint.maximum + tolerance:
             return joint, angle
     return None
 
@@ -100,6 +100,6 @@ def angle_bounds(biped: StandingModel) -> tuple[np.ndarray, np.ndarray]:
     lower = np.full(biped.n_links, -np.inf)
     upper = np.full(biped.n_links, np.inf)
     for joint in joint_ranges(biped):
-        lower[joint.index] = joint.lower - joint.offset
-        upper[joint.index] = joint.upper - joint.offset
+        lower[joint.index] = joint.minimum - joint.offset
+        upper[joint.index] = joint.maximum - joint.offset
     return lower, upper

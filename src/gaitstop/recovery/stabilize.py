@@ -70,7 +70,7 @@ def _check_joint_limits(biped: StandingModel, x0: np.ndarray) -> None:
         raise InfeasibleStateError(
             x0,
             f"{joint.label} at {angle:.4g} rad is outside its limits"
-            f" [{joint.lower:.4g}, {joint.upper:.4g}] rad",
+            f" [{joint.minimum:.4g}, {joint.maximum:.4g}] rad",
         )
     names = biped.chain.joint_names
     for k, (speed, limit) in enumerate(zip(x0[n + 1 :], biped.velocity_limits)):

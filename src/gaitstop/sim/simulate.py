@@ -426,7 +426,7 @@ class _ContactWatch:
                 joint, angle = violation
                 events.append(
                     f"{moment}: {joint.label} at {angle:.3f} rad, beyond its range"
-                    f" [{joint.lower:.3g}, {joint.upper:.3g}] rad (joint limit)"
+                    f" [{joint.minimum:.3g}, {joint.maximum:.3g}] rad (joint limit)"
                 )
         elif contact != HELD and (self.pinned or contact != SLIP):
             cause = contact
