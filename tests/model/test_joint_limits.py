@@ -45,12 +45,13 @@ def test_rabbits_ranges_are_its_urdfs_half_turns(rabbit):
 
 def test_a_joint_past_its_range_is_named_with_its_angle(rabbit, short_knee):
     upright = rabbit.equilibrium[:3]
-    assert limit_violation(rabbit, upright) is None
+    ranges = joint_ranges(rabbit)
+    assert limit_violation(ranges, upright) is None
     folded = upright + [0.0, 0.0, np.pi + 0.01]  # the torso through the legs
-    joint, angle = limit_violation(rabbit, folded)
+    joint, angle = limit_violation(ranges, folded)
     assert joint.name == "hip" and angle == pytest.approx(np.pi + 0.01)
-    assert limit_violation(rabbit, upright + [0.0, 0.0, np.pi]) is None  # folded, not past
-    joint, angle = limit_violation(short_knee, upright + [0.0, 0.06, 0.0])
+    assert limit_violation(ranges, upright + [0.0, 0.0, np.pi]) is None  # folded, not past
+    joint, angle = limit_violation(joint_ranges(short_knee), upright + [0.0, 0.06, 0.0])
     assert joint.label == "joint q1 (knee)" and joint.maximum == 0.05
 
 

@@ -303,7 +303,7 @@ def test_a_models_oracles_live_and_die_with_it():
 def test_the_oracles_plans_keep_every_joint_in_its_urdf_range(rabbit, dropped_verdict):
     """Both transcriptions bound the angles at every node (the hip's and the knee's ±π: past
     them a link passes through its neighbour), and the verified plan keeps them."""
-    from gaitstop.model.joint_limits import angle_bounds, limit_violation
+    from gaitstop.model.joint_limits import angle_bounds, joint_ranges, limit_violation
 
     lower, upper = angle_bounds(rabbit)
     n = rabbit.n_links
@@ -317,4 +317,5 @@ def test_the_oracles_plans_keep_every_joint_in_its_urdf_range(rabbit, dropped_ve
         for bound, expected in ((bounds["lbx"], lower), (bounds["ubx"], upper)):
             angles = bound[:size].reshape(nodes, -1)[:, :n]
             np.testing.assert_array_equal(angles, np.tile(expected, (nodes, 1)))
-    assert all(limit_violation(rabbit, x[:n]) is None for x in dropped_verdict.plan.states)
+    ranges = joint_ranges(rabbit)
+    assert all(limit_violation(ranges, x[:n]) is None for x in dropped_verdict.plan.states)

@@ -67,13 +67,14 @@ def joint_ranges(biped: StandingModel) -> list[JointRange]:
 
 
 def limit_violation(
-    biped: StandingModel, q: np.ndarray, tolerance: float = 1e-9
+    ranges: list[JointRange], q: np.ndarray, tolerance: float = 1e-9
 ) -> tuple[JointRange, float] | None:
     """The first joint of configuration q more than ``tolerance`` beyond its range.
 
     Parameters
     ----------
-    biped : StandingModel
+    ranges : list of JointRange
+        The chain's :func:`joint_ranges` (made once, where a run checks every sample).
     q : numpy.ndarray
         (n,) the chain's angles.
     tolerance : float
@@ -84,8 +85,7 @@ def limit_violation(
     tuple of (JointRange, float) or None
         The joint's range and its angle, or None when every joint is within.
     """
-    q = np.asarray(q, dtype=float)
-    for joint in joint_ranges(biped):
+    for joint in ranges:
         angle = joint.angle(q)
         if not joint.minimum - tolerance <= angle <= joint.maximum + tolerance:
             return joint, angle

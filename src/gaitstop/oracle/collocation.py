@@ -84,11 +84,16 @@ from gaitstop.control.plan import Plan
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import THESIS_BANDWIDTH, ActuatorModel
 from gaitstop.model.ground_clearance import clearance_expressions
-from gaitstop.model.joint_limits import angle_bounds
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
 from gaitstop.numbers import check_field_types
-from gaitstop.oracle.shooting import ShootingNLP, build_shooting, shooting_guess, shooting_nodes
+from gaitstop.oracle.shooting import (
+    ShootingNLP,
+    build_shooting,
+    scaled_bounds,
+    shooting_guess,
+    shooting_nodes,
+)
 
 FOUND = "found"
 BLOCKED = "blocked at start"
@@ -612,10 +617,7 @@ class RecoverabilityOracle:
         constraints = ca.vertcat(equalities, ca.vec(cone_values))
         nlp = {"x": variables, "p": parameters, "f": cost, "g": constraints}
         solver = ca.nlpsol("recoverability", "ipopt", nlp, self._ipopt_options())
-        limits = np.where(np.isfinite(biped.torque_limits), 1.0, np.inf)
-        angle_lower, angle_upper = angle_bounds(biped)
-        z_upper = np.concatenate([angle_upper, np.full(n, np.inf), limits])
-        z_lower = np.concatenate([angle_lower, np.full(n, -np.inf), -limits])
+        z_lower, z_upper, limits = scaled_bounds(biped)
         accelerations = np.full(n * (2 * N + 1), np.inf)
         upper = np.concatenate([np.tile(z_upper, 2 * N), accelerations, np.tile(limits, N + 1)])
         lower = np.concatenate([np.tile(z_lower, 2 * N), -accelerations, -np.tile(limits, N + 1)])

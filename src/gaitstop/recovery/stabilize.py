@@ -14,7 +14,7 @@ from gaitstop.control.supervisor import SwitchingSettings
 from gaitstop.errors import InfeasibleStateError, SettingError
 from gaitstop.model.actuator import THESIS_BANDWIDTH, default_actuators
 from gaitstop.model.ground_clearance import link_outline
-from gaitstop.model.joint_limits import limit_violation
+from gaitstop.model.joint_limits import joint_ranges, limit_violation
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, require_model
 from gaitstop.recovery.factory import CONTROLLERS, make_controller
@@ -64,7 +64,7 @@ def check_initial_state(biped: StandingModel, x0: np.ndarray, torque0: np.ndarra
 def _check_joint_limits(biped: StandingModel, x0: np.ndarray) -> None:
     """Raise :class:`InfeasibleStateError` naming the first joint of x0 beyond its limits."""
     n = biped.n_links
-    violation = limit_violation(biped, x0[:n])
+    violation = limit_violation(joint_ranges(biped), x0[:n])
     if violation is not None:
         joint, angle = violation
         raise InfeasibleStateError(

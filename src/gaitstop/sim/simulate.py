@@ -16,7 +16,7 @@ import numpy as np
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.ground_clearance import link_outline
-from gaitstop.model.joint_limits import limit_violation
+from gaitstop.model.joint_limits import joint_ranges, limit_violation
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, require_model, state_error
 from gaitstop.numbers import is_real
@@ -395,6 +395,7 @@ class _ContactWatch:
     def __init__(self, biped, pinned: bool):
         self.biped, self.pinned = biped, pinned
         self.outline = link_outline(biped.chain)
+        self.ranges = joint_ranges(biped)
         self.x_star = biped.equilibrium
         self.previous = HELD
         self.first_cause: str | None = None
@@ -420,7 +421,7 @@ class _ContactWatch:
             cause = "ground strike"
             if self.first_cause != cause:
                 events.append(f"{moment}: {part} {-lowest:.3f} m below the ground (ground strike)")
-        elif violation := limit_violation(self.biped, measurement.x[: self.biped.n_links]):
+        elif violation := limit_violation(self.ranges, measurement.x[: self.biped.n_links]):
             cause = "joint limit"
             if self.first_cause != cause:
                 joint, angle = violation
