@@ -22,6 +22,7 @@ from gaitstop.sweep.report import pinned_successes_on_mujoco
 
 RESULTS = results_directory(__file__)
 LEVELS = ("0.25", "0.5", "1.0", "1.5", "2.0")
+ROBOTS = ("rabbit", "acrobot", "chain4")
 ROBUSTNESS_GOALS = ("mass-10", "mass+10", "delay-5", "mu-0.25", "noise-1e-3", "latency-measured")
 ANALYSIS = """## Why the misses, and what would close them
 
@@ -98,27 +99,58 @@ def _verdict(value: float, goal: float, unit: str, larger_is_better: bool = True
     return f"missed by {gap:.2g} {unit}"
 
 
+def _witnessed(rows: list[dict]) -> set:
+    """The oracle's plans and every controller's nominal recoveries (each proves a state
+    recoverable)."""
+    recovered = {
+        (r["level"], r["index"])
+        for controller in {r["controller"] for r in rows} - {ORACLE}
+        for r in _nominal(rows, controller)
+        if r["success"] == "True"
+    }
+    return _recoverable(rows) | recovered
+
+
+def _successes_on(rows: list[dict], controller: str, states: set, level: str) -> tuple[int, int]:
+    runs = [
+        r
+        for r in _nominal(rows, controller)
+        if (r["level"], r["index"]) in states and r["level"] == level
+    ]
+    return sum(r["success"] == "True" for r in runs), len(runs)
+
+
+def _sizes(kind: str) -> str:
+    """Per robot, the sweep's states per level (``"states"``: the oracle's verdicts at the
+    lowest level) or its perturbed states per level (``"perturbed"``)."""
+    words = []
+    for robot in ROBOTS:
+        rows = [r for r in _rows(robot) if r["level"] == LEVELS[0] and r["plant"] == "pinned"]
+        if kind == "states":
+            count = len({r["index"] for r in _nominal(rows, ORACLE)})
+        else:
+            count = len({r["index"] for r in rows if r["perturbation"] != "nominal"})
+        words.append(f"{count} for {robot}")
+    return ", ".join(words)
+
+
 def basin_lines(robot: str) -> list[str]:
-    """Success on the oracle-recoverable states per level, MPC beside switching."""
+    """Success on the oracle-recoverable states per level, MPC beside switching, and on the
+    witnessed recoverable ones."""
     rows = _rows(robot)
-    recoverable = _recoverable(rows)
+    recoverable, witnessed = _recoverable(rows), _witnessed(rows)
     lines = []
     for level in LEVELS:
-        cells = []
-        for controller in ("mpc", "switching"):
-            runs = [
-                r for r in _nominal(rows, controller) if (r["level"], r["index"]) in recoverable
-            ]
-            runs = [r for r in runs if r["level"] == level]
-            ok = sum(r["success"] == "True" for r in runs)
-            cells.append((ok, len(runs)))
-        (ok, n), (ok_s, n_s) = cells
+        ok, n = _successes_on(rows, "mpc", recoverable, level)
+        ok_s, n_s = _successes_on(rows, "switching", recoverable, level)
+        ok_w, n_w = _successes_on(rows, "mpc", witnessed, level)
         if not n:
             continue
         rate = 100.0 * ok / n
         lines.append(
             f"| {robot} basin at {level} rad/s | ≥ 95% of oracle-recoverable | {ok}/{n} "
-            f"({rate:.0f}%; switching {ok_s}/{n_s}) | {_verdict(rate, 95.0, 'points')} |"
+            f"({rate:.0f}%; switching {ok_s}/{n_s}; witnessed recoverable {ok_w}/{n_w}) "
+            f"| {_verdict(rate, 95.0, 'points')} |"
         )
     return lines
 
@@ -217,11 +249,11 @@ def timing_lines() -> list[str]:
 
 def main() -> None:
     table = ["| goal | target | measured | verdict |", "|---|---|---|---|"]
-    for robot in ("rabbit", "acrobot", "chain4"):
+    for robot in ROBOTS:
         table += basin_lines(robot)
-    for robot in ("rabbit", "acrobot", "chain4"):
+    for robot in ROBOTS:
         table += robustness_lines(robot)
-    for robot in ("rabbit", "acrobot", "chain4"):
+    for robot in ROBOTS:
         table += mujoco_and_settling_lines(robot)
     table += timing_lines()
     lines = [
@@ -230,10 +262,12 @@ def main() -> None:
         "Produced by `python scripts/mpc_goals.py` from `sweep_<robot>.csv`, "
         "`bench_stabilize.json` and `bench_kd.json` (see those files for how each was "
         "measured). Basin: success on the states the recoverability oracle finds a plan "
-        "for (60 per level for RABBIT, 20 for the acrobot and chain4). Robustness: of the "
-        "states the MPC recovers nominally among the perturbed ones (30 + 30 for RABBIT, "
-        "4 + 4 for the others), how many it still recovers. The acrobot's and chain4's "
-        "μ is 0.6, so their mu-0.25 row is a far larger error than RABBIT's 0.3 → 0.25.",
+        f"for (states per level: {_sizes('states')}); witnessed recoverable: those and "
+        "the states any controller recovered (each proves its state recoverable). "
+        "Robustness: of the states the MPC recovers nominally among the perturbed ones "
+        f"(per level of the two lowest: {_sizes('perturbed')}), how many it still recovers. "
+        "The acrobot's and chain4's μ is 0.6, so their mu-0.25 row is a far larger error "
+        "than RABBIT's 0.3 → 0.25.",
         "",
         *table,
         "",

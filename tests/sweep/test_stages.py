@@ -120,6 +120,28 @@ def test_the_oracle_table_says_unknown_unless_the_start_proves_it():
     assert values["witnessed recoverable"] == "2"
 
 
+def test_the_findings_rate_each_controller_on_the_witnessed_recoverable_states_too():
+    """A state another controller recovered is recoverable whatever the oracle says: it
+    joins the denominator of every controller's witnessed rate."""
+    from gaitstop.sweep.report import findings
+
+    def row(controller, index, success):
+        values = dict.fromkeys(runner.COLUMNS, "")
+        values.update(controller=controller, level="0.5", index=str(index), success=str(success))
+        values.update(family="box", perturbation="nominal", plant="pinned", initial_torque="zero")
+        values.update(feasibility="feasible")
+        return values
+
+    rows = [row(ORACLE, 0, True), row(ORACLE, 1, False), row(ORACLE, 2, False)]
+    rows += [row("mpc", 0, True), row("mpc", 1, False), row("mpc", 2, False)]
+    rows += [row("switching", 0, False), row("switching", 1, True), row("switching", 2, False)]
+    mpc, switching = (line for line in findings(rows) if not line.startswith("- oracle"))
+    assert "1/1 (100%) of the oracle-recoverable" in mpc
+    assert "1/2 (50%) of the witnessed recoverable" in mpc
+    assert "0/1 (0%) of the oracle-recoverable" in switching
+    assert "1/2 (50%) of the witnessed recoverable" in switching
+
+
 def test_a_nudged_state_is_its_box_state_moved_by_the_nudge(models):
     from gaitstop.sweep.states import NUDGE, post_impact_state
 

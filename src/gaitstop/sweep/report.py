@@ -276,6 +276,7 @@ def findings(rows: list[dict]) -> list[str]:
     )
     verdicts = {_state(r): _true(r) for r in base if r["controller"] == ORACLE}
     recoverable = {state for state, found in verdicts.items() if found}
+    recovered = {_state(r) for r in base if r["controller"] != ORACLE and _true(r)}
     lines = []
     for controller in sorted({r["controller"] for r in base} - {ORACLE}):
         runs = [r for r in _select(base, controller=controller) if r["feasibility"] == "feasible"]
@@ -284,6 +285,11 @@ def findings(rows: list[dict]) -> list[str]:
         if verdicts:
             on = [r for r in runs if _state(r) in recoverable]
             line += f", {_rate(sum(_true(r) for r in on), len(on))} of the oracle-recoverable ones"
+            witnessed = [r for r in runs if _state(r) in recoverable | recovered]
+            line += (
+                f", {_rate(sum(_true(r) for r in witnessed), len(witnessed))} of the witnessed "
+                "recoverable ones (an oracle plan or any controller's recovery)"
+            )
         settle = [float(r["settling_s"]) for r in won if r["settling_s"] != ""]
         if settle:
             line += f"; successes settle in {np.median(settle):.1f} s (median)"
@@ -296,7 +302,6 @@ def findings(rows: list[dict]) -> list[str]:
             line += f"; in MuJoCo {_rate(sum(held), len(held))} of its pinned-foot successes hold"
         lines.append(line + ".")
     if verdicts:
-        recovered = {_state(r) for r in base if r["controller"] != ORACLE and _true(r)}
         lines.append(
             f"- oracle: a plan for {len(recoverable)} of {len(verdicts)} states; of the "
             f"{len(recovered)} states some controller recovered it missed "
