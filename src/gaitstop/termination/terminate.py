@@ -6,8 +6,9 @@ stopping step is planned from the measured state
 (:class:`gaitstop.termination.stopping_step.StoppingPlanner`); if none exists
 (too late in this step), the walker finishes the step and plans again from
 the start of the next, up to ``max_extra_steps`` times (a walker still too
-fast to stop at the start of a step goes on towards the next slower
-built-in gait). Each walking step starts its gait's constraints at its own
+fast to stop at the start of a step slows down by the slowest next step
+that stays in the cone, :func:`gaitstop.termination.slowing.slowing_step`).
+Each walking step starts its gait's constraints at its own
 post-impact state (:meth:`VirtualConstraints.started_at`). At the stop command
 the standing recovery is planned too, from the stopping step's predicted
 hand-over (the oracle's collocation); a stop whose hand-over has no such
@@ -30,7 +31,7 @@ controllers after one stop calls the three pieces itself.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -46,14 +47,14 @@ from gaitstop.sim.simulate import PLANTS
 from gaitstop.termination.legs_together import LegsTogether
 from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco, with_mujoco_handover
 from gaitstop.termination.result import StopRecord, TerminationResult
+from gaitstop.termination.slowing import slowing_step
 from gaitstop.termination.stop_table import StopTable
 from gaitstop.termination.stopping_impact import StoppingImpact
 from gaitstop.termination.stopping_step import StoppingPlanner
 from gaitstop.walking.hzd.controller import HZDController
-from gaitstop.walking.hzd.gait import SPEED_TOLERANCE, builtin_gaits, load_gait
+from gaitstop.walking.hzd.gait import builtin_gaits, load_gait
 from gaitstop.walking.hzd.gait_family import gait_at
 from gaitstop.walking.hzd.hybrid_simulation import StepResult, rk4_step, simulate_step
-from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
 from gaitstop.walking.model.impact import ImpactMap, ImpactResult
 from gaitstop.walking.model.push import WalkingPush
 from gaitstop.walking.model.walker import Walker, load_walker
@@ -112,21 +113,6 @@ class _Timeline:
         self.stance_is_first_leg = not self.stance_is_first_leg
 
 
-def _blend(
-    faster: VirtualConstraints, slower: VirtualConstraints, share: float = 0.5
-) -> VirtualConstraints:
-    """The constraints ``share`` of the way from ``faster`` to ``slower`` (coefficients, θ⁺, θ⁻).
-
-    A change of gait walks one step on the blend, then the slower gait.
-    """
-    return VirtualConstraints(
-        (1 - share) * faster.coefficients + share * slower.coefficients,
-        (1 - share) * faster.theta_plus + share * slower.theta_plus,
-        (1 - share) * faster.theta_minus + share * slower.theta_minus,
-        faster.phase_coefficients,
-    )
-
-
 def _walking_controller(walker: Walker, gait, x: np.ndarray) -> HZDController:
     """The gait's HZD controller for a step starting at ``x``, its constraints started there.
 
@@ -161,9 +147,6 @@ MAX_EXTRA_STEPS = 100
 """Most steps taken after the stop command before giving up."""
 MAX_TIME_STEP = 1e-2
 """Coarsest integration step of the walk, s."""
-SLOWING_DROP = 0.2
-"""m/s: a late stop slows the walker to the fastest built-in gait at least this much slower
-(one blended step: RABBIT's 0.8 → 0.6 and 0.6 → 0.4 m/s stay in the cone)."""
 
 
 def _check_walk(stop_at, walk_steps, max_extra_steps, time_step) -> None:
@@ -328,14 +311,16 @@ def walk_to_stop(
             f"from s = {walking.constraints.phase_fraction(x_c[:n]):.3f}: {reason}; "
             "one more walking step"
         )
-        slower = [s for s in speeds if s <= gait.target_speed - SLOWING_DROP + SPEED_TOLERANCE]
-        if at_step_start and slower and gait.target_speed == walking_speed:
-            target = load_gait(slower[-1], walker.name)
-            blend = replace(target, constraints=_blend(gait.constraints, target.constraints))
-            walking = _walking_controller(walker, blend, x_c)
-            step = walking_step(walking, x_c, start)
-            step_gaits[-1], gait = blend, target
-            detail += f", towards the slower gait ({gait.target_speed} m/s)"
+        if at_step_start:
+            slower = [load_gait(s, walker.name) for s in speeds if s <= walking_speed]
+            chosen = slowing_step(walker, x_c, gait, slower, lambda c, x: walking_step(c, x, start))
+            walking, step, step_gaits[-1], gait = (
+                chosen.controller,
+                chosen.step,
+                chosen.walked,
+                chosen.target,
+            )
+            detail += f", at {chosen.speed:.2f} m/s towards the {gait.target_speed} m/s gait"
         extra_step(detail)
 
     if standing_plan is not None:
@@ -452,10 +437,11 @@ def terminate(
     max_extra_steps : int
         Walking steps allowed after a stop command that comes too late. When
         no stopping step exists even from the start of a step, the walker
-        goes on towards the fastest built-in gait :data:`SLOWING_DROP` slower,
-        once at most (a step on the blend of the two, then the slower gait; a change of
+        walks the slowest next step that keeps its GRF in the cone: its own
+        gait, a slower built-in gait or the blend half-way to one
+        (:func:`~gaitstop.termination.slowing.slowing_step`; a change of
         gait is a transient of the HZD controller: from RABBIT's 0.6 m/s
-        transient a step straight onto 0.4 m/s leaves the cone by 82 N). A
+        a step straight onto 0.4 m/s leaves the cone by 82 N). A
         stopping step counts only when the standing recovery from its
         predicted hand-over is found too (except on the last extra step).
     stop_on_convergence : bool

@@ -1,0 +1,175 @@
+"""Slowing down before a stop: the next walking step chosen inside the friction cone.
+
+A walker told to stop that cannot stop in this step walks another. Walking
+on at its own gait keeps its speed; switching straight to a slower gait is a
+transient of the HZD controller that the cone may not allow (RABBIT's
+0.6 → 0.4 m/s leaves it by 82 N), and so may walking the slower gait while
+the walker is still faster than that gait's orbit: the zero dynamics sheds
+energy only at the impacts (δ² ≈ 0.7 per step), and a gait's constraints
+walked too fast push the GRF out of the cone before touchdown (measured:
+3.4 N at the end of RABBIT's second 0.4 m/s step after a 0.6 → 0.4 blend).
+
+So each such step is chosen by looking one step ahead: every candidate —
+the walker's own constraints, and for every built-in gait no faster than the
+walking speed (the walking gait included) its constraints and the blend
+half-way to them — is simulated from the step's start. Of those whose GRF
+stays inside the cone by :data:`SLOWING_MARGIN` of the weight at every
+instant and whose impact is admissible, and that leave the hip slower after
+their impact than it starts, the one with the most margin is walked: the
+slowest such step instead walked RABBIT into states from which every next
+step left the cone (stopping at 0.6 s from 0.6 m/s, at its fifth step), the
+safest kept every walking step of that stop inside. Without a slower
+admissible step the slowest admissible one is walked, without any the one
+leaving the cone least (the stop's success check reports it); a candidate
+that falls (no touchdown, a scuff) is not one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from gaitstop.errors import StepFailureError
+from gaitstop.termination.result import impulse_margin
+from gaitstop.walking.hzd.controller import HZDController
+from gaitstop.walking.hzd.gait import Gait
+from gaitstop.walking.hzd.hybrid_simulation import StepResult
+from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
+
+SLOWING_MARGIN = 0.01
+"""Least distance of a slowing step's GRF to the cone's boundary, per unit weight."""
+BLEND_SHARE = 0.5
+"""How far a blended candidate goes from the walker's constraints to a slower gait's."""
+
+
+def blend(
+    faster: VirtualConstraints, slower: VirtualConstraints, share: float = BLEND_SHARE
+) -> VirtualConstraints:
+    """The constraints ``share`` of the way from ``faster`` to ``slower`` (coefficients, θ⁺, θ⁻)."""
+    return VirtualConstraints(
+        (1 - share) * faster.coefficients + share * slower.coefficients,
+        (1 - share) * faster.theta_plus + share * slower.theta_plus,
+        (1 - share) * faster.theta_minus + share * slower.theta_minus,
+        faster.phase_coefficients,
+    )
+
+
+@dataclass(frozen=True)
+class SlowingStep:
+    """The step a slowing walker walks next.
+
+    Attributes
+    ----------
+    walked : Gait
+        The gait whose constraints (and gains) the step walks.
+    target : Gait
+        The gait the walker heads for afterwards (the next step's default).
+    controller : HZDController
+        The step's controller, its constraints started at the step's start.
+    step : StepResult
+        The simulated step.
+    margin : float
+        Least distance of its GRF to the cone's boundary over the step, N.
+    speed : float
+        The hip's forward velocity right after its impact, m/s.
+    """
+
+    walked: Gait
+    target: Gait
+    controller: HZDController
+    step: StepResult
+    margin: float
+    speed: float
+
+    def admissible(self, weight: float, mu: float) -> bool:
+        """Inside the cone by :data:`SLOWING_MARGIN` of ``weight`` (N), impact admissible."""
+        return self.margin >= SLOWING_MARGIN * weight and impulse_margin(self.step.impact, mu) > 0
+
+
+def step_margin(step: StepResult, grf: Callable, cone) -> float:
+    """Least distance of a simulated step's GRF to ``cone``'s boundary, N."""
+    return min(
+        cone.margin(grf(x, u, step.hip_force(index)))
+        for index, (x, u) in enumerate(zip(step.states, step.torques))
+    )
+
+
+def hip_speed(walker, x: np.ndarray) -> float:
+    """The hip's forward velocity at ``x`` (m/s)."""
+    n = walker.n_links
+    return float((walker.hip_jacobian(x[:n]) @ x[n:])[0])
+
+
+def candidate_steps(
+    walker,
+    x: np.ndarray,
+    current: Gait,
+    gaits: Sequence[Gait],
+    simulate: Callable[[HZDController, np.ndarray], StepResult],
+) -> list[SlowingStep]:
+    """Every candidate step from ``x`` simulated (those that fall left out), the walker's own
+    gait first: ``current``, and each other gait of ``gaits`` and the blend half-way to it."""
+    candidates = [(current, current)]
+    for gait in (g for g in gaits if g.target_speed != current.target_speed):
+        halfway = replace(gait, constraints=blend(current.constraints, gait.constraints))
+        candidates += [(halfway, gait), (gait, gait)]
+    simulated = []
+    for walked, target in candidates:
+        controller = HZDController(walker, walked.constraints.started_at(x), walked.gains)
+        try:
+            step = simulate(controller, x)
+        except StepFailureError:
+            continue
+        margin = step_margin(step, walker.grf, walker.friction_cone)
+        speed = hip_speed(walker, step.impact.state)
+        simulated.append(SlowingStep(walked, target, controller, step, margin, speed))
+    return simulated
+
+
+def slowing_step(
+    walker,
+    x: np.ndarray,
+    current: Gait,
+    gaits: Sequence[Gait],
+    simulate: Callable[[HZDController, np.ndarray], StepResult],
+) -> SlowingStep:
+    """The next step of a walker slowing down from ``x`` (a step's start).
+
+    The admissible candidate with the most margin among those that leave the
+    hip slower than it starts; else the slowest admissible one; else the one
+    leaving the cone least.
+
+    Parameters
+    ----------
+    walker : Walker
+    x : numpy.ndarray
+        The post-impact state the step starts from.
+    current : Gait
+        The gait the walker walks now.
+    gaits : sequence of Gait
+        The gaits it may head for: the walking gait and the slower ones.
+    simulate : callable
+        ``simulate(controller, x) -> StepResult``: one step of the walk from ``x``.
+
+    Returns
+    -------
+    SlowingStep
+
+    Raises
+    ------
+    StepFailureError
+        Every candidate falls (the walker's own constraints too).
+    """
+    weight, mu = walker.total_mass * walker.gravity, walker.friction_cone.mu
+    simulated = candidate_steps(walker, x, current, gaits, simulate)
+    if not simulated:
+        raise StepFailureError(0.0, "every slowing step falls")
+    admissible = [s for s in simulated if s.admissible(weight, mu)]
+    slower = [s for s in admissible if s.speed < hip_speed(walker, x)]
+    if slower:
+        return max(slower, key=lambda s: s.margin)
+    if admissible:
+        return min(admissible, key=lambda s: s.speed)
+    return max(simulated, key=lambda s: s.margin)
