@@ -30,6 +30,16 @@ def _entry(elapsed: float, feasible: bool = True, recoverable: bool = True) -> S
     return StopEntry(SPEED, elapsed, elapsed, np.zeros(10), _Plan(feasible), verdict)
 
 
+def test_an_entry_whose_simulated_step_is_refused_is_not_usable():
+    """A feasible plan with a standing plan still needs its simulated step inside the cone."""
+    refused = StopEntry(
+        SPEED, 0.1, 0.1, np.zeros(10), _Plan(True), _Verdict(True), "its stopping step falls"
+    )
+    table = StopTable("rabbit5", "test", 1e-3, (_entry(0.0), refused, _entry(0.2)))
+    assert not refused.usable and _entry(0.2).usable
+    assert table.next_stop(SPEED, 0.05).elapsed == 0.2
+
+
 def test_the_next_stop_is_the_first_usable_entry_at_or_after_the_command():
     entries = (_entry(0.0), _entry(0.1, recoverable=False), _entry(0.2), _entry(0.3, False))
     table = StopTable("rabbit5", "test", 1e-3, entries)

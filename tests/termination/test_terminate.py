@@ -80,6 +80,29 @@ def test_the_stopping_step_lands_the_swing_foot_at_the_stance_foot(walker, plann
     np.testing.assert_allclose(handover, plan.standing_state, atol=1e-3)
 
 
+def test_a_stopping_step_is_refused_when_its_sampled_grf_leaves_the_cone(
+    walker, planner, walking_step, monkeypatch
+):
+    """The plan keeps the cone at its Simpson points; its simulated step is checked at every
+    sample, and one outside the walker's cone is refused with the amount."""
+    from gaitstop.contact.friction_cone import FrictionCone
+    from gaitstop.termination.stop_check import checked_stopping_step
+
+    gait, step = walking_step
+    _, x_c = _state_at_phase(gait, step, 0.2)
+    plan = planner.plan(x_c, gait.constraints)
+    stopping, reason = checked_stopping_step(walker, plan, gait.gains, x_c, 1e-3)
+    assert reason is None
+    forces = [walker.grf(x, u) for x, u in zip(stopping.states, stopping.torques)]
+    assert min(walker.friction_cone.margin(f) for f in forces) > 0.0
+    steepest = max(abs(f[0]) / f[1] for f in forces)
+    tighter = FrictionCone(0.9 * steepest, walker.friction_cone.f_max)
+    monkeypatch.setattr(walker, "friction_cone", tighter)
+    _, reason = checked_stopping_step(walker, plan, gait.gains, x_c, 1e-3)
+    outside = -min(tighter.margin(f) for f in forces)
+    assert outside > 0.0 and f"leaves the cone by {outside:.2f} N" in reason
+
+
 @pytest.fixture(scope="module")
 def mujoco_run(walker, planner):
     """plant="mujoco": the walk at 0.4 m/s told to stop at a quarter of its second step."""

@@ -33,6 +33,7 @@ from gaitstop.oracle import recoverability
 from gaitstop.oracle.ahead import map_ahead
 from gaitstop.oracle.collocation import OracleVerdict
 from gaitstop.oracle.library import LIBRARIES_VARIABLE, model_fingerprint, mpc_plan_settings
+from gaitstop.termination.stop_check import checked_stopping_step
 from gaitstop.termination.stopping_step import StoppingPlan, StoppingPlanner, StoppingSpec
 from gaitstop.walking.hzd.controller import HZDController
 from gaitstop.walking.hzd.gait import builtin_gaits, load_gait
@@ -41,7 +42,7 @@ from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
 from gaitstop.walking.model.impact import ImpactMap
 from gaitstop.walking.model.walker import Walker
 
-FORMAT = 1
+FORMAT = 2
 """Version of the table's file layout (part of the fingerprint)."""
 POINTS = 20
 """Default number of tabulated times per step (the step's start included)."""
@@ -69,7 +70,10 @@ class StopEntry:
         The stopping step planned from that state.
     standing_plan : OracleVerdict or None
         The standing recovery from the plan's predicted hand-over (None when
-        the stopping step is infeasible).
+        the stopping step is infeasible or refused).
+    refusal : str or None
+        Why the feasible plan's simulated step is refused
+        (:func:`~gaitstop.termination.stop_check.checked_stopping_step`).
     """
 
     speed: float
@@ -78,12 +82,17 @@ class StopEntry:
     state: np.ndarray
     plan: StoppingPlan
     standing_plan: OracleVerdict | None
+    refusal: str | None = None
 
     @property
     def usable(self) -> bool:
-        """Whether the walker can stop from here: a stopping step and a standing plan."""
+        """Whether the walker can stop from here: a stopping step whose simulated step keeps
+        the cone, and a standing plan."""
         return bool(
-            self.plan.feasible and self.standing_plan is not None and self.standing_plan.recoverable
+            self.plan.feasible
+            and self.refusal is None
+            and self.standing_plan is not None
+            and self.standing_plan.recoverable
         )
 
 
@@ -235,6 +244,7 @@ def stop_entry(
     phase: float,
     state: np.ndarray,
     constraints: VirtualConstraints,
+    time_step: float = 1e-3,
 ) -> StopEntry:
     """The stop from one tabulated state: the stopping step and its standing plan.
 
@@ -245,15 +255,21 @@ def stop_entry(
     speed, elapsed, phase, state, constraints
         A row of :func:`orbit`: the gait, the time into its step and the
         state there, the step's walking constraints.
+    time_step : float
+        The walk's RK4 step, s: the stopping step is simulated with it and
+        refused when it falls or its GRF leaves the cone.
     """
     plan = planner.plan(state, constraints)
-    standing = None
+    standing, refusal = None, None
     if plan.feasible:
+        gains = load_gait(speed, planner.walker.name).gains
+        _, refusal = checked_stopping_step(planner.walker, plan, gains, state, time_step)
+    if plan.feasible and refusal is None:
         biped = planner.biped
         standing = recoverability(
             biped, plan.standing_state, plan.standing_torque, settings=mpc_plan_settings(biped)
         )
-    return StopEntry(speed, elapsed, phase, state, plan, standing)
+    return StopEntry(speed, elapsed, phase, state, plan, standing, refusal)
 
 
 @functools.cache
@@ -262,8 +278,8 @@ def _planner(walker: Walker, spec: StoppingSpec) -> StoppingPlanner:
     return StoppingPlanner(walker, walker.standing_model(), spec)
 
 
-def _worker_entry(walker: Walker, spec: StoppingSpec, *row) -> StopEntry:
-    return stop_entry(_planner(walker, spec), *row)
+def _worker_entry(walker: Walker, spec: StoppingSpec, time_step: float, *row) -> StopEntry:
+    return stop_entry(_planner(walker, spec), *row, time_step=time_step)
 
 
 def build_stop_table(
@@ -311,7 +327,11 @@ def build_stop_table(
         raise SettingError("speeds", speeds, f"built-in gait speeds of {walker.name!r}: {known}")
     if not (isinstance(points, int | np.integer) and points >= 1):
         raise SettingError("points", points, "a whole number >= 1")
-    jobs = [(spec, *row) for speed in speeds for row in orbit(walker, speed, points, time_step)]
+    jobs = [
+        (spec, time_step, *row)
+        for speed in speeds
+        for row in orbit(walker, speed, points, time_step)
+    ]
     entries = map_ahead(
         _worker_entry, walker, jobs, workers=workers, progress=progress, unit="stop"
     )

@@ -48,8 +48,8 @@ from gaitstop.termination.legs_together import LegsTogether
 from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco, with_mujoco_handover
 from gaitstop.termination.result import StopRecord, TerminationResult
 from gaitstop.termination.slowing import slowing_step
+from gaitstop.termination.stop_check import checked_stopping_step, stopping_step
 from gaitstop.termination.stop_table import StopTable
-from gaitstop.termination.stopping_impact import StoppingImpact
 from gaitstop.termination.stopping_step import StoppingPlanner
 from gaitstop.walking.hzd.controller import HZDController
 from gaitstop.walking.hzd.gait import builtin_gaits, load_gait
@@ -293,16 +293,22 @@ def walk_to_stop(
             (stop_time, "table stop", f"the stop table's stop at s = {tabulated.phase:.3f}")
         )
     planner = StoppingPlanner(walker, biped) if planner is None and not tabulated else planner
+    stopping = None
     while tabulated is None:
         plan = planner.plan(x_c, walking.constraints)
         last_chance = extra == max_extra_steps
         standing_plan, reason = None, f"no stopping step ({plan.status})"
-        if plan.feasible and plan_standing:
+        in_cone = False
+        if plan.feasible:
+            stopping, reason = checked_stopping_step(walker, plan, gait.gains, x_c, time_step)
+            in_cone = reason is None
+        if plan.feasible and plan_standing and (in_cone or last_chance):
             standing_plan = recoverability(
                 biped, plan.standing_state, plan.standing_torque, settings=standing_settings
             )
             reason = f"no standing recovery from its hand-over ({standing_plan.reason})"
-        if plan.feasible and (standing_plan is None or standing_plan.recoverable or last_chance):
+        standing_found = standing_plan is None or standing_plan.recoverable
+        if plan.feasible and stopping is not None and (last_chance or (in_cone and standing_found)):
             break
         rejected.append(plan)
         if last_chance:
@@ -333,12 +339,8 @@ def walk_to_stop(
                 + (" (ahead, in the stop table)" if tabulated else ""),
             )
         )
-    stopping = simulate_step(
-        HZDController(walker, plan.constraints, gait.gains),
-        x_c,
-        impact_map=StoppingImpact(walker),
-        time_step=time_step,
-    )
+    if stopping is None:  # the stop table's stop
+        stopping = stopping_step(walker, plan, gait.gains, x_c, time_step)
     timeline.record(plan_time, stopping, STOP_STEP)
     touchdown_time = plan_time + stopping.duration
     touchdown = stopping.impact
