@@ -157,6 +157,7 @@ def test_the_library_plans_keep_inside_the_mpcs_own_cone_and_clearance(rabbit):
     assert settings.ground_clearance == pytest.approx(
         weights.clearance + weights.clearance_relaxation
     )
+    assert settings.range_margin == weights.clearance_relaxation > 0.0
 
 
 def test_the_oracle_on_reset_plans_from_the_very_state(rabbit, monkeypatch):

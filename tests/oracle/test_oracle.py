@@ -302,19 +302,26 @@ def test_a_models_oracles_live_and_die_with_it():
 
 def test_the_oracles_plans_keep_every_joint_in_its_urdf_range(rabbit, dropped_verdict):
     """Both transcriptions bound the angles at every node (the hip's and the knee's ±π: past
-    them a link passes through its neighbour), and the verified plan keeps them."""
+    them a link passes through its neighbour), inside by ``range_margin`` if asked, and the
+    verified plan keeps them."""
     from gaitstop.model.joint_limits import angle_bounds, joint_ranges, limit_violation
 
     lower, upper = angle_bounds(rabbit)
     n = rabbit.n_links
-    for transcription in ("hermite-simpson", "multiple-shooting"):
-        oracle = RecoverabilityOracle(
-            rabbit, OracleSettings(transcription=transcription, shooting_intervals=20)
+    quarter = 0.25 * (upper - lower)  # a margin is at most a quarter of the range
+    for transcription, margin in (("hermite-simpson", 0.0), ("multiple-shooting", 0.0)) + (
+        ("hermite-simpson", 0.1),
+        ("multiple-shooting", 10.0),
+    ):
+        settings = OracleSettings(
+            transcription=transcription, shooting_intervals=20, range_margin=margin
         )
+        oracle = RecoverabilityOracle(rabbit, settings)
         bounds = oracle._problem().bounds
         nodes = 20 if transcription == "multiple-shooting" else 2 * oracle.settings.intervals
         size = nodes * (2 * n + n - 1)  # the node states z = (q, q̇, τ) lead the variables
-        for bound, expected in ((bounds["lbx"], lower), (bounds["ubx"], upper)):
+        inside = np.minimum(margin, quarter)
+        for bound, expected in ((bounds["lbx"], lower + inside), (bounds["ubx"], upper - inside)):
             angles = bound[:size].reshape(nodes, -1)[:, :n]
             np.testing.assert_array_equal(angles, np.tile(expected, (nodes, 1)))
     ranges = joint_ranges(rabbit)

@@ -7,11 +7,15 @@ actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
 
 - running, per second: ``½ (‖q − q*‖²_{w_q} + ‖q̇‖²_{w_v} + ‖u − u*‖²_{w_u})``
   plus relaxed log barriers (weight ρ) on the tightened cone rows, scaled by
-  the weight ``m g``, on the torque limits and on the joint position limits
-  (every finite range, :func:`joint_limit_rows`), recentred so that they have no
-  gradient at x* (the optimum stays at x*); and steep ones (their own ρ, δ)
-  keeping every joint and the tip above the ground by a clearance (the
-  plants know no contact but the foot's: a plan through the floor is a fall);
+  the weight ``m g``, and on the torque limits, recentred so that they have no
+  gradient at x* (the optimum stays at x*); and steep ones (their own ρ, δ) on
+  the kinematic rows: the joint position limits (every finite range,
+  :func:`joint_limit_rows`) and every joint and the tip above the ground by a
+  clearance (the plants know no contact but the foot's: a plan through the
+  floor, or past a range, is a fall). The ranges were first under the cone's
+  barrier (δ = 0.05 rad): on RABBIT's 150 seeded post-impact states of the
+  sweep (30 per level) the MPC passed a range in 11 runs and recovered 44;
+  under the steep one 6 and 50, no run lost;
 - terminal: the LQR cost-to-go ``½ δzᵀ P δz`` of the planner's own
   linearisation at ``(z*, u*)`` (discrete Riccati equation), so a finite
   horizon inherits the infinite-horizon regulator near x*, its stage cost the
@@ -83,10 +87,11 @@ class PlannerWeights:
         fraction of the tip's upright height
         (:func:`~gaitstop.model.ground_clearance.clearance_expressions`).
     clearance_barrier : float
-        ρ of the clearance rows' barriers.
+        ρ of the kinematic rows' barriers: the ground clearance and the joint ranges.
     clearance_relaxation : float
-        δ of the clearance rows' barriers (a fraction of the height): small,
-        so that a plan through the floor costs far more than any detour.
+        δ of the kinematic rows' barriers (a fraction of the height for the
+        clearance, rad for the ranges): small, so that a plan through the
+        floor or past a range costs far more than any detour.
     multiplier_penalty : float
         ρ of the augmented Lagrangian on the joint-limit and clearance rows,
         per second per unit row² (with ``MPCSettings.constraints="multipliers"``);
@@ -257,27 +262,28 @@ def standing_rows(
 
 
 def running_cost(pieces: StandingRows, weights: PlannerWeights) -> tuple:
-    """The running cost per second in (z, u), and the clearance barrier's pieces.
+    """The running cost per second in (z, u), and the kinematic barrier's pieces.
 
     Returns
     -------
     cost : tuple
         ``(L, [L_z, L_u], [[L_zz, L_zu], [L_uz, L_uu]])``: the quadratic
-        residuals plus the recentred barriers of the cone, torque and
-        joint-limit rows and the clearance rows.
+        residuals plus the recentred barriers of the cone and torque rows and
+        of the kinematic rows (joint ranges, clearance).
     centre : numpy.ndarray
-        The cone, torque and joint-limit rows at (z*, u*).
+        The cone and torque rows at (z*, u*).
     clearance : tuple
-        ``(rows, ρ, δ, rows at z*)`` of the clearance barrier.
+        ``(rows, ρ, δ, rows at z*)`` of the kinematic rows' barrier.
     """
     z, u = pieces.z, pieces.u
-    rows = ca.vertcat(pieces.cone_rows, pieces.torque_rows, pieces.limit_rows)
+    rows = ca.vertcat(pieces.cone_rows, pieces.torque_rows)
     centre = np.array(ca.Function("rows", [z, u], [rows])(pieces.z_star, pieces.u_star)).ravel()
+    kinematic = ca.vertcat(pieces.limit_rows, pieces.clearance_rows)
     clearance = (
-        pieces.clearance_rows,
+        kinematic,
         weights.clearance_barrier,
         weights.clearance_relaxation,
-        np.array(ca.Function("clearance", [z], [pieces.clearance_rows])(pieces.z_star)).ravel(),
+        np.array(ca.Function("kinematic", [z], [kinematic])(pieces.z_star)).ravel(),
     )
     cost = with_barrier(
         gauss_newton_cost(

@@ -175,6 +175,10 @@ class OracleSettings:
         Every joint and the chain's tip stay this fraction of the upright
         height above the ground (nodes and midpoints); the verification fails
         a plan whose tracking puts a joint below the ground.
+    range_margin : float
+        rad by which the angles stay inside the joints' ranges at every node
+        after the first (at most a quarter of a range's width); the
+        verification checks the true ranges.
     actuator_bandwidth : float
         a of ``a/(s + a)``, rad/s (finite).
     period : float
@@ -225,6 +229,7 @@ class OracleSettings:
     retry_factors: tuple = (3.0, 8.0)
     cone_margins: ConeMargins | None = None
     ground_clearance: float = 0.0
+    range_margin: float = 0.0
     actuator_bandwidth: float = THESIS_BANDWIDTH
     period: float = 1e-3
     starts: tuple = ((1.0, "braking"), (1.0, "exponential"), (4.0 / 3.0, "previous"))
@@ -258,8 +263,10 @@ class OracleSettings:
                 raise SettingError(name, value, "must be positive and finite")
         if not (isinstance(self.intervals, int) and self.intervals >= 2):
             raise SettingError("intervals", self.intervals, "an integer of at least 2")
-        if not (np.isfinite(self.margin) and self.margin >= 0.0):
-            raise SettingError("margin", self.margin, "must be non-negative and finite")
+        for name in ("margin", "range_margin"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise SettingError(name, value, "must be non-negative and finite")
         factors = np.asarray(self.retry_factors, dtype=float)
         if factors.ndim != 1 or not np.all(np.isfinite(factors) & (factors > 1.0)):
             raise SettingError("retry_factors", self.retry_factors, "finite factors above 1")
@@ -617,7 +624,7 @@ class RecoverabilityOracle:
         constraints = ca.vertcat(equalities, ca.vec(cone_values))
         nlp = {"x": variables, "p": parameters, "f": cost, "g": constraints}
         solver = ca.nlpsol("recoverability", "ipopt", nlp, self._ipopt_options())
-        z_lower, z_upper, limits = scaled_bounds(biped)
+        z_lower, z_upper, limits = scaled_bounds(biped, self.settings.range_margin)
         accelerations = np.full(n * (2 * N + 1), np.inf)
         upper = np.concatenate([np.tile(z_upper, 2 * N), accelerations, np.tile(limits, N + 1)])
         lower = np.concatenate([np.tile(z_lower, 2 * N), -accelerations, -np.tile(limits, N + 1)])

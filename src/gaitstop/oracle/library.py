@@ -53,17 +53,25 @@ def mpc_plan_settings(biped: StandingModel) -> OracleSettings:
     MPC's own clearance by its barrier's band (``clearance +
     clearance_relaxation`` of the height); a plan grazing the floor, as the
     oracle's own may, sits inside the MPC's clearance barrier, which pushes
-    its plan off the start plan. Without the thorough second search
-    (``escalation=()``): a start plan is wanted within seconds (at a stop
-    command, per library state), and the second search takes minutes where
-    the first finds nothing.
+    its plan off the start plan. And the joints: every angle stays inside
+    its range by the same band (``clearance_relaxation`` rad: the ranges
+    share the clearance's barrier); a standing plan hugging a ±π range, as
+    RABBIT's stand-ups from a walk's hand-over do, sits inside the MPC's
+    barrier there. Without the
+    thorough second search (``escalation=()``): a start plan is wanted within
+    seconds (at a stop command, per library state), and the second search
+    takes minutes where the first finds nothing.
     """
     mpc = MPCSettings.for_robot(biped)
     margins = uncertainty_margins(biped, mpc.mass_uncertainty, mpc.friction_uncertainty)
     band = mpc.weights.relaxation * biped.total_mass * biped.gravity
     clearance = mpc.weights.clearance + mpc.weights.clearance_relaxation
     return OracleSettings(
-        cone_margins=margins, margin=band, ground_clearance=clearance, escalation=()
+        cone_margins=margins,
+        margin=band,
+        ground_clearance=clearance,
+        range_margin=mpc.weights.clearance_relaxation,
+        escalation=(),
     )
 
 

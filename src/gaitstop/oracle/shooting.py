@@ -141,7 +141,7 @@ def build_shooting(
     # N explicit RK4 steps took minutes and gigabytes to differentiate twice
     options = {**ipopt_options, "expand": False}
     solver = ca.nlpsol("recoverability_shooting", "ipopt", nlp, options)
-    z_lower, z_upper, limits = scaled_bounds(biped)
+    z_lower, z_upper, limits = scaled_bounds(biped, settings.range_margin)
     n_equal, n_rows = equalities.numel(), rows.numel()
     bounds = {
         "lbx": np.concatenate([np.tile(z_lower, N), -np.tile(limits, N)]),
@@ -152,18 +152,23 @@ def build_shooting(
     return ShootingNLP(solver, bounds, rate, N)
 
 
-def scaled_bounds(biped: StandingModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def scaled_bounds(
+    biped: StandingModel, range_margin: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Both transcriptions' variable bounds: a scaled state's ``(lower, upper)`` and the
     scaled commands' limit.
 
     The state ``z = (q, q̇, τ / τ_scale)``: the angles within the joints' ranges
-    (:func:`~gaitstop.model.joint_limits.angle_bounds`), the velocities free,
+    (:func:`~gaitstop.model.joint_limits.angle_bounds`) by ``range_margin`` rad
+    (at most a quarter of a range's width), the velocities free,
     the torques within ±1 of their limits (free where a limit is infinite);
     the commands within ±the returned limit.
     """
     n = biped.n_links
     limits = np.where(np.isfinite(biped.torque_limits), 1.0, np.inf)
     angle_lower, angle_upper = angle_bounds(biped)
+    inside = np.minimum(range_margin, 0.25 * (angle_upper - angle_lower))
+    angle_lower, angle_upper = angle_lower + inside, angle_upper - inside
     lower = np.concatenate([angle_lower, np.full(n, -np.inf), -limits])
     upper = np.concatenate([angle_upper, np.full(n, np.inf), limits])
     return lower, upper, limits
