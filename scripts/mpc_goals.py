@@ -122,14 +122,15 @@ def _successes_on(rows: list[dict], controller: str, states: set, level: str) ->
 
 def _sizes(kind: str) -> str:
     """Per robot, the sweep's states per level (``"states"``: the oracle's verdicts at the
-    lowest level) or its perturbed states per level (``"perturbed"``)."""
+    lowest level) or the MPC's perturbed states at the lowest level (``"perturbed"``)."""
     words = []
     for robot in ROBOTS:
         rows = [r for r in _rows(robot) if r["level"] == LEVELS[0] and r["plant"] == "pinned"]
         if kind == "states":
             count = len({r["index"] for r in _nominal(rows, ORACLE)})
         else:
-            count = len({r["index"] for r in rows if r["perturbation"] != "nominal"})
+            perturbed = [r for r in rows if r["controller"] == "mpc"]
+            count = len({r["index"] for r in perturbed if r["perturbation"] != "nominal"})
         words.append(f"{count} for {robot}")
     return ", ".join(words)
 

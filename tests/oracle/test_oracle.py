@@ -326,3 +326,17 @@ def test_the_oracles_plans_keep_every_joint_in_its_urdf_range(rabbit, dropped_ve
             np.testing.assert_array_equal(angles, np.tile(expected, (nodes, 1)))
     ranges = joint_ranges(rabbit)
     assert all(limit_violation(ranges, x[:n]) is None for x in dropped_verdict.plan.states)
+
+
+def test_a_range_margin_never_bounds_the_angles_off_upright(rabbit, monkeypatch):
+    """The last node must reach x*: a range whose end lies within the margin of x*'s angle
+    is tightened only up to that angle."""
+    from gaitstop.oracle import shooting
+
+    n = rabbit.n_links
+    upright = rabbit.equilibrium[:n]
+    near = (upright - 0.005, upright + 1.0)  # the lower ends 5 mrad below upright
+    monkeypatch.setattr(shooting, "angle_bounds", lambda biped: near)
+    lower, upper, _ = shooting.scaled_bounds(rabbit, range_margin=0.05)
+    np.testing.assert_allclose(lower[:n], upright)
+    np.testing.assert_allclose(upper[:n], upright + 1.0 - 0.05)

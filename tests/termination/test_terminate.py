@@ -215,6 +215,39 @@ def test_a_stop_without_a_standing_plan_is_put_off_by_a_step(walker, planner, mo
     np.testing.assert_allclose(record.plan.standing_state, asked[-1])
 
 
+@pytest.mark.parametrize("max_extra_steps", [0, 8])
+def test_a_refused_stopping_step_is_put_off_by_a_step_except_on_the_last_chance(
+    walker, planner, monkeypatch, max_extra_steps
+):
+    """A stop whose simulated step is refused walks one more step; on the last chance it is
+    taken as it is."""
+    from gaitstop.termination import terminate as termination
+
+    checked = termination.checked_stopping_step
+    calls = []
+
+    def first_refused(*arguments):
+        step, _ = checked(*arguments)
+        calls.append(step)
+        refusal = "its stopping step leaves the cone by 1.00 N (the test)"
+        return (step, refusal) if len(calls) == 1 else (step, None)
+
+    monkeypatch.setattr(termination, "checked_stopping_step", first_refused)
+    gait = load_gait(0.4)
+    step = simulate_step(gait.controller(walker), gait.fixed_point)
+    stop_at = _stop_time(gait, step, 0.25)
+    record = gaitstop.walk_to_stop(
+        walker, 0.4, stop_at, planner=planner, max_extra_steps=max_extra_steps
+    )
+    assert (
+        record.extra_steps == (1 if max_extra_steps else 0) and len(calls) == 1 + record.extra_steps
+    )
+    if max_extra_steps:
+        extra = next(d for _, k, d in record.events if k == "extra step")
+        assert "leaves the cone by 1.00 N (the test)" in extra
+        assert len(record.rejected_plans) == 1
+
+
 def test_the_robot_argument_is_read_and_parsed_once(monkeypatch):
     """``terminate("rabbit5", …)`` builds the walker and its standing model from one parse."""
     import importlib

@@ -177,8 +177,8 @@ class OracleSettings:
         a plan whose tracking puts a joint below the ground.
     range_margin : float
         rad by which the angles stay inside the joints' ranges at every node
-        after the first (at most a quarter of a range's width); the
-        verification checks the true ranges.
+        after the first (at most a quarter of a range's width, never past
+        x*'s angles); the verification checks the true ranges.
     actuator_bandwidth : float
         a of ``a/(s + a)``, rad/s (finite).
     period : float

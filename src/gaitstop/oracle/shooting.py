@@ -160,7 +160,8 @@ def scaled_bounds(
 
     The state ``z = (q, q̇, τ / τ_scale)``: the angles within the joints' ranges
     (:func:`~gaitstop.model.joint_limits.angle_bounds`) by ``range_margin`` rad
-    (at most a quarter of a range's width), the velocities free,
+    (at most a quarter of a range's width, and never past x*'s angle, which the
+    last node must reach), the velocities free,
     the torques within ±1 of their limits (free where a limit is infinite);
     the commands within ±the returned limit.
     """
@@ -168,7 +169,9 @@ def scaled_bounds(
     limits = np.where(np.isfinite(biped.torque_limits), 1.0, np.inf)
     angle_lower, angle_upper = angle_bounds(biped)
     inside = np.minimum(range_margin, 0.25 * (angle_upper - angle_lower))
-    angle_lower, angle_upper = angle_lower + inside, angle_upper - inside
+    upright = biped.equilibrium[:n]  # the last node is x*: never bounded off it
+    angle_lower = angle_lower + np.minimum(inside, np.maximum(upright - angle_lower, 0.0))
+    angle_upper = angle_upper - np.minimum(inside, np.maximum(angle_upper - upright, 0.0))
     lower = np.concatenate([angle_lower, np.full(n, -np.inf), -limits])
     upper = np.concatenate([angle_upper, np.full(n, np.inf), limits])
     return lower, upper, limits

@@ -82,7 +82,9 @@ class StopRecord:
     plan : StoppingPlan
         The stopping step that was taken (its solve time, predictions).
     rejected_plans : list of StoppingPlan
-        The attempts that found no stopping step (too late), in order.
+        The attempts put off by a step, in order: no stopping step (too
+        late), its simulated step refused (it fell or left the cone), or no
+        standing recovery from its hand-over.
     leg_mismatch : LegMismatch
         The legs' difference at t_g⁻ (before the touchdown), rad and rad/s.
     handover_state : numpy.ndarray

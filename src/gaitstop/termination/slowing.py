@@ -31,12 +31,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from gaitstop.contact.friction_cone import FrictionCone
 from gaitstop.errors import StepFailureError
 from gaitstop.termination.result import impulse_margin
 from gaitstop.walking.hzd.controller import HZDController
-from gaitstop.walking.hzd.gait import Gait
+from gaitstop.walking.hzd.gait import SPEED_TOLERANCE, Gait
 from gaitstop.walking.hzd.hybrid_simulation import StepResult
 from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
+from gaitstop.walking.model.walker import Walker
 
 SLOWING_MARGIN = 0.01
 """Least distance of a slowing step's GRF to the cone's boundary, per unit weight."""
@@ -84,35 +86,49 @@ class SlowingStep:
     speed: float
 
     def admissible(self, weight: float, mu: float) -> bool:
-        """Inside the cone by :data:`SLOWING_MARGIN` of ``weight`` (N), impact admissible."""
+        """Whether the step keeps its GRF inside the cone by :data:`SLOWING_MARGIN` of
+        ``weight`` (N) and its impulse inside the cone of friction coefficient ``mu``."""
         return self.margin >= SLOWING_MARGIN * weight and impulse_margin(self.step.impact, mu) > 0
 
 
-def step_margin(step: StepResult, grf: Callable, cone) -> float:
-    """Least distance of a simulated step's GRF to ``cone``'s boundary, N."""
+def step_margin(step: StepResult, grf: Callable, cone: FrictionCone) -> float:
+    """Least distance of a simulated step's GRF to ``cone``'s boundary over its samples, N.
+
+    ``grf(x, u, hip_force)`` is the walker's stance GRF (:meth:`Walker.grf`).
+    """
     return min(
         cone.margin(grf(x, u, step.hip_force(index)))
         for index, (x, u) in enumerate(zip(step.states, step.torques))
     )
 
 
-def hip_speed(walker, x: np.ndarray) -> float:
+def hip_speed(walker: Walker, x: np.ndarray) -> float:
     """The hip's forward velocity at ``x`` (m/s)."""
     n = walker.n_links
     return float((walker.hip_jacobian(x[:n]) @ x[n:])[0])
 
 
 def candidate_steps(
-    walker,
+    walker: Walker,
     x: np.ndarray,
     current: Gait,
     gaits: Sequence[Gait],
     simulate: Callable[[HZDController, np.ndarray], StepResult],
 ) -> list[SlowingStep]:
-    """Every candidate step from ``x`` simulated (those that fall left out), the walker's own
-    gait first: ``current``, and each other gait of ``gaits`` and the blend half-way to it."""
+    """Every candidate step from ``x``, simulated.
+
+    Parameters are :func:`slowing_step`'s.
+
+    Returns
+    -------
+    list of SlowingStep
+        The walker's own gait ``current`` first, then for each other gait of
+        ``gaits`` the blend half-way to it and the gait itself; those that
+        fall are left out.
+    """
     candidates = [(current, current)]
-    for gait in (g for g in gaits if g.target_speed != current.target_speed):
+    others = (g for g in gaits if abs(g.target_speed - current.target_speed) > SPEED_TOLERANCE)
+    for gait in others:
         halfway = replace(gait, constraints=blend(current.constraints, gait.constraints))
         candidates += [(halfway, gait), (gait, gait)]
     simulated = []
@@ -129,7 +145,7 @@ def candidate_steps(
 
 
 def slowing_step(
-    walker,
+    walker: Walker,
     x: np.ndarray,
     current: Gait,
     gaits: Sequence[Gait],

@@ -9,8 +9,9 @@ of them on a grid of times (:func:`build_stop_table`, on Dask when asked for
 workers) is cached under a fingerprint of the walker, its gaits and both
 planners' settings (:func:`cached_stop_table`). At a stop command the answer
 is a lookup (:meth:`StopTable.next_stop`): the first tabulated time at or
-after the command in this step whose stop is feasible and whose hand-over has
-a standing plan. The walker walks on to that time, on the orbit with nothing
+after the command in this step whose stop is feasible, whose simulated step
+keeps the cone (:mod:`gaitstop.termination.stop_check`) and whose hand-over
+has a standing plan. The walker walks on to that time, on the orbit with nothing
 to compute, and stops from there; a command after the step's last such entry
 is answered with the first entry of the next step.
 """

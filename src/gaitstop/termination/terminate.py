@@ -6,10 +6,13 @@ stopping step is planned from the measured state
 (:class:`gaitstop.termination.stopping_step.StoppingPlanner`); if none exists
 (too late in this step), the walker finishes the step and plans again from
 the start of the next, up to ``max_extra_steps`` times (a walker still too
-fast to stop at the start of a step slows down by the slowest next step
+fast to stop at the start of a step slows down by the safest slower step
 that stays in the cone, :func:`gaitstop.termination.slowing.slowing_step`).
 Each walking step starts its gait's constraints at its own
-post-impact state (:meth:`VirtualConstraints.started_at`). At the stop command
+post-impact state (:meth:`VirtualConstraints.started_at`). A planned stopping
+step is simulated before it is used, and one that falls or whose GRF leaves
+the cone between the plan's points is put off by a step too
+(:mod:`gaitstop.termination.stop_check`). At the stop command
 the standing recovery is planned too, from the stopping step's predicted
 hand-over (the oracle's collocation); a stop whose hand-over has no such
 plan is put off by a step like a late one, and the MPC starts from the plan. The stopping step's
@@ -297,18 +300,16 @@ def walk_to_stop(
     while tabulated is None:
         plan = planner.plan(x_c, walking.constraints)
         last_chance = extra == max_extra_steps
-        standing_plan, reason = None, f"no stopping step ({plan.status})"
-        in_cone = False
+        stopping, standing_plan, reason = None, None, f"no stopping step ({plan.status})"
         if plan.feasible:
             stopping, reason = checked_stopping_step(walker, plan, gait.gains, x_c, time_step)
-            in_cone = reason is None
-        if plan.feasible and plan_standing and (in_cone or last_chance):
+        if stopping is not None and plan_standing and (reason is None or last_chance):
             standing_plan = recoverability(
                 biped, plan.standing_state, plan.standing_torque, settings=standing_settings
             )
-            reason = f"no standing recovery from its hand-over ({standing_plan.reason})"
-        standing_found = standing_plan is None or standing_plan.recoverable
-        if plan.feasible and stopping is not None and (last_chance or (in_cone and standing_found)):
+            if reason is None and not standing_plan.recoverable:
+                reason = f"no standing recovery from its hand-over ({standing_plan.reason})"
+        if stopping is not None and (reason is None or last_chance):
             break
         rejected.append(plan)
         if last_chance:
@@ -318,8 +319,10 @@ def walk_to_stop(
             "one more walking step"
         )
         if at_step_start:
-            slower = [load_gait(s, walker.name) for s in speeds if s <= walking_speed]
-            chosen = slowing_step(walker, x_c, gait, slower, lambda c, x: walking_step(c, x, start))
+            # the walking gait and every slower one: a walker still too fast for the gait it
+            # heads for may step back up to one it can walk inside the cone
+            gaits = [load_gait(s, walker.name) for s in speeds if s <= walking_speed]
+            chosen = slowing_step(walker, x_c, gait, gaits, lambda c, x: walking_step(c, x, start))
             walking, step, step_gaits[-1], gait = (
                 chosen.controller,
                 chosen.step,
@@ -439,13 +442,15 @@ def terminate(
     max_extra_steps : int
         Walking steps allowed after a stop command that comes too late. When
         no stopping step exists even from the start of a step, the walker
-        walks the slowest next step that keeps its GRF in the cone: its own
-        gait, a slower built-in gait or the blend half-way to one
+        walks the safest next step that keeps its GRF in the cone and leaves
+        it slower: its own gait, another built-in gait no faster than the
+        walking speed or the blend half-way to one
         (:func:`~gaitstop.termination.slowing.slowing_step`; a change of
         gait is a transient of the HZD controller: from RABBIT's 0.6 m/s
         a step straight onto 0.4 m/s leaves the cone by 82 N). A
-        stopping step counts only when the standing recovery from its
-        predicted hand-over is found too (except on the last extra step).
+        stopping step counts only when its simulated step stays in the cone
+        and the standing recovery from its predicted hand-over is found too
+        (on the last extra step it is taken as it is).
     stop_on_convergence : bool
         End the standing part once ‖x − x*‖ < 1e-2 (default: run
         ``standing_duration``).
