@@ -145,7 +145,7 @@ EXPERIMENTS = (
         "terminate.md",
         ("--speeds", "0.4", "--phases", "1", "--workers", "1"),
     ),
-    _sweep("rabbit", 60, 30),
+    _sweep("rabbit", 30, 12),
     Experiment(
         "The oracle again on the states the sweep's oracle missed",
         "oracle_strength.py",
