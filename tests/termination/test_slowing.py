@@ -42,26 +42,45 @@ def test_a_blend_runs_from_the_faster_gaits_constraints_to_the_slower_ones(gaits
     )
 
 
-def test_the_slowing_step_is_the_safest_slower_step_inside_the_cone(walker, gaits):
-    """From the 0.6 m/s orbit: of the candidates that keep the GRF inside the cone by the
-    margin and leave the hip slower, the one with the most margin; its margin is its own
-    step's least distance to the cone."""
-    fast = gaits[1]
+def test_the_planned_step_is_walked_when_it_keeps_the_cone(walker, gaits):
+    """From the 0.6 m/s orbit: walking on, or the blend towards 0.4 m/s when heading there;
+    its margin is its own step's least distance to the cone."""
+    slow, fast = gaits
     x = fast.fixed_point
-    chosen = slowing_step(walker, x, fast, gaits, _simulate)
     weight = walker.total_mass * walker.gravity
-    assert chosen.margin >= SLOWING_MARGIN * weight
-    assert chosen.speed < hip_speed(walker, x)
+    on = slowing_step(walker, x, fast, gaits, _simulate)
+    assert on.walked is fast and on.target is fast
+    towards = slowing_step(walker, x, fast, gaits, _simulate, heading=slow)
+    assert towards.walked is not slow and towards.target is slow  # the blend, then 0.4
     cone = walker.friction_cone
-    own = [cone.margin(walker.grf(s, u)) for s, u in zip(chosen.step.states, chosen.step.torques)]
-    assert chosen.margin == pytest.approx(min(own))
-    slower = [
-        c
-        for c in candidate_steps(walker, x, fast, gaits, _simulate)
-        if c.admissible(weight, cone.mu) and c.speed < hip_speed(walker, x)
-    ]
+    for chosen in (on, towards):
+        own = [
+            cone.margin(walker.grf(s, u)) for s, u in zip(chosen.step.states, chosen.step.torques)
+        ]
+        assert chosen.margin == pytest.approx(min(own)) and chosen.margin >= SLOWING_MARGIN * weight
+    assert towards.speed < on.speed  # the blend slows the walker
+
+
+def test_a_planned_step_outside_the_margin_gives_way_to_the_safest_slower_one(
+    walker, gaits, monkeypatch
+):
+    """When the planned step does not keep the margin, the candidate with the most margin
+    among the admissible ones that leave the hip slower is walked."""
+    from gaitstop.termination import slowing
+
+    slow, fast = gaits
+    x = fast.fixed_point
+    weight = walker.total_mass * walker.gravity
+    candidates = candidate_steps(walker, x, fast, gaits, _simulate)
+    own = candidates[0]  # walking on at 0.6 m/s
+    better = [c for c in candidates if c.margin > own.margin]
+    assert better, "a candidate with more margin than walking on"
+    monkeypatch.setattr(slowing, "SLOWING_MARGIN", (own.margin + 1e-6) / weight)
+    chosen = slowing_step(walker, x, fast, gaits, _simulate)
+    mu = walker.friction_cone.mu
+    slower = [c for c in candidates if c.admissible(weight, mu) and c.speed < hip_speed(walker, x)]
+    assert chosen.walked is not fast
     assert chosen.margin == pytest.approx(max(c.margin for c in slower))
-    assert chosen.target.target_speed == pytest.approx(0.4)  # it heads for the slower gait
 
 
 def test_candidates_that_fall_are_left_out_and_all_falling_is_a_step_failure(walker, gaits):

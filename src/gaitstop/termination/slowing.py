@@ -9,19 +9,23 @@ energy only at the impacts (δ² ≈ 0.7 per step), and a gait's constraints
 walked too fast push the GRF out of the cone before touchdown (measured:
 3.4 N at the end of RABBIT's second 0.4 m/s step after a 0.6 → 0.4 blend).
 
-So each such step is chosen by looking one step ahead: every candidate —
-the walker's own constraints, and for every built-in gait no faster than the
-walking speed (the walking gait included) its constraints and the blend
-half-way to them — is simulated from the step's start. Of those whose GRF
-stays inside the cone by :data:`SLOWING_MARGIN` of the weight at every
-instant and whose impact is admissible, and that leave the hip slower after
-their impact than it starts, the one with the most margin is walked: the
-slowest such step instead walked RABBIT into states from which every next
-step left the cone (stopping at 0.6 s from 0.6 m/s, at its fifth step), the
-safest kept every walking step of that stop inside. Without a slower
-admissible step the slowest admissible one is walked, without any the one
-leaving the cone least (the stop's success check reports it); a candidate
-that falls (no touchdown, a scuff) is not one.
+So each such step is checked one step ahead. The plan is the earlier one:
+at the first extra step from the walking gait, one step on the blend
+half-way to the gait :data:`SLOWING_DROP` slower, then that gait (RABBIT's
+0.8 → 0.6 and 0.6 → 0.4 blends stay in the cone). The planned step and the
+candidates — the walker's own constraints, and for every built-in gait no
+faster than the walking speed its constraints and the blend half-way to
+them — are simulated from the step's start; a step is admissible when its
+GRF stays inside the cone by :data:`SLOWING_MARGIN` of the weight at every
+instant and its impact is admissible. The planned step is walked when it is
+admissible; else the admissible candidate with the most margin among those
+that leave the hip slower after their impact than it starts (choosing the
+slowest instead walked RABBIT into states from which every next step left
+the cone); without one the slowest admissible one, without any the one
+leaving the cone least (the stop's success check reports it). A candidate
+that falls (no touchdown, a scuff) is not one. Choosing the safest slower
+step at every step, not only where the plan fails, slowed RABBIT from
+0.8 m/s by only 0.04 m/s a step: no stop within 8 extra steps.
 """
 
 from __future__ import annotations
@@ -40,6 +44,8 @@ from gaitstop.walking.hzd.hybrid_simulation import StepResult
 from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
 from gaitstop.walking.model.walker import Walker
 
+SLOWING_DROP = 0.2
+"""m/s: the planned slowing heads for the fastest built-in gait at least this much slower."""
 SLOWING_MARGIN = 0.01
 """Least distance of a slowing step's GRF to the cone's boundary, per unit weight."""
 BLEND_SHARE = 0.5
@@ -150,11 +156,14 @@ def slowing_step(
     current: Gait,
     gaits: Sequence[Gait],
     simulate: Callable[[HZDController, np.ndarray], StepResult],
+    heading: Gait | None = None,
 ) -> SlowingStep:
     """The next step of a walker slowing down from ``x`` (a step's start).
 
-    The admissible candidate with the most margin among those that leave the
-    hip slower than it starts; else the slowest admissible one; else the one
+    The planned step when it is admissible: ``current`` walked on, or, with
+    ``heading``, the blend half-way from ``current`` to it. Else the
+    admissible candidate with the most margin among those that leave the hip
+    slower than it starts; else the slowest admissible one; else the one
     leaving the cone least.
 
     Parameters
@@ -168,6 +177,8 @@ def slowing_step(
         The gaits it may head for: the walking gait and the slower ones.
     simulate : callable
         ``simulate(controller, x) -> StepResult``: one step of the walk from ``x``.
+    heading : Gait, optional
+        A slower gait of ``gaits`` the plan changes to (one blended step, then that gait).
 
     Returns
     -------
@@ -182,6 +193,9 @@ def slowing_step(
     simulated = candidate_steps(walker, x, current, gaits, simulate)
     if not simulated:
         raise StepFailureError(0.0, "every slowing step falls")
+    planned = [s for s in simulated if _is_planned(s, current, heading)]
+    if planned and planned[0].admissible(weight, mu):
+        return planned[0]
     admissible = [s for s in simulated if s.admissible(weight, mu)]
     slower = [s for s in admissible if s.speed < hip_speed(walker, x)]
     if slower:
@@ -189,3 +203,11 @@ def slowing_step(
     if admissible:
         return min(admissible, key=lambda s: s.speed)
     return max(simulated, key=lambda s: s.margin)
+
+
+def _is_planned(candidate: SlowingStep, current: Gait, heading: Gait | None) -> bool:
+    """Whether ``candidate`` is the planned step: ``current`` on, or the blend to ``heading``."""
+    if heading is None:
+        return candidate.walked is current
+    blended = candidate.walked is not candidate.target
+    return blended and abs(candidate.target.target_speed - heading.target_speed) <= SPEED_TOLERANCE

@@ -6,8 +6,8 @@ stopping step is planned from the measured state
 (:class:`gaitstop.termination.stopping_step.StoppingPlanner`); if none exists
 (too late in this step), the walker finishes the step and plans again from
 the start of the next, up to ``max_extra_steps`` times (a walker still too
-fast to stop at the start of a step slows down by the safest slower step
-that stays in the cone, :func:`gaitstop.termination.slowing.slowing_step`).
+fast to stop at the start of a step heads for a slower gait, each step
+checked in the cone one step ahead, :func:`gaitstop.termination.slowing.slowing_step`).
 Each walking step starts its gait's constraints at its own
 post-impact state (:meth:`VirtualConstraints.started_at`). A planned stopping
 step is simulated before it is used, and one that falls or whose GRF leaves
@@ -50,12 +50,12 @@ from gaitstop.sim.simulate import PLANTS
 from gaitstop.termination.legs_together import LegsTogether
 from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco, with_mujoco_handover
 from gaitstop.termination.result import StopRecord, TerminationResult
-from gaitstop.termination.slowing import slowing_step
+from gaitstop.termination.slowing import SLOWING_DROP, slowing_step
 from gaitstop.termination.stop_check import checked_stopping_step, stopping_step
 from gaitstop.termination.stop_table import StopTable
 from gaitstop.termination.stopping_step import StoppingPlanner
 from gaitstop.walking.hzd.controller import HZDController
-from gaitstop.walking.hzd.gait import builtin_gaits, load_gait
+from gaitstop.walking.hzd.gait import SPEED_TOLERANCE, builtin_gaits, load_gait
 from gaitstop.walking.hzd.gait_family import gait_at
 from gaitstop.walking.hzd.hybrid_simulation import StepResult, rk4_step, simulate_step
 from gaitstop.walking.model.impact import ImpactMap, ImpactResult
@@ -322,7 +322,18 @@ def walk_to_stop(
             # the walking gait and every slower one: a walker still too fast for the gait it
             # heads for may step back up to one it can walk inside the cone
             gaits = [load_gait(s, walker.name) for s in speeds if s <= walking_speed]
-            chosen = slowing_step(walker, x_c, gait, gaits, lambda c, x: walking_step(c, x, start))
+            drop = gait.target_speed - SLOWING_DROP + SPEED_TOLERANCE
+            heading = [g for g in gaits if g.target_speed <= drop]
+            first = gait.target_speed == walking_speed and heading  # once: more drops (0.6 →
+            # 0.4 → 0.3) slowed RABBIT no faster inside the cone and took more steps
+            chosen = slowing_step(
+                walker,
+                x_c,
+                gait,
+                gaits,
+                lambda c, x: walking_step(c, x, start),
+                heading=heading[-1] if first else None,
+            )
             walking, step, step_gaits[-1], gait = (
                 chosen.controller,
                 chosen.step,
@@ -442,9 +453,11 @@ def terminate(
     max_extra_steps : int
         Walking steps allowed after a stop command that comes too late. When
         no stopping step exists even from the start of a step, the walker
-        walks the safest next step that keeps its GRF in the cone and leaves
-        it slower: its own gait, another built-in gait no faster than the
-        walking speed or the blend half-way to one
+        heads for the fastest built-in gait
+        :data:`~gaitstop.termination.slowing.SLOWING_DROP` slower (a step on
+        the blend of the two, then that gait), each step checked one step
+        ahead: one that would leave the cone is replaced by the safest that
+        keeps it and leaves the walker slower
         (:func:`~gaitstop.termination.slowing.slowing_step`; a change of
         gait is a transient of the HZD controller: from RABBIT's 0.6 m/s
         a step straight onto 0.4 m/s leaves the cone by 82 N). A
