@@ -37,6 +37,7 @@ from gaitstop.termination.result import StopRecord, TerminationResult
 from gaitstop.termination.stopping_step import StoppingPlanner
 from gaitstop.termination.terminate import stand_from, stand_on_mujoco
 from gaitstop.walking import load_gait, load_walker, simulate_step
+from gaitstop.walking.hzd.gait import SPEED_TOLERANCE
 
 RESULTS = results_directory(__file__)
 CONTROLLERS = ("mpc", "switching")
@@ -194,11 +195,12 @@ def _walk_fields(record: StopRecord, phase: float) -> dict:
     """The columns of the walk and the stopping step (pinned walker): the same for a stop's runs."""
     touchdown = record.impacts[-1][1]
     stop_index = int(np.argmax(record.phase == "stop step"))
-    speeds = [e for e in record.events if e[1] == "extra step" and "slower gait" in e[2]]
+    walking_speed = record.step_gaits[0].target_speed
+    slower = [g for g in record.step_gaits if g.target_speed < walking_speed - SPEED_TOLERANCE]
     standing_plan = record.standing_plan
     return dict(
         extra_steps=record.extra_steps,
-        slower_steps=len(speeds),
+        slower_steps=len(slower),
         stop_phase=phase if record.extra_steps == 0 else 0.0,
         stopping_duration=record.touchdown_time - record.time[stop_index],
         min_impulse_margin=record.min_impulse_margin,
