@@ -90,3 +90,17 @@ def test_candidates_that_fall_are_left_out_and_all_falling_is_a_step_failure(wal
     assert candidate_steps(walker, gaits[1].fixed_point, gaits[1], gaits, falls) == []
     with pytest.raises(StepFailureError, match="every slowing step falls"):
         slowing_step(walker, gaits[1].fixed_point, gaits[1], gaits, falls)
+
+
+def test_the_walkers_own_step_is_not_simulated_again_when_given(walker, gaits):
+    slow, fast = gaits
+    x = fast.fixed_point
+    own = candidate_steps(walker, x, fast, gaits, _simulate)[0]
+    calls = []
+
+    def counted(controller, state):
+        calls.append(controller)
+        return _simulate(controller, state)
+
+    again = candidate_steps(walker, x, fast, gaits, counted, (own.controller, own.step))
+    assert again[0].step is own.step and len(calls) == len(again) - 1

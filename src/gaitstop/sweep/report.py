@@ -277,6 +277,7 @@ def findings(rows: list[dict]) -> list[str]:
     verdicts = {_state(r): _true(r) for r in base if r["controller"] == ORACLE}
     recoverable = {state for state, found in verdicts.items() if found}
     recovered = {_state(r) for r in base if r["controller"] != ORACLE and _true(r)}
+    witnessed_states = recoverable | recovered
     lines = []
     for controller in sorted({r["controller"] for r in base} - {ORACLE}):
         runs = [r for r in _select(base, controller=controller) if r["feasibility"] == "feasible"]
@@ -285,7 +286,7 @@ def findings(rows: list[dict]) -> list[str]:
         if verdicts:
             on = [r for r in runs if _state(r) in recoverable]
             line += f", {_rate(sum(_true(r) for r in on), len(on))} of the oracle-recoverable ones"
-            witnessed = [r for r in runs if _state(r) in recoverable | recovered]
+            witnessed = [r for r in runs if _state(r) in witnessed_states]
             line += (
                 f", {_rate(sum(_true(r) for r in witnessed), len(witnessed))} of the witnessed "
                 "recoverable ones (an oracle plan or any controller's recovery)"

@@ -120,8 +120,9 @@ def candidate_steps(
     current: Gait,
     gaits: Sequence[Gait],
     simulate: Callable[[HZDController, np.ndarray], StepResult],
+    walked_on: tuple[HZDController, StepResult] | None = None,
 ) -> list[SlowingStep]:
-    """Every candidate step from ``x``, simulated.
+    """Every candidate step from ``x``, simulated (``current``'s reused from ``walked_on``).
 
     Parameters are :func:`slowing_step`'s.
 
@@ -139,11 +140,14 @@ def candidate_steps(
         candidates += [(halfway, gait), (gait, gait)]
     simulated = []
     for walked, target in candidates:
-        controller = HZDController(walker, walked.constraints.started_at(x), walked.gains)
-        try:
-            step = simulate(controller, x)
-        except StepFailureError:
-            continue
+        if walked is current and walked_on is not None:
+            controller, step = walked_on
+        else:
+            controller = HZDController(walker, walked.constraints.started_at(x), walked.gains)
+            try:
+                step = simulate(controller, x)
+            except StepFailureError:
+                continue
         margin = step_margin(step, walker.grf, walker.friction_cone)
         speed = hip_speed(walker, step.impact.state)
         simulated.append(SlowingStep(walked, target, controller, step, margin, speed))
@@ -157,6 +161,7 @@ def slowing_step(
     gaits: Sequence[Gait],
     simulate: Callable[[HZDController, np.ndarray], StepResult],
     heading: Gait | None = None,
+    walked_on: tuple[HZDController, StepResult] | None = None,
 ) -> SlowingStep:
     """The next step of a walker slowing down from ``x`` (a step's start).
 
@@ -179,6 +184,8 @@ def slowing_step(
         ``simulate(controller, x) -> StepResult``: one step of the walk from ``x``.
     heading : Gait, optional
         A slower gait of ``gaits`` the plan changes to (one blended step, then that gait).
+    walked_on : (HZDController, StepResult), optional
+        ``current``'s controller and step from ``x`` when already simulated (not again).
 
     Returns
     -------
@@ -190,14 +197,15 @@ def slowing_step(
         Every candidate falls (the walker's own constraints too).
     """
     weight, mu = walker.total_mass * walker.gravity, walker.friction_cone.mu
-    simulated = candidate_steps(walker, x, current, gaits, simulate)
+    simulated = candidate_steps(walker, x, current, gaits, simulate, walked_on)
     if not simulated:
         raise StepFailureError(0.0, "every slowing step falls")
     planned = [s for s in simulated if _is_planned(s, current, heading)]
     if planned and planned[0].admissible(weight, mu):
         return planned[0]
     admissible = [s for s in simulated if s.admissible(weight, mu)]
-    slower = [s for s in admissible if s.speed < hip_speed(walker, x)]
+    start_speed = hip_speed(walker, x)
+    slower = [s for s in admissible if s.speed < start_speed]
     if slower:
         return max(slower, key=lambda s: s.margin)
     if admissible:

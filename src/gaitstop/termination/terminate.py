@@ -296,6 +296,9 @@ def walk_to_stop(
             (stop_time, "table stop", f"the stop table's stop at s = {tabulated.phase:.3f}")
         )
     planner = StoppingPlanner(walker, biped) if planner is None and not tabulated else planner
+    # a slowing walker may head for any of these, the walking gait included: one still too
+    # fast for the gait it heads for may step back up to one it can walk inside the cone
+    slowing_gaits = [load_gait(s, walker.name) for s in speeds if s <= walking_speed]
     stopping = None
     while tabulated is None:
         plan = planner.plan(x_c, walking.constraints)
@@ -319,20 +322,18 @@ def walk_to_stop(
             "one more walking step"
         )
         if at_step_start:
-            # the walking gait and every slower one: a walker still too fast for the gait it
-            # heads for may step back up to one it can walk inside the cone
-            gaits = [load_gait(s, walker.name) for s in speeds if s <= walking_speed]
             drop = gait.target_speed - SLOWING_DROP + SPEED_TOLERANCE
-            heading = [g for g in gaits if g.target_speed <= drop]
+            heading = [g for g in slowing_gaits if g.target_speed <= drop]
             first = gait.target_speed == walking_speed and heading  # once: more drops (0.6 →
             # 0.4 → 0.3) slowed RABBIT no faster inside the cone and took more steps
             chosen = slowing_step(
                 walker,
                 x_c,
                 gait,
-                gaits,
+                slowing_gaits,
                 lambda c, x: walking_step(c, x, start),
                 heading=heading[-1] if first else None,
+                walked_on=(walking, step),  # this step, already simulated from x_c
             )
             walking, step, step_gaits[-1], gait = (
                 chosen.controller,
