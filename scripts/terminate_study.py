@@ -71,6 +71,7 @@ FIELDS = (
     "solve_time",
     "standing_plan_found",
     "standing_plan_solve_time",
+    "standing_rehearsal",
     "iterations",
     "rejected_solve_time",
     "max_slip_mm",
@@ -132,7 +133,7 @@ def run_case(case: tuple[float, float, float]) -> list[dict]:
         return rows
     walking_wall = time.perf_counter() - started
     runs = [(controller, "pinned", record) for controller in CONTROLLERS]
-    runs.append((STRAIGHT_START, "pinned", replace(record, standing_plan=None)))
+    runs.append((STRAIGHT_START, "pinned", replace(record, standing_check=None)))
     started = time.perf_counter()
     try:
         on_mujoco = stop_on_mujoco(record)
@@ -198,6 +199,8 @@ def _walk_fields(record: StopRecord, phase: float) -> dict:
     walking_speed = record.step_gaits[0].target_speed
     slower = [g for g in record.step_gaits if g.target_speed < walking_speed - SPEED_TOLERANCE]
     standing_plan = record.standing_plan
+    check = record.standing_check
+    rehearsal = check.rehearsal if check is not None else None
     return dict(
         extra_steps=record.extra_steps,
         slower_steps=len(slower),
@@ -212,7 +215,8 @@ def _walk_fields(record: StopRecord, phase: float) -> dict:
         capture_offset=record.plan.capture_offset,
         solve_time=record.plan.solve_time,
         standing_plan_found=bool(standing_plan and standing_plan.recoverable),
-        standing_plan_solve_time=standing_plan.solve_time if standing_plan else "",
+        standing_plan_solve_time=check.solve_time if check else "",
+        standing_rehearsal=rehearsal.outcome if rehearsal else "",
         iterations=record.plan.iterations,
         rejected_solve_time=sum(plan.solve_time for plan in record.rejected_plans),
     )
@@ -291,13 +295,16 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         " MuJoCo's contact; from it the legs share the standing torques alike, held over a"
         " 10 ms window), then the standing part on MuJoCo's standing plant (sphere foot, notes"
         " §8) from the MuJoCo walker's state mapped onto the legs-together model.",
-        " At the stop command the standing recovery is planned too, from the stopping step's"
-        " predicted hand-over (the oracle's collocation, every joint above the ground, inside"
-        " the MPC's own tightened cone by its barrier band), and a stop counts only with it;"
-        " `mpc` starts from that plan, `mpc, straight start` (pinned only) from the straight"
-        " line to x* as in the sweeps; the switching controller is the thesis's, unchanged."
-        " From 0.8 m/s a walker still too fast at the start of a step slows to the 0.6 m/s"
-        " gait over one blended step.",
+        " At the stop command the standing recovery is checked too, from the simulated"
+        " stopping step's hand-over (`gaitstop.termination.standing_check`): the oracle's"
+        " collocation (every joint above the ground, inside the MPC's own tightened cone by its"
+        " barrier band) or, where it finds no plan, the MPC rehearsed from the straight line on"
+        " the standing model; a stop is taken only when one of them stands up, else it is put"
+        " off by a step. `mpc` starts from the oracle's plan when there is one, `mpc, straight"
+        " start` (pinned only) from the straight line to x* as in the sweeps; the switching"
+        " controller is the thesis's, unchanged. A walker still too fast to stop at the start"
+        " of a step heads for a gait 0.2 m/s slower over one blended step, each step checked in"
+        " the cone one step ahead (`gaitstop.termination.slowing`).",
         "",
         "Success: upright at the end (‖x − x*‖ < 1e-2), the GRF strictly inside the cone at"
         " every instant (walking, stopping step, standing) and at every impact (impulse inside"
@@ -364,6 +371,9 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
             if row.get("standing_plan_solve_time", "") in ("", "None"):
                 return "–"
             found = "" if row["standing_plan_found"] == "True" else " (none)"
+            rehearsal = row.get("standing_rehearsal", "")
+            if rehearsal:
+                found = f" (none; rehearsed: {'✓' if rehearsal == 'converged' else rehearsal})"
             return f"{float(row['standing_plan_solve_time']):.2g}{found}"
 
         def number(row, field, scale=1.0, digits=3):
@@ -400,7 +410,11 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
         f"- Standing plan at the stop command: found for"
         f" {sum(r['standing_plan_found'] == 'True' for r in pinned)}/{len(pinned)} stops, solve"
         f" time median {_median(pinned, 'standing_plan_solve_time')} s, max"
-        f" {_maximum(pinned, 'standing_plan_solve_time')} s.",
+        f" {_maximum(pinned, 'standing_plan_solve_time')} s (with the MPC's rehearsal from the"
+        " straight line where the oracle found none:"
+        f" {sum(bool(r.get('standing_rehearsal')) for r in pinned)} stops, standing up on"
+        f" {sum(r.get('standing_rehearsal') == 'converged' for r in pinned)}; on the pinned"
+        " plant a rehearsed stop's `mpc` run is its rehearsal).",
         f"- Leg mismatch at t_g⁻: max |Δq| ≤ {_maximum(pinned, 'mismatch_angle')} rad;"
         f" max |Δq̇| median {_median(pinned, 'mismatch_velocity')} rad/s.",
         f"- Time to standstill (MPC, pinned, successes): median"

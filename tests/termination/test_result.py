@@ -79,7 +79,7 @@ def upright(walker):
         leg_mismatch=None,
         handover_state=np.zeros(6),
         handover_torque=np.zeros(2),
-        standing_plan=None,
+        standing_check=None,
         step_gaits=(),
         push=None,
         standing=standing,

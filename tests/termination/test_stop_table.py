@@ -21,19 +21,19 @@ class _Plan:
 
 
 @dataclass
-class _Verdict:
-    recoverable: bool
+class _Standing:
+    standable: bool
 
 
-def _entry(elapsed: float, feasible: bool = True, recoverable: bool = True) -> StopEntry:
-    verdict = _Verdict(recoverable) if feasible else None
-    return StopEntry(SPEED, elapsed, elapsed, np.zeros(10), _Plan(feasible), verdict)
+def _entry(elapsed: float, feasible: bool = True, standable: bool = True) -> StopEntry:
+    standing = _Standing(standable) if feasible else None
+    return StopEntry(SPEED, elapsed, elapsed, np.zeros(10), _Plan(feasible), standing)
 
 
 def test_an_entry_whose_simulated_step_is_refused_is_not_usable():
     """A feasible plan with a standing plan still needs its simulated step inside the cone."""
     refused = StopEntry(
-        SPEED, 0.1, 0.1, np.zeros(10), _Plan(True), _Verdict(True), "its stopping step falls"
+        SPEED, 0.1, 0.1, np.zeros(10), _Plan(True), _Standing(True), "its stopping step falls"
     )
     table = StopTable("rabbit5", "test", 1e-3, (_entry(0.0), refused, _entry(0.2)))
     assert not refused.usable and _entry(0.2).usable
@@ -41,10 +41,10 @@ def test_an_entry_whose_simulated_step_is_refused_is_not_usable():
 
 
 def test_the_next_stop_is_the_first_usable_entry_at_or_after_the_command():
-    entries = (_entry(0.0), _entry(0.1, recoverable=False), _entry(0.2), _entry(0.3, False))
+    entries = (_entry(0.0), _entry(0.1, standable=False), _entry(0.2), _entry(0.3, False))
     table = StopTable("rabbit5", "test", 1e-3, entries)
     assert table.next_stop(SPEED, 0.0).elapsed == 0.0
-    assert table.next_stop(SPEED, 0.05).elapsed == 0.2  # 0.1 has no standing plan
+    assert table.next_stop(SPEED, 0.05).elapsed == 0.2  # 0.1 is not shown standable
     assert table.next_stop(SPEED, 0.2).elapsed == 0.2
     assert table.next_stop(SPEED, 0.2001) is None  # never before the command; 0.3: no step
     assert table.next_stop(0.6, 0.0) is None and not table.has_gait(0.6)

@@ -191,28 +191,32 @@ def test_the_stop_replayed_on_mujoco_lands_the_feet_together_without_slipping(mu
     )
 
 
-def test_a_stop_without_a_standing_plan_is_put_off_by_a_step(walker, planner, monkeypatch):
-    """The stop counts only when the stand from its predicted hand-over is planned too."""
+def test_a_stop_without_a_standing_witness_is_put_off_by_a_step(walker, planner, monkeypatch):
+    """The stop counts only when the stand from its simulated hand-over is witnessed too."""
     from gaitstop.oracle import OracleVerdict
     from gaitstop.termination import terminate as termination
+    from gaitstop.termination.standing_check import Rehearsal, StandingCheck
 
     asked = []
 
-    def first_refused(biped, x0, torque0, settings=None):
-        asked.append(np.array(x0))
+    def first_refused(biped, state, torque, settings, rehearsal=True):
+        asked.append(np.array(state))
         if len(asked) == 1:
-            return OracleVerdict(False, None, "refused by the test", 1, 0.0, np.inf)
-        return termination_recoverability(biped, x0, torque0, settings=settings)
+            refused = OracleVerdict(False, None, "refused by the test", 1, 0.0, np.inf)
+            return StandingCheck(refused, Rehearsal(False, "fell (slip)", None, 0.0))
+        return real_check(biped, state, torque, settings, rehearsal)
 
-    termination_recoverability = termination.recoverability
-    monkeypatch.setattr(termination, "recoverability", first_refused)
+    real_check = termination.standing_check
+    monkeypatch.setattr(termination, "standing_check", first_refused)
     gait = load_gait(0.4)
     step = simulate_step(gait.controller(walker), gait.fixed_point)
     record = gaitstop.walk_to_stop(walker, 0.4, _stop_time(gait, step, 0.25), planner=planner)
     assert record.extra_steps == 1 and len(asked) == 2
-    assert "no standing recovery" in next(d for _, k, d in record.events if k == "extra step")
-    assert record.standing_plan.recoverable
-    np.testing.assert_allclose(record.plan.standing_state, asked[-1])
+    refusal = next(d for _, k, d in record.events if k == "extra step")
+    assert "no standing recovery" in refusal and "fell (slip)" in refusal
+    assert record.standing_check.standable
+    assert record.standing_plan is record.standing_check.plan
+    np.testing.assert_allclose(record.handover_state, asked[-1])  # the simulated hand-over
 
 
 @pytest.mark.parametrize("max_extra_steps", [0, 8])

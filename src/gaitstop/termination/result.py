@@ -12,6 +12,7 @@ from gaitstop.model.standing_model import StandingModel
 from gaitstop.oracle.collocation import OracleVerdict
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.termination.legs_together import LegMismatch
+from gaitstop.termination.standing_check import StandingCheck
 from gaitstop.termination.stopping_impact import StoppingImpactResult
 from gaitstop.termination.stopping_step import StoppingPlan
 from gaitstop.walking.model.impact import ImpactResult
@@ -91,10 +92,11 @@ class StopRecord:
         The standing state at t_g⁺ (2(k + 1),).
     handover_torque : numpy.ndarray
         The actuators' torques carried over to the standing model, N m.
-    standing_plan : OracleVerdict or None
-        The standing recovery planned at the stop command from the stopping
-        step's predicted hand-over (the oracle's collocation), the MPC's
-        start plan; None when not asked for.
+    standing_check : StandingCheck or None
+        The standing recovery checked at the stop command from the simulated
+        stopping step's hand-over: the oracle's plan (the MPC's start plan)
+        and, when it found none, the MPC rehearsed from the straight line;
+        None when not asked for.
     step_gaits : tuple of Gait
         The gait of each step from the walk's start, the stopping step last
         (the gait it was commanded in: its walking part before t_c and its
@@ -124,7 +126,7 @@ class StopRecord:
     leg_mismatch: LegMismatch
     handover_state: np.ndarray
     handover_torque: np.ndarray
-    standing_plan: OracleVerdict | None
+    standing_check: StandingCheck | None
     step_gaits: tuple
     push: WalkingPush | None
 
@@ -134,6 +136,12 @@ class StopRecord:
             f" {self.stop_command_time:.3f} s, {self.extra_steps} extra step(s), touchdown at"
             f" {self.touchdown_time:.3f} s>"
         )
+
+    @property
+    def standing_plan(self) -> OracleVerdict | None:
+        """The oracle's standing plan from the hand-over (``standing_check.plan``), None when
+        not asked for."""
+        return None if self.standing_check is None else self.standing_check.plan
 
     @property
     def cone_margin(self) -> np.ndarray:

@@ -3,15 +3,16 @@
 The walk is periodic: on a gait's orbit the state a given time into a step is
 always the same, so the stopping step
 (:class:`~gaitstop.termination.stopping_step.StoppingPlanner`) and the
-standing recovery from its predicted hand-over (the oracle, in the MPC's own
-cone) are functions of the gait's speed and the time into the step. A table
-of them on a grid of times (:func:`build_stop_table`, on Dask when asked for
-workers) is cached under a fingerprint of the walker, its gaits and both
-planners' settings (:func:`cached_stop_table`). At a stop command the answer
+standing recovery from its hand-over (the oracle in the MPC's own cone, or
+the MPC rehearsed: :mod:`gaitstop.termination.standing_check`) are functions
+of the gait's speed and the time into the step. A table of them on a grid of
+times (:func:`build_stop_table`, on Dask when asked for workers) is cached
+under a fingerprint of the walker, its gaits and both planners' settings
+(:func:`cached_stop_table`). At a stop command the answer
 is a lookup (:meth:`StopTable.next_stop`): the first tabulated time at or
 after the command in this step whose stop is feasible, whose simulated step
 keeps the cone (:mod:`gaitstop.termination.stop_check`) and whose hand-over
-has a standing plan. The walker walks on to that time, on the orbit with nothing
+is shown standable. The walker walks on to that time, on the orbit with nothing
 to compute, and stops from there; a command after the step's last such entry
 is answered with the first entry of the next step.
 """
@@ -30,10 +31,10 @@ import numpy as np
 
 from gaitstop.codegen import cache_directory, write_atomically
 from gaitstop.errors import SettingError
-from gaitstop.oracle import recoverability
 from gaitstop.oracle.ahead import map_ahead
 from gaitstop.oracle.collocation import OracleVerdict
 from gaitstop.oracle.library import LIBRARIES_VARIABLE, model_fingerprint, mpc_plan_settings
+from gaitstop.termination.standing_check import StandingCheck, standing_check
 from gaitstop.termination.stop_check import checked_stopping_step
 from gaitstop.termination.stopping_step import StoppingPlan, StoppingPlanner, StoppingSpec
 from gaitstop.walking.hzd.controller import HZDController
@@ -43,7 +44,7 @@ from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
 from gaitstop.walking.model.impact import ImpactMap
 from gaitstop.walking.model.walker import Walker
 
-FORMAT = 2
+FORMAT = 3
 """Version of the table's file layout (part of the fingerprint)."""
 POINTS = 20
 """Default number of tabulated times per step (the step's start included)."""
@@ -69,8 +70,8 @@ class StopEntry:
         The walker's state there (on the orbit).
     plan : StoppingPlan
         The stopping step planned from that state.
-    standing_plan : OracleVerdict or None
-        The standing recovery from the plan's predicted hand-over (None when
+    standing_check : StandingCheck or None
+        The standing recovery from the simulated step's hand-over (None when
         the stopping step is infeasible or refused).
     refusal : str or None
         Why the feasible plan's simulated step is refused
@@ -82,18 +83,23 @@ class StopEntry:
     phase: float
     state: np.ndarray
     plan: StoppingPlan
-    standing_plan: OracleVerdict | None
+    standing_check: StandingCheck | None
     refusal: str | None = None
+
+    @property
+    def standing_plan(self) -> OracleVerdict | None:
+        """The oracle's standing plan from the hand-over (``standing_check.plan``)."""
+        return None if self.standing_check is None else self.standing_check.plan
 
     @property
     def usable(self) -> bool:
         """Whether the walker can stop from here: a stopping step whose simulated step keeps
-        the cone, and a standing plan."""
+        the cone, and a hand-over shown standable."""
         return bool(
             self.plan.feasible
             and self.refusal is None
-            and self.standing_plan is not None
-            and self.standing_plan.recoverable
+            and self.standing_check is not None
+            and self.standing_check.standable
         )
 
 
@@ -261,14 +267,17 @@ def stop_entry(
         refused when it falls or its GRF leaves the cone.
     """
     plan = planner.plan(state, constraints)
-    standing, refusal = None, None
+    step, standing, refusal = None, None, None
     if plan.feasible:
         gains = load_gait(speed, planner.walker.name).gains
-        _, refusal = checked_stopping_step(planner.walker, plan, gains, state, time_step)
+        step, refusal = checked_stopping_step(planner.walker, plan, gains, state, time_step)
     if plan.feasible and refusal is None:
-        biped = planner.biped
-        standing = recoverability(
-            biped, plan.standing_state, plan.standing_torque, settings=mpc_plan_settings(biped)
+        biped, legs = planner.biped, planner.legs
+        standing = standing_check(
+            biped,
+            legs.to_standing(step.impact.state),
+            legs.torque_to_standing(step.torques[-1]),
+            mpc_plan_settings(biped),
         )
     return StopEntry(speed, elapsed, phase, state, plan, standing, refusal)
 

@@ -13,9 +13,11 @@ post-impact state (:meth:`VirtualConstraints.started_at`). A planned stopping
 step is simulated before it is used, and one that falls or whose GRF leaves
 the cone between the plan's points is put off by a step too
 (:mod:`gaitstop.termination.stop_check`). At the stop command
-the standing recovery is planned too, from the stopping step's predicted
-hand-over (the oracle's collocation); a stop whose hand-over has no such
-plan is put off by a step like a late one, and the MPC starts from the plan. The stopping step's
+the standing recovery is checked too, from the simulated stopping step's
+hand-over (:mod:`gaitstop.termination.standing_check`: the oracle's plan, or
+when it finds none the MPC rehearsed from the straight line); a stop that
+neither witnesses stand up from is put off by a step like a late one, and
+the MPC starts from the plan when there is one. The stopping step's
 touchdown at t_g puts the swing foot at the stance foot (eq. 38); the
 post-touchdown state is mapped onto the legs-together
 standing model (:class:`gaitstop.termination.legs_together.LegsTogether`) with
@@ -41,7 +43,6 @@ import numpy as np
 
 from gaitstop.errors import SettingError, StepFailureError, StoppingError
 from gaitstop.numbers import is_real
-from gaitstop.oracle import recoverability
 from gaitstop.oracle.library import mpc_plan_settings
 from gaitstop.recovery.factory import CONTROLLERS
 from gaitstop.recovery.stabilize import stabilize
@@ -51,6 +52,7 @@ from gaitstop.termination.legs_together import LegsTogether
 from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco, with_mujoco_handover
 from gaitstop.termination.result import StopRecord, TerminationResult
 from gaitstop.termination.slowing import SLOWING_DROP, slowing_step
+from gaitstop.termination.standing_check import standing_check
 from gaitstop.termination.stop_check import checked_stopping_step, stopping_step
 from gaitstop.termination.stop_table import StopTable
 from gaitstop.termination.stopping_step import StoppingPlanner
@@ -200,10 +202,12 @@ def walk_to_stop(
     """Walk, and stop at ``stop_at``: :func:`terminate` up to the hand-over.
 
     Parameters and errors are :func:`terminate`'s (less the standing part's);
-    with ``plan_standing`` the standing recovery is planned at the stop
-    command too, from the stopping step's predicted hand-over (the oracle's
-    collocation in the MPC's own tightened cone, :func:`~gaitstop.oracle.library.mpc_plan_settings`:
-    ``StopRecord.standing_plan``, the MPC's start plan). With a ``table`` of
+    with ``plan_standing`` the standing recovery is checked at the stop
+    command too, from the simulated stopping step's hand-over
+    (:func:`~gaitstop.termination.standing_check.standing_check`: the oracle's
+    collocation in the MPC's own tightened cone, the MPC's start plan, and
+    when it finds none the MPC rehearsed from the straight line;
+    ``StopRecord.standing_check``). With a ``table`` of
     the walker's gait (:mod:`gaitstop.termination.stop_table`) the command is
     answered from it: the walker walks on to the table's next usable stop in
     this step (or the next step's first) and stops from there with the
@@ -291,7 +295,7 @@ def walk_to_stop(
         stop_time = start + tabulated.elapsed
         timeline.record(start, step, WALK, since=plan_time, until=stop_time)
         x_c, plan_time = _state_at(walking, step, tabulated.elapsed), stop_time
-        plan, standing_plan = tabulated.plan, tabulated.standing_plan
+        plan, standing = tabulated.plan, tabulated.standing_check
         timeline.events.append(
             (stop_time, "table stop", f"the stop table's stop at s = {tabulated.phase:.3f}")
         )
@@ -303,15 +307,18 @@ def walk_to_stop(
     while tabulated is None:
         plan = planner.plan(x_c, walking.constraints)
         last_chance = extra == max_extra_steps
-        stopping, standing_plan, reason = None, None, f"no stopping step ({plan.status})"
+        stopping, standing, reason = None, None, f"no stopping step ({plan.status})"
         if plan.feasible:
             stopping, reason = checked_stopping_step(walker, plan, gait.gains, x_c, time_step)
         if stopping is not None and plan_standing and (reason is None or last_chance):
-            standing_plan = recoverability(
-                biped, plan.standing_state, plan.standing_torque, settings=standing_settings
+            standing = standing_check(
+                biped,
+                planner.legs.to_standing(stopping.impact.state),
+                planner.legs.torque_to_standing(stopping.torques[-1]),
+                standing_settings,
             )
-            if reason is None and not standing_plan.recoverable:
-                reason = f"no standing recovery from its hand-over ({standing_plan.reason})"
+            if reason is None and not standing.standable:
+                reason = f"no standing recovery from its hand-over ({standing.reason})"
         if stopping is not None and (reason is None or last_chance):
             break
         rejected.append(plan)
@@ -344,13 +351,12 @@ def walk_to_stop(
             detail += f", at {chosen.speed:.2f} m/s towards the {gait.target_speed} m/s gait"
         extra_step(detail)
 
-    if standing_plan is not None:
+    if standing is not None:
         timeline.events.append(
             (
                 plan_time,
                 "standing plan",
-                f"from the predicted hand-over: {standing_plan.reason} "
-                f"in {standing_plan.solve_time:.2f} s"
+                f"from the hand-over: {standing.reason} in {standing.solve_time:.2f} s"
                 + (" (ahead, in the stop table)" if tabulated else ""),
             )
         )
@@ -398,7 +404,7 @@ def walk_to_stop(
         leg_mismatch=mismatch,
         handover_state=legs.to_standing(touchdown.state),
         handover_torque=legs.torque_to_standing(stopping.torques[-1]),
-        standing_plan=standing_plan,
+        standing_check=standing,
         step_gaits=tuple(step_gaits),
         push=push,
     )
