@@ -55,8 +55,15 @@ from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
 from gaitstop.numbers import check_field_types
 from gaitstop.termination.legs_together import LegsTogether
+from gaitstop.termination.step_transcription import (
+    ConstraintList,
+    StepStart,
+    bend_sign,
+    sample_step,
+    start_parameters,
+)
 from gaitstop.walking.hzd.virtual_constraints import VirtualConstraints
-from gaitstop.walking.hzd.zero_dynamics import ZeroDynamics, cumulative_simpson
+from gaitstop.walking.hzd.zero_dynamics import ZeroDynamics
 from gaitstop.walking.model.walker import Walker
 
 ACCEPTED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -186,11 +193,6 @@ class StoppingPlan:
     impulse: np.ndarray
 
 
-def _bend_sign(q: np.ndarray) -> float:
-    """The sign of the bend of the joint next to the stance foot (−1 when straight)."""
-    return float(np.sign(q[1])) if q[1] != 0.0 else -1.0
-
-
 class StoppingPlanner:
     """The stopping-step NLP of a walker, built once and solved at each stop command.
 
@@ -269,137 +271,67 @@ class StoppingPlanner:
 
     def _build(self) -> None:
         walker, biped, spec = self.walker, self.biped, self.spec
-        chain = walker.chain
-        n, legs, degree = walker.n_links, chain.joints_per_leg, spec.degree
+        n, legs, degree = walker.n_links, walker.chain.joints_per_leg, spec.degree
         self._dynamics = ZeroDynamics(walker, degree)
         touchdown = self._touchdown()
         grf_standing = SymbolicTwin(biped.pin_model).functions["grf"]
 
         inputs = n - 1
-        parameters = ca.SX.sym("p", 3 * inputs + 3)
-        start, slope, curvature = (
-            parameters[:inputs],
-            parameters[inputs : 2 * inputs],
-            parameters[2 * inputs : 3 * inputs],
-        )
-        theta_c, zeta_c, sign = (parameters[3 * inputs + i] for i in range(3))
+        begin = StepStart.symbols(inputs)
         free = (degree - 3) * inputs
         decision = ca.SX.sym("w", free + legs + 1)
         theta_g = decision[-1]
-        span = theta_g - theta_c
-        first = start + span / degree * slope
-        second = 2.0 * first - start + span**2 * curvature / (degree * (degree - 1))
         middle = ca.reshape(decision[:free], inputs, degree - 3)
-        alpha = ca.horzcat(start, first, second, middle, self._end_column(decision[free:-1]))
-        alpha_flat = ca.vec(alpha)
-
-        intervals = spec.intervals
-        s = np.linspace(0.0, 1.0, 2 * intervals + 1)
-        integrand = ca.vertcat(
-            *[self._dynamics.integrand(alpha_flat, theta_c, theta_g, point) for point in s]
+        alpha = ca.horzcat(
+            *begin.first_coefficients(theta_g, degree),
+            middle,
+            self._end_column(decision[free:-1]),
         )
-        zeta = zeta_c + cumulative_simpson(integrand, span / intervals)
-        nodes = [
-            self._dynamics.node(alpha_flat, theta_c, theta_g, point, ca.fmax(zeta[i], 1e-9))
-            for i, point in enumerate(s)
-        ]
-        q = ca.horzcat(*[node[0] for node in nodes])
-        torque = ca.horzcat(*[node[2] for node in nodes])
-        grf = ca.horzcat(*[node[3] for node in nodes])
-        foot = ca.horzcat(*[node[4] for node in nodes])
-        time_per_phase = ca.vertcat(*[node[5] for node in nodes])
-        inertia = ca.vertcat(*[node[6] for node in nodes])
-        duration = cumulative_simpson(time_per_phase, span / intervals)[-1]
-        effort = cumulative_simpson(ca.sum1(torque**2).T * time_per_phase, span / intervals)[-1]
+        step = sample_step(
+            self._dynamics, ca.vec(alpha), begin.theta_c, theta_g, begin.zeta_c, spec.intervals
+        )
         impulse, swing_impulse, foot_velocity, standing, standing_torque, capture = touchdown(
-            nodes[-1][0], nodes[-1][1], nodes[-1][2]
+            *step.last
         )
         links = biped.n_links
         handover_grf = grf_standing(standing[:links], standing[links:], standing_torque)
 
-        constraints: list[tuple[ca.SX, np.ndarray | float, np.ndarray | float]] = []
-
-        def add(expression, lower, upper):
-            constraints.append((ca.vec(expression), lower, upper))
-
+        constraints = ConstraintList()
         cone = walker.friction_cone
         mu = cone.mu - spec.friction_margin
-        points = s.size
-        add(span, 0.02, np.inf)
-        add(2.0 * zeta - (spec.min_phase_rate * inertia) ** 2, 0.0, np.inf)
-        add(sign * inertia, 0.1, np.inf)
-        limits = np.repeat(spec.torque_fraction * walker.torque_limits, points)
-        add(ca.vec(torque.T), -limits, limits)
-        for force, floor in ((grf, spec.min_normal_force), (handover_grf, spec.min_normal_force)):
-            add(mu * force[1, :] - force[0, :], 0.0, np.inf)
-            add(mu * force[1, :] + force[0, :], 0.0, np.inf)
-            add(force[1, :], floor, cone.f_max - spec.normal_force_margin)
-        for force in (impulse, swing_impulse):
-            add(mu * force[1] - force[0], 0.0, np.inf)
-            add(mu * force[1] + force[0], 0.0, np.inf)
-            add(force[1], 1e-3, np.inf)
-        add(ca.vec(standing_torque), -biped.torque_limits, biped.torque_limits)
-        floor_profile = spec.clearance * 16.0 * s**2 * (1.0 - s) ** 2
-        add(foot[1, 1:-1].T - floor_profile[1:-1], 0.0, np.inf)
-        add(foot_velocity[1], -np.inf, -spec.touchdown_speed)
-        add(ca.sumsqr(foot_velocity), 0.0, spec.landing_speed**2)
-        torso = chain.torso
-        directions = ca.DM(chain.joint_directions[: torso + 1]).T
-        add(ca.mtimes(directions, q[: torso + 1, :]), *spec.torso_bounds)
         knee_sign = ca.SX.sym("knee_sign")
+        constraints.add(theta_g - begin.theta_c, 0.02, np.inf)
+        constraints.add_walking_bounds(walker, step, begin.sign, knee_sign, spec)
+        ceiling = cone.f_max - spec.normal_force_margin
+        for force in (step.grf, handover_grf):
+            constraints.add_cone(force, mu, spec.min_normal_force, ceiling)
+        for force in (impulse, swing_impulse):
+            constraints.add_cone(force, mu, 1e-3)
+        constraints.add(ca.vec(standing_torque), -biped.torque_limits, biped.torque_limits)
+        constraints.add_clearance(step, spec.clearance)
+        constraints.add(foot_velocity[1], -np.inf, -spec.touchdown_speed)
+        constraints.add(ca.sumsqr(foot_velocity), 0.0, spec.landing_speed**2)
         if legs >= 2:
-            for joint in (1, n - 1):
-                add(knee_sign * q[joint, :], spec.min_knee_bend, np.inf)
-            add(knee_sign * q[1, -1], spec.end_knee_bend, np.inf)
-        add(capture, -spec.max_capture_offset, spec.max_capture_offset)
-        add(duration, 0.0, spec.max_duration)
+            constraints.add(knee_sign * step.q[1, -1], spec.end_knee_bend, np.inf)
+        constraints.add(capture, -spec.max_capture_offset, spec.max_capture_offset)
+        constraints.add(step.duration, 0.0, spec.max_duration)
 
         error = standing - ca.DM(biped.equilibrium)
         cost = (
             (capture / spec.capture_scale) ** 2
             + spec.state_weight * ca.sumsqr(error)
-            + spec.effort_weight * effort
+            + spec.effort_weight * step.effort
         )
-        all_parameters = ca.vertcat(parameters, knee_sign)
-        expressions = ca.vertcat(*[e for e, _, _ in constraints])
-        self._lower = np.concatenate(
-            [np.broadcast_to(lo, e.shape[0]) for e, lo, _ in constraints]
-        ).astype(float)
-        self._upper = np.concatenate(
-            [np.broadcast_to(up, e.shape[0]) for e, _, up in constraints]
-        ).astype(float)
-        options = {
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "print_time": False,
-            "ipopt.max_iter": spec.max_iterations,
-            "ipopt.tol": 1e-8,
-        }
-        problem = {"x": decision, "p": all_parameters, "f": cost, "g": expressions}
-        self._solver = ca.nlpsol("stopping_step", "ipopt", problem, options)
+        all_parameters = ca.vertcat(begin.parameters, knee_sign)
+        self._solver, self._lower, self._upper = constraints.solver(
+            "stopping_step", decision, all_parameters, cost, spec.max_iterations
+        )
         self._report = ca.Function(
             "report",
             [decision, all_parameters],
-            [alpha, duration, capture, standing, standing_torque, impulse],
+            [alpha, step.duration, capture, standing, standing_torque, impulse],
         )
         self._free = free
-
-    def _parameters(self, x_c: np.ndarray, walking: VirtualConstraints) -> np.ndarray:
-        walker = self.walker
-        n = walker.n_links
-        q, v = x_c[:n], x_c[n:]
-        c = walker.phase_coefficients
-        theta, theta_rate = float(c @ q), float(c @ v)
-        sigma = float(walker.mass_matrix(q)[0] @ v)
-        knee_sign = _bend_sign(q)
-        return np.concatenate(
-            [
-                q[1:],
-                v[1:] / theta_rate,
-                walking.desired(theta, 2),
-                [theta, 0.5 * sigma**2, np.sign(sigma * theta_rate), knee_sign],
-            ]
-        )
 
     def _guess(self, x_c: np.ndarray) -> np.ndarray:
         """Linear to identical legs (stance leg as at t_c), the swing knee bent mid-way.
@@ -414,7 +346,7 @@ class StoppingPlanner:
         end = np.array(self._end_column(ca.DM(stance))).ravel()
         fractions = np.arange(3, degree) / degree
         middle = np.outer(q[1:], 1.0 - fractions) + np.outer(end, fractions)
-        middle[-1] += _bend_sign(q) * 0.6 * np.sin(np.pi * fractions)
+        middle[-1] += bend_sign(q) * 0.6 * np.sin(np.pi * fractions)
         lift = np.linalg.inv(np.vstack([np.eye(n)[1:], walker.phase_coefficients]))
         phases = np.linspace(-0.6, 0.6, 241)
         com = np.array([walker.com(lift @ np.append(end, t))[0] for t in phases])
@@ -441,7 +373,7 @@ class StoppingPlanner:
         """
         walker = self.walker
         x_c = walker.check_state(x_c, "x_c")
-        parameters = self._parameters(x_c, walking)
+        parameters = start_parameters(walker, x_c, walking)
         started = time.perf_counter()
         result = self._solver(x0=self._guess(x_c), p=parameters, lbg=self._lower, ubg=self._upper)
         solve_time = time.perf_counter() - started
