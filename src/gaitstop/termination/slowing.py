@@ -162,14 +162,16 @@ def slowing_step(
     simulate: Callable[[HZDController, np.ndarray], StepResult],
     heading: Gait | None = None,
     walked_on: tuple[HZDController, StepResult] | None = None,
+    landings: Sequence[SlowingStep] = (),
 ) -> SlowingStep:
     """The next step of a walker slowing down from ``x`` (a step's start).
 
-    The planned step when it is admissible: ``current`` walked on, or, with
-    ``heading``, the blend half-way from ``current`` to it. Else the
-    admissible candidate with the most margin among those that leave the hip
-    slower than it starts; else the slowest admissible one; else the one
-    leaving the cone least.
+    The admissible landing step (``landings``) that leaves the hip slowest,
+    when there is one. Else the planned step when it is admissible:
+    ``current`` walked on, or, with ``heading``, the blend half-way from
+    ``current`` to it. Else the admissible candidate with the most margin
+    among those that leave the hip slower than it starts; else the slowest
+    admissible one; else the one leaving the cone least.
 
     Parameters
     ----------
@@ -186,6 +188,9 @@ def slowing_step(
         A slower gait of ``gaits`` the plan changes to (one blended step, then that gait).
     walked_on : (HZDController, StepResult), optional
         ``current``'s controller and step from ``x`` when already simulated (not again).
+    landings : sequence of SlowingStep
+        Landing steps from ``x`` onto slower gaits' surfaces, simulated
+        (:func:`~gaitstop.termination.landing_step.landing_steps`).
 
     Returns
     -------
@@ -197,6 +202,9 @@ def slowing_step(
         Every candidate falls (the walker's own constraints too).
     """
     weight, mu = walker.total_mass * walker.gravity, walker.friction_cone.mu
+    landed = [s for s in landings if s.admissible(weight, mu)]
+    if landed:
+        return min(landed, key=lambda s: s.speed)
     simulated = candidate_steps(walker, x, current, gaits, simulate, walked_on)
     if not simulated:
         raise StepFailureError(0.0, "every slowing step falls")

@@ -169,6 +169,12 @@ class ConstraintList:
         self.add(mu * force[1, :] + force[0, :], 0.0, np.inf)
         self.add(force[1, :], floor, ceiling)
 
+    def add_cone_distance(self, force: ca.SX, mu: float, distance: float) -> None:
+        """Each column (F_T, F_N) of ``force`` at least ``distance`` inside |F_T| ≤ μ F_N (N)."""
+        scale = float(np.hypot(1.0, mu))
+        self.add((mu * force[1, :] - force[0, :]) / scale, distance, np.inf)
+        self.add((mu * force[1, :] + force[0, :]) / scale, distance, np.inf)
+
     def add_walking_bounds(
         self, walker: Walker, step: SampledStep, sign: ca.SX, knee_sign: ca.SX, spec
     ) -> None:

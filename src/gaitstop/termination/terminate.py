@@ -7,7 +7,9 @@ stopping step is planned from the measured state
 (too late in this step), the walker finishes the step and plans again from
 the start of the next, up to ``max_extra_steps`` times (a walker still too
 fast to stop at the start of a step heads for a slower gait, each step
-checked in the cone one step ahead, :func:`gaitstop.termination.slowing.slowing_step`).
+checked in the cone one step ahead, :func:`gaitstop.termination.slowing.slowing_step`,
+landing on a slower gait's surface where the cone allows it,
+:mod:`gaitstop.termination.landing_step`).
 Each walking step starts its gait's constraints at its own
 post-impact state (:meth:`VirtualConstraints.started_at`). A planned stopping
 step is simulated before it is used, and one that falls or whose GRF leaves
@@ -48,6 +50,7 @@ from gaitstop.recovery.factory import CONTROLLERS
 from gaitstop.recovery.stabilize import stabilize
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.sim.simulate import PLANTS
+from gaitstop.termination.landing_step import LandingPlanner, landing_steps
 from gaitstop.termination.legs_together import LegsTogether
 from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco, with_mujoco_handover
 from gaitstop.termination.result import StopRecord, TerminationResult
@@ -238,6 +241,10 @@ def walk_to_stop(
             controller, x, impact_map=impact_map, time_step=time_step, push=push, start=begin
         )
 
+    def step_from_start(controller: HZDController, x: np.ndarray) -> StepResult:
+        """The step from ``x`` starting at the current step's start time."""
+        return walking_step(controller, x, start)
+
     x, start, steps, step_gaits = gait.fixed_point.copy(), 0.0, 0, []
     while True:
         walking = _walking_controller(walker, gait, x)
@@ -303,7 +310,7 @@ def walk_to_stop(
     # a slowing walker may head for any of these, the walking gait included: one still too
     # fast for the gait it heads for may step back up to one it can walk inside the cone
     slowing_gaits = [load_gait(s, walker.name) for s in speeds if s <= walking_speed]
-    stopping = None
+    stopping, landing = None, None
     while tabulated is None:
         plan = planner.plan(x_c, walking.constraints)
         last_chance = extra == max_extra_steps
@@ -333,14 +340,19 @@ def walk_to_stop(
             heading = [g for g in slowing_gaits if g.target_speed <= drop]
             first = gait.target_speed == walking_speed and heading  # once: more drops (0.6 →
             # 0.4 → 0.3) slowed RABBIT no faster inside the cone and took more steps
+            landing = landing or LandingPlanner(walker)
+            landings = landing_steps(
+                landing, x_c, walking.constraints, gait, slowing_gaits, step_from_start
+            )
             chosen = slowing_step(
                 walker,
                 x_c,
                 gait,
                 slowing_gaits,
-                lambda c, x: walking_step(c, x, start),
+                step_from_start,
                 heading=heading[-1] if first else None,
                 walked_on=(walking, step),  # this step, already simulated from x_c
+                landings=landings,
             )
             walking, step, step_gaits[-1], gait = (
                 chosen.controller,
