@@ -340,7 +340,7 @@ def walk_to_stop(
             heading = [g for g in slowing_gaits if g.target_speed <= drop]
             first = gait.target_speed == walking_speed and heading  # once: more drops (0.6 →
             # 0.4 → 0.3) slowed RABBIT no faster inside the cone and took more steps
-            landing = landing or LandingPlanner(walker)
+            landing = landing or LandingPlanner(walker, planner.spec)
             landings = landing_steps(
                 landing, x_c, walking.constraints, gait, slowing_gaits, step_from_start
             )
