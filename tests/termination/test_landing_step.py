@@ -86,9 +86,30 @@ def test_a_simulated_landing_arrives_on_the_targets_surface_slower(walker, landi
         )
 
 
-def test_the_slowest_admissible_landing_is_taken(walker, landings, fast):
+def test_the_landing_nearest_its_orbit_is_taken_the_slower_on_a_tie(walker, landings, fast):
+    """From the 0.6 m/s orbit: the 0.4 and 0.3 m/s gaits' orbits are out of reach in one
+    step (their excess is positive); the one with the least excess is taken, and of two
+    within rounding of the same excess the slower target."""
+    from dataclasses import replace
+
     weight = walker.total_mass * walker.gravity
     assert all(landing.margin >= SLOWING_MARGIN * weight for landing in landings)
+    assert all(landing.excess > 0.0 for landing in landings)
     chosen = slowing_step(walker, fast.fixed_point, fast, [fast], simulate_step, landings=landings)
-    assert chosen is min(landings, key=lambda landing: landing.speed)
+    assert chosen is min(landings, key=lambda landing: landing.excess)
     assert isinstance(chosen.controller, HZDController)
+    tied = [replace(landing, excess=0.0) for landing in landings]
+    chosen = slowing_step(walker, fast.fixed_point, fast, [fast], simulate_step, landings=tied)
+    assert chosen.target.target_speed == min(landing.target.target_speed for landing in tied)
+
+
+def test_a_landing_one_gait_down_lands_on_its_orbit(walker, planner, fast):
+    """0.6 → 0.5 m/s in one step: the touchdown energy reaches the 0.5 m/s orbit's (excess 0)
+    and the simulated impact lands on its fixed point."""
+    x = fast.fixed_point
+    five = load_gait(0.5)
+    (landing,) = landing_steps(
+        planner, x, fast.constraints.started_at(x), fast, [five], simulate_step
+    )
+    assert abs(landing.excess) < 1e-3
+    np.testing.assert_allclose(landing.step.impact.state, five.fixed_point, atol=2e-3)

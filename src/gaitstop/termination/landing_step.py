@@ -17,11 +17,17 @@ with the stopping step's margin at the Simpson points and twice the
 slowing steps' distance from its boundary (:data:`POINT_MARGIN_FACTOR`), the torques, torso
 and knees their bounds, the swing foot the gaits' clearance.
 
-Measured on RABBIT from the 0.8 m/s gait's fixed point (hip 0.97 m/s): the
-landing on the 0.3 m/s gait's surface leaves the hip at 0.74 m/s after its
-impact (a blended step towards 0.6 m/s: 0.92), the simulated step inside the
-cone by 2.4 N; landing exactly on a slower gait's orbit (ζ⁻ = ζ⁻*) is
-feasible one 0.1 m/s gait down only (0.8 → 0.7, 0.6 → 0.5).
+Which landing (:func:`~gaitstop.termination.slowing.slowing_step`): the one
+nearest its target's orbit, the slowest gait's of those on one. Measured on
+RABBIT from the 0.8 m/s gait's fixed point (hip 0.97 m/s): a landing reaches
+a slower gait's orbit exactly one 0.1 m/s gait down only (0.8 → 0.7,
+0.6 → 0.5); onto the 0.3 m/s gait's surface it leaves the hip slowest
+(0.74 m/s; a blended step towards 0.6 m/s: 0.92) but 2.6 times above that
+orbit's energy, on short steps that shed little at their impacts.
+``walk_to_stop("rabbit5", 0.8, stop_at=0.9)`` stopped after 6 extra steps
+taking the slowest hip each time (0.97, 0.74, 0.68, 0.63, 0.57, 0.52 m/s),
+after 4 descending orbit by orbit (0.97, 0.87, 0.77, 0.65 m/s); from 0.6 m/s
+after 2 either way (before landing steps: none within 8 from 0.8 m/s).
 """
 
 from __future__ import annotations
@@ -285,5 +291,6 @@ def landing_steps(
         walked = replace(gait, constraints=plan.constraints, gains=current.gains)
         margin = step_margin(step, walker.grf, walker.friction_cone)
         speed = hip_speed(walker, step.impact.state)
-        steps.append(SlowingStep(walked, gait, controller, step, margin, speed))
+        excess = plan.touchdown_energy / plan.orbit_energy - 1.0
+        steps.append(SlowingStep(walked, gait, controller, step, margin, speed, excess))
     return steps

@@ -9,7 +9,10 @@ energy only at the impacts (δ² ≈ 0.7 per step), and a gait's constraints
 walked too fast push the GRF out of the cone before touchdown (measured:
 3.4 N at the end of RABBIT's second 0.4 m/s step after a 0.6 → 0.4 blend).
 
-So each such step is checked one step ahead. The plan is the earlier one:
+So each such step is checked one step ahead. A landing step planned onto a
+slower gait's touchdown (:mod:`gaitstop.termination.landing_step`) is taken
+first when one is admissible: the one landing nearest its target's orbit.
+Without one the plan is the earlier one:
 at the first extra step from the walking gait, one step on the blend
 half-way to the gait :data:`SLOWING_DROP` slower, then that gait (RABBIT's
 0.8 → 0.6 and 0.6 → 0.4 blends stay in the cone). The planned step and the
@@ -48,6 +51,8 @@ SLOWING_DROP = 0.2
 """m/s: the planned slowing heads for the fastest built-in gait at least this much slower."""
 SLOWING_MARGIN = 0.01
 """Least distance of a slowing step's GRF to the cone's boundary, per unit weight."""
+ORBIT_DIGITS = 3
+"""A landing within 10⁻³ of its target's orbit energy counts as landing on the orbit."""
 BLEND_SHARE = 0.5
 """How far a blended candidate goes from the walker's constraints to a slower gait's."""
 
@@ -82,6 +87,9 @@ class SlowingStep:
         Least distance of its GRF to the cone's boundary over the step, N.
     speed : float
         The hip's forward velocity right after its impact, m/s.
+    excess : float
+        A landing step's touchdown energy above its target's orbit, relative
+        (ζ⁻/ζ⁻* − 1: 0 lands on the orbit itself); 0 for the other steps.
     """
 
     walked: Gait
@@ -90,6 +98,7 @@ class SlowingStep:
     step: StepResult
     margin: float
     speed: float
+    excess: float = 0.0
 
     def admissible(self, weight: float, mu: float) -> bool:
         """Whether the step keeps its GRF inside the cone by :data:`SLOWING_MARGIN` of
@@ -166,8 +175,9 @@ def slowing_step(
 ) -> SlowingStep:
     """The next step of a walker slowing down from ``x`` (a step's start).
 
-    The admissible landing step (``landings``) that leaves the hip slowest,
-    when there is one. Else the planned step when it is admissible:
+    The admissible landing step (``landings``) that lands nearest its
+    target's orbit (least :attr:`SlowingStep.excess`; of those on an orbit,
+    the slowest gait's), when there is one. Else the planned step when it is admissible:
     ``current`` walked on, or, with ``heading``, the blend half-way from
     ``current`` to it. Else the admissible candidate with the most margin
     among those that leave the hip slower than it starts; else the slowest
@@ -204,7 +214,7 @@ def slowing_step(
     weight, mu = walker.total_mass * walker.gravity, walker.friction_cone.mu
     landed = [s for s in landings if s.admissible(weight, mu)]
     if landed:
-        return min(landed, key=lambda s: s.speed)
+        return min(landed, key=lambda s: (round(s.excess, ORBIT_DIGITS), s.target.target_speed))
     simulated = candidate_steps(walker, x, current, gaits, simulate, walked_on)
     if not simulated:
         raise StepFailureError(0.0, "every slowing step falls")
