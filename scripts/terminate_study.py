@@ -14,7 +14,7 @@ plant="mujoco")``'s sequence and success rule), and the MPC without its start
 plan on the pinned foot. Writes ``scripts/results/terminate.csv`` (one row per
 run) and ``terminate.md``.
 
-Usage: python scripts/terminate_study.py [--speeds 0.4 0.6 0.8] [--phases 10] [--workers 2]
+Usage: python scripts/terminate_study.py [--speeds 0.4 0.6 0.8 0.9] [--phases 10] [--workers 2]
 """
 
 from __future__ import annotations
@@ -440,7 +440,7 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--speeds", type=float, nargs="+", default=[0.4, 0.6, 0.8])
+    parser.add_argument("--speeds", type=float, nargs="+", default=[0.4, 0.6, 0.8, 0.9])
     parser.add_argument("--phases", type=int, default=10)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--report-only", action="store_true", help="rewrite the .md from the CSV")

@@ -141,7 +141,7 @@ EXPERIMENTS = (
     Experiment(
         "Walk, stop, stand (gait termination)",
         "terminate_study.py",
-        ("--speeds", "0.4", "0.6", "0.8", "--phases", "10", "--workers", "2"),
+        ("--speeds", "0.4", "0.6", "0.8", "0.9", "--phases", "10", "--workers", "2"),
         "terminate.md",
         ("--speeds", "0.4", "--phases", "1", "--workers", "1"),
     ),

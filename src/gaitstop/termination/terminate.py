@@ -341,8 +341,11 @@ def walk_to_stop(
             first = gait.target_speed == walking_speed and heading  # once: more drops (0.6 →
             # 0.4 → 0.3) slowed RABBIT no faster inside the cone and took more steps
             landing = landing or LandingPlanner(walker, planner.spec)
+            slower = [
+                g for g in slowing_gaits if g.target_speed < gait.target_speed - SPEED_TOLERANCE
+            ]
             landings = landing_steps(
-                landing, x_c, walking.constraints, gait, slowing_gaits, step_from_start
+                landing, x_c, walking.constraints, gait, slower, step_from_start
             )
             chosen = slowing_step(
                 walker,
