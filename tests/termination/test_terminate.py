@@ -219,6 +219,43 @@ def test_a_stop_without_a_standing_witness_is_put_off_by_a_step(walker, planner,
     np.testing.assert_allclose(record.handover_state, asked[-1])  # the simulated hand-over
 
 
+def test_a_stop_refused_at_a_steps_start_lands_that_step_on_a_slower_gait(
+    walker, planner, monkeypatch
+):
+    """Refused at the start of a 0.5 m/s step, the walker plans landings onto the slower
+    gaits only (never its own) and walks the one it takes: it ends on that gait's touchdown."""
+    from gaitstop.oracle import OracleVerdict
+    from gaitstop.termination import terminate as termination
+    from gaitstop.termination.standing_check import Rehearsal, StandingCheck
+
+    checks, offered = [], []
+
+    def first_refused(biped, state, torque, settings, rehearsal=True):
+        checks.append(state)
+        if len(checks) == 1:
+            refused = OracleVerdict(False, None, "refused by the test", 1, 0.0, np.inf)
+            return StandingCheck(refused, Rehearsal(False, "fell (slip)", None, 0.0))
+        return real_check(biped, state, torque, settings, rehearsal)
+
+    def recorded(landing, x, walking, current, gaits, simulate):
+        offered.append([gait.target_speed for gait in gaits])
+        return real_landings(landing, x, walking, current, gaits, simulate)
+
+    real_check, real_landings = termination.standing_check, termination.landing_steps
+    monkeypatch.setattr(termination, "standing_check", first_refused)
+    monkeypatch.setattr(termination, "landing_steps", recorded)
+    record = gaitstop.walk_to_stop(walker, 0.5, None, walk_steps=1, planner=planner)
+    assert record.extra_steps == 1 and offered == [[0.3, 0.4]]
+    landed = record.step_gaits[-2]
+    assert landed.target_speed in (0.3, 0.4) and record.step_gaits[-1] is not landed
+    ending = landed.constraints
+    np.testing.assert_allclose(
+        ending.desired(ending.theta_minus, 0),
+        load_gait(landed.target_speed).constraints.desired(ending.theta_minus, 0),
+        atol=1e-9,
+    )
+
+
 @pytest.mark.parametrize("max_extra_steps", [0, 8])
 def test_a_refused_stopping_step_is_put_off_by_a_step_except_on_the_last_chance(
     walker, planner, monkeypatch, max_extra_steps
