@@ -14,15 +14,15 @@ gait's impact scaled by θ̇⁻: the impulse keeps the gait's ratio F_T/F_N
 step on the gait's surface, faster than its orbit by at most what the cone
 allowed this step to shed. Through the step the stance GRF keeps the cone
 with the stopping step's margin at the Simpson points and twice the
-slowing steps' distance from its boundary (:data:`POINT_MARGIN_FACTOR`), the torques, torso
-and knees their bounds, the swing foot the gaits' clearance.
+slowing steps' distance from its boundary (:data:`POINT_MARGIN_FACTOR`), the
+torques, torso and knees their bounds, the swing foot the gaits' clearance.
 
 Which landing (:func:`~gaitstop.termination.slowing.slowing_step`): the one
 nearest its target's orbit, the slowest gait's of those on one. Measured on
 RABBIT from the 0.8 m/s gait's fixed point (hip 0.97 m/s): a landing reaches
 a slower gait's orbit exactly one 0.1 m/s gait down only (0.8 → 0.7,
 0.6 → 0.5); onto the 0.3 m/s gait's surface it leaves the hip slowest
-(0.74 m/s; a blended step towards 0.6 m/s: 0.92) but 2.6 times above that
+(0.74 m/s; a blended step towards 0.6 m/s: 0.92) but at 3.6 times that
 orbit's energy, on short steps that shed little at their impacts.
 ``walk_to_stop("rabbit5", 0.8, stop_at=0.9)`` stopped after 6 extra steps
 taking the slowest hip each time (0.97, 0.74, 0.68, 0.63, 0.57, 0.52 m/s),
