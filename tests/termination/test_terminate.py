@@ -256,6 +256,14 @@ def test_a_stop_refused_at_a_steps_start_lands_that_step_on_a_slower_gait(
     )
 
 
+def test_a_stop_table_of_another_time_step_or_type_is_a_typed_error(walker, quarter_table):
+    """The table's stops are whole multiples of its own time step: another walk's is refused."""
+    with pytest.raises(SettingError, match="time_step=0.002"):
+        gaitstop.walk_to_stop(walker, 0.4, 0.6, table=quarter_table, time_step=2e-3)
+    with pytest.raises(SettingError, match="StopTable"):
+        gaitstop.walk_to_stop(walker, 0.4, 0.6, table="stop_table.pkl")
+
+
 @pytest.mark.parametrize("max_extra_steps", [0, 8])
 def test_a_refused_stopping_step_is_put_off_by_a_step_except_on_the_last_chance(
     walker, planner, monkeypatch, max_extra_steps

@@ -235,6 +235,15 @@ def walk_to_stop(
 
     if push is not None and not isinstance(push, WalkingPush):
         raise SettingError("push", push, "a gaitstop.walking.WalkingPush")
+    if table is not None and not isinstance(table, StopTable):
+        raise SettingError("table", table, "a gaitstop.termination.stop_table.StopTable")
+    if table is not None and abs(table.time_step - float(time_step)) > 1e-12:
+        raise SettingError(
+            "table",
+            f"built with time_step={table.time_step:g} s",
+            f"a stop table of this walk's time_step={float(time_step):g} s (its stops are"
+            " whole multiples of the step it was built with)",
+        )
 
     def walking_step(controller: HZDController, x: np.ndarray, begin: float) -> StepResult:
         return simulate_step(
