@@ -40,7 +40,7 @@ import casadi as ca
 import numpy as np
 
 from gaitstop.errors import StepFailureError
-from gaitstop.termination.slowing import SLOWING_MARGIN, SlowingStep, hip_speed, step_margin
+from gaitstop.termination.slowing import SLOWING_MARGIN, SlowingStep
 from gaitstop.termination.step_transcription import (
     ConstraintList,
     StepStart,
@@ -289,8 +289,6 @@ def landing_steps(
         except StepFailureError:
             continue
         walked = replace(gait, constraints=plan.constraints, gains=current.gains)
-        margin = step_margin(step, walker.grf, walker.friction_cone)
-        speed = hip_speed(walker, step.impact.state)
         excess = plan.touchdown_energy / plan.orbit_energy - 1.0
-        steps.append(SlowingStep(walked, gait, controller, step, margin, speed, excess))
+        steps.append(SlowingStep.measured(walker, walked, gait, controller, step, excess))
     return steps

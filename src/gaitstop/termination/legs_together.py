@@ -23,6 +23,7 @@ import numpy as np
 
 from gaitstop.errors import StateError, WalkerStructureError
 from gaitstop.model.standing_model import StandingModel
+from gaitstop.walking.hzd.hybrid_simulation import StepResult
 from gaitstop.walking.model.walker import Walker
 
 
@@ -166,6 +167,13 @@ class LegsTogether:
         links = self.biped.n_links
         angles = x_standing[:links] - self.configuration_offset
         return np.concatenate([self.embedding @ angles, self.embedding @ x_standing[links:]])
+
+    def handover(self, stopping: StepResult) -> tuple[np.ndarray, np.ndarray]:
+        """The standing state at t_g⁺ and the torques carried over, after a simulated
+        stopping step (its touchdown state and last torques)."""
+        return self.to_standing(stopping.impact.state), self.torque_to_standing(
+            stopping.torques[-1]
+        )
 
     def torque_to_standing(self, torque: np.ndarray) -> np.ndarray:
         """The standing joint torques (k,) of the walker's torques u_w (n − 1,): ``Eᵀ B u_w``."""

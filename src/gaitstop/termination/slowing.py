@@ -100,6 +100,21 @@ class SlowingStep:
     speed: float
     excess: float = 0.0
 
+    @classmethod
+    def measured(
+        cls,
+        walker: Walker,
+        walked: Gait,
+        target: Gait,
+        controller: HZDController,
+        step: StepResult,
+        excess: float = 0.0,
+    ) -> SlowingStep:
+        """The simulated ``step`` with its cone margin and its hip speed after the impact."""
+        margin = step_margin(step, walker.grf, walker.friction_cone)
+        speed = hip_speed(walker, step.impact.state)
+        return cls(walked, target, controller, step, margin, speed, excess)
+
     def admissible(self, weight: float, mu: float) -> bool:
         """Whether the step keeps its GRF inside the cone by :data:`SLOWING_MARGIN` of
         ``weight`` (N) and its impulse inside the cone of friction coefficient ``mu``."""
@@ -157,9 +172,7 @@ def candidate_steps(
                 step = simulate(controller, x)
             except StepFailureError:
                 continue
-        margin = step_margin(step, walker.grf, walker.friction_cone)
-        speed = hip_speed(walker, step.impact.state)
-        simulated.append(SlowingStep(walked, target, controller, step, margin, speed))
+        simulated.append(SlowingStep.measured(walker, walked, target, controller, step))
     return simulated
 
 

@@ -272,13 +272,8 @@ def stop_entry(
         gains = load_gait(speed, planner.walker.name).gains
         step, refusal = checked_stopping_step(planner.walker, plan, gains, state, time_step)
     if plan.feasible and refusal is None:
-        biped, legs = planner.biped, planner.legs
-        standing = standing_check(
-            biped,
-            legs.to_standing(step.impact.state),
-            legs.torque_to_standing(step.torques[-1]),
-            mpc_plan_settings(biped),
-        )
+        biped = planner.biped
+        standing = standing_check(biped, *planner.legs.handover(step), mpc_plan_settings(biped))
     return StopEntry(speed, elapsed, phase, state, plan, standing, refusal)
 
 

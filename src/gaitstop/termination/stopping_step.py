@@ -331,7 +331,6 @@ class StoppingPlanner:
             [decision, all_parameters],
             [alpha, step.duration, capture, standing, standing_torque, impulse],
         )
-        self._free = free
 
     def _guess(self, x_c: np.ndarray) -> np.ndarray:
         """Linear to identical legs (stance leg as at t_c), the swing knee bent mid-way.

@@ -327,12 +327,7 @@ def walk_to_stop(
         if plan.feasible:
             stopping, reason = checked_stopping_step(walker, plan, gait.gains, x_c, time_step)
         if stopping is not None and plan_standing and (reason is None or last_chance):
-            standing = standing_check(
-                biped,
-                planner.legs.to_standing(stopping.impact.state),
-                planner.legs.torque_to_standing(stopping.torques[-1]),
-                standing_settings,
-            )
+            standing = standing_check(biped, *planner.legs.handover(stopping), standing_settings)
             if reason is None and not standing.standable:
                 reason = f"no standing recovery from its hand-over ({standing.reason})"
         if stopping is not None and (reason is None or last_chance):
@@ -392,6 +387,7 @@ def walk_to_stop(
     timeline.impacts.append((touchdown_time, touchdown))
     legs = LegsTogether(walker, biped) if planner is None else planner.legs
     mismatch = legs.mismatch(stopping.states[-1])
+    handover_state, handover_torque = legs.handover(stopping)
     timeline.events.append(
         (
             touchdown_time,
@@ -426,8 +422,8 @@ def walk_to_stop(
         plan=plan,
         rejected_plans=rejected,
         leg_mismatch=mismatch,
-        handover_state=legs.to_standing(touchdown.state),
-        handover_torque=legs.torque_to_standing(stopping.torques[-1]),
+        handover_state=handover_state,
+        handover_torque=handover_torque,
         standing_check=standing,
         step_gaits=tuple(step_gaits),
         push=push,
