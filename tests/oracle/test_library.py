@@ -154,9 +154,8 @@ def test_the_library_plans_keep_inside_the_mpcs_own_cone_and_clearance(rabbit):
     weights = mpc.settings.weights
     assert settings.cone_margins == mpc.margins
     assert settings.margin == pytest.approx(weights.relaxation * rabbit.total_mass * rabbit.gravity)
-    assert settings.ground_clearance == pytest.approx(
-        weights.clearance + weights.clearance_relaxation
-    )
+    assert settings.ground_clearance == weights.clearance
+    assert settings.clearance_margin == weights.clearance_relaxation > 0.0
     assert settings.range_margin == weights.clearance_relaxation > 0.0
 
 

@@ -205,6 +205,7 @@ def test_a_plan_outside_between_nodes_or_slipping_is_solved_again_with_a_wider_m
     assert verdict.status == "unknown" and verdict.starts_tried == 1
     margins = [report.margin for report in verdict.starts]
     assert margins == [5.0, 15.0, 40.0][: len(margins)] and len(checked) >= 2
+    assert all(report.clearance_margin == 0.01 for report in verdict.starts)
     outcomes = [report.outcome for report in verdict.starts]
     assert outcomes[0] == BETWEEN_NODES and not any(plan is checked[0] for plan in tracked)
     assert all(outcome in ("tracking fell (slip)", BETWEEN_NODES) for outcome in outcomes[:-1])
@@ -214,9 +215,23 @@ def test_a_plan_outside_between_nodes_or_slipping_is_solved_again_with_a_wider_m
     assert all(wider > narrower for narrower, wider in zip(slack, slack[1:]))
 
 
-def test_retries_widen_the_margin():
-    assert OracleSettings(margin=5.0, retry_factors=(3.0, 8.0)).retry_margins() == (5, 15, 40)
-    assert OracleSettings(margin=0.0).retry_margins() == (0.0,)
+def test_a_retry_widens_the_margin_of_the_boundary_crossed():
+    """A ground strike widens the clearance margin, anything else the cone's, each through
+    the retry factors in turn; a zero margin, or one at its last factor, is not retried."""
+    from gaitstop.oracle.collocation import BETWEEN_NODES, GROUND_STRIKE
+
+    settings = OracleSettings(margin=5.0, clearance_margin=0.01, retry_factors=(3.0, 8.0))
+    levels, margins = (0, 0), []
+    for outcome in ("tracking fell (slip)", GROUND_STRIKE, BETWEEN_NODES, GROUND_STRIKE):
+        margins.append(settings.retry_margins(levels))
+        levels = settings.widened(levels, outcome)
+    np.testing.assert_allclose(margins, [(5, 0.01), (15, 0.01), (15, 0.03), (40, 0.03)])
+    assert levels == (2, 2) and settings.widened(levels, GROUND_STRIKE) is None
+    assert settings.widened(levels, "tracking fell (overload)") is None
+    assert OracleSettings(margin=0.0).widened((0, 0), "tracking fell (slip)") is None
+    assert OracleSettings(clearance_margin=0.0).widened((0, 0), GROUND_STRIKE) is None
+    with pytest.raises(SettingError, match="clearance_margin"):
+        OracleSettings(clearance_margin=-0.01)
     with pytest.raises(SettingError, match="retry_factors"):
         OracleSettings(retry_factors=(0.5,))
     with pytest.raises(SettingError, match="retry_factors"):
@@ -340,3 +355,23 @@ def test_a_range_margin_never_bounds_the_angles_off_upright(rabbit, monkeypatch)
     lower, upper, _ = shooting.scaled_bounds(rabbit, range_margin=0.05)
     np.testing.assert_allclose(lower[:n], upright)
     np.testing.assert_allclose(upper[:n], upright + 1.0 - 0.05)
+
+
+def test_a_plans_nodes_keep_the_clearance_margin_above_the_ground_clearance(rabbit):
+    """Every joint and the tip stay ``ground_clearance + clearance_margin`` of the upright
+    height above the floor at every node after the first (the retries' wider margin too)."""
+    import casadi as ca
+
+    from gaitstop.model.ground_clearance import clearance_expressions
+
+    settings = OracleSettings(ground_clearance=0.01, clearance_margin=0.02, escalation=())
+    oracle = RecoverabilityOracle(rabbit, settings)
+    q = ca.SX.sym("q", rabbit.n_links)
+    heights = ca.Function("heights", [q], [clearance_expressions(rabbit, q)])
+    z0 = np.r_[DROPPED, np.zeros(rabbit.n_inputs)]
+    guess = oracle._guess(z0, 3.0, "braking")
+    for clearance_margin in (0.02, 0.06):
+        solution = oracle._solve(z0, 3.0, guess, 5.0, clearance_margin)
+        assert solution.success
+        lowest = min(float(np.min(heights(node[: rabbit.n_links]))) for node in solution.nodes[1:])
+        assert lowest >= 0.01 + clearance_margin - 1e-6

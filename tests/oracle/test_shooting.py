@@ -13,9 +13,9 @@ from gaitstop.sweep.states import post_impact_state
 
 INTERVALS = 50
 """Fewer than the default 200: the properties hold on any grid, and it solves in seconds."""
-CLEARANCE = 0.02
-"""On so coarse a grid the plan needs room for its tracking: at the default 0 a cylinder of
-the femur or torso, tracked a few mm off the plan, strikes the ground (the outline check)."""
+CLEARANCE_MARGIN = 0.02
+"""On so coarse a grid the plan needs room for its tracking: with no margin a cylinder of the
+femur or torso, tracked a few mm off the plan, strikes the ground (the outline check)."""
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def oracle(rabbit):
         transcription="multiple-shooting",
         shooting_intervals=INTERVALS,
         starts=((1.0, "braking"), (4.0 / 3.0, "previous")),
-        ground_clearance=CLEARANCE,
+        clearance_margin=CLEARANCE_MARGIN,
     )
     return RecoverabilityOracle(rabbit, settings)
 

@@ -123,6 +123,8 @@ STATUS_NAMES = {
 LOOSENED = "loosened"
 """Outcome of a homotopy solve (a loosened margin): a stepping stone, never a plan."""
 BETWEEN_NODES = "plan left the cone between nodes"
+GROUND_STRIKE = "tracking fell (ground strike)"
+"""Outcome of a plan whose tracking put a joint, or the tip, below the ground."""
 """Outcome of a solved plan whose GRF, sampled at the control period, leaves the cone."""
 THOROUGH_SEARCH = (
     ("intervals", 150),
@@ -161,12 +163,16 @@ class OracleSettings:
         N by which the planned GRF stays inside each face of the cone (at the
         nodes and midpoints); the verification checks the true cone.
     retry_factors : tuple of float
-        When a start's plan is solved but its tracking fails (a slip or an
-        overload: the plan rode the margin between the collocation points),
-        the same start is solved again, warm-started from that plan, with
-        the GRF ``factor × margin`` inside each face of the cone, for each
-        factor in order, until a plan's tracking holds or a solve gives no
-        plan (none with a zero margin).
+        When a start's plan is solved but leaves the cone between its nodes or
+        its tracking fails (the plan rode a boundary between the collocation
+        points, or the tracking left it by its error), the same start is
+        solved again, warm-started from that plan, with the margin of the
+        boundary crossed multiplied by the next factor: ``clearance_margin``
+        after a ground strike, ``margin`` after anything else. Until a plan's
+        tracking holds, a solve gives no plan, or the margin to widen has no
+        factor left (or is zero). (Widening both at once was measured: at 8×
+        the clearance margin RABBIT's plans on a 50-interval shooting grid
+        kept the knee 22 cm up and left the cone between their nodes.)
     cone_margins : ConeMargins, optional
         Plan ``margin`` N inside each face of this tightened cone instead of
         the true cone's: a controller's own, so that it can keep the plan
@@ -175,6 +181,15 @@ class OracleSettings:
         Every joint and the chain's tip stay this fraction of the upright
         height above the ground (nodes and midpoints); the verification fails
         a plan whose tracking puts a joint below the ground.
+    clearance_margin : float
+        Fraction of the upright height the plan keeps above ``ground_clearance``
+        besides (the ground's counterpart of ``margin``, widened with it by the
+        retries). Measured on RABBIT: with none, 30 of the 106 states the
+        committed sweep's oracle left unknown had solved plans whose tracking
+        struck the ground (a femur or torso cylinder a few mm below the
+        floor), at every retry, since the retries widened the cone's margin
+        only; with 0.01 (1.4 cm) the first start of 4 of 4 such states
+        tried found a plan whose tracking holds.
     range_margin : float
         rad by which the angles stay inside the joints' ranges at every node
         after the first (at most a quarter of a range's width, never past
@@ -229,6 +244,7 @@ class OracleSettings:
     retry_factors: tuple = (3.0, 8.0)
     cone_margins: ConeMargins | None = None
     ground_clearance: float = 0.0
+    clearance_margin: float = 0.01
     range_margin: float = 0.0
     actuator_bandwidth: float = THESIS_BANDWIDTH
     period: float = 1e-3
@@ -263,7 +279,7 @@ class OracleSettings:
                 raise SettingError(name, value, "must be positive and finite")
         if not (isinstance(self.intervals, int) and self.intervals >= 2):
             raise SettingError("intervals", self.intervals, "an integer of at least 2")
-        for name in ("margin", "range_margin"):
+        for name in ("margin", "clearance_margin", "range_margin"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise SettingError(name, value, "must be non-negative and finite")
@@ -311,11 +327,21 @@ class OracleSettings:
             return None
         return replace(self, **dict(self.escalation), escalation=())
 
-    def retry_margins(self) -> tuple[float, ...]:
-        """The margins a start is solved with, N: ``margin``, then its retries."""
-        if self.margin == 0.0:
-            return (0.0,)
-        return (self.margin, *(factor * self.margin for factor in self.retry_factors))
+    def retry_margins(self, levels: tuple[int, int]) -> tuple[float, float]:
+        """The (cone margin N, clearance margin) of a solve whose margins have been widened
+        ``levels`` times each (0: the settings' own; see ``retry_factors``)."""
+        factors = (1.0, *self.retry_factors)
+        return factors[levels[0]] * self.margin, factors[levels[1]] * self.clearance_margin
+
+    def widened(self, levels: tuple[int, int], outcome: str) -> tuple[int, int] | None:
+        """The next retry's ``levels`` after a plan that failed with ``outcome``: the
+        clearance's widened after a ground strike, the cone's after anything else; None
+        when that margin is zero or has no factor left."""
+        which = 1 if outcome == GROUND_STRIKE else 0
+        margin = (self.margin, self.clearance_margin)[which]
+        if margin == 0.0 or levels[which] == len(self.retry_factors):
+            return None
+        return (levels[0] + 1, levels[1]) if which == 0 else (levels[0], levels[1] + 1)
 
     def horizon_periods(self, factor: float) -> int:
         """The horizon ``factor × horizon_time`` in whole control periods."""
@@ -350,6 +376,8 @@ class StartReport:
         Wall time of IPOPT and of the tracking check, s.
     margin : float
         N the planned GRF kept inside each face of the cone.
+    clearance_margin : float
+        Fraction of the upright height the plan kept above ``ground_clearance``.
     values : numpy.ndarray
         The final iterate (scaled variables): the next start's ``previous`` guess.
     """
@@ -363,6 +391,7 @@ class StartReport:
     solve_time: float
     check_time: float
     margin: float
+    clearance_margin: float
     values: np.ndarray = field(repr=False, compare=False)
 
 
@@ -487,11 +516,13 @@ class RecoverabilityOracle:
         self._balancing = None
 
     def _model_functions(self) -> tuple[ca.Function, ca.Function]:
-        """``implicit(z, q̈)``: D q̈ + n − Bτ; ``cone(z, q̈, margin)``: rows ≤ 0 of the plan.
+        """``implicit(z, q̈)``: D q̈ + n − Bτ; ``cone(z, q̈, margin, clearance_margin)``: rows
+        ≤ 0 of the plan.
 
         The rows: the cone (or ``cone_margins``' tightened cone) with each face
-        moved in by ``margin`` N, / (m g), and the joints' and tip's clearance
-        above the ground (:func:`clearance_expressions`).
+        moved in by ``margin`` N, / (m g), and the joints' and tip's height
+        above ``ground_clearance + clearance_margin`` of the upright height
+        (:func:`clearance_expressions`).
         """
         biped, s = self.biped, self.settings
         n, m = biped.n_links, biped.n_inputs
@@ -511,18 +542,20 @@ class RecoverabilityOracle:
             G, h = tightened_cone(biped.friction_cone, 0.0)
         else:
             G, h = s.cone_margins.inequalities(biped.friction_cone)
-        margin = ca.SX.sym("margin")
+        margin, clearance_margin = ca.SX.sym("margin"), ca.SX.sym("clearance_margin")
         rows = ca.vertcat(
             (ca.mtimes(ca.DM(G), force) - ca.DM(h) + margin * ca.DM(np.linalg.norm(G, axis=1)))
             / weight,
-            s.ground_clearance - clearance_expressions(biped, twin.q),
+            s.ground_clearance + clearance_margin - clearance_expressions(biped, twin.q),
         )
         joint = ca.vertcat(twin.q, twin.v)
         implicit = ca.Function(
             "implicit", [z, acceleration], [ca.substitute(residual, joint, z[: 2 * n])]
         )
         cone = ca.Function(
-            "cone", [z, acceleration, margin], [ca.substitute(rows, joint, z[: 2 * n])]
+            "cone",
+            [z, acceleration, margin, clearance_margin],
+            [ca.substitute(rows, joint, z[: 2 * n])],
         )
         return implicit, cone
 
@@ -557,7 +590,7 @@ class RecoverabilityOracle:
     def _build(self) -> _Problem:
         """The scaled NLP: torques and commands per unit of their limits, rows O(1).
 
-        Parameters of the NLP: ``(z0, T, margin)`` with z0 in physical units.
+        Parameters of the NLP: ``(z0, T, margin, clearance_margin)`` with z0 in physical units.
         """
         biped, s = self.biped, self.settings
         n, m = biped.n_links, biped.n_inputs
@@ -572,8 +605,9 @@ class RecoverabilityOracle:
         Zs, Zms = ca.MX.sym("Z", nz, N), ca.MX.sym("Zm", nz, N)
         A, Am = ca.MX.sym("A", n, N + 1), ca.MX.sym("Am", n, N)
         Us = ca.MX.sym("U", m, N + 1)
-        parameters = ca.MX.sym("p", nz + 2)
-        z0, horizon, margin = parameters[:nz], parameters[nz], parameters[nz + 1]
+        parameters = ca.MX.sym("p", nz + 3)
+        z0, horizon = parameters[:nz], parameters[nz]
+        margin, clearance_margin = parameters[nz + 1], parameters[nz + 2]
         Z, Zm = Zs * ca.repmat(unit, 1, N), Zms * ca.repmat(unit, 1, N)
         U = Us * ca.repmat(torque_unit, 1, N + 1)
         Um = 0.5 * (U[:, :N] + U[:, 1:])
@@ -598,7 +632,10 @@ class RecoverabilityOracle:
             ca.horzcat(implicit.map(N + 1)(nodes, A), implicit.map(N)(Zm, Am)) / self.dynamics_scale
         )
         cone_values = cone.map(2 * N)(
-            ca.horzcat(Z, Zm), ca.horzcat(A[:, 1:], Am), ca.repmat(margin, 1, 2 * N)
+            ca.horzcat(Z, Zm),
+            ca.horzcat(A[:, 1:], Am),
+            ca.repmat(margin, 1, 2 * N),
+            ca.repmat(clearance_margin, 1, 2 * N),
         )
 
         x_star, u_star = biped.equilibrium, biped.equilibrium_input
@@ -691,11 +728,22 @@ class RecoverabilityOracle:
             ]
         )
 
-    def _solve(self, z0: np.ndarray, horizon: float, guess: np.ndarray, margin: float) -> _Solution:
-        """One IPOPT solve from ``guess`` (scaled variables), the cone ``margin`` N in."""
+    def _solve(
+        self,
+        z0: np.ndarray,
+        horizon: float,
+        guess: np.ndarray,
+        margin: float,
+        clearance_margin: float | None = None,
+    ) -> _Solution:
+        """One IPOPT solve from ``guess`` (scaled variables), the cone ``margin`` N in, the
+        ground ``clearance_margin`` (default the settings') above its clearance."""
         problem = self._problem()
         n = self.biped.n_links
-        result = problem.solver(x0=guess, p=np.r_[z0, horizon, margin], **problem.bounds)
+        if clearance_margin is None:
+            clearance_margin = self.settings.clearance_margin
+        parameters = np.r_[z0, horizon, margin, clearance_margin]
+        result = problem.solver(x0=guess, p=parameters, **problem.bounds)
         stats = problem.solver.stats()
         values = np.asarray(result["x"]).ravel()
         g = np.asarray(result["g"]).ravel()
@@ -856,17 +904,20 @@ class RecoverabilityOracle:
                 report = self._loosened(z0, horizon, guess, kind, fraction * weight)
                 reports.append(report)
                 guess = report.values
-            for margin in s.retry_margins():
-                report, solution, plan, settling = self._attempt(z0, horizon, guess, kind, margin)
+            levels: tuple[int, int] | None = (0, 0)
+            while levels is not None:
+                margins = s.retry_margins(levels)
+                report, solution, plan, settling = self._attempt(z0, horizon, guess, kind, margins)
                 reports.append(report)
                 if report.outcome == FOUND:
                     elapsed = time.perf_counter() - started
                     return OracleVerdict(
                         True, plan, FOUND, tried, elapsed, solution.cost, settling, tuple(reports)
                     )
-                if plan is None:  # no plan to widen the margin of
+                if plan is None:  # no plan to widen the margins of
                     break
                 guess = solution.values  # the plan was solved; its tracking failed
+                levels = s.widened(levels, report.outcome)
             previous = reports[-1].values
         elapsed = time.perf_counter() - started
         tried = len(s.starts)
@@ -912,6 +963,7 @@ class RecoverabilityOracle:
             time.perf_counter() - tick,
             0.0,
             margin,
+            self.settings.clearance_margin,
             solution.values,
         )
 
@@ -921,12 +973,19 @@ class RecoverabilityOracle:
         return float(np.max((plan.grf @ G.T - h) / np.linalg.norm(G, axis=1)))
 
     def _attempt(
-        self, z0: np.ndarray, horizon: float, guess: np.ndarray, kind: str, margin: float
+        self,
+        z0: np.ndarray,
+        horizon: float,
+        guess: np.ndarray,
+        kind: str,
+        margins: tuple[float, float],
     ) -> tuple[StartReport, _Solution, Plan | None, float]:
-        """One solve and its plan's tracking check: (report, solution, plan, settling)."""
+        """One solve at the (cone, clearance) ``margins`` and its plan's tracking check:
+        (report, solution, plan, settling)."""
         n = self.biped.n_links
+        margin, clearance_margin = margins
         tick = time.perf_counter()
-        solution = self._solve(z0, horizon, guess, margin)
+        solution = self._solve(z0, horizon, guess, margin, clearance_margin)
         solved = time.perf_counter()
         outcome = STATUS_NAMES.get(solution.status, solution.status)
         settling, plan = np.nan, None
@@ -946,6 +1005,7 @@ class RecoverabilityOracle:
             solved - tick,
             time.perf_counter() - solved,
             margin,
+            clearance_margin,
             solution.values,
         )
         return report, solution, plan, settling

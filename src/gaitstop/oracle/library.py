@@ -50,10 +50,11 @@ def mpc_plan_settings(biped: StandingModel) -> OracleSettings:
     outside the MPC's cone, and on its boundary the MPC started from it
     slipped from two of the first four 0.4 m/s hand-overs of the termination
     study. The same for the ground: every joint and the tip stay above the
-    MPC's own clearance by its barrier's band (``clearance +
-    clearance_relaxation`` of the height); a plan grazing the floor, as the
-    oracle's own may, sits inside the MPC's clearance barrier, which pushes
-    its plan off the start plan. And the joints: every angle stays inside
+    MPC's own clearance by its barrier's band (the clearance margin
+    ``clearance_relaxation`` of the height above ``clearance``); a plan
+    grazing the floor sits inside the MPC's clearance barrier, which pushes
+    its plan off the start plan. Both bands are the margins the oracle's
+    retries widen. And the joints: every angle stays inside
     its range by the same band (``clearance_relaxation`` rad: the ranges
     share the clearance's barrier); a standing plan hugging a ±π range, as
     RABBIT's stand-ups from a walk's hand-over do, sits inside the MPC's
@@ -65,11 +66,11 @@ def mpc_plan_settings(biped: StandingModel) -> OracleSettings:
     mpc = MPCSettings.for_robot(biped)
     margins = uncertainty_margins(biped, mpc.mass_uncertainty, mpc.friction_uncertainty)
     band = mpc.weights.relaxation * biped.total_mass * biped.gravity
-    clearance = mpc.weights.clearance + mpc.weights.clearance_relaxation
     return OracleSettings(
         cone_margins=margins,
         margin=band,
-        ground_clearance=clearance,
+        ground_clearance=mpc.weights.clearance,
+        clearance_margin=mpc.weights.clearance_relaxation,
         range_margin=mpc.weights.clearance_relaxation,
         escalation=(),
     )

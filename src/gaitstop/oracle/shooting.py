@@ -39,7 +39,8 @@ class ShootingNLP:
     Attributes
     ----------
     solver : casadi.Function
-        IPOPT on the scaled variables ``(Z, U)``; parameters ``(z0, T, margin)``.
+        IPOPT on the scaled variables ``(Z, U)``; parameters
+        ``(z0, T, margin, clearance_margin)``.
     bounds : dict
         ``lbx``, ``ubx``, ``lbg``, ``ubg``.
     rate : casadi.Function
@@ -81,7 +82,7 @@ def build_shooting(
         ``shooting_intervals``, ``actuator_bandwidth``, ``settle_rate`` and the
         cost weights are used.
     cone : casadi.Function
-        ``cone(z, q̈, margin)``: the rows ≤ 0 (the collocation's).
+        ``cone(z, q̈, margin, clearance_margin)``: the rows ≤ 0 (the collocation's).
     torque_scale : numpy.ndarray
         N m per unit of the scaled torques and commands.
     ipopt_options : dict
@@ -104,15 +105,18 @@ def build_shooting(
 
     unit = ca.DM(np.r_[np.ones(2 * n), torque_scale])
     Zs, Us = ca.MX.sym("Z", nz, N), ca.MX.sym("U", m, N)
-    parameters = ca.MX.sym("p", nz + 2)
-    z0, horizon, margin = parameters[:nz], parameters[nz], parameters[nz + 1]
+    parameters = ca.MX.sym("p", nz + 3)
+    z0, horizon = parameters[:nz], parameters[nz]
+    margin, clearance_margin = parameters[nz + 1], parameters[nz + 2]
     Z = Zs * ca.repmat(unit, 1, N)
     U = Us * ca.repmat(ca.DM(torque_scale), 1, N)
     starts = ca.horzcat(z0, Z[:, : N - 1])
     ends = step.map(N)(starts, U, ca.repmat(horizon / N, 1, N))
     continuity = (ends - Z) / ca.repmat(unit, 1, N)
     # the path rows at each node after the first (q̈ depends on the state alone: τ is in it)
-    rows = cone.map(N)(Z, acceleration.map(N)(Z), ca.repmat(margin, 1, N))
+    rows = cone.map(N)(
+        Z, acceleration.map(N)(Z), ca.repmat(margin, 1, N), ca.repmat(clearance_margin, 1, N)
+    )
 
     x_star, u_star = biped.equilibrium, biped.equilibrium_input
     u_star_scaled = ca.DM(u_star / torque_scale)
