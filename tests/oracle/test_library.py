@@ -179,8 +179,11 @@ def test_the_oracle_on_reset_plans_from_the_very_state(rabbit, monkeypatch):
     assert exact.nearest(BLOCKED) == (None, np.inf)
     np.testing.assert_array_equal(asked[1][0], BLOCKED)
     assert asked[0][1] == mpc_plan_settings(rabbit)
-    mpc = gaitstop.make_controller(rabbit, "mpc-oracle")
-    assert isinstance(mpc.library, OracleOnReset)
+    graded = gaitstop.make_controller(rabbit, "mpc-oracle")
+    for level in (graded.robust, graded.light):  # each level asks inside its own cone
+        assert isinstance(level.library, OracleOnReset)
+        assert level.library.settings == mpc_plan_settings(rabbit, level.settings)
+    assert graded.robust.library.settings == mpc_plan_settings(rabbit)
 
 
 def test_a_study_can_keep_its_libraries_apart_from_the_users(rabbit, tmp_path, monkeypatch):

@@ -10,7 +10,8 @@ twin answers it for one initial state and initial actuator torque:
 - ``z(0) = (x0, τ0)``; ``x(T) = x*``, ``τ(T) = u(T) = u*`` (at rest, holding);
 - at every node after the first and at every midpoint the friction pyramid
   on ``grf(q, q̇, τ)`` tightened by a margin (each face moved inwards by it,
-  F_N ≤ F_max − margin), and ``|u|, |τ| ≤`` the torque limits;
+  F_N ≤ F_max − margin), every joint and the tip above the ground by a
+  clearance margin, and ``|u|, |τ| ≤`` the torque limits;
 - scaled: torques and commands per unit of their limits, dynamics rows per
   N m of the largest limit, cone rows per m g, cost O(1–100); IPOPT with the
   exact Hessian and ``mu_strategy=adaptive``;

@@ -40,8 +40,10 @@ FORMAT = 1
 PLAN_FIELDS = ("times", "states", "torques", "commands", "grf")
 
 
-def mpc_plan_settings(biped: StandingModel) -> OracleSettings:
-    """The oracle's settings for the MPC's start plans: inside the MPC's own tightened cone.
+def mpc_plan_settings(biped: StandingModel, mpc: MPCSettings | None = None) -> OracleSettings:
+    """The oracle's settings for an MPC's start plans: inside the MPC's own tightened cone.
+
+    ``mpc`` is the MPC's settings (default the robot's, ``MPCSettings.for_robot``).
 
     The plan keeps each face of the cone the MPC plans with (μ_c, the
     normal-force floor) by the width of the MPC's barrier relaxation
@@ -63,7 +65,7 @@ def mpc_plan_settings(biped: StandingModel) -> OracleSettings:
     seconds (at a stop command, per library state), and the second search
     takes minutes where the first finds nothing.
     """
-    mpc = MPCSettings.for_robot(biped)
+    mpc = mpc or MPCSettings.for_robot(biped)
     margins = uncertainty_margins(biped, mpc.mass_uncertainty, mpc.friction_uncertainty)
     band = mpc.weights.relaxation * biped.total_mass * biped.gravity
     return OracleSettings(

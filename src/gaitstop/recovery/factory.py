@@ -38,6 +38,21 @@ def _cached_library(biped: StandingModel):
     return library
 
 
+def _graded_oracle_mpc(biped: StandingModel, actuators: ActuatorModel, period: float, settings):
+    """``"mpc-oracle"``: the robust and the light MPC, each asking the oracle for a plan
+    inside its own cone at reset."""
+    from gaitstop.control.graded_mpc import GradedMPC, light_settings
+    from gaitstop.control.mpc import MPCController
+    from gaitstop.oracle.library import OracleOnReset, mpc_plan_settings
+
+    def level(chosen):
+        source = OracleOnReset(biped, mpc_plan_settings(biped, chosen))
+        return MPCController(biped, actuators, period, chosen, library=source)
+
+    robust = level(settings)
+    return GradedMPC(robust, level(light_settings(robust)))
+
+
 def check_period(period: float) -> float:
     """``period`` as a float, or :class:`SettingError` unless it is finite and positive."""
     value = float(period)
@@ -74,7 +89,10 @@ def make_controller(
         filter, :class:`~gaitstop.control.mpc.MPCController`), ``"mpc-library"``
         (the MPC started from the nearest plan of the robot's cached recovery
         library, :mod:`gaitstop.oracle.library`), ``"mpc-oracle"`` (the MPC
-        started from the oracle's plan from the very state, solved at reset:
+        started from the oracle's plan from the very state, solved at reset,
+        at two margin levels: the robust MPC when the oracle finds a plan
+        inside its cone, else the light one, from the oracle's plan inside the
+        light cone or the straight line, :mod:`gaitstop.control.graded_mpc`;
         not real time, the bound a library refined on line could reach),
         ``"switching"`` (the thesis's Algorithm 1 over K_B, K_G, K_D),
         ``"balancing"`` (K_B alone), ``"ddp"`` (one DDP to x*, then K_B) or
@@ -122,21 +140,13 @@ def make_controller(
     actuators = actuators or default_actuators(biped)
     if name in ("mpc", "mpc-library", "mpc-oracle"):
         from gaitstop.control.mpc import MPCController, MPCSettings
-        from gaitstop.oracle.library import OracleOnReset
 
         _unknown(name, settings, [f.name for f in dataclasses.fields(MPCSettings)])
-        library = None
-        if name == "mpc-library":
-            library = _cached_library(biped)
+        chosen = MPCSettings.for_robot(biped, actuators.bandwidth, **settings)
         if name == "mpc-oracle":
-            library = OracleOnReset(biped)
-        return MPCController(
-            biped,
-            actuators,
-            period,
-            MPCSettings.for_robot(biped, actuators.bandwidth, **settings),
-            library=library,
-        )
+            return _graded_oracle_mpc(biped, actuators, period, chosen)
+        library = _cached_library(biped) if name == "mpc-library" else None
+        return MPCController(biped, actuators, period, chosen, library=library)
     if balancing is not None and balancing.biped is not biped:
         raise SettingError(
             "balancing", balancing.biped.name, f"K_B was built for another model than {biped.name}"
