@@ -1,0 +1,221 @@
+"""The MPC's uncertainty margins: the basin they cost against the robustness they buy.
+
+The MPC plans, and its safety filter holds, a cone tightened for the model's
+uncertainty (``MPCSettings.mass_uncertainty``, ``friction_uncertainty``;
+:func:`gaitstop.control.margins.uncertainty_margins`): by default ±10 % mass
+and inertia and an error of 0.05 in μ, which on RABBIT (μ 0.3) plans with
+μ_c 0.23 and F_N at least 33 N. The oracle, the basin's denominator, plans in
+the true cone with 5 N of margin. This runs the MPC with each margin setting
+of :data:`VARIANTS`, and the graded MPC (``mpc-oracle``: the robust level when
+the oracle finds a plan inside its cone at reset, else the light one;
+:mod:`gaitstop.control.graded_mpc`), on
+
+- the basin: every nominal post-impact state the committed sweep's oracle
+  found a plan for (``sweep_rabbit.csv``), pinned foot, zero initial torque;
+- the robustness states of that sweep (the first 12 oracle-recoverable states
+  of its two lowest levels) under the perturbations of :data:`PERTURBED`
+  (the plant's μ 0.25, ±10 % mass and inertia), each counted against the
+  variant's own nominal successes ("kept"), as the sweep counts it.
+
+10 s simulated per run or until convergence. Writes ``margins_rabbit.md`` and
+``.csv``.
+
+Usage: python scripts/margin_study.py [--workers 2] [--limit N] (N basin states spread over
+the levels)
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import functools
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from gaitstop.contact.admissible_set import initial_feasibility
+from gaitstop.control.margins import uncertainty_margins
+from gaitstop.control.mpc import MPCSettings
+from gaitstop.model.loader import load_biped
+from gaitstop.recovery.factory import make_controller
+from gaitstop.sim.simulate import simulate
+from gaitstop.studies.results import results_directory
+from gaitstop.sweep import evenly_spaced, read_table
+from gaitstop.sweep.cases import PERTURBATIONS
+from gaitstop.sweep.stages import LEVELS, ROBUST_LEVELS
+from gaitstop.sweep.states import post_impact_state
+
+RESULTS = results_directory(__file__)
+ROBOT = "rabbit"
+DURATION = 10.0
+ROBUST_STATES = 12
+VARIANTS = {
+    "mpc, 0.1 / 0.05 (default)": ("mpc", {}),
+    "mpc, 0.02 / 0.05": ("mpc", {"mass_uncertainty": 0.02}),
+    "mpc, 0.1 / 0.02": ("mpc", {"friction_uncertainty": 0.02}),
+    "mpc, 0.02 / 0.02 (the light level)": (
+        "mpc",
+        {"mass_uncertainty": 0.02, "friction_uncertainty": 0.02},
+    ),
+    "graded: mpc-oracle": ("mpc-oracle", {}),
+}
+"""Each variant's controller and settings (its mass / μ uncertainty in its name)."""
+PERTURBED = ("mu-0.25", "mass-10", "mass+10")
+
+
+def oracle_states() -> list[tuple[float, int]]:
+    """Every nominal state of the committed sweep the oracle found a plan for, sorted."""
+    return sorted(
+        (float(r["level"]), int(r["index"]))
+        for r in read_table(RESULTS / f"sweep_{ROBOT}.csv")
+        if r["controller"] == "oracle-verdict"
+        and r["family"] == "box"
+        and r["perturbation"] == "nominal"
+        and r["initial_torque"] == "zero"
+        and r["outcome"] == "recoverable"
+    )
+
+
+def robust_states(states: list[tuple[float, int]]) -> list[tuple[float, int]]:
+    """The sweep's robustness states: the first few recoverable ones of its lowest levels."""
+    chosen = []
+    for level in sorted(LEVELS)[:ROBUST_LEVELS]:
+        chosen += [state for state in states if state[0] == level][:ROBUST_STATES]
+    return chosen
+
+
+@functools.cache
+def _controller(variant: str):
+    """The robot and one variant's controller, once per worker (reset per run)."""
+    biped = load_biped(ROBOT)
+    name, settings = VARIANTS[variant]
+    return biped, make_controller(biped, name, **settings)
+
+
+def run_case(case: tuple[str, tuple[float, int], str]) -> dict:
+    """One run: a variant, a state and a perturbation's outcome."""
+    variant, state, name = case
+    biped, controller = _controller(variant)
+    perturbation, latency = PERTURBATIONS[name]
+    x0, torque0 = post_impact_state(biped, *state), np.zeros(biped.n_inputs)
+    row = {
+        "variant": variant,
+        "level": state[0],
+        "index": state[1],
+        "perturbation": name,
+    }
+    started = time.perf_counter()
+    if initial_feasibility(perturbation.plant_model(biped), x0, torque0) != "feasible":
+        row.update(success=False, outcome="infeasible at t = 0", margin_level="", wall_s=0.0)
+        return row
+    result = simulate(
+        biped,
+        controller,
+        x0,
+        duration=DURATION,
+        perturbation=perturbation,
+        latency=latency,
+        initial_torque=torque0,
+        stop_on_convergence=True,
+    )
+    outcome = "ok" if result.success else (result.fall_cause or result.outcome)
+    wall = round(time.perf_counter() - started, 2)
+    level = getattr(controller, "level", "")
+    row.update(success=bool(result.success), outcome=outcome, margin_level=level, wall_s=wall)
+    return row
+
+
+def _share(count: int, total: int) -> str:
+    return f"{count}/{total} ({100 * count / total:.0f} %)" if total else "-"
+
+
+def report(rows: list[dict], command: str, wall: float, basin: int) -> str:
+    """Markdown: per variant, the basin rate and each perturbation's kept share."""
+    biped = load_biped(ROBOT)
+    lines = [
+        "# The MPC's uncertainty margins on RABBIT: basin against robustness",
+        "",
+        f"Command: `{command}` ({len(rows)} runs in {wall:.0f} s of wall time on this "
+        "shared 2-core machine). See the script's docstring for the protocol.",
+        "",
+        f"Basin: the {basin} nominal states the committed sweep's oracle found a plan for "
+        "(true cone, 5 N margin). Robustness: its robustness states under each "
+        "perturbation, kept = recovered among the variant's own nominal successes.",
+        "",
+        "| controller, mass / μ uncertainty | planned μ_c, F_N floor (N) | basin (nominal) | "
+        + " | ".join(f"{name}: kept" for name in PERTURBED)
+        + " | nominal failures | runs at the light level |",
+        "|---|---|---|" + "---|" * len(PERTURBED) + "---|---|",
+    ]
+    for variant, (name, settings) in VARIANTS.items():
+        mine = [r for r in rows if r["variant"] == variant]
+        nominal = [r for r in mine if r["perturbation"] == "nominal"]
+        won = {(r["level"], r["index"]) for r in nominal if r["success"]}
+        cells = []
+        for perturbed in PERTURBED:
+            kept = [
+                r
+                for r in mine
+                if r["perturbation"] == perturbed and (r["level"], r["index"]) in won
+            ]
+            cells.append(_share(sum(r["success"] for r in kept), len(kept)))
+        cone, light = "both levels'", str(sum(r["margin_level"] == "light" for r in mine))
+        if name == "mpc":
+            chosen = MPCSettings.for_robot(biped, **settings)
+            margins = uncertainty_margins(
+                biped, chosen.mass_uncertainty, chosen.friction_uncertainty
+            )
+            cone = f"{margins.friction_coefficient:.3f}, {margins.normal_floor:.1f}"
+            light = "-"
+        causes = Counter(r["outcome"] for r in nominal if not r["success"])
+        lines.append(
+            f"| {variant} | {cone} | {_share(len(won), len(nominal))} | "
+            + " | ".join(cells)
+            + " | "
+            + (", ".join(f"{k} {v}" for k, v in causes.most_common()) or "none")
+            + f" | {light} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--limit", type=int, default=None)
+    arguments = parser.parse_args()
+    basin = evenly_spaced(oracle_states(), arguments.limit)
+    cases = [
+        (variant, state, name)
+        for variant in VARIANTS
+        for state, name in [(s, "nominal") for s in basin]
+        + [(s, p) for s in robust_states(basin) for p in PERTURBED]
+    ]
+    print(f"{len(cases)} runs", flush=True)
+    started = time.perf_counter()
+    rows: list[dict] = []
+    with (
+        ProcessPoolExecutor(arguments.workers) as pool,
+        open(RESULTS / f"margins_{ROBOT}.csv", "w", newline="") as stream,
+    ):
+        writer = None
+        for row in pool.map(run_case, cases, chunksize=4):
+            if writer is None:
+                writer = csv.DictWriter(stream, fieldnames=list(row))
+                writer.writeheader()
+            writer.writerow(row)
+            stream.flush()
+            rows.append(row)
+            if len(rows) % 50 == 0:
+                print(f"{len(rows)} runs", flush=True)
+    wall = time.perf_counter() - started
+    command = f"python scripts/margin_study.py --workers {arguments.workers}"
+    command += f" --limit {arguments.limit}" if arguments.limit else ""
+    path = RESULTS / f"margins_{ROBOT}.md"
+    path.write_text(report(rows, command, wall, len(basin)))
+    print(f"report: {path}")
+
+
+if __name__ == "__main__":
+    main()
