@@ -1,4 +1,4 @@
-"""The graded MPC: the robust level when its plan source has a plan, the light level else."""
+"""The graded MPC: the level and start plan its source chooses, each level its own MPC."""
 
 import numpy as np
 import pytest
@@ -12,15 +12,15 @@ from gaitstop.model.actuator import default_actuators
 from gaitstop.sweep.states import post_impact_state
 
 
-class Source:
-    """A plan source that answers with a fixed plan, or with none."""
+class Levels:
+    """A level source with a fixed answer."""
 
-    def __init__(self, plan):
-        self.plan, self.asked = plan, 0
+    def __init__(self, level, plan):
+        self.answer, self.asked = (level, plan), []
 
-    def nearest(self, x0):
-        self.asked += 1
-        return (self.plan, 0.0) if self.plan is not None else (None, np.inf)
+    def level(self, x0):
+        self.asked.append(np.array(x0))
+        return self.answer
 
 
 @pytest.fixture(scope="module")
@@ -30,12 +30,11 @@ def rabbit(models):
 
 @pytest.fixture(scope="module")
 def levels(rabbit):
-    """A robust and a light MPC of RABBIT, each with a plan source the test sets."""
+    """A robust and a light MPC of RABBIT."""
     actuators = default_actuators(rabbit)
     settings = MPCSettings.for_robot(rabbit, actuators.bandwidth)
-    robust = MPCController(rabbit, actuators, 1e-3, settings, library=Source(None))
-    light = MPCController(rabbit, actuators, 1e-3, light_settings(robust), library=Source(None))
-    return robust, light
+    robust = MPCController(rabbit, actuators, 1e-3, settings)
+    return robust, MPCController(rabbit, actuators, 1e-3, light_settings(robust))
 
 
 def holding_plan(rabbit) -> Plan:
@@ -60,29 +59,26 @@ def test_the_light_level_plans_in_a_wider_cone_than_the_robust(rabbit, levels):
     assert tighter.friction_uncertainty == robust.settings.friction_uncertainty
 
 
-def test_a_run_is_robust_when_the_robust_source_has_a_plan_and_light_else(rabbit, levels):
+def test_a_run_takes_the_level_and_start_plan_its_source_chooses(rabbit, levels):
     robust, light = levels
-    graded = GradedMPC(robust, light)
     x0 = post_impact_state(rabbit, 0.25, 0)
     plan = holding_plan(rabbit)
-    for robust_plan, light_plan, level, start in (
-        (plan, plan, ROBUST, plan),
-        (None, plan, LIGHT, plan),
-        (None, None, LIGHT, None),
-    ):
-        robust.library, light.library = Source(robust_plan), Source(light_plan)
+    for level, start in ((ROBUST, plan), (LIGHT, plan), (LIGHT, None), (ROBUST, None)):
+        source = Levels(level, start)
+        graded = GradedMPC(robust, light, source)
         graded.reset(x0, np.zeros(2))
+        np.testing.assert_array_equal(source.asked[0], x0)
         assert graded.level == level and graded.start_plan is start
-        assert light.library.asked == (0 if level == ROBUST else 1)
         assert graded.active is (robust if level == ROBUST else light)
         assert graded.log is graded.active.log and graded.mode == graded.active.mode
+    with pytest.raises(SettingError, match="level"):
+        GradedMPC(robust, light, Levels("medium", None)).reset(x0, np.zeros(2))
 
 
 def test_the_graded_commands_are_the_running_levels_own(rabbit, levels):
     """The same run, graded at the light level and by the light MPC alone, commands alike."""
     robust, light = levels
-    robust.library, light.library = Source(None), Source(None)
-    graded = GradedMPC(robust, light)
+    graded = GradedMPC(robust, light, Levels(LIGHT, None))
     x0 = post_impact_state(rabbit, 0.25, 0)
     graded.reset(x0, np.zeros(2))
     first = [graded.command(k * 1e-3, x0) for k in range(3)]
@@ -91,11 +87,17 @@ def test_the_graded_commands_are_the_running_levels_own(rabbit, levels):
     np.testing.assert_array_equal(first, again)
 
 
-def test_a_graded_mpc_needs_a_plan_source_and_one_model(rabbit, levels, models):
+def test_a_graded_mpc_needs_the_tighter_cone_robust_one_model_and_no_own_library(
+    rabbit, levels, models
+):
     robust, light = levels
+    source = Levels(ROBUST, None)
     with pytest.raises(SettingError, match="robust"):
-        GradedMPC(light, robust)  # the robust level's cone must be the tighter
-    plain = gaitstop.make_controller(rabbit, "mpc")
-    with pytest.raises(SettingError, match="plan source"):
-        GradedMPC(plain, light)
+        GradedMPC(light, robust, source)  # the robust level's cone must be the tighter
+    with pytest.raises(SettingError, match="model"):
+        GradedMPC(gaitstop.make_controller(models["acrobot"], "mpc"), light, source)
+    library_backed = gaitstop.make_controller(rabbit, "mpc")
+    library_backed.library = Levels(ROBUST, None)  # any plan source of its own
+    with pytest.raises(SettingError, match="library"):
+        GradedMPC(library_backed, light, source)
     assert isinstance(gaitstop.make_controller(rabbit, "mpc-oracle"), GradedMPC)

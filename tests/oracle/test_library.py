@@ -180,10 +180,18 @@ def test_the_oracle_on_reset_plans_from_the_very_state(rabbit, monkeypatch):
     np.testing.assert_array_equal(asked[1][0], BLOCKED)
     assert asked[0][1] == mpc_plan_settings(rabbit)
     graded = gaitstop.make_controller(rabbit, "mpc-oracle")
-    for level in (graded.robust, graded.light):  # each level asks inside its own cone
-        assert isinstance(level.library, OracleOnReset)
-        assert level.library.settings == mpc_plan_settings(rabbit, level.settings)
-    assert graded.robust.library.settings == mpc_plan_settings(rabbit)
+    levels = graded.levels  # each level asks inside its own cone
+    assert levels.robust.settings == mpc_plan_settings(rabbit, graded.robust.settings)
+    assert levels.light.settings == mpc_plan_settings(rabbit, graded.light.settings)
+    assert levels.robust.settings == mpc_plan_settings(rabbit)
+    assert levels.light.settings.cone_margins.friction_coefficient > (
+        levels.robust.settings.cone_margins.friction_coefficient
+    )
+    # the robust level where its cone has a plan, else the light level with its own
+    asked.clear()
+    assert levels.level(DROPPED)[0] == "robust" and len(asked) == 1
+    assert levels.level(BLOCKED) == ("light", None) and len(asked) == 3
+    assert asked[2][1] == levels.light.settings
 
 
 def test_a_study_can_keep_its_libraries_apart_from_the_users(rabbit, tmp_path, monkeypatch):

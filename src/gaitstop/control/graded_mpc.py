@@ -6,15 +6,17 @@ default (±10 % mass, 0.05 in μ) plans with μ_c 0.23 where the ground's μ is
 0.3: that keeps every robust state's recovery on a ground of μ 0.25, and it
 loses the states whose only recoveries use the friction between
 (``scripts/results/margins_rabbit.md``). One margin cannot do both, so a run
-picks its level at reset from the start plan's evidence:
+picks its level at reset from a level source's evidence (a
+:class:`LevelSource`: the oracle from the very state, or the nearest plans of
+two recovery libraries, :mod:`gaitstop.oracle.library`):
 
-- the **robust** MPC (the settings' uncertainties) when its plan source has a
-  plan from x0 inside the robust cone: a recovery that keeps the robust cone
-  exists, and the run keeps the robustness the margins buy;
-- else the **light** MPC (``light_uncertainty``), from its own plan source's
-  plan inside the light cone when there is one, else from the straight line:
-  no recovery inside the robust cone was found, so holding it would only
-  bend the plan away from the recoveries there are.
+- the **robust** MPC (the settings' uncertainties) where a plan inside the
+  robust cone is the evidence: a recovery that keeps the robust cone exists,
+  and the run keeps the robustness the margins buy;
+- else the **light** MPC (``light_uncertainty``), from the source's plan
+  inside the light cone when there is one, else from the straight line: no
+  recovery inside the robust cone was found, so holding it would only bend
+  the plan away from the recoveries there are.
 
 Each MPC keeps its own compiled planner and filter (both built at
 construction, so no run waits for a compile). The light level is not zero:
@@ -25,6 +27,7 @@ RABBIT's MPC slipped within 10 ms from each of the 7 states tried.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Protocol
 
 import numpy as np
 
@@ -52,14 +55,22 @@ def light_settings(
     )
 
 
+class LevelSource(Protocol):
+    """What chooses a run's margin level and start plan."""
+
+    def level(self, x0: np.ndarray) -> tuple[str, Plan | None]:
+        """(:data:`ROBUST` or :data:`LIGHT`, the start plan inside that level's cone or None)."""
+
+
 class GradedMPC:
     """Two MPCs of one robot, at a robust and a light margin level (see the module docstring).
 
     Parameters
     ----------
     robust, light : MPCController
-        The two levels, each with its own plan source (``library``) whose plans keep its
-        own cone; the light one's margins no wider than the robust one's.
+        The two levels (without libraries: the start plan is the source's); the light
+        one's cone no tighter than the robust one's.
+    levels : LevelSource
 
     Attributes
     ----------
@@ -69,16 +80,16 @@ class GradedMPC:
         The running level's MPC.
     """
 
-    def __init__(self, robust: MPCController, light: MPCController):
-        if robust.library is None:
-            raise SettingError("robust", "no plan source", "the level is chosen from its plan")
+    def __init__(self, robust: MPCController, light: MPCController, levels: LevelSource):
+        if robust.library is not None or light.library is not None:
+            raise SettingError("library", "an MPC's own", "the start plan is the level source's")
         if robust.biped is not light.biped:
             raise SettingError("light", "another model", "both levels control the same model")
         if light.margins.friction_coefficient < robust.margins.friction_coefficient:
             raise SettingError(
                 "light", light.margins.friction_coefficient, "a cone no tighter than the robust"
             )
-        self.robust, self.light = robust, light
+        self.robust, self.light, self.levels = robust, light, levels
         self.biped = robust.biped
         self.active, self.level = robust, ROBUST
 
@@ -103,13 +114,13 @@ class GradedMPC:
         return self.active.start_plan
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
-        """Start a run at x0 with actual torques torque0, at the level its plans allow."""
-        self.robust.reset(x0, torque0)
-        if self.robust.start_plan is not None:
-            self.active, self.level = self.robust, ROBUST
-            return
-        self.light.reset(x0, torque0)
-        self.active, self.level = self.light, LIGHT
+        """Start a run at x0 with actual torques torque0, at the level its source chooses."""
+        self.level, plan = self.levels.level(x0)
+        if self.level not in LEVELS:
+            raise SettingError("level", self.level, f"a level source answers one of {LEVELS}")
+        self.active = self.robust if self.level == ROBUST else self.light
+        self.active.reset(x0, torque0)
+        self.active.start_plan = plan
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The running level's torque command at time t for the measured state x, N m."""

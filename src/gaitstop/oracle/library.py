@@ -228,6 +228,35 @@ class OracleOnReset:
         return (plan, 0.0) if plan is not None else (None, np.inf)
 
 
+class OracleLevels:
+    """A graded MPC's level source that asks the oracle about the very state (a LevelSource).
+
+    The robust level with the oracle's plan inside the robust cone when there is one,
+    else the light level with its plan inside the light cone, or none. Not real time
+    (each solve takes seconds): for studies, the bound a library could reach.
+
+    Parameters
+    ----------
+    biped : StandingModel
+    robust, light : MPCSettings
+        The two levels' settings: each plan keeps its level's own cone
+        (:func:`mpc_plan_settings`).
+    """
+
+    def __init__(self, biped: StandingModel, robust: MPCSettings, light: MPCSettings):
+        self.robust = OracleOnReset(biped, mpc_plan_settings(biped, robust))
+        self.light = OracleOnReset(biped, mpc_plan_settings(biped, light))
+
+    def level(self, x0: np.ndarray) -> tuple[str, Plan | None]:
+        """(level, start plan) for a run from ``x0``."""
+        from gaitstop.control.graded_mpc import LIGHT, ROBUST
+
+        plan, _ = self.robust.nearest(x0)
+        if plan is not None:
+            return ROBUST, plan
+        return LIGHT, self.light.nearest(x0)[0]
+
+
 LIBRARIES_VARIABLE = "GAITSTOP_LIBRARIES"
 """The environment variable naming another folder for the recovery libraries (default: the
 compile cache): a study that builds libraries of its own sets it, so that the user's stay."""

@@ -39,18 +39,15 @@ def _cached_library(biped: StandingModel):
 
 
 def _graded_oracle_mpc(biped: StandingModel, actuators: ActuatorModel, period: float, settings):
-    """``"mpc-oracle"``: the robust and the light MPC, each asking the oracle for a plan
-    inside its own cone at reset."""
+    """``"mpc-oracle"``: the robust and the light MPC, the level and start plan of a run
+    from the oracle asked at reset inside each level's cone."""
     from gaitstop.control.graded_mpc import GradedMPC, light_settings
     from gaitstop.control.mpc import MPCController
-    from gaitstop.oracle.library import OracleOnReset, mpc_plan_settings
+    from gaitstop.oracle.library import OracleLevels
 
-    def level(chosen):
-        source = OracleOnReset(biped, mpc_plan_settings(biped, chosen))
-        return MPCController(biped, actuators, period, chosen, library=source)
-
-    robust = level(settings)
-    return GradedMPC(robust, level(light_settings(robust)))
+    robust = MPCController(biped, actuators, period, settings)
+    light = MPCController(biped, actuators, period, light_settings(robust))
+    return GradedMPC(robust, light, OracleLevels(biped, robust.settings, light.settings))
 
 
 def check_period(period: float) -> float:

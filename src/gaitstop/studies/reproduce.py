@@ -250,6 +250,14 @@ EXPERIMENTS = (
         needs=("sweep_rabbit", "oracle_strength_rabbit"),
     ),
     Experiment(
+        "The MPC's uncertainty margins: the basin they cost, the robustness they buy",
+        "margin_study.py",
+        ("--workers", "2"),
+        "margins_rabbit.md",
+        ("--workers", "1", "--limit", "1"),
+        needs=("sweep_rabbit",),
+    ),
+    Experiment(
         "RABBIT's stop table: build, size, lookup time, the stops it answers",
         "stop_table_study.py",
         ("--workers", "2", "--points", "20", "--commands", "10", "--speeds", "0.4", "0.6", "0.8"),
