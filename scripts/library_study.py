@@ -1,10 +1,11 @@
 """The recovery library on RABBIT: built, then the MPC from its nearest plan on unseen states.
 
-Builds the robot's library as ``gaitstop library build`` does (the oracle's
+Builds the robot's libraries as ``gaitstop library build`` does (the oracle's
 plans inside the MPC's own cone from post-impact states of seed 1 and the
-standard pushes both ways, timed), then sweeps the MPC from the straight line
-(``mpc``), from the nearest library plan (``mpc-library``) and from the
-oracle's plan from the very state (``mpc-oracle``, solved at reset: the bound
+standard pushes both ways, and inside the light level's cone from the states
+that missed, timed), then sweeps the MPC from the straight line (``mpc``),
+graded from the nearest library plan (``mpc-library``) and graded from the
+oracle's plans from the very state (``mpc-oracle``, solved at reset: the bound
 of a library refined on line) over the first ``--states`` post-impact states
 of each level of seed 0 — the committed RABBIT sweep's states, none of them
 in the library. Rates are over the states the committed sweep's oracle
@@ -23,7 +24,12 @@ import time
 from collections import Counter
 
 from gaitstop.model.loader import load_biped
-from gaitstop.oracle.library import LIBRARIES_VARIABLE, build_library, library_path
+from gaitstop.oracle.library import (
+    LIBRARIES_VARIABLE,
+    build_graded_library,
+    library_path,
+    light_plan_settings,
+)
 from gaitstop.studies.results import results_directory
 from gaitstop.sweep import ORACLE, nominal_start, read_table, run_sweep, sweep_cases
 from gaitstop.sweep.states import LIBRARY_PUSHES, library_states
@@ -37,14 +43,16 @@ LIBRARY_SEED = 1
 
 
 def build(states_per_level: int, workers: int, levels=LEVELS) -> tuple:
-    """Build the study's library and keep it where the study's controllers look; its wall time."""
+    """Build the study's libraries (both levels) and keep them where the study's controllers
+    look; the robust one, the light one and their wall time."""
     biped = load_biped(ROBOT)
     states = library_states(biped, levels, states_per_level, seed=LIBRARY_SEED)
     started = time.perf_counter()
-    library = build_library(biped, states, workers=workers)
+    library, light = build_graded_library(biped, states, workers=workers)
     wall = time.perf_counter() - started
     library.save(library_path(biped))
-    return library, wall
+    light.save(library_path(biped, light_plan_settings(biped)))
+    return library, light, wall
 
 
 def oracle_recoverable() -> set:
@@ -120,7 +128,7 @@ def main() -> None:
 
 def study(arguments: argparse.Namespace, levels: tuple) -> None:
     """Build the library, sweep the controllers, write the report."""
-    library, build_wall = build(arguments.library_states, arguments.workers, levels)
+    library, light, build_wall = build(arguments.library_states, arguments.workers, levels)
     cases = sweep_cases(ROBOT, CONTROLLERS, levels, arguments.states)
     started = time.perf_counter()
     rows = run_sweep(
@@ -140,15 +148,20 @@ def study(arguments: argparse.Namespace, levels: tuple) -> None:
         f"(levels {', '.join(f'{level:g}' for level in levels)} rad/s, "
         f"{arguments.library_states} each, seed {LIBRARY_SEED}, and standard pushes at "
         f"{', '.join(f'{speed:g}' for speed in LIBRARY_PUSHES)} m/s per metre; the oracle "
-        f"inside the MPC's own cone), built in {build_wall:.0f} s on {arguments.workers} "
-        "workers. Sweep: the "
+        f"inside the MPC's own cone), and {len(light)} light-level plans from the "
+        f"{light.tried} states it missed (inside the light cone, "
+        "`gaitstop.control.graded_mpc`), built in "
+        f"{build_wall:.0f} s on {arguments.workers} workers. Sweep: the "
         f"first {arguments.states} states of each level of seed 0 (the committed sweep's, none "
         f"in the library), {DURATION:g} s simulated per run, zero initial torque, pinned foot; "
         f"{len(rows)} runs in {sweep_wall:.0f} s on {arguments.workers} workers (this "
-        "invocation). `mpc` starts from the straight line, `mpc-library` from the library "
-        "plan nearest the state (its first replan keeps the cheaper of the two), `mpc-oracle` "
-        "from the oracle's plan from the very state, solved at reset (not real time: the "
-        "bound a library refined on line from the actual state could reach). The "
+        "invocation). `mpc` starts from the straight line; `mpc-library` and `mpc-oracle` are "
+        "graded: a run is at the robust level (the MPC's own margins) from a plan inside "
+        "the robust cone, else at the light level — `mpc-library` by the nearest plan of "
+        "the two libraries (its first replan keeps the cheaper of that plan and the "
+        "straight line), `mpc-oracle` by the oracle asked from the very state at reset, "
+        "inside the robust cone and then the light one (not real time: the bound a "
+        "library refined on line from the actual state could reach). The "
         "denominator is the committed sweep's oracle verdicts (`sweep_rabbit.csv`).",
         "",
         *table(rows, recoverable, levels),

@@ -395,17 +395,28 @@ def _table_summary(table) -> str:
 
 
 def _library_command(arguments: argparse.Namespace) -> int:
-    from gaitstop.oracle.library import build_library, cached_library, library_path
+    from gaitstop.oracle.library import (
+        build_graded_library,
+        cached_library,
+        library_path,
+        light_plan_settings,
+    )
     from gaitstop.sweep.states import library_states
 
     if arguments.walker is not None:
         return _stop_table_command(arguments)
     biped = _load(arguments)
     path = library_path(biped)
+    light_path = library_path(biped, light_plan_settings(biped))
     if arguments.action == "info":
-        library = cached_library(biped)
-        found = "none" if library is None else f"{len(library)} plans from {library.tried} states"
-        print(f"{path}: {found}")
+        for level, where in (("robust", path), ("light", light_path)):
+            library = (
+                cached_library(biped, light_plan_settings(biped))
+                if level == "light"
+                else (cached_library(biped))
+            )
+            found = "none" if library is None else f"{len(library)} plans from {library.tried}"
+            print(f"{level}: {where}: {found}")
         return 0
     levels = _csv_list(arguments.levels, float)
     states = library_states(
@@ -414,13 +425,15 @@ def _library_command(arguments: argparse.Namespace) -> int:
     if not states:
         raise SettingError("states", 0, "no levels, states or pushes: nothing to build from")
     started = time.perf_counter()
-    library = build_library(
+    library, light = build_graded_library(
         biped, states, workers=arguments.workers, progress=not arguments.no_progress
     )
     previous = cached_library(biped)
     library.save(path)
+    light.save(light_path)
     wall = time.perf_counter() - started
     print(f"{len(library)} plans from {library.tried} states in {wall:.0f} s: {path}")
+    print(f"light level: {len(light)} plans from the {light.tried} states missed: {light_path}")
     if previous is not None:
         print(f"(it replaces the cached one: {len(previous)} plans from {previous.tried} states)")
     return 0

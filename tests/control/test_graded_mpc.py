@@ -34,7 +34,7 @@ def levels(rabbit):
     actuators = default_actuators(rabbit)
     settings = MPCSettings.for_robot(rabbit, actuators.bandwidth)
     robust = MPCController(rabbit, actuators, 1e-3, settings)
-    return robust, MPCController(rabbit, actuators, 1e-3, light_settings(robust))
+    return robust, MPCController(rabbit, actuators, 1e-3, light_settings(settings))
 
 
 def holding_plan(rabbit) -> Plan:
@@ -54,7 +54,7 @@ def test_the_light_level_plans_in_a_wider_cone_than_the_robust(rabbit, levels):
     assert light.margins.friction_coefficient > robust.margins.friction_coefficient
     assert light.margins.normal_floor < robust.margins.normal_floor
     assert light.margins.friction_coefficient < rabbit.friction_cone.mu
-    tighter = light_settings(robust, (0.5, 0.5))  # never above the robust level's own
+    tighter = light_settings(robust.settings, (0.5, 0.5))  # never above the robust's own
     assert tighter.mass_uncertainty == robust.settings.mass_uncertainty
     assert tighter.friction_uncertainty == robust.settings.friction_uncertainty
 

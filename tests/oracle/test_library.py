@@ -203,3 +203,35 @@ def test_a_study_can_keep_its_libraries_apart_from_the_users(rabbit, tmp_path, m
     assert apart.parent == tmp_path / "study" and apart.name == users.name
     monkeypatch.setenv("GAITSTOP_LIBRARIES", "")  # set but empty: the cache, as by default
     assert library_path(rabbit) == users
+
+
+def test_the_graded_library_levels_a_run_by_the_nearest_plan_of_either(rabbit, monkeypatch):
+    """The light library holds the states the robust search missed, planned in the light
+    cone; a run takes the level of the nearest plan over both libraries."""
+    from gaitstop.oracle import library as module
+    from gaitstop.oracle.library import LibraryLevels, build_graded_library, light_plan_settings
+
+    light_settings = light_plan_settings(rabbit)
+    asked = []
+
+    def answer(biped, x0, settings):
+        asked.append(settings)
+        robust = settings == mpc_plan_settings(rabbit)
+        found = x0[3] < 0.0 if robust else x0[3] < 2.0  # the light cone reaches further
+        plan = _plan(x0, 1.0 if robust else 2.0) if found else None
+        return type("Verdict", (), {"plan": plan})()
+
+    monkeypatch.setattr(module, "recoverability", answer)
+    states = [rabbit.equilibrium + np.r_[0, 0, 0, v, 0, 0] for v in (-1.0, -0.5, 0.5, 1.0, 3.0)]
+    robust, light = build_graded_library(rabbit, states, progress=False)
+    assert len(robust) == 2 and robust.tried == 5 and len(light) == 2 and light.tried == 3
+    assert light.fingerprint == model_fingerprint(rabbit, light_settings)
+    assert asked.count(light_settings) == 3 and light_settings != mpc_plan_settings(rabbit)
+    levels = LibraryLevels(robust, light)
+    for speed, level, marker in ((-0.8, "robust", 1.0), (0.8, "light", 2.0), (2.9, "light", 2.0)):
+        chosen, plan = levels.level(rabbit.equilibrium + np.r_[0, 0, 0, speed, 0, 0])
+        assert chosen == level and plan.torques[0, 0] == marker
+    empty = RecoveryLibrary("rabbit", "test", np.zeros((0, 6)), (), robust.time_scale, 0)
+    assert LibraryLevels(robust, empty).level(states[3])[0] == "robust"
+    with pytest.raises(SettingError, match="library"):
+        LibraryLevels(robust, RecoveryLibrary("acrobot", "t", np.zeros((0, 4)), (), 1.0, 0))

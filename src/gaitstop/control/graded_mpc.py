@@ -43,11 +43,10 @@ F_N ≥ 6.7 N, about the oracle's own 5 N inside the true cone."""
 
 
 def light_settings(
-    robust: MPCController, uncertainty: tuple[float, float] = LIGHT_UNCERTAINTY
+    settings: MPCSettings, uncertainty: tuple[float, float] = LIGHT_UNCERTAINTY
 ) -> MPCSettings:
-    """The robust MPC's settings with the light level's uncertainties (each at most the
+    """The robust level's settings with the light level's uncertainties (each at most the
     robust level's own)."""
-    settings = robust.settings
     return replace(
         settings,
         mass_uncertainty=min(uncertainty[0], settings.mass_uncertainty),

@@ -280,6 +280,72 @@ def cached_library(
     return RecoveryLibrary.load(path) if path.is_file() else None
 
 
+class LibraryLevels:
+    """A graded MPC's level source from two libraries (a LevelSource, real time).
+
+    The robust library's plans keep the robust cone; the light one's keep the light cone
+    and start from the states the robust search found nothing for
+    (:func:`build_graded_library`). A run takes the level of the nearest plan's start
+    over both (ties to the robust one), and that plan: the nearest sampled evidence of
+    whether the robust cone admits a recovery from here.
+
+    Parameters
+    ----------
+    robust, light : RecoveryLibrary
+    """
+
+    def __init__(self, robust: RecoveryLibrary, light: RecoveryLibrary):
+        if robust.robot != light.robot:
+            raise SettingError("light", light.robot, f"a library of {robust.robot}")
+        self.robust, self.light = robust, light
+
+    def level(self, x0: np.ndarray) -> tuple[str, Plan | None]:
+        """(level, start plan) for a run from ``x0``."""
+        from gaitstop.control.graded_mpc import LIGHT, ROBUST
+
+        robust, robust_distance = self.robust.nearest(x0)
+        light, light_distance = self.light.nearest(x0)
+        if light is not None and light_distance < robust_distance:
+            return LIGHT, light
+        return ROBUST, robust
+
+
+def light_plan_settings(biped: StandingModel) -> OracleSettings:
+    """The oracle's settings for the light level's start plans (inside the light cone)."""
+    from gaitstop.control.graded_mpc import light_settings
+
+    return mpc_plan_settings(biped, light_settings(MPCSettings.for_robot(biped)))
+
+
+def build_graded_library(
+    biped: StandingModel,
+    states: Iterable[np.ndarray],
+    *,
+    workers: int = 1,
+    progress: bool = True,
+) -> tuple[RecoveryLibrary, RecoveryLibrary]:
+    """The robust library over ``states``, and the light library over the states it missed.
+
+    Parameters and errors as :func:`build_library`; the libraries are not saved
+    (:func:`library_path` with :func:`mpc_plan_settings` and :func:`light_plan_settings`).
+
+    Returns
+    -------
+    robust, light : RecoveryLibrary
+        ``light.tried`` counts the robust library's misses.
+    """
+    states = [np.asarray(x, dtype=float) for x in states]
+    robust = build_library(biped, states, workers=workers, progress=progress)
+    missed = [x for x in states if not any(np.array_equal(x, kept) for kept in robust.states)]
+    settings = light_plan_settings(biped)
+    if not missed:
+        empty = np.zeros((0, 2 * biped.n_links))
+        fingerprint = model_fingerprint(biped, settings)
+        return robust, RecoveryLibrary(biped.name, fingerprint, empty, (), robust.time_scale, 0)
+    light = build_library(biped, missed, settings=settings, workers=workers, progress=progress)
+    return robust, light
+
+
 def _verdict(biped: StandingModel, x0: np.ndarray, settings: OracleSettings):
     verdict = recoverability(biped, x0, settings=settings)
     return verdict.plan

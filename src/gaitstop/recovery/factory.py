@@ -38,6 +38,25 @@ def _cached_library(biped: StandingModel):
     return library
 
 
+def _cached_light_library(biped: StandingModel):
+    """The robot's cached light-level library, or None (the MPC runs at the robust level)."""
+    from gaitstop.oracle.library import cached_library, light_plan_settings
+
+    return cached_library(biped, light_plan_settings(biped))
+
+
+def _graded_library_mpc(biped, actuators, period, settings, robust_library, light_library):
+    """``"mpc-library"`` with both libraries: the level and start plan of a run from the
+    nearest plan of either."""
+    from gaitstop.control.graded_mpc import GradedMPC, light_settings
+    from gaitstop.control.mpc import MPCController
+    from gaitstop.oracle.library import LibraryLevels
+
+    robust = MPCController(biped, actuators, period, settings)
+    light = MPCController(biped, actuators, period, light_settings(settings))
+    return GradedMPC(robust, light, LibraryLevels(robust_library, light_library))
+
+
 def _graded_oracle_mpc(biped: StandingModel, actuators: ActuatorModel, period: float, settings):
     """``"mpc-oracle"``: the robust and the light MPC, the level and start plan of a run
     from the oracle asked at reset inside each level's cone."""
@@ -46,7 +65,7 @@ def _graded_oracle_mpc(biped: StandingModel, actuators: ActuatorModel, period: f
     from gaitstop.oracle.library import OracleLevels
 
     robust = MPCController(biped, actuators, period, settings)
-    light = MPCController(biped, actuators, period, light_settings(robust))
+    light = MPCController(biped, actuators, period, light_settings(settings))
     return GradedMPC(robust, light, OracleLevels(biped, robust.settings, light.settings))
 
 
@@ -85,7 +104,9 @@ def make_controller(
         ``"mpc"`` (receding-horizon compiled iLQR with a proxsuite safety
         filter, :class:`~gaitstop.control.mpc.MPCController`), ``"mpc-library"``
         (the MPC started from the nearest plan of the robot's cached recovery
-        library, :mod:`gaitstop.oracle.library`), ``"mpc-oracle"`` (the MPC
+        library, :mod:`gaitstop.oracle.library`; with the light level's library
+        too, graded: the level of the nearest plan of either,
+        :mod:`gaitstop.control.graded_mpc`), ``"mpc-oracle"`` (the MPC
         started from the oracle's plan from the very state, solved at reset,
         at two margin levels: the robust MPC when the oracle finds a plan
         inside its cone, else the light one, from the oracle's plan inside the
@@ -143,6 +164,9 @@ def make_controller(
         if name == "mpc-oracle":
             return _graded_oracle_mpc(biped, actuators, period, chosen)
         library = _cached_library(biped) if name == "mpc-library" else None
+        light = _cached_light_library(biped) if library is not None else None
+        if light is not None:
+            return _graded_library_mpc(biped, actuators, period, chosen, library, light)
         return MPCController(biped, actuators, period, chosen, library=library)
     if balancing is not None and balancing.biped is not biped:
         raise SettingError(
