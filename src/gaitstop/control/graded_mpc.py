@@ -3,8 +3,8 @@
 The MPC plans, and its safety filter holds, a cone tightened for the model's
 uncertainty (:func:`~gaitstop.control.margins.uncertainty_margins`). RABBIT's
 default (±10 % mass, 0.05 in μ) plans with μ_c 0.23 where the ground's μ is
-0.3: that keeps every robust state's recovery on a ground of μ 0.25, and it
-loses the states whose only recoveries use the friction between
+0.3: that keeps its recoveries on a ground of μ 0.25 told 0.3, and it loses
+the states whose only recoveries use the friction between
 (``scripts/results/margins_rabbit.md``). One margin cannot do both, so a run
 picks its level at reset from a level source's evidence (a
 :class:`LevelSource`: the oracle from the very state, or the nearest plans of
@@ -13,7 +13,7 @@ two recovery libraries, :mod:`gaitstop.oracle.library`):
 - the **robust** MPC (the settings' uncertainties) where a plan inside the
   robust cone is the evidence: a recovery that keeps the robust cone exists,
   and the run keeps the robustness the margins buy;
-- else the **light** MPC (``light_uncertainty``), from the source's plan
+- else the **light** MPC (:data:`LIGHT_UNCERTAINTY`), from the source's plan
   inside the light cone when there is one, else from the straight line: no
   recovery inside the robust cone was found, so holding it would only bend
   the plan away from the recoveries there are.
@@ -94,22 +94,27 @@ class GradedMPC:
 
     @property
     def mode(self) -> str:
+        """The running level's mode (the planner's command, or the filter's)."""
         return self.active.mode
 
     @property
     def lyapunov(self) -> float:
+        """The running level's V (nan: the MPC has none)."""
         return self.active.lyapunov
 
     @property
     def log(self):
+        """The running level's record of the run."""
         return self.active.log
 
     @property
     def planner_time(self) -> float:
+        """Seconds the running level's simulated planner took in the last step."""
         return self.active.planner_time
 
     @property
     def start_plan(self) -> Plan | None:
+        """The run's start plan (the level source's)."""
         return self.active.start_plan
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
