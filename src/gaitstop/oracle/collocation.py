@@ -184,13 +184,14 @@ class OracleSettings:
         a plan whose tracking puts a joint below the ground.
     clearance_margin : float
         Fraction of the upright height the plan keeps above ``ground_clearance``
-        besides (the ground's counterpart of ``margin``, widened with it by the
-        retries). Measured on RABBIT: with none, 30 of the 106 states the
-        committed sweep's oracle left unknown had solved plans whose tracking
-        struck the ground (a femur or torso cylinder a few mm below the
-        floor), at every retry, since the retries widened the cone's margin
-        only; with 0.01 (1.4 cm) the first start of 4 of 4 such states
-        tried found a plan whose tracking holds.
+        besides (the ground's counterpart of ``margin``, widened by the
+        retries after a ground strike). Measured on RABBIT's sweep (150
+        post-impact states): with none, 21 of the 106 states the oracle left
+        unknown had solved plans whose tracking struck the ground (a femur or
+        torso cylinder a few mm below the floor) at every retry, since the
+        retries widened the cone's margin only; with 0.01 (1.4 cm) 18 of those
+        21 have a verified plan (62 plans against 44), and no plan found
+        before is lost.
     range_margin : float
         rad by which the angles stay inside the joints' ranges at every node
         after the first (at most a quarter of a range's width, never past
