@@ -41,7 +41,7 @@ from gaitstop.control.mpc import MPCSettings
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
-from gaitstop.studies.results import results_directory
+from gaitstop.studies.results import results_directory, write_keeping_discussion
 from gaitstop.sweep import evenly_spaced, read_table
 from gaitstop.sweep.cases import PERTURBATIONS
 from gaitstop.sweep.stages import LEVELS, ROBUST_LEVELS
@@ -212,8 +212,9 @@ def main() -> None:
     wall = time.perf_counter() - started
     command = f"python scripts/margin_study.py --workers {arguments.workers}"
     command += f" --limit {arguments.limit}" if arguments.limit else ""
-    path = RESULTS / f"margins_{ROBOT}.md"
-    path.write_text(report(rows, command, wall, len(basin)))
+    path = write_keeping_discussion(
+        RESULTS / f"margins_{ROBOT}.md", report(rows, command, wall, len(basin))
+    )
     print(f"report: {path}")
 
 

@@ -31,7 +31,7 @@ import numpy as np
 
 import gaitstop
 from gaitstop.errors import GaitstopError
-from gaitstop.studies.results import results_directory
+from gaitstop.studies.results import results_directory, write_keeping_discussion
 from gaitstop.termination.mujoco_stop import MujocoStop, stop_on_mujoco
 from gaitstop.termination.result import StopRecord, TerminationResult
 from gaitstop.termination.stopping_step import StoppingPlanner
@@ -44,7 +44,6 @@ CONTROLLERS = ("mpc", "switching")
 STRAIGHT_START = "mpc, straight start"
 """The MPC without the standing plan (its first reference a straight line to x*), pinned only."""
 PLANTS = ("pinned", "mujoco")
-DISCUSSION = "<!-- discussion: kept when the report is rewritten -->"
 STANDING_DURATION = 10.0
 """s of standing at most; a run ends once ‖x − x*‖ < 1e-2."""
 FIELDS = (
@@ -268,10 +267,7 @@ def _minimum(rows: list[dict], field: str) -> str:
 
 
 def write_report(rows: list[dict], path: Path, command: str, workers: int) -> None:
-    """terminate.md from the table; a discussion below DISCUSSION in the old file is kept."""
-    discussion = ""
-    if path.exists() and DISCUSSION in path.read_text():
-        discussion = path.read_text().split(DISCUSSION, 1)[1]
+    """terminate.md from the table; a discussion written below the marker is kept."""
     speeds = sorted({float(r["speed"]) for r in rows})
     lines = [
         "# Gait termination: RABBIT walks, is told to stop, and stands",
@@ -435,7 +431,7 @@ def write_report(rows: list[dict], path: Path, command: str, workers: int) -> No
             for outcome in sorted({r["outcome"] for r in subset}):
                 count = sum(r["outcome"] == outcome for r in subset)
                 lines.append(f"| {controller} | {plant} | {outcome} | {count} |")
-    path.write_text("\n".join(lines) + "\n\n" + DISCUSSION + discussion.rstrip("\n") + "\n")
+    write_keeping_discussion(path, "\n".join(lines))
 
 
 def main() -> None:

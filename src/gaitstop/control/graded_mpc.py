@@ -19,7 +19,11 @@ two recovery libraries, :mod:`gaitstop.oracle.library`):
   the plan away from the recoveries there are.
 
 Each MPC keeps its own compiled planner and filter (both built at
-construction, so no run waits for a compile). The light level is not zero:
+construction, so no run waits for a compile). Measured on RABBIT's 62
+oracle-recoverable sweep states with the oracle as the source
+(``margins_rabbit.md``): 59 recovered against the robust MPC's 50 and the
+same 59 as the light MPC alone, 21 of 24 kept on μ 0.25 against the light
+MPC's 3 (the 3 lost are light-level runs). The light level is not zero:
 with no margin at all the filter holds the GRF on the cone's boundary and
 RABBIT's MPC slipped within 10 ms from each of the 7 states tried.
 """

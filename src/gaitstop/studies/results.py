@@ -30,3 +30,29 @@ def results_directory(script: str | Path) -> Path:
     directory = Path(os.environ.get(RESULTS_VARIABLE, Path(script).resolve().parent / "results"))
     directory.mkdir(parents=True, exist_ok=True)
     return directory
+
+
+DISCUSSION = "<!-- discussion: kept when the report is rewritten -->"
+"""The line of a results file below which its discussion, written by hand, is kept."""
+
+
+def write_keeping_discussion(path: Path, report: str) -> Path:
+    """Write ``report`` to ``path``, keeping the discussion below :data:`DISCUSSION` of the
+    file it replaces (a rerun rewrites the figures, not what was said of them).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+    report : str
+        The generated report (without the marker).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    path = Path(path)
+    discussion = ""
+    if path.exists() and DISCUSSION in path.read_text():
+        discussion = path.read_text().split(DISCUSSION, 1)[1]
+    path.write_text(report.rstrip("\n") + "\n\n" + DISCUSSION + discussion.rstrip("\n") + "\n")
+    return path
