@@ -406,17 +406,11 @@ def _library_command(arguments: argparse.Namespace) -> int:
     if arguments.walker is not None:
         return _stop_table_command(arguments)
     biped = _load(arguments)
-    path = library_path(biped)
-    light_path = library_path(biped, light_plan_settings(biped))
     if arguments.action == "info":
-        for level, where in (("robust", path), ("light", light_path)):
-            library = (
-                cached_library(biped, light_plan_settings(biped))
-                if level == "light"
-                else (cached_library(biped))
-            )
+        for level, settings in (("robust", None), ("light", light_plan_settings(biped))):
+            library = cached_library(biped, settings)
             found = "none" if library is None else f"{len(library)} plans from {library.tried}"
-            print(f"{level}: {where}: {found}")
+            print(f"{level}: {library_path(biped, settings)}: {found}")
         return 0
     levels = _csv_list(arguments.levels, float)
     states = library_states(
@@ -429,6 +423,7 @@ def _library_command(arguments: argparse.Namespace) -> int:
         biped, states, workers=arguments.workers, progress=not arguments.no_progress
     )
     previous = cached_library(biped)
+    path, light_path = library_path(biped), library_path(biped, light_plan_settings(biped))
     library.save(path)
     light.save(light_path)
     wall = time.perf_counter() - started

@@ -235,3 +235,19 @@ def test_the_graded_library_levels_a_run_by_the_nearest_plan_of_either(rabbit, m
     assert LibraryLevels(robust, empty).level(states[3])[0] == "robust"
     with pytest.raises(SettingError, match="library"):
         LibraryLevels(robust, RecoveryLibrary("acrobot", "t", np.zeros((0, 4)), (), 1.0, 0))
+
+
+def test_mpc_library_is_graded_when_both_levels_libraries_are_cached(rabbit, tmp_path, monkeypatch):
+    from gaitstop.control.graded_mpc import GradedMPC
+    from gaitstop.oracle.library import light_plan_settings
+
+    monkeypatch.setenv("GAITSTOP_LIBRARIES", str(tmp_path))
+    _synthetic(rabbit, count=3).save(library_path(rabbit))
+    plain = gaitstop.make_controller(rabbit, "mpc-library")
+    assert not isinstance(plain, GradedMPC) and len(plain.library) == 3
+    _synthetic(rabbit, count=2, seed=8).save(library_path(rabbit, light_plan_settings(rabbit)))
+    graded = gaitstop.make_controller(rabbit, "mpc-library")
+    assert isinstance(graded, GradedMPC)
+    assert (len(graded.levels.robust), len(graded.levels.light)) == (3, 2)
+    graded.reset(graded.levels.light.states[1], np.zeros(2))
+    assert graded.level == "light" and graded.start_plan is graded.levels.light.plans[1]

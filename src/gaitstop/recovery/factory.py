@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 
@@ -45,28 +47,15 @@ def _cached_light_library(biped: StandingModel):
     return cached_library(biped, light_plan_settings(biped))
 
 
-def _graded_library_mpc(biped, actuators, period, settings, robust_library, light_library):
-    """``"mpc-library"`` with both libraries: the level and start plan of a run from the
-    nearest plan of either."""
+def _graded_mpc(biped, actuators, period, settings, source: Callable):
+    """The robust and the light MPC of ``settings``, the level and start plan of a run from
+    ``source(robust settings, light settings)``, a level source."""
     from gaitstop.control.graded_mpc import GradedMPC, light_settings
     from gaitstop.control.mpc import MPCController
-    from gaitstop.oracle.library import LibraryLevels
 
     robust = MPCController(biped, actuators, period, settings)
     light = MPCController(biped, actuators, period, light_settings(settings))
-    return GradedMPC(robust, light, LibraryLevels(robust_library, light_library))
-
-
-def _graded_oracle_mpc(biped: StandingModel, actuators: ActuatorModel, period: float, settings):
-    """``"mpc-oracle"``: the robust and the light MPC, the level and start plan of a run
-    from the oracle asked at reset inside each level's cone."""
-    from gaitstop.control.graded_mpc import GradedMPC, light_settings
-    from gaitstop.control.mpc import MPCController
-    from gaitstop.oracle.library import OracleLevels
-
-    robust = MPCController(biped, actuators, period, settings)
-    light = MPCController(biped, actuators, period, light_settings(settings))
-    return GradedMPC(robust, light, OracleLevels(biped, robust.settings, light.settings))
+    return GradedMPC(robust, light, source(robust.settings, light.settings))
 
 
 def check_period(period: float) -> float:
@@ -160,13 +149,20 @@ def make_controller(
         from gaitstop.control.mpc import MPCController, MPCSettings
 
         _unknown(name, settings, [f.name for f in dataclasses.fields(MPCSettings)])
+        from gaitstop.oracle.library import LibraryLevels, OracleLevels
+
         chosen = MPCSettings.for_robot(biped, actuators.bandwidth, **settings)
-        if name == "mpc-oracle":
-            return _graded_oracle_mpc(biped, actuators, period, chosen)
+        if name == "mpc-oracle":  # the oracle inside each level's cone at reset
+            levels = functools.partial(OracleLevels, biped)
+            return _graded_mpc(biped, actuators, period, chosen, levels)
         library = _cached_library(biped) if name == "mpc-library" else None
         light = _cached_light_library(biped) if library is not None else None
-        if light is not None:
-            return _graded_library_mpc(biped, actuators, period, chosen, library, light)
+        if light is not None:  # the nearest plan of either library (built for these levels)
+
+            def nearest(robust: MPCSettings, lighter: MPCSettings) -> LibraryLevels:
+                return LibraryLevels(library, light)
+
+            return _graded_mpc(biped, actuators, period, chosen, nearest)
         return MPCController(biped, actuators, period, chosen, library=library)
     if balancing is not None and balancing.biped is not biped:
         raise SettingError(
