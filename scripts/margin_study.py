@@ -42,9 +42,9 @@ from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
 from gaitstop.studies.results import results_directory, write_keeping_discussion
-from gaitstop.sweep import evenly_spaced, read_table
+from gaitstop.sweep import ORACLE, evenly_spaced, nominal_start, read_table
 from gaitstop.sweep.cases import PERTURBATIONS
-from gaitstop.sweep.stages import LEVELS, ROBUST_LEVELS
+from gaitstop.sweep.stages import LEVELS, ROBUST_LEVELS, oracle_recoverable
 from gaitstop.sweep.states import post_impact_state
 
 RESULTS = results_directory(__file__)
@@ -65,25 +65,23 @@ VARIANTS = {
 PERTURBED = ("mu-0.25", "mass-10", "mass+10")
 
 
-def oracle_states() -> list[tuple[float, int]]:
-    """Every nominal state of the committed sweep the oracle found a plan for, sorted."""
+def oracle_states(rows: list[dict]) -> list[tuple[float, int]]:
+    """Every nominal state of the sweep's table the oracle found a plan for, sorted."""
     return sorted(
         (float(r["level"]), int(r["index"]))
-        for r in read_table(RESULTS / f"sweep_{ROBOT}.csv")
-        if r["controller"] == "oracle-verdict"
-        and r["family"] == "box"
-        and r["perturbation"] == "nominal"
-        and r["initial_torque"] == "zero"
-        and r["outcome"] == "recoverable"
+        for r in rows
+        if r["controller"] == ORACLE and nominal_start(r) and r["outcome"] == "recoverable"
     )
 
 
-def robust_states(states: list[tuple[float, int]]) -> list[tuple[float, int]]:
-    """The sweep's robustness states: the first few recoverable ones of its lowest levels."""
-    chosen = []
-    for level in sorted(LEVELS)[:ROBUST_LEVELS]:
-        chosen += [state for state in states if state[0] == level][:ROBUST_STATES]
-    return chosen
+def robust_states(rows: list[dict], basin: list[tuple[float, int]]) -> list[tuple[float, int]]:
+    """The sweep's robustness states (its own rule) that are in ``basin``."""
+    return [
+        (level, index)
+        for level in sorted(LEVELS)[:ROBUST_LEVELS]
+        for index in oracle_recoverable(rows, level, ROBUST_STATES)
+        if (level, index) in basin
+    ]
 
 
 @functools.cache
@@ -185,12 +183,13 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--limit", type=int, default=None)
     arguments = parser.parse_args()
-    basin = evenly_spaced(oracle_states(), arguments.limit)
+    table = read_table(RESULTS / f"sweep_{ROBOT}.csv")
+    basin = evenly_spaced(oracle_states(table), arguments.limit)
     cases = [
         (variant, state, name)
         for variant in VARIANTS
         for state, name in [(s, "nominal") for s in basin]
-        + [(s, p) for s in robust_states(basin) for p in PERTURBED]
+        + [(s, p) for s in robust_states(table, basin) for p in PERTURBED]
     ]
     print(f"{len(cases)} runs", flush=True)
     started = time.perf_counter()

@@ -93,7 +93,6 @@ class GradedMPC:
                 "light", light.margins.friction_coefficient, "a cone no tighter than the robust"
             )
         self.robust, self.light, self.levels = robust, light, levels
-        self.biped = robust.biped
         self.active, self.level = robust, ROBUST
 
     @property

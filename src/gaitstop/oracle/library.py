@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitstop.codegen import cache_directory, write_atomically
+from gaitstop.control.graded_mpc import LIGHT, ROBUST, light_settings
 from gaitstop.control.margins import uncertainty_margins
 from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.plan import Plan
@@ -249,8 +250,6 @@ class OracleLevels:
 
     def level(self, x0: np.ndarray) -> tuple[str, Plan | None]:
         """(level, start plan) for a run from ``x0``."""
-        from gaitstop.control.graded_mpc import LIGHT, ROBUST
-
         plan, _ = self.robust.nearest(x0)
         if plan is not None:
             return ROBUST, plan
@@ -301,8 +300,6 @@ class LibraryLevels:
 
     def level(self, x0: np.ndarray) -> tuple[str, Plan | None]:
         """(level, start plan) for a run from ``x0``."""
-        from gaitstop.control.graded_mpc import LIGHT, ROBUST
-
         robust, robust_distance = self.robust.nearest(x0)
         light, light_distance = self.light.nearest(x0)
         if light is not None and light_distance < robust_distance:
@@ -312,8 +309,6 @@ class LibraryLevels:
 
 def light_plan_settings(biped: StandingModel) -> OracleSettings:
     """The oracle's settings for the light level's start plans (inside the light cone)."""
-    from gaitstop.control.graded_mpc import light_settings
-
     return mpc_plan_settings(biped, light_settings(MPCSettings.for_robot(biped)))
 
 
