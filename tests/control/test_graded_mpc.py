@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 
 import gaitstop
-from gaitstop.control.graded_mpc import LIGHT, LIGHT_UNCERTAINTY, ROBUST, GradedMPC, light_settings
+from gaitstop.control.graded_mpc import (
+    LIGHT,
+    LIGHT_UNCERTAINTY,
+    ROBUST,
+    GradedMPC,
+    SelfGradedMPC,
+    light_settings,
+)
 from gaitstop.control.mpc import MPCController, MPCSettings
 from gaitstop.control.plan import Plan
 from gaitstop.errors import SettingError
@@ -101,3 +108,66 @@ def test_a_graded_mpc_needs_the_tighter_cone_robust_one_model_and_no_own_library
     with pytest.raises(SettingError, match="library"):
         GradedMPC(library_backed, light, source)
     assert isinstance(gaitstop.make_controller(rabbit, "mpc-oracle"), GradedMPC)
+
+
+def _run(controller, x0, steps: int) -> list:
+    return [controller.command(k * 1e-3, x0) for k in range(steps)]
+
+
+def test_the_self_graded_mpc_commands_as_the_robust_mpc_and_its_shadow_follows(rabbit, levels):
+    robust, light = levels
+    graded = SelfGradedMPC(robust, light)
+    x0 = post_impact_state(rabbit, 0.5, 0)
+    graded.reset(x0, np.zeros(2))
+    commands = []
+    for k in range(6):
+        commands.append(graded.command(k * 1e-3, x0))
+        np.testing.assert_array_equal(light.torque, robust.torque)
+    assert graded.level == ROBUST and graded.switch_time is None
+    robust.reset(x0, np.zeros(2))
+    np.testing.assert_array_equal(commands, _run(robust, x0, 6))
+
+
+def _falling(rabbit, node: int) -> np.ndarray:
+    """Plan configurations with the hip past its range from ``node`` on."""
+    configurations = np.tile(rabbit.equilibrium[: rabbit.n_links], (30, 1))
+    configurations[node:, -1] = np.pi + 0.05
+    return configurations
+
+
+def test_the_light_level_takes_over_when_only_the_robust_plan_shows_a_fall(
+    rabbit, levels, monkeypatch
+):
+    robust, light = levels
+    graded = SelfGradedMPC(robust, light)
+    x0 = post_impact_state(rabbit, 0.5, 0)
+    upright = np.tile(rabbit.equilibrium[: rabbit.n_links], (30, 1))
+    startup = robust.settings.startup_iterations
+    cases = {  # (the robust plan's, the light plan's) configurations: the level at the end
+        "robust falls": ((_falling(rabbit, 4), upright), LIGHT),
+        "both fall": ((_falling(rabbit, 4), _falling(rabbit, 20)), ROBUST),
+        "neither": ((upright, upright), ROBUST),
+        "the light falls": ((upright, _falling(rabbit, 4)), ROBUST),
+    }
+    for (robust_plan, light_plan), level in cases.values():
+        monkeypatch.setattr(robust, "planned_configurations", lambda q=robust_plan: q)
+        monkeypatch.setattr(light, "planned_configurations", lambda q=light_plan: q)
+        graded.reset(x0, np.zeros(2))
+        _run(graded, x0, startup - 1)
+        assert graded.level == ROBUST  # the startup's first plans are not judged
+        _run(graded, x0, startup + 5)
+        assert graded.level == level and graded.active is (robust if level == ROBUST else light)
+        switches = [s for s in graded.log.switches if s.reason.startswith("level")]
+        assert len(switches) == (level == LIGHT)
+        if level == LIGHT:
+            assert "joint limit" in switches[0].reason and "hip" in switches[0].reason
+            assert graded.switch_time == switches[0].time >= (startup - 1) * 1e-3
+            assert graded.log is light.log is robust.log  # one record of the run
+    graded.reset(x0, np.zeros(2))
+    assert graded.level == ROBUST and graded.active is robust and graded.switch_time is None
+
+
+def test_mpc_graded_is_the_self_graded_mpc(rabbit):
+    graded = gaitstop.make_controller(rabbit, "mpc-graded")
+    assert isinstance(graded, SelfGradedMPC)
+    assert graded.light.margins.friction_coefficient > graded.robust.margins.friction_coefficient

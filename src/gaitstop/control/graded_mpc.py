@@ -38,6 +38,8 @@ import numpy as np
 from gaitstop.control.mpc import MPCController, MPCSettings
 from gaitstop.control.plan import Plan
 from gaitstop.errors import SettingError
+from gaitstop.model.kinematic_falls import KinematicFalls
+from gaitstop.protocols import Switch
 
 ROBUST, LIGHT = "robust", "light"
 LEVELS = (ROBUST, LIGHT)
@@ -65,25 +67,10 @@ class LevelSource(Protocol):
         """(:data:`ROBUST` or :data:`LIGHT`, the start plan inside that level's cone or None)."""
 
 
-class GradedMPC:
-    """Two MPCs of one robot, at a robust and a light margin level (see the module docstring).
+class _TwoLevels:
+    """A robust and a light MPC of one robot, one of them in command (:attr:`active`)."""
 
-    Parameters
-    ----------
-    robust, light : MPCController
-        The two levels (without libraries: the start plan is the source's); the light
-        one's cone no tighter than the robust one's.
-    levels : LevelSource
-
-    Attributes
-    ----------
-    level : str
-        The running level, :data:`ROBUST` or :data:`LIGHT`.
-    active : MPCController
-        The running level's MPC.
-    """
-
-    def __init__(self, robust: MPCController, light: MPCController, levels: LevelSource):
+    def __init__(self, robust: MPCController, light: MPCController):
         if robust.library is not None or light.library is not None:
             raise SettingError("library", "an MPC's own", "the start plan is the level source's")
         if robust.biped is not light.biped:
@@ -92,7 +79,7 @@ class GradedMPC:
             raise SettingError(
                 "light", light.margins.friction_coefficient, "a cone no tighter than the robust"
             )
-        self.robust, self.light, self.levels = robust, light, levels
+        self.robust, self.light = robust, light
         self.active, self.level = robust, ROBUST
 
     @property
@@ -117,8 +104,31 @@ class GradedMPC:
 
     @property
     def start_plan(self) -> Plan | None:
-        """The run's start plan (the level source's)."""
+        """The running level's start plan."""
         return self.active.start_plan
+
+
+class GradedMPC(_TwoLevels):
+    """Two MPCs of one robot, at a robust and a light margin level (see the module docstring).
+
+    Parameters
+    ----------
+    robust, light : MPCController
+        The two levels (without libraries: the start plan is the source's); the light
+        one's cone no tighter than the robust one's.
+    levels : LevelSource
+
+    Attributes
+    ----------
+    level : str
+        The running level, :data:`ROBUST` or :data:`LIGHT`.
+    active : MPCController
+        The running level's MPC.
+    """
+
+    def __init__(self, robust: MPCController, light: MPCController, levels: LevelSource):
+        super().__init__(robust, light)
+        self.levels = levels
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
         """Start a run at x0 with actual torques torque0, at the level its source chooses."""
@@ -132,3 +142,87 @@ class GradedMPC:
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The running level's torque command at time t for the measured state x, N m."""
         return self.active.command(t, x)
+
+
+class SelfGradedMPC(_TwoLevels):
+    """Both levels plan from every measurement; the light one takes over when the robust
+    plan predicts a fall its own plan avoids (the level decided in real time).
+
+    The robust MPC commands the robot and the light one plans beside it as
+    its shadow (the same measurements, the robust level's actuator state:
+    :meth:`~gaitstop.control.mpc.MPCController.follow`). After a replan of
+    either, once the startup iterations have refined the first plans from the
+    straight line, both plans are checked node by node for the falls the
+    plants call from a configuration alone
+    (:class:`~gaitstop.model.kinematic_falls.KinematicFalls`: toppled, a
+    ground strike, a joint past its range). When the robust plan shows one
+    and the light plan does not, the light MPC takes command for the rest of
+    the run: the evidence that holding the robust cone folds the chain is
+    the robust plan's own, the evidence that the light cone need not is the
+    light plan's. No oracle and no library is asked: the decision costs a
+    second replan per period until it is taken.
+
+    Measured on RABBIT's 62 oracle-recoverable sweep states
+    (``scripts/results/margins_rabbit.md``): see the file for the basin rate
+    and the share kept on μ 0.25 beside the robust MPC's and the oracle-graded
+    :class:`GradedMPC`'s.
+
+    Parameters
+    ----------
+    robust, light : MPCController
+        The two levels (without libraries); the light one's cone no tighter than the
+        robust one's.
+
+    Attributes
+    ----------
+    level : str
+        The level in command, :data:`ROBUST` or :data:`LIGHT`.
+    active : MPCController
+    switch_time : float or None
+        When the light level took command in this run (None: it did not).
+    """
+
+    def __init__(self, robust: MPCController, light: MPCController):
+        super().__init__(robust, light)
+        self.falls = KinematicFalls(robust.biped)
+        self.reset(robust.biped.equilibrium, robust.biped.equilibrium_input)
+
+    def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
+        """Start a run at x0 with actual torques torque0, the robust level in command."""
+        self.robust.reset(x0, torque0)
+        self.light.reset(x0, torque0)
+        self.active, self.level = self.robust, ROBUST
+        self.switch_time: float | None = None
+        self._start: float | None = None
+        self._judged: tuple = (None, None)
+
+    def command(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The level in command's torque command at time t for the measured state x, N m."""
+        if self.level == LIGHT:
+            return self.light.command(t, x)
+        if self._start is None:
+            self._start = t
+        command = self.robust.command(t, x)
+        self.light.command(t, x)
+        self.light.follow(self.robust)
+        plans = (self.robust.plan, self.light.plan)
+        startup = self.robust.settings.startup_iterations * self.robust.period
+        fresh = any(plan is not judged for plan, judged in zip(plans, self._judged))
+        if fresh and t - self._start >= startup - 0.5 * self.robust.period:
+            self._judged = plans
+            self._judge(t)
+        return command
+
+    def _judge(self, t: float) -> None:
+        """Hand command to the light level if the robust plan shows a fall and its plan not."""
+        robust_fall = self.falls.first_fall(self.robust.planned_configurations())
+        if robust_fall is None or self.light.plan is None:
+            return
+        if self.falls.first_fall(self.light.planned_configurations()) is not None:
+            return
+        node, cause, what = robust_fall
+        at = self.robust.plan.times[node + 1] - t
+        reason = f"level robust -> light: the robust plan shows a {cause} in {at:.3f} s ({what})"
+        self.robust.log.switches.append(Switch(t, self.robust.mode, self.light.mode, reason))
+        self.light.log = self.robust.log  # one record of the run
+        self.active, self.level, self.switch_time = self.light, LIGHT, t

@@ -590,6 +590,25 @@ class MPCController:
         self.torque = advanced
         return filtered.command
 
+    def planned_configurations(self) -> np.ndarray:
+        """(N, n) the plan's configurations at nodes 1..N, as the plants report angles (no
+        plan: none)."""
+        if self.plan is None:
+            return np.zeros((0, self.biped.n_links))
+        n = self.biped.n_links
+        return self.plan.xs[1:, :n] - self._turns[:n]
+
+    def follow(self, leader: MPCController) -> None:
+        """Take the actuators' state from the MPC whose commands the robot received.
+
+        For a shadow MPC that plans beside the one in command (both measure the
+        same state): its estimate of the actual torques, and of the torque
+        applied over the period, become the leader's, as they would had its
+        own commands been sent.
+        """
+        self.torque = leader.torque.copy()
+        self._applied = leader._applied.copy()
+
     def _estimate(self, measured: np.ndarray) -> np.ndarray:
         """The EKF's estimate: its first measurement as it is, then predicted and corrected
         with the torque the actuators applied over the period (mean of its ends)."""

@@ -93,16 +93,17 @@ class LinkOutline:
     pivot_height: float = 0.0
 
     def heights(self, q: np.ndarray) -> np.ndarray:
-        """(K,) the lowest height above the ground each point reaches at configuration q, m."""
+        """(..., K) the lowest height above the ground each point reaches at configurations
+        q (..., n), m."""
         q = np.asarray(q, dtype=float)
-        angles = np.cumsum(q)
-        joint_heights = np.array(
-            _link_origin_heights(self.joint_offsets, angles, np.sin, np.cos, self.pivot_height),
-            dtype=float,
+        angles = np.cumsum(q, axis=-1)
+        per_link = _link_origin_heights(
+            self.joint_offsets, np.moveaxis(angles, -1, 0), np.sin, np.cos, self.pivot_height
         )
-        theta = angles[self.links]
+        joint_heights = np.stack(np.broadcast_arrays(*per_link), axis=-1)
+        theta = angles[..., self.links]
         sin, cos = np.sin(theta), np.cos(theta)
-        centre = joint_heights[self.links] + sin * self.points[:, 0] + cos * self.points[:, 1]
+        centre = joint_heights[..., self.links] + sin * self.points[:, 0] + cos * self.points[:, 1]
         vertical = sin * self.axes[:, 0] + cos * self.axes[:, 2]
         reach = np.where(
             np.any(self.axes != 0.0, axis=1),

@@ -17,7 +17,16 @@ from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
 from gaitstop.model.standing_model import StandingModel, require_model
 
-CONTROLLERS = ("mpc", "mpc-library", "mpc-oracle", "switching", "balancing", "ddp", "oracle")
+CONTROLLERS = (
+    "mpc",
+    "mpc-graded",
+    "mpc-library",
+    "mpc-oracle",
+    "switching",
+    "balancing",
+    "ddp",
+    "oracle",
+)
 """Names accepted by :func:`make_controller`."""
 FLAT_FOOT_CONTROLLERS = ("mpc",)
 """The controllers a flat-footed model runs (its ankle is actuated)."""
@@ -58,6 +67,15 @@ def _graded_mpc(biped, actuators, period, settings, source: Callable):
     return GradedMPC(robust, light, source(robust.settings, light.settings))
 
 
+def _self_graded_mpc(biped, actuators, period, settings):
+    """The robust and the light MPC of ``settings``, the level decided from their plans."""
+    from gaitstop.control.graded_mpc import SelfGradedMPC, light_settings
+    from gaitstop.control.mpc import MPCController
+
+    robust = MPCController(biped, actuators, period, settings)
+    return SelfGradedMPC(robust, MPCController(biped, actuators, period, light_settings(settings)))
+
+
 def check_period(period: float) -> float:
     """``period`` as a float, or :class:`SettingError` unless it is finite and positive."""
     value = float(period)
@@ -91,7 +109,10 @@ def make_controller(
         The controller's model (a plant may simulate another).
     name : str
         ``"mpc"`` (receding-horizon compiled iLQR with a proxsuite safety
-        filter, :class:`~gaitstop.control.mpc.MPCController`), ``"mpc-library"``
+        filter, :class:`~gaitstop.control.mpc.MPCController`), ``"mpc-graded"``
+        (the MPC at two margin levels, both planning: the light level takes
+        over when the robust plan predicts a fall that the light plan avoids,
+        decided on line, :class:`~gaitstop.control.graded_mpc.SelfGradedMPC`), ``"mpc-library"``
         (the MPC started from the nearest plan of the robot's cached recovery
         library, :mod:`gaitstop.oracle.library`; with the light level's library
         too, graded: the level of the nearest plan of either,
@@ -145,13 +166,15 @@ def make_controller(
             " and the recoverability oracle assume an unactuated point foot)",
         )
     actuators = actuators or default_actuators(biped)
-    if name in ("mpc", "mpc-library", "mpc-oracle"):
+    if name in ("mpc", "mpc-graded", "mpc-library", "mpc-oracle"):
         from gaitstop.control.mpc import MPCController, MPCSettings
 
         _unknown(name, settings, [f.name for f in dataclasses.fields(MPCSettings)])
         from gaitstop.oracle.library import LibraryLevels, OracleLevels
 
         chosen = MPCSettings.for_robot(biped, actuators.bandwidth, **settings)
+        if name == "mpc-graded":  # the level decided on line from both levels' plans
+            return _self_graded_mpc(biped, actuators, period, chosen)
         if name == "mpc-oracle":  # the oracle inside each level's cone at reset
             levels = functools.partial(OracleLevels, biped)
             return _graded_mpc(biped, actuators, period, chosen, levels)

@@ -15,8 +15,7 @@ import numpy as np
 
 from gaitstop.errors import SettingError
 from gaitstop.model.actuator import ActuatorModel, default_actuators
-from gaitstop.model.ground_clearance import link_outline
-from gaitstop.model.joint_limits import joint_ranges, limit_violation
+from gaitstop.model.kinematic_falls import KinematicFalls
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, require_model, state_error
 from gaitstop.numbers import is_real
@@ -394,9 +393,7 @@ class _ContactWatch:
 
     def __init__(self, biped, pinned: bool):
         self.biped, self.pinned = biped, pinned
-        self.outline = link_outline(biped.chain)
-        self.ranges = joint_ranges(biped)
-        self.x_star = biped.equilibrium
+        self.falls = KinematicFalls(biped)
         self.previous = HELD
         self.first_cause: str | None = None
 
@@ -412,23 +409,10 @@ class _ContactWatch:
             )
         self.previous = contact
         cause = None
-        lowest, part = self.outline.lowest(measurement.x[: self.biped.n_links])
-        if abs(state_error(measurement.x, self.x_star)[0]) > 0.5 * np.pi:
-            cause = "toppled"
+        if found := self.falls.fall(measurement.x[: self.biped.n_links]):
+            cause, what = found
             if self.first_cause != cause:
-                events.append(f"{moment}: link 0 more than 90 degrees from upright (toppled)")
-        elif lowest < 0.0:
-            cause = "ground strike"
-            if self.first_cause != cause:
-                events.append(f"{moment}: {part} {-lowest:.3f} m below the ground (ground strike)")
-        elif violation := limit_violation(self.ranges, measurement.x[: self.biped.n_links]):
-            cause = "joint limit"
-            if self.first_cause != cause:
-                joint, angle = violation
-                events.append(
-                    f"{moment}: {joint.label} at {angle:.3f} rad, beyond its range"
-                    f" [{joint.minimum:.3g}, {joint.maximum:.3g}] rad (joint limit)"
-                )
+                events.append(f"{moment}: {what} ({cause})")
         elif contact != HELD and (self.pinned or contact != SLIP):
             cause = contact
         elif contact == SLIP and abs(measurement.slip) > SLIP_LIMIT:
