@@ -6,9 +6,10 @@ uncertainty (``MPCSettings.mass_uncertainty``, ``friction_uncertainty``;
 and inertia and an error of 0.05 in μ, which on RABBIT (μ 0.3) plans with
 μ_c 0.23 and F_N at least 33 N. The oracle, the basin's denominator, plans in
 the true cone with 5 N of margin. This runs the MPC with each margin setting
-of :data:`VARIANTS`, and the graded MPC (``mpc-oracle``: the robust level when
-the oracle finds a plan inside its cone at reset, else the light one;
-:mod:`gaitstop.control.graded_mpc`), on
+of :data:`VARIANTS`, and the graded MPCs (:mod:`gaitstop.control.graded_mpc`):
+``mpc-oracle``, the robust level when the oracle finds a plan inside its cone
+at reset, else the light one; ``mpc-graded``, the robust level until its plan
+shows a fall that the light level's plan, computed beside it, avoids), on
 
 - the basin: every nominal post-impact state the committed sweep's oracle
   found a plan for (``sweep_rabbit.csv``), pinned foot, zero initial torque;
@@ -60,6 +61,7 @@ VARIANTS = {
         {"mass_uncertainty": 0.02, "friction_uncertainty": 0.02},
     ),
     "graded: mpc-oracle": ("mpc-oracle", {}),
+    "graded on line: mpc-graded": ("mpc-graded", {}),
 }
 """Each variant's controller and settings (its mass / μ uncertainty in its name)."""
 PERTURBED = ("mu-0.25", "mass-10", "mass+10")
