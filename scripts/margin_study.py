@@ -21,8 +21,9 @@ shows a fall that the light level's plan, computed beside it, avoids), on
 10 s simulated per run or until convergence. Writes ``margins_rabbit.md`` and
 ``.csv``.
 
-Usage: python scripts/margin_study.py [--workers 2] [--limit N] (N basin states spread over
-the levels)
+Usage: python scripts/margin_study.py [--workers 2] [--limit N] [--rerun CONTROLLER] (N basin
+states spread over the levels; ``--rerun`` runs only the variants of one controller and
+keeps the committed table's rows of the others)
 """
 
 from __future__ import annotations
@@ -131,13 +132,18 @@ def _share(count: int, total: int) -> str:
     return f"{count}/{total} ({100 * count / total:.0f} %)" if total else "-"
 
 
-def report(rows: list[dict], command: str, wall: float, basin: int) -> str:
-    """Markdown: per variant, the basin rate and each perturbation's kept share."""
+def report(rows: list[dict], command: str, wall: float, basin: int, ran: int) -> str:
+    """Markdown: per variant, the basin rate and each perturbation's kept share (``ran``
+    of the rows run by this invocation, in ``wall`` s)."""
     biped = load_biped(ROBOT)
     lines = [
         "# The MPC's uncertainty margins on RABBIT: basin against robustness",
         "",
-        f"Command: `{command}` ({len(rows)} runs in {wall:.0f} s of wall time on this "
+        f"Command: `{command}` ({len(rows)} runs; {ran} of them run by this command, in "
+        f"{wall:.0f} s of wall time on this shared 2-core machine; the others are the "
+        "committed table's). See the script's docstring for the protocol."
+        if ran < len(rows)
+        else f"Command: `{command}` ({len(rows)} runs in {wall:.0f} s of wall time on this "
         "shared 2-core machine). See the script's docstring for the protocol.",
         "",
         f"Basin: the {basin} nominal states the committed sweep's oracle found a plan for "
@@ -184,39 +190,63 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--limit", type=int, default=None)
+    parser.add_argument(
+        "--rerun",
+        default=None,
+        help="rerun only the variants of this controller (e.g. mpc-graded), keeping the "
+        "committed table's rows of the others",
+    )
     arguments = parser.parse_args()
     table = read_table(RESULTS / f"sweep_{ROBOT}.csv")
     basin = evenly_spaced(oracle_states(table), arguments.limit)
+    chosen = [v for v, (name, _) in VARIANTS.items() if arguments.rerun in (None, name)]
+    if not chosen:
+        parser.error(f"no variant runs {arguments.rerun!r}")
+    kept = [] if arguments.rerun is None else committed_rows(set(VARIANTS) - set(chosen))
     cases = [
         (variant, state, name)
-        for variant in VARIANTS
+        for variant in chosen
         for state, name in [(s, "nominal") for s in basin]
         + [(s, p) for s in robust_states(table, basin) for p in PERTURBED]
     ]
     print(f"{len(cases)} runs", flush=True)
     started = time.perf_counter()
     rows: list[dict] = []
-    with (
-        ProcessPoolExecutor(arguments.workers) as pool,
-        open(RESULTS / f"margins_{ROBOT}.csv", "w", newline="") as stream,
-    ):
-        writer = None
+    with ProcessPoolExecutor(arguments.workers) as pool:
         for row in pool.map(run_case, cases, chunksize=4):
-            if writer is None:
-                writer = csv.DictWriter(stream, fieldnames=list(row))
-                writer.writeheader()
-            writer.writerow(row)
-            stream.flush()
             rows.append(row)
             if len(rows) % 50 == 0:
                 print(f"{len(rows)} runs", flush=True)
     wall = time.perf_counter() - started
+    order = list(VARIANTS)
+    rows = sorted(kept + rows, key=lambda row: order.index(row["variant"]))
+    with open(RESULTS / f"margins_{ROBOT}.csv", "w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
     command = f"python scripts/margin_study.py --workers {arguments.workers}"
     command += f" --limit {arguments.limit}" if arguments.limit else ""
+    command += f" --rerun {arguments.rerun}" if arguments.rerun else ""
     path = write_keeping_discussion(
-        RESULTS / f"margins_{ROBOT}.md", report(rows, command, wall, len(basin))
+        RESULTS / f"margins_{ROBOT}.md", report(rows, command, wall, len(basin), len(cases))
     )
     print(f"report: {path}")
+
+
+def committed_rows(variants: set[str]) -> list[dict]:
+    """The committed table's rows of ``variants``, typed as :func:`run_case` writes them."""
+    rows = []
+    with open(RESULTS / f"margins_{ROBOT}.csv", newline="") as stream:
+        for row in csv.DictReader(stream):
+            if row["variant"] in variants:
+                row.update(
+                    level=float(row["level"]),
+                    index=int(row["index"]),
+                    success=row["success"] == "True",
+                    wall_s=float(row["wall_s"]),
+                )
+                rows.append(row)
+    return rows
 
 
 if __name__ == "__main__":

@@ -171,3 +171,22 @@ def test_mpc_graded_is_the_self_graded_mpc(rabbit):
     graded = gaitstop.make_controller(rabbit, "mpc-graded")
     assert isinstance(graded, SelfGradedMPC)
     assert graded.light.margins.friction_coefficient > graded.robust.margins.friction_coefficient
+
+
+def test_after_the_startup_no_period_computes_both_levels_replans(rabbit, levels):
+    robust, light = levels
+    graded = SelfGradedMPC(robust, light)
+    x0 = post_impact_state(rabbit, 0.5, 0)
+    graded.reset(x0, np.zeros(2))
+    startup, replans = robust.settings.startup_iterations, []
+    for k in range(startup + 30):
+        before = (robust.plan, light.plan)
+        graded.command(k * 1e-3, x0)
+        replans.append((robust.plan is not before[0], light.plan is not before[1]))
+    assert graded.level == ROBUST
+    assert all(both == (True, True) for both in replans[:startup])
+    after = replans[startup:]
+    assert not any(r and s for r, s in after)
+    period = round(robust.settings.replan_period / 1e-3)
+    shadow = [k for k, (_, s) in enumerate(after) if s]
+    assert len(shadow) >= len(after) // (period + 1) and max(np.diff(shadow)) <= period + 1

@@ -159,8 +159,12 @@ class SelfGradedMPC(_TwoLevels):
     and the light plan does not, the light MPC takes command for the rest of
     the run: the evidence that holding the robust cone folds the chain is
     the robust plan's own, the evidence that the light cone need not is the
-    light plan's. No oracle and no library is asked: the decision costs a
-    second replan per period until it is taken.
+    light plan's. No oracle and no library is asked: until the decision the
+    shadow replans too, through the startup in the same periods as the
+    robust level, after it in the periods between the robust level's replans
+    (a period where the robust level replans, the shadow only observes:
+    :meth:`~gaitstop.control.mpc.MPCController.observe`), so no period after
+    the startup computes two replans.
 
     Measured on RABBIT's 62 oracle-recoverable sweep states
     (``scripts/results/margins_rabbit.md``): see the file for the basin rate
@@ -202,13 +206,18 @@ class SelfGradedMPC(_TwoLevels):
             return self.light.command(t, x)
         if self._start is None:
             self._start = t
+        last = self.robust.plan
         command = self.robust.command(t, x)
-        self.light.command(t, x)
+        startup = self.robust.settings.startup_iterations * self.robust.period
+        started = t - self._start >= startup - 0.5 * self.robust.period
+        if started and self.robust.plan is not last:
+            self.light.observe(t, x)  # the robust level replanned: the shadow's turn is next
+        else:
+            self.light.command(t, x)
         self.light.follow(self.robust)
         plans = (self.robust.plan, self.light.plan)
-        startup = self.robust.settings.startup_iterations * self.robust.period
         fresh = any(plan is not judged for plan, judged in zip(plans, self._judged))
-        if fresh and t - self._start >= startup - 0.5 * self.robust.period:
+        if fresh and started:
             self._judged = plans
             self._judge(t)
         return command

@@ -598,6 +598,13 @@ class MPCController:
         n = self.biped.n_links
         return self.plan.xs[1:, :n] - self._turns[:n]
 
+    def observe(self, t: float, x: np.ndarray) -> None:
+        """Take the measurement x at time t without planning or commanding (a shadow MPC's
+        step where it leaves the period's computation to the MPC in command): only the
+        estimator, when there is one, sees it."""
+        if self.estimator is not None:
+            self._estimate(x + self._turns)
+
     def follow(self, leader: MPCController) -> None:
         """Take the actuators' state from the MPC whose commands the robot received.
 
