@@ -7,8 +7,10 @@ Measures, in one process, on the built-in RABBIT (compiled K_B), from the
   thesis's Algorithm 1, with K_D on the Python constrained DDP (its default)
   and again with ``ddp_solver="compiled"`` (K_D on the compiled iLQR, the cone
   as barriers), labelled "switching (compiled K_D)"; ``"balancing"``, K_B
-  alone), instant latency, and ``"mpc"`` again with ``latency="measured"``
-  (each command applied after its own compute time): the outcome and the
+  alone; ``"mpc-graded"``, the self-graded MPC, whose light level plans
+  beside the robust one until it takes over), instant latency, and ``"mpc"``
+  again with ``latency="measured"`` (each command applied after its own
+  compute time): the outcome and the
   compute time of a control step (median, p99, p99.9, max); for mpc the
   planner's replans, each ``MPCSettings.iterations`` iLQR iterations (a replan
   at each of the first ``MPCSettings.startup_iterations`` = 10 control periods,
@@ -67,6 +69,7 @@ COMPILED_KD = "switching (compiled K_D)"
 RUNS = (
     ("mpc", "mpc", 0.0, {}),
     ("mpc", "mpc", "measured", {}),
+    ("mpc-graded", "mpc-graded", 0.0, {}),
     ("switching", "switching", 0.0, {}),
     (COMPILED_KD, "switching", 0.0, {"ddp_solver": "compiled"}),
     ("balancing", "balancing", 0.0, {}),
@@ -297,7 +300,7 @@ def run_controller(
     label : str
         The run's name in the tables (the controller, or e.g. "switching (compiled K_D)").
     controller : str
-        ``"mpc"``, ``"switching"`` or ``"balancing"``.
+        ``"mpc"``, ``"mpc-graded"``, ``"switching"`` or ``"balancing"``.
     latency : float or "measured"
         As :func:`gaitstop.simulate` takes it.
     settings : dict

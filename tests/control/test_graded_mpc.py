@@ -190,3 +190,28 @@ def test_after_the_startup_no_period_computes_both_levels_replans(rabbit, levels
     period = round(robust.settings.replan_period / 1e-3)
     shadow = [k for k, (_, s) in enumerate(after) if s]
     assert len(shadow) >= len(after) // (period + 1) and max(np.diff(shadow)) <= period + 1
+
+
+def test_the_robust_level_is_kept_a_horizon_after_its_plan_last_showed_a_fall(
+    rabbit, levels, monkeypatch
+):
+    robust, light = levels
+    graded = SelfGradedMPC(robust, light)
+    x0 = post_impact_state(rabbit, 0.5, 0)
+    both_fall = (_falling(rabbit, 4), _falling(rabbit, 20))  # a fall, but no light escape
+    monkeypatch.setattr(robust, "planned_configurations", lambda: both_fall[0])
+    monkeypatch.setattr(light, "planned_configurations", lambda: both_fall[1])
+    graded.reset(x0, np.zeros(2))
+    horizon = round(graded.horizon / 1e-3)
+    for k in range(40):
+        graded.command(k * 1e-3, x0)
+    upright = np.tile(rabbit.equilibrium[: rabbit.n_links], (30, 1))
+    monkeypatch.setattr(robust, "planned_configurations", lambda: upright)
+    for k in range(40, 40 + horizon + 5):
+        graded.command(k * 1e-3, x0)
+    assert graded.level == ROBUST
+    assert graded.decision_time == pytest.approx((39 + horizon) * 1e-3, abs=3.5e-3)
+    shadowed = light.plan
+    for k in range(45 + horizon, 50 + horizon):
+        graded.command(k * 1e-3, x0)
+    assert light.plan is shadowed  # the shadow has stopped planning

@@ -164,7 +164,10 @@ class SelfGradedMPC(_TwoLevels):
     robust level, after it in the periods between the robust level's replans
     (a period where the robust level replans, the shadow only observes:
     :meth:`~gaitstop.control.mpc.MPCController.observe`), so no period after
-    the startup computes two replans.
+    the startup computes two replans. The robust level is kept for good, and
+    the shadow stops, once a whole planning horizon (0.72 s on RABBIT) has
+    passed since a robust plan last showed a fall: the run has lived through
+    the span a plan can see with none in sight.
 
     Measured on RABBIT's 62 oracle-recoverable sweep states
     (``scripts/results/margins_rabbit.md``): see the file for the basin rate
@@ -184,11 +187,17 @@ class SelfGradedMPC(_TwoLevels):
     active : MPCController
     switch_time : float or None
         When the light level took command in this run (None: it did not).
+    decision_time : float or None
+        When the robust level was kept for the rest of the run (None: not yet, or the
+        light level took command).
+    horizon : float
+        The robust planner's horizon, s.
     """
 
     def __init__(self, robust: MPCController, light: MPCController):
         super().__init__(robust, light)
         self.falls = KinematicFalls(robust.biped)
+        self.horizon = float(np.sum(robust.settings.intervals))
         self.reset(robust.biped.equilibrium, robust.biped.equilibrium_input)
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
@@ -197,7 +206,9 @@ class SelfGradedMPC(_TwoLevels):
         self.light.reset(x0, torque0)
         self.active, self.level = self.robust, ROBUST
         self.switch_time: float | None = None
+        self.decision_time: float | None = None
         self._start: float | None = None
+        self._last_fall = 0.0
         self._judged: tuple = (None, None)
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
@@ -205,9 +216,11 @@ class SelfGradedMPC(_TwoLevels):
         if self.level == LIGHT:
             return self.light.command(t, x)
         if self._start is None:
-            self._start = t
+            self._start = self._last_fall = t
         last = self.robust.plan
         command = self.robust.command(t, x)
+        if self.decision_time is not None:
+            return command
         startup = self.robust.settings.startup_iterations * self.robust.period
         started = t - self._start >= startup - 0.5 * self.robust.period
         if started and self.robust.plan is not last:
@@ -220,12 +233,17 @@ class SelfGradedMPC(_TwoLevels):
         if fresh and started:
             self._judged = plans
             self._judge(t)
+        if self.level == ROBUST and t - self._last_fall >= self.horizon:
+            self.decision_time = t  # a horizon without a fall in the robust plan
         return command
 
     def _judge(self, t: float) -> None:
         """Hand command to the light level if the robust plan shows a fall and its plan not."""
         robust_fall = self.falls.first_fall(self.robust.planned_configurations())
-        if robust_fall is None or self.light.plan is None:
+        if robust_fall is None:
+            return
+        self._last_fall = t
+        if self.light.plan is None:
             return
         if self.falls.first_fall(self.light.planned_configurations()) is not None:
             return
