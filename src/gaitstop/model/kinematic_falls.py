@@ -12,7 +12,7 @@ import numpy as np
 
 from gaitstop.model.ground_clearance import link_outline
 from gaitstop.model.joint_limits import joint_ranges, limit_violation
-from gaitstop.model.standing_model import StandingModel, state_error
+from gaitstop.model.standing_model import StandingModel
 
 TOPPLED, GROUND_STRIKE, JOINT_LIMIT = "toppled", "ground strike", "joint limit"
 LIMIT_TOLERANCE = 1e-9
@@ -34,6 +34,11 @@ class KinematicFalls:
         self.x_star = biped.equilibrium
         self.n = biped.n_links
 
+    def _toppled(self, angle):
+        """Whether link 0's angle(s) lie more than 90 degrees from upright, whatever the turn."""
+        offset = np.asarray(angle) - self.x_star[0]
+        return np.abs((offset + np.pi) % (2.0 * np.pi) - np.pi) > 0.5 * np.pi
+
     def fall(self, q: np.ndarray) -> tuple[str, str] | None:
         """The fall configuration q shows, or None.
 
@@ -49,7 +54,7 @@ class KinematicFalls:
             in that order) and what shows it, e.g. ``"knee 0.004 m below the ground"``.
         """
         q = np.asarray(q, dtype=float)
-        if abs(state_error(np.r_[q, np.zeros(self.n)], self.x_star)[0]) > 0.5 * np.pi:
+        if self._toppled(q[0]):
             return TOPPLED, "link 0 more than 90 degrees from upright"
         lowest, part = self.outline.lowest(q)
         if lowest < 0.0:
@@ -66,8 +71,7 @@ class KinematicFalls:
         """The first of (K, n) configurations that shows a fall: (its index, cause, what), or
         None."""
         q = np.asarray(configurations, dtype=float).reshape(-1, self.n)
-        offset = q[:, 0] - self.x_star[0]
-        toppled = np.abs((offset + np.pi) % (2.0 * np.pi) - np.pi) > 0.5 * np.pi
+        toppled = self._toppled(q[:, 0])
         struck = np.min(self.outline.heights(q), axis=-1, initial=np.inf) < 0.0
         beyond = np.zeros(q.shape[0], dtype=bool)
         for joint in self.ranges:
