@@ -21,9 +21,9 @@ shows a fall that the light level's plan, computed beside it, avoids), on
 10 s simulated per run or until convergence. Writes ``margins_rabbit.md`` and
 ``.csv``.
 
-Usage: python scripts/margin_study.py [--workers 2] [--limit N] [--rerun CONTROLLER] (N basin
-states spread over the levels; ``--rerun`` runs only the variants of one controller and
-keeps the committed table's rows of the others)
+Usage: python scripts/margin_study.py [--workers 2] [--limit N] [--rerun TEXT] (N basin
+states spread over the levels; ``--rerun`` runs only the variants whose name contains TEXT
+and keeps the committed table's rows of the others)
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ import numpy as np
 from gaitstop.contact.admissible_set import initial_feasibility
 from gaitstop.control.margins import uncertainty_margins
 from gaitstop.control.mpc import MPCSettings
+from gaitstop.control.mpc_problem import PlannerWeights
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
@@ -63,8 +64,14 @@ VARIANTS = {
     ),
     "graded: mpc-oracle": ("mpc-oracle", {}),
     "graded on line: mpc-graded": ("mpc-graded", {}),
+    "mpc, cone barrier ρ 1000": ("mpc", {"weights": PlannerWeights(barrier=1000.0)}),
+    "graded on line, cone barrier ρ 1000": (
+        "mpc-graded",
+        {"weights": PlannerWeights(barrier=1000.0)},
+    ),
 }
-"""Each variant's controller and settings (its mass / μ uncertainty in its name)."""
+"""Each variant's controller and settings (its mass / μ uncertainty in its name; the last two
+with the cone rows' barrier ρ ten times the default's 100, RABBIT's own weights otherwise)."""
 PERTURBED = ("mu-0.25", "mass-10", "mass+10")
 
 
@@ -193,15 +200,15 @@ def main() -> None:
     parser.add_argument(
         "--rerun",
         default=None,
-        help="rerun only the variants of this controller (e.g. mpc-graded), keeping the "
-        "committed table's rows of the others",
+        help="rerun only the variants whose name contains this text (e.g. 'barrier'), "
+        "keeping the committed table's rows of the others",
     )
     arguments = parser.parse_args()
     table = read_table(RESULTS / f"sweep_{ROBOT}.csv")
     basin = evenly_spaced(oracle_states(table), arguments.limit)
-    chosen = [v for v, (name, _) in VARIANTS.items() if arguments.rerun in (None, name)]
+    chosen = [v for v in VARIANTS if arguments.rerun is None or arguments.rerun in v]
     if not chosen:
-        parser.error(f"no variant runs {arguments.rerun!r}")
+        parser.error(f"no variant's name contains {arguments.rerun!r}")
     kept = [] if arguments.rerun is None else committed_rows(set(VARIANTS) - set(chosen))
     cases = [
         (variant, state, name)
