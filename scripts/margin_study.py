@@ -45,9 +45,9 @@ from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
 from gaitstop.studies.results import results_directory, write_keeping_discussion
-from gaitstop.sweep import ORACLE, evenly_spaced, nominal_start, read_table
+from gaitstop.sweep import evenly_spaced, read_table
 from gaitstop.sweep.cases import PERTURBATIONS
-from gaitstop.sweep.stages import LEVELS, ROBUST_LEVELS, oracle_recoverable
+from gaitstop.sweep.stages import LEVELS, ROBUST_LEVELS, oracle_plan_states, oracle_recoverable
 from gaitstop.sweep.states import post_impact_state
 
 RESULTS = results_directory(__file__)
@@ -73,15 +73,6 @@ VARIANTS = {
 """Each variant's controller and settings (its mass / μ uncertainty in its name; the last two
 with the cone rows' barrier ρ ten times the default's 100, RABBIT's own weights otherwise)."""
 PERTURBED = ("mu-0.25", "mass-10", "mass+10")
-
-
-def oracle_states(rows: list[dict]) -> list[tuple[float, int]]:
-    """Every nominal state of the sweep's table the oracle found a plan for, sorted."""
-    return sorted(
-        (float(r["level"]), int(r["index"]))
-        for r in rows
-        if r["controller"] == ORACLE and nominal_start(r) and r["outcome"] == "recoverable"
-    )
 
 
 def robust_states(rows: list[dict], basin: list[tuple[float, int]]) -> list[tuple[float, int]]:
@@ -205,7 +196,7 @@ def main() -> None:
     )
     arguments = parser.parse_args()
     table = read_table(RESULTS / f"sweep_{ROBOT}.csv")
-    basin = evenly_spaced(oracle_states(table), arguments.limit)
+    basin = evenly_spaced(oracle_plan_states(table), arguments.limit)
     chosen = [v for v in VARIANTS if arguments.rerun is None or arguments.rerun in v]
     if not chosen:
         parser.error(f"no variant's name contains {arguments.rerun!r}")

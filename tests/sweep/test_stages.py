@@ -11,6 +11,7 @@ from gaitstop.sweep.stages import (
     STAGES,
     SweepProtocol,
     finished_rows,
+    oracle_plan_states,
     run_stages,
     stage_cases,
     wall_lines,
@@ -203,3 +204,23 @@ def test_the_mujoco_table_counts_only_the_pinned_successes():
     rows = [row(0, "pinned", True), row(0, "mujoco", False), row(1, "pinned", False)]
     rows.append(row(1, "mujoco", True))
     assert [r["index"] for r in pinned_successes_on_mujoco(rows)] == ["0"]
+
+
+def test_the_basin_is_every_nominal_state_the_oracle_found_a_plan_for():
+    rows = []
+    for level, index in [(0.25, 1), (0.25, 0), (1.0, 2), (0.5, 3)]:
+        planned = (level, index) in RECOVERABLE
+        for family, perturbation in (("box", "nominal"), ("slice", "nominal"), ("box", "mass-5")):
+            rows.append(
+                {
+                    "controller": ORACLE,
+                    "level": str(level),
+                    "index": str(index),
+                    "family": family,
+                    "perturbation": perturbation,
+                    "initial_torque": "zero",
+                    "success": str(planned),
+                }
+            )
+        rows.append({**rows[-3], "controller": "mpc", "success": "True"})
+    assert oracle_plan_states(rows) == [(0.25, 1), (1.0, 2)]

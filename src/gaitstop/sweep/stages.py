@@ -32,7 +32,7 @@ from pathlib import Path
 
 from gaitstop.errors import SettingError
 from gaitstop.numbers import check_field_types
-from gaitstop.sweep.cases import PERTURBATIONS, SweepCase
+from gaitstop.sweep.cases import PERTURBATIONS, SweepCase, nominal_start
 from gaitstop.sweep.runner import ORACLE, read_table, run_sweep, sweep_cases
 from gaitstop.sweep.states import SLICE_SIDE
 
@@ -103,6 +103,16 @@ def oracle_recoverable(rows: list[dict], level: float, count: int) -> list[int]:
         if row["controller"] == ORACLE and float(row["level"]) == level and row["success"] == "True"
     ]
     return sorted(indices)[:count]
+
+
+def oracle_plan_states(rows: list[dict]) -> list[tuple[float, int]]:
+    """Every nominal (level, index) of a sweep table the oracle found a plan for, sorted: the
+    basin's denominator."""
+    return sorted(
+        (float(row["level"]), int(row["index"]))
+        for row in rows
+        if row["controller"] == ORACLE and nominal_start(row) and row["success"] == "True"
+    )
 
 
 def stage_cases(protocol: SweepProtocol, stage: str, rows: list[dict]) -> list[SweepCase]:
