@@ -258,3 +258,27 @@ def test_a_start_plan_replaces_the_straight_line_and_leads_the_recovery(rabbit):
     assert result.success, result.summary()
     with pytest.raises(SettingError, match="start_plan"):
         gaitstop.stabilize(rabbit, x0, controller="switching", start_plan=plan)
+
+
+def test_a_refined_plan_costs_no_more_and_leaves_the_run_as_it_was(rabbit):
+    mpc = gaitstop.make_controller(rabbit, "mpc")
+    with pytest.raises(SettingError, match="plan"):
+        mpc.refined_plan(5)
+    gaitstop.simulate(rabbit, mpc, post_impact_state(rabbit, 1.0, 5), duration=0.02)
+    plan, regularisation = mpc.plan, mpc.schedule.value
+    kept = (plan.xs.copy(), plan.us.copy())
+    with pytest.raises(SettingError, match="iterations"):
+        mpc.refined_plan(0)
+    xs, us = mpc.refined_plan(30)
+    assert mpc.plan is plan and mpc.schedule.value == regularisation
+    np.testing.assert_array_equal(plan.xs, kept[0])
+    np.testing.assert_array_equal(plan.us, kept[1])
+    assert xs.shape == plan.xs.shape and us.shape == plan.us.shape
+    np.testing.assert_array_equal(xs[0], plan.xs[0])
+
+    def cost(states, commands):  # the problem's cost of a plan, its own nominal
+        return mpc.solver.iterate(
+            plan.xs[0], states, commands, None, 1e-6, mpc.parameters, multiple_shooting=True
+        ).cost
+
+    assert cost(xs, us) <= cost(plan.xs, plan.us) * (1 + 1e-12)

@@ -519,14 +519,20 @@ class MPCController:
             self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mpc-planner")
         return self._executor
 
-    def _improve(self, z: np.ndarray, reference: tuple, parameters: np.ndarray) -> tuple:
-        """``(xs, us, gains, cost)`` after the settings' iterations from ``reference``.
+    def _improve(
+        self,
+        z: np.ndarray,
+        reference: tuple,
+        parameters: np.ndarray,
+        iterations: int | None = None,
+    ) -> tuple:
+        """``(xs, us, gains, cost)`` after ``iterations`` (the settings') from ``reference``.
 
         A plan that is not finite falls back to the reference (cost ∞).
         """
         xs, us, gains = reference
         cost = np.nan
-        for _ in range(self.settings.iterations):
+        for _ in range(iterations or self.settings.iterations):
             result = self.solver.iterate(
                 z, xs, us, gains, self.schedule.value, parameters, multiple_shooting=True
             )
@@ -589,6 +595,36 @@ class MPCController:
             self._applied = 0.5 * (self.torque + advanced)
         self.torque = advanced
         return filtered.command
+
+    def refined_plan(self, iterations: int) -> tuple[np.ndarray, np.ndarray]:
+        """The current plan improved by ``iterations`` more iterations from its first node.
+
+        A diagnostic of the real-time iteration: how far the plan a run uses is
+        from the optimum of its own problem. The controller's plan and
+        regularisation are left as they were.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(xs, us)``: (N + 1, 2n + m) states with actual torques, in the
+            controller's unwrapped angles, and (N, m) commands.
+
+        Raises
+        ------
+        SettingError
+            Before the run's first plan, or ``iterations`` not a whole number ≥ 1.
+        """
+        if self.plan is None:
+            raise SettingError("plan", None, "refine after the run's first plan")
+        if not (isinstance(iterations, (int, np.integer)) and iterations >= 1):
+            raise SettingError("iterations", iterations, "a whole number >= 1")
+        plan, schedule = self.plan, self.schedule
+        self.schedule = copy.copy(schedule)
+        parameters = self._node_parameters(plan.multipliers)
+        reference = (plan.xs.copy(), plan.us.copy(), plan.gains.copy())
+        xs, us, _, _ = self._improve(plan.xs[0], reference, parameters, iterations)
+        self.schedule = schedule
+        return xs, us
 
     def planned_configurations(self) -> np.ndarray:
         """(N, n) the plan's configurations at nodes 1..N, as the plants report angles (no

@@ -258,6 +258,14 @@ EXPERIMENTS = (
         needs=("sweep_rabbit",),
     ),
     Experiment(
+        "The MPC's plan against its own cone: as used, converged, and the GRF the run keeps",
+        "plan_consistency_study.py",
+        ("--workers", "2"),
+        "plan_consistency_rabbit.md",
+        ("--workers", "1", "--limit", "1"),
+        needs=("sweep_rabbit",),
+    ),
+    Experiment(
         "RABBIT's stop table: build, size, lookup time, the stops it answers",
         "stop_table_study.py",
         ("--workers", "2", "--points", "20", "--commands", "10", "--speeds", "0.4", "0.6", "0.8"),
