@@ -19,7 +19,9 @@ two recovery libraries, :mod:`gaitstop.oracle.library`):
   the plan away from the recoveries there are.
 
 Each MPC keeps its own compiled planner and filter (both built at
-construction, so no run waits for a compile). Measured on RABBIT's 62
+construction, so no run waits for a compile). :class:`GradedMPC` takes the
+level from a source at reset; :class:`SelfGradedMPC` decides it on line from
+the two levels' own plans, with no source to ask. Measured on RABBIT's 62
 oracle-recoverable sweep states with the oracle as the source
 (``margins_rabbit.md``): 59 recovered against the robust MPC's 50 and the
 same 59 as the light MPC alone, 21 of 24 kept on μ 0.25 against the light
