@@ -44,7 +44,7 @@ from gaitstop.control.mpc_problem import PlannerWeights
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
-from gaitstop.studies.results import results_directory, write_keeping_discussion
+from gaitstop.studies.results import results_directory, write_keeping_discussion, write_rows
 from gaitstop.sweep import evenly_spaced, read_table
 from gaitstop.sweep.cases import PERTURBATIONS
 from gaitstop.sweep.stages import LEVELS, ROBUST_LEVELS, oracle_plan_states, oracle_recoverable
@@ -218,10 +218,7 @@ def main() -> None:
     wall = time.perf_counter() - started
     order = list(VARIANTS)
     rows = sorted(kept + rows, key=lambda row: order.index(row["variant"]))
-    with open(RESULTS / f"margins_{ROBOT}.csv", "w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_rows(RESULTS / f"margins_{ROBOT}.csv", rows)
     command = f"python scripts/margin_study.py --workers {arguments.workers}"
     command += f" --limit {arguments.limit}" if arguments.limit else ""
     command += f" --rerun {arguments.rerun}" if arguments.rerun else ""

@@ -26,7 +26,6 @@ Usage: python scripts/plan_consistency_study.py [--workers 2] [--limit N]
 from __future__ import annotations
 
 import argparse
-import csv
 import functools
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -38,7 +37,7 @@ from gaitstop.control.mpc_problem import PlannerWeights
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
-from gaitstop.studies.results import results_directory, write_keeping_discussion
+from gaitstop.studies.results import results_directory, write_keeping_discussion, write_rows
 from gaitstop.sweep import evenly_spaced, read_table
 from gaitstop.sweep.stages import oracle_plan_states
 from gaitstop.sweep.states import post_impact_state
@@ -140,10 +139,7 @@ def main() -> None:
     with ProcessPoolExecutor(arguments.workers) as pool:
         rows = list(pool.map(run_case, cases, chunksize=4))
     wall = time.perf_counter() - started
-    with open(RESULTS / f"plan_consistency_{ROBOT}.csv", "w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_rows(RESULTS / f"plan_consistency_{ROBOT}.csv", rows)
     command = f"python scripts/plan_consistency_study.py --workers {arguments.workers}"
     command += f" --limit {arguments.limit}" if arguments.limit else ""
     path = write_keeping_discussion(

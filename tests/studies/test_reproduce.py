@@ -8,7 +8,7 @@ import pytest
 
 from gaitstop.errors import SettingError
 from gaitstop.studies.reproduce import EXPERIMENTS, SCRIPTS, experiment_names, reproduce
-from gaitstop.studies.results import RESULTS_VARIABLE, results_directory
+from gaitstop.studies.results import RESULTS_VARIABLE, results_directory, write_rows
 
 COMMITTED = SCRIPTS / "results"
 COMMAND = re.compile(r"`python scripts/(\S+\.py)((?: [^`]+)?)`")
@@ -80,6 +80,19 @@ def test_results_go_where_the_variable_says(tmp_path, monkeypatch):
     assert (tmp_path / "elsewhere").is_dir()
     monkeypatch.delenv(RESULTS_VARIABLE)
     assert results_directory(SCRIPTS / "lemma4_psi.py") == COMMITTED
+
+
+def test_a_studys_rows_are_written_as_a_table_read_back_as_written(tmp_path):
+    import csv
+
+    rows = [
+        {"state": "0.25/1", "success": True, "wall_s": 1.5},
+        {"state": "2/0", "success": False, "wall_s": 0.25},
+    ]
+    path = write_rows(tmp_path / "study.csv", rows)
+    with open(path, newline="") as stream:
+        back = list(csv.DictReader(stream))
+    assert back == [{key: str(value) for key, value in row.items()} for row in rows]
 
 
 def test_jobs_below_one_is_a_setting_error(tmp_path):

@@ -7,6 +7,7 @@ results), unless ``$GAITSTOP_RESULTS`` names another directory;
 
 from __future__ import annotations
 
+import csv
 import os
 from pathlib import Path
 
@@ -55,4 +56,13 @@ def write_keeping_discussion(path: Path, report: str) -> Path:
     if path.exists() and DISCUSSION in path.read_text():
         discussion = path.read_text().split(DISCUSSION, 1)[1]
     path.write_text(report.rstrip("\n") + "\n\n" + DISCUSSION + discussion.rstrip("\n") + "\n")
+    return path
+
+
+def write_rows(path: Path, rows: list[dict]) -> Path:
+    """A study's rows as a CSV table (the first row's keys its columns), and its path."""
+    with open(path, "w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
     return path
