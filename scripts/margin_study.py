@@ -21,9 +21,9 @@ shows a fall that the light level's plan, computed beside it, avoids), on
 10 s simulated per run or until convergence. Writes ``margins_rabbit.md`` and
 ``.csv``.
 
-Usage: python scripts/margin_study.py [--workers 2] [--limit N] [--rerun TEXT] (N basin
-states spread over the levels; ``--rerun`` runs only the variants whose name contains TEXT
-and keeps the committed table's rows of the others)
+Usage: python scripts/margin_study.py [--workers 2] [--limit N] [--rerun TEXT ...] (N basin
+states spread over the levels; ``--rerun`` runs only the variants whose name contains one
+of the TEXTs and keeps the committed table's rows of the others)
 """
 
 from __future__ import annotations
@@ -64,14 +64,18 @@ VARIANTS = {
     ),
     "graded: mpc-oracle": ("mpc-oracle", {}),
     "graded on line: mpc-graded": ("mpc-graded", {}),
-    "mpc, cone barrier ρ 1000": ("mpc", {"weights": PlannerWeights(barrier=1000.0)}),
-    "graded on line, cone barrier ρ 1000": (
+    "mpc, cone barrier ρ 100 (the earlier default)": (
+        "mpc",
+        {"weights": PlannerWeights(barrier=100.0)},
+    ),
+    "graded on line, cone barrier ρ 100": (
         "mpc-graded",
-        {"weights": PlannerWeights(barrier=1000.0)},
+        {"weights": PlannerWeights(barrier=100.0)},
     ),
 }
 """Each variant's controller and settings (its mass / μ uncertainty in its name; the last two
-with the cone rows' barrier ρ ten times the default's 100, RABBIT's own weights otherwise)."""
+with the cone rows' barrier ρ at the earlier default 100, a tenth of today's, RABBIT's own
+weights otherwise)."""
 PERTURBED = ("mu-0.25", "mass-10", "mass+10")
 
 
@@ -190,14 +194,17 @@ def main() -> None:
     parser.add_argument("--limit", type=int, default=None)
     parser.add_argument(
         "--rerun",
+        nargs="+",
         default=None,
-        help="rerun only the variants whose name contains this text (e.g. 'barrier'), "
-        "keeping the committed table's rows of the others",
+        help="rerun only the variants whose name contains one of these texts (e.g. "
+        "'barrier'), keeping the committed table's rows of the others",
     )
     arguments = parser.parse_args()
     table = read_table(RESULTS / f"sweep_{ROBOT}.csv")
     basin = evenly_spaced(oracle_plan_states(table), arguments.limit)
-    chosen = [v for v in VARIANTS if arguments.rerun is None or arguments.rerun in v]
+    chosen = [
+        v for v in VARIANTS if arguments.rerun is None or any(t in v for t in arguments.rerun)
+    ]
     if not chosen:
         parser.error(f"no variant's name contains {arguments.rerun!r}")
     kept = [] if arguments.rerun is None else committed_rows(set(VARIANTS) - set(chosen))
@@ -221,7 +228,7 @@ def main() -> None:
     write_rows(RESULTS / f"margins_{ROBOT}.csv", rows)
     command = f"python scripts/margin_study.py --workers {arguments.workers}"
     command += f" --limit {arguments.limit}" if arguments.limit else ""
-    command += f" --rerun {arguments.rerun}" if arguments.rerun else ""
+    command += " --rerun " + " ".join(f"'{t}'" for t in arguments.rerun) if arguments.rerun else ""
     path = write_keeping_discussion(
         RESULTS / f"margins_{ROBOT}.md", report(rows, command, wall, len(basin), len(cases))
     )

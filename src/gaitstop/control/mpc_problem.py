@@ -66,7 +66,17 @@ class PlannerWeights:
         On ``(u − u*) / u_s``, dimensionless; u_s the torque scale (the limit, or m g ℓ
         when that is smaller: ``StandingModel.torque_scale``).
     barrier : float
-        ρ, on the relaxed log barriers of the cone and torque rows.
+        ρ, on the relaxed log barriers of the cone and torque rows. 1000: at
+        the earlier 100 the plan's own optimum crossed the cone (33 of
+        RABBIT's 62 oracle-recoverable states had a plan more than 5 % of the
+        weight outside the true cone in its first 0.1 s, converged or not;
+        ``scripts/results/plan_consistency_rabbit.md``), so the filter, not
+        the plan, kept the cone and the run followed a route the plan never
+        priced. At 1000: 18 of 62 such plans; the MPC recovers 54 of the 62
+        against 50, keeping every one on μ 0.25 and at ±10 % mass
+        (``margins_rabbit.md``; 53 at 300 and at 3000), 23 of chain4's 100
+        seeded post-impact states against 6, and the acrobot's 21
+        oracle-recoverable states as before.
     relaxation : float
         δ of the barriers: below this (a fraction of the weight for cone rows,
         of the limit for torque rows) the barrier turns quadratic.
@@ -101,7 +111,7 @@ class PlannerWeights:
     angle: float = 400.0
     velocity: float = 4.0
     command: float = 1.0
-    barrier: float = 100.0
+    barrier: float = 1000.0
     relaxation: float = 0.05
     terminal_command: float = 1.0
     terminal_barriers: bool = False
