@@ -17,7 +17,8 @@ RABBIT sweep's oracle found a plan for (zero initial torque, pinned foot):
 - the GRF the run actually kept over those :data:`SPAN` s (the filter's
   doing), the same rows;
 
-for the default cone barrier (ρ 100) and one ten times stiffer. Writes
+for the default cone barrier (ρ 1000) and the earlier default, ten times
+softer (ρ 100). Writes
 ``plan_consistency_rabbit.md`` and ``.csv``.
 
 Usage: python scripts/plan_consistency_study.py [--workers 2] [--limit N]
@@ -48,7 +49,7 @@ SPAN = 0.02
 AHEAD = 0.1
 REFINE = 100
 BARRIERS = (100.0, 1000.0)
-"""ρ of the cone rows' barriers: the default, and ten times it."""
+"""ρ of the cone rows' barriers: the earlier default, and today's (ten times it)."""
 LEAVES = 0.05
 """A plan 'leaves the cone' where a row is below −this (per unit weight: 5 % of m g)."""
 
