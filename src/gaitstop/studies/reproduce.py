@@ -266,6 +266,13 @@ EXPERIMENTS = (
         needs=("sweep_rabbit",),
     ),
     Experiment(
+        "The cone barrier's stiffness against the basin: chain4 and the acrobot",
+        "barrier_study.py",
+        ("--workers", "2"),
+        "barrier_study.md",
+        ("--workers", "1", "--limit", "1"),
+    ),
+    Experiment(
         "RABBIT's stop table: build, size, lookup time, the stops it answers",
         "stop_table_study.py",
         ("--workers", "2", "--points", "20", "--commands", "10", "--speeds", "0.4", "0.6", "0.8"),

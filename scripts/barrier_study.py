@@ -1,0 +1,114 @@
+"""The cone barrier's stiffness against the basin, on robots beside RABBIT.
+
+The MPC's plan keeps the cone and the torque limits through relaxed log
+barriers of weight ρ (``PlannerWeights.barrier``; per unit weight, the same
+rule for every robot). RABBIT's study of it is ``margins_rabbit.md`` and
+``plan_consistency_rabbit.md``; this runs the MPC with each ρ of
+:data:`BARRIERS` from the seeded post-impact states of the sweeps
+(``gaitstop.sweep.states``, :data:`STATES` per velocity level, zero initial
+torque, pinned foot, up to 30 s) of each robot in :data:`ROBOTS`, and counts
+the recoveries and the falls by cause. Writes ``barrier_study.md`` and
+``.csv``.
+
+Usage: python scripts/barrier_study.py [--workers 2] [--limit N] (N states per robot, spread
+over the levels)
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+
+import numpy as np
+
+from gaitstop.contact.admissible_set import initial_feasibility
+from gaitstop.control.mpc import MPCSettings
+from gaitstop.model.loader import load_biped
+from gaitstop.recovery.factory import make_controller
+from gaitstop.sim.simulate import simulate
+from gaitstop.studies.results import results_directory, write_keeping_discussion, write_rows
+from gaitstop.sweep import evenly_spaced
+from gaitstop.sweep.stages import LEVELS
+from gaitstop.sweep.states import post_impact_state
+
+RESULTS = results_directory(__file__)
+ROBOTS = ("chain4", "acrobot")
+BARRIERS = (100.0, 1000.0)
+"""ρ of the cone and torque rows' barriers: the earlier default and today's."""
+STATES = 20
+DURATION = 30.0
+
+
+@functools.cache
+def _controller(robot: str, barrier: float):
+    """The robot and its MPC with this barrier (the robot's own other weights), per worker."""
+    biped = load_biped(robot)
+    weights = replace(MPCSettings.for_robot(biped).weights, barrier=barrier)
+    return biped, make_controller(biped, "mpc", weights=weights)
+
+
+def run_case(case: tuple[str, float, tuple[float, int]]) -> dict:
+    """One robot, barrier and state: the run's outcome."""
+    robot, barrier, state = case
+    biped, controller = _controller(robot, barrier)
+    x0, torque0 = post_impact_state(biped, *state), np.zeros(biped.n_inputs)
+    row = {"robot": robot, "barrier": barrier, "level": state[0], "index": state[1]}
+    if initial_feasibility(biped, x0, torque0) != "feasible":
+        return {**row, "success": False, "outcome": "infeasible at t = 0"}
+    result = simulate(
+        biped, controller, x0, duration=DURATION, initial_torque=torque0, stop_on_convergence=True
+    )
+    outcome = "ok" if result.success else (result.fall_cause or result.outcome)
+    return {**row, "success": bool(result.success), "outcome": outcome}
+
+
+def report(rows: list[dict], command: str, wall: float) -> str:
+    """Markdown: per robot and barrier, the recoveries and the falls by cause."""
+    lines = [
+        "# The cone barrier's stiffness against the basin: chain4 and the acrobot",
+        "",
+        f"Command: `{command}` ({len(rows)} runs in {wall:.0f} s of wall time on this shared "
+        "2-core machine). See the script's docstring for the protocol.",
+        "",
+        "| robot | cone barrier ρ | feasible states | recovered | falls by cause |",
+        "|---|---|---|---|---|",
+    ]
+    for robot in ROBOTS:
+        for barrier in BARRIERS:
+            mine = [r for r in rows if r["robot"] == robot and r["barrier"] == barrier]
+            feasible = [r for r in mine if r["outcome"] != "infeasible at t = 0"]
+            if not mine:
+                continue
+            won = sum(r["success"] for r in feasible)
+            causes = Counter(r["outcome"] for r in feasible if not r["success"])
+            falls = ", ".join(f"{k} {v}" for k, v in causes.most_common()) or "none"
+            lines.append(f"| {robot} | {barrier:g} | {len(feasible)} | {won} | {falls} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--limit", type=int, default=None)
+    arguments = parser.parse_args()
+    states = evenly_spaced(
+        [(level, index) for level in LEVELS for index in range(STATES)], arguments.limit
+    )
+    cases = [(r, b, s) for r in ROBOTS for b in BARRIERS for s in states]
+    started = time.perf_counter()
+    with ProcessPoolExecutor(arguments.workers) as pool:
+        rows = list(pool.map(run_case, cases, chunksize=2))
+    wall = time.perf_counter() - started
+    write_rows(RESULTS / "barrier_study.csv", rows)
+    command = f"python scripts/barrier_study.py --workers {arguments.workers}"
+    command += f" --limit {arguments.limit}" if arguments.limit else ""
+    path = write_keeping_discussion(RESULTS / "barrier_study.md", report(rows, command, wall))
+    print(f"report: {path}")
+
+
+if __name__ == "__main__":
+    main()
