@@ -23,9 +23,10 @@ construction, so no run waits for a compile). :class:`GradedMPC` takes the
 level from a source at reset; :class:`SelfGradedMPC` decides it on line from
 the two levels' own plans, with no source to ask. Measured on RABBIT's 62
 oracle-recoverable sweep states with the oracle as the source
-(``margins_rabbit.md``): 59 recovered against the robust MPC's 50 and the
-same 59 as the light MPC alone, 21 of 24 kept on μ 0.25 against the light
-MPC's 3 (the 3 lost are light-level runs). The light level is not zero:
+(``margins_rabbit.md``): 60 recovered against the robust MPC's 54 and the
+light MPC's 58, 21 of 24 kept on μ 0.25 against the light MPC's 12 of 23
+(the 3 lost are light-level runs); graded on line, 54 (at the planner's
+earlier, softer cone barrier it lifted 50 to 57). The light level is not zero:
 with no margin at all the filter holds the GRF on the cone's boundary and
 RABBIT's MPC slipped within 10 ms from each of the 7 states tried.
 """
