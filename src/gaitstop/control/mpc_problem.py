@@ -74,9 +74,8 @@ class PlannerWeights:
         the plan, kept the cone and the run followed a route the plan never
         priced. At 1000: 18 of 62 such plans; the MPC recovers 54 of the 62
         against 50, keeping every one on μ 0.25 and at ±10 % mass
-        (``margins_rabbit.md``; 53 at 300 and at 3000), 23 of chain4's 100
-        seeded post-impact states against 6, and the acrobot's 21
-        oracle-recoverable states as before.
+        (``margins_rabbit.md``), and 23 of chain4's 100 seeded post-impact
+        states against 6, the acrobot 21 against 23 (``barrier_study.md``).
     relaxation : float
         δ of the barriers: below this (a fraction of the weight for cone rows,
         of the limit for torque rows) the barrier turns quadratic.
