@@ -134,16 +134,19 @@ def _share(count: int, total: int) -> str:
     return f"{count}/{total} ({100 * count / total:.0f} %)" if total else "-"
 
 
-def report(rows: list[dict], command: str, wall: float, basin: int, ran: int) -> str:
+def report(
+    rows: list[dict], command: str, wall: float, basin: int, ran: int, rerun: str = ""
+) -> str:
     """Markdown: per variant, the basin rate and each perturbation's kept share (``ran``
-    of the rows run by this invocation, in ``wall`` s)."""
+    of the rows run by this invocation, in ``wall`` s; ``rerun`` its ``--rerun`` words)."""
     biped = load_biped(ROBOT)
     lines = [
         "# The MPC's uncertainty margins on RABBIT: basin against robustness",
         "",
-        f"Command: `{command}` ({len(rows)} runs; {ran} of them run by this command, in "
-        f"{wall:.0f} s of wall time on this shared 2-core machine; the others are the "
-        "committed table's). See the script's docstring for the protocol."
+        f"Command: `{command}` ({len(rows)} runs; the last invocation, with `--rerun "
+        f"{rerun}`, ran {ran} of them in {wall:.0f} s of wall time on this shared 2-core "
+        "machine, the others are the committed table's). See the script's docstring for the "
+        "protocol."
         if ran < len(rows)
         else f"Command: `{command}` ({len(rows)} runs in {wall:.0f} s of wall time on this "
         "shared 2-core machine). See the script's docstring for the protocol.",
@@ -228,9 +231,10 @@ def main() -> None:
     write_rows(RESULTS / f"margins_{ROBOT}.csv", rows)
     command = f"python scripts/margin_study.py --workers {arguments.workers}"
     command += f" --limit {arguments.limit}" if arguments.limit else ""
-    command += " --rerun " + " ".join(f"'{t}'" for t in arguments.rerun) if arguments.rerun else ""
+    rerun = " ".join(f"'{t}'" for t in arguments.rerun or ())
     path = write_keeping_discussion(
-        RESULTS / f"margins_{ROBOT}.md", report(rows, command, wall, len(basin), len(cases))
+        RESULTS / f"margins_{ROBOT}.md",
+        report(rows, command, wall, len(basin), len(cases), rerun),
     )
     print(f"report: {path}")
 

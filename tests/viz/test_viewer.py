@@ -73,10 +73,12 @@ def test_the_cone_reaches_f_max_in_the_arrows_scale_and_is_capped_only_when_boun
 def test_the_page_has_a_timeline_of_the_switches_and_a_button_per_camera(tmp_path, models):
     rabbit = models["rabbit"]
     result = gaitstop.stabilize(rabbit, gaitstop.scenario_state("hard", rabbit), duration=0.3)
+    half = np.arange(result.mode.size) >= result.mode.size // 2  # a switch to the filter
+    result.mode = np.where(half, "filter", result.mode)  # (whether the run has one is chaos)
     page = write_animation_html(result, rabbit, tmp_path / "run.html", "front").read_text()
     timeline = json.loads(page.split("var gaitstopTimeline = ")[1].split(";\n")[0])
     colours = json.loads(page.split("var gaitstopColours = ")[1].split(";\n")[0])
-    assert set(timeline["mode"]) <= set(colours) and len(set(timeline["mode"])) >= 2
+    assert set(timeline["mode"]) == {"MPC", "filter"} and set(timeline["mode"]) <= set(colours)
     for preset in CAMERA_PRESETS:
         assert f'id="gaitstop-camera-{preset}"' in page
     assert "F_max = 700 N" in page and "gaitstop-timeline" in page

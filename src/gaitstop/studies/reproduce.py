@@ -61,13 +61,19 @@ class Experiment:
         return self.result.removesuffix(".md")
 
 
-def _sweep(robot: str, states: int, robust_states: int, *quick: str) -> Experiment:
-    """A robot's staged sweep; its quick form runs one state's nominal and oracle stages
-    (``quick``: more arguments of it)."""
+GRADED_SWEEP = ("--controllers", "mpc,balancing,switching,mpc-graded")
+"""The sweep's controllers with the self-graded MPC beside today's MPC."""
+
+
+def _sweep(
+    robot: str, states: int, robust_states: int, *quick: str, more: tuple[str, ...] = ()
+) -> Experiment:
+    """A robot's staged sweep (``more``: arguments beyond its size); its quick form runs one
+    state's nominal and oracle stages (``quick``: more arguments of it)."""
     return Experiment(
         f"Recovery sweep ({robot}, {states} states per level)",
         "sweep_study.py",
-        ("--robot", robot, "--states", str(states), "--robust-states", str(robust_states)),
+        ("--robot", robot, "--states", str(states), "--robust-states", str(robust_states), *more),
         f"sweep_{robot}.md",
         (
             *("--robot", robot, "--states", "1", "--levels", "0.25", "--robust-states", "1"),
@@ -145,7 +151,7 @@ EXPERIMENTS = (
         "terminate.md",
         ("--speeds", "0.4", "--phases", "1", "--workers", "1"),
     ),
-    _sweep("rabbit", 30, 12),
+    _sweep("rabbit", 30, 12, more=GRADED_SWEEP),
     Experiment(
         "The oracle again on the states the sweep's oracle missed",
         "oracle_strength.py",
@@ -176,7 +182,7 @@ EXPERIMENTS = (
         "planner_routes.md",
         ("--per-level", "1", "--repeats", "1"),
     ),
-    _sweep("acrobot", 20, 4),
+    _sweep("acrobot", 20, 4, more=GRADED_SWEEP),
     # without the MPC: its first build at n = 4 alone takes ~2 min (issue 22's cold-build goal)
     _sweep("chain4", 20, 4, "--controllers", "balancing,switching"),
     *(
