@@ -16,11 +16,8 @@ over the levels)
 
 from __future__ import annotations
 
-import argparse
 import functools
-import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 import numpy as np
@@ -30,7 +27,13 @@ from gaitstop.control.mpc import MPCSettings
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
-from gaitstop.studies.results import results_directory, write_keeping_discussion, write_rows
+from gaitstop.studies.results import (
+    results_directory,
+    run_cases,
+    study_parser,
+    write_keeping_discussion,
+    write_rows,
+)
 from gaitstop.sweep import evenly_spaced
 from gaitstop.sweep.stages import LEVELS
 from gaitstop.sweep.states import post_impact_state
@@ -91,18 +94,12 @@ def report(rows: list[dict], command: str, wall: float) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--limit", type=int, default=None)
-    arguments = parser.parse_args()
+    arguments = study_parser(__doc__).parse_args()
     states = evenly_spaced(
         [(level, index) for level in LEVELS for index in range(STATES)], arguments.limit
     )
     cases = [(r, b, s) for r in ROBOTS for b in BARRIERS for s in states]
-    started = time.perf_counter()
-    with ProcessPoolExecutor(arguments.workers) as pool:
-        rows = list(pool.map(run_case, cases, chunksize=2))
-    wall = time.perf_counter() - started
+    rows, wall = run_cases(run_case, cases, arguments.workers, chunksize=2)
     write_rows(RESULTS / "barrier_study.csv", rows)
     command = f"python scripts/barrier_study.py --workers {arguments.workers}"
     command += f" --limit {arguments.limit}" if arguments.limit else ""

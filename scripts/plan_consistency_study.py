@@ -26,10 +26,7 @@ Usage: python scripts/plan_consistency_study.py [--workers 2] [--limit N]
 
 from __future__ import annotations
 
-import argparse
 import functools
-import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -38,7 +35,13 @@ from gaitstop.control.mpc_problem import PlannerWeights
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
-from gaitstop.studies.results import results_directory, write_keeping_discussion, write_rows
+from gaitstop.studies.results import (
+    results_directory,
+    run_cases,
+    study_parser,
+    write_keeping_discussion,
+    write_rows,
+)
 from gaitstop.sweep import evenly_spaced, read_table
 from gaitstop.sweep.stages import oracle_plan_states
 from gaitstop.sweep.states import post_impact_state
@@ -128,18 +131,12 @@ def report(rows: list[dict], command: str, wall: float) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--limit", type=int, default=None)
-    arguments = parser.parse_args()
+    arguments = study_parser(__doc__).parse_args()
     states = evenly_spaced(
         oracle_plan_states(read_table(RESULTS / f"sweep_{ROBOT}.csv")), arguments.limit
     )
     cases = [(barrier, state) for barrier in BARRIERS for state in states]
-    started = time.perf_counter()
-    with ProcessPoolExecutor(arguments.workers) as pool:
-        rows = list(pool.map(run_case, cases, chunksize=4))
-    wall = time.perf_counter() - started
+    rows, wall = run_cases(run_case, cases, arguments.workers, chunksize=4)
     write_rows(RESULTS / f"plan_consistency_{ROBOT}.csv", rows)
     command = f"python scripts/plan_consistency_study.py --workers {arguments.workers}"
     command += f" --limit {arguments.limit}" if arguments.limit else ""

@@ -8,7 +8,13 @@ import pytest
 
 from gaitstop.errors import SettingError
 from gaitstop.studies.reproduce import EXPERIMENTS, SCRIPTS, experiment_names, reproduce
-from gaitstop.studies.results import RESULTS_VARIABLE, results_directory, write_rows
+from gaitstop.studies.results import (
+    RESULTS_VARIABLE,
+    results_directory,
+    run_cases,
+    study_parser,
+    write_rows,
+)
 
 COMMITTED = SCRIPTS / "results"
 COMMAND = re.compile(r"`python scripts/(\S+\.py)((?: [^`]+)?)`")
@@ -125,3 +131,10 @@ def test_reproduce_runs_a_script_into_its_own_directory_and_goes_on_past_a_failu
     assert (tmp_path / "larc.md").read_text() in report
     assert report.index("## A script that is not there") < report.index("## Thesis §3.5: LARC")
     assert (COMMITTED / "larc.md").stat().st_mtime_ns == before
+
+
+def test_a_study_runs_its_cases_in_order_and_takes_the_shared_options():
+    rows, wall = run_cases(abs, [-3, 2, -1, 0, -7], workers=2, chunksize=2)
+    assert rows == [3, 2, 1, 0, 7] and wall >= 0.0
+    arguments = study_parser("A study.\n\nMore.").parse_args(["--limit", "3"])
+    assert (arguments.workers, arguments.limit) == (2, 3)

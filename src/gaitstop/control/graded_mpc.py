@@ -201,6 +201,7 @@ class SelfGradedMPC(_TwoLevels):
         super().__init__(robust, light)
         self.falls = KinematicFalls(robust.biped)
         self.horizon = float(np.sum(robust.settings.intervals))
+        self._startup = (robust.settings.startup_iterations - 0.5) * robust.period
         self.reset(robust.biped.equilibrium, robust.biped.equilibrium_input)
 
     def reset(self, x0: np.ndarray, torque0: np.ndarray) -> None:
@@ -224,8 +225,7 @@ class SelfGradedMPC(_TwoLevels):
         command = self.robust.command(t, x)
         if self.decision_time is not None:
             return command
-        startup = self.robust.settings.startup_iterations * self.robust.period
-        started = t - self._start >= startup - 0.5 * self.robust.period
+        started = t - self._start >= self._startup
         if started and self.robust.plan is not last:
             self.light.observe(t, x)  # the robust level replanned: the shadow's turn is next
         else:

@@ -7,8 +7,12 @@ results), unless ``$GAITSTOP_RESULTS`` names another directory;
 
 from __future__ import annotations
 
+import argparse
 import csv
 import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 RESULTS_VARIABLE = "GAITSTOP_RESULTS"
@@ -66,3 +70,22 @@ def write_rows(path: Path, rows: list[dict]) -> Path:
         writer.writeheader()
         writer.writerows(rows)
     return path
+
+
+def study_parser(doc: str) -> argparse.ArgumentParser:
+    """A study's command line: its docstring's first line, ``--workers`` (2) and ``--limit``
+    (a quick subset of its states; all by default)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--limit", type=int, default=None)
+    return parser
+
+
+def run_cases(
+    run_case: Callable, cases: Sequence, workers: int, chunksize: int = 4
+) -> tuple[list, float]:
+    """Every case through ``run_case`` in ``workers`` processes, in order: (rows, wall s)."""
+    started = time.perf_counter()
+    with ProcessPoolExecutor(workers) as pool:
+        rows = list(pool.map(run_case, cases, chunksize=chunksize))
+    return rows, time.perf_counter() - started
