@@ -72,10 +72,16 @@ VARIANTS = {
         "mpc-graded",
         {"weights": PlannerWeights(barrier=100.0)},
     ),
+    "mpc, banded barriers": ("mpc", {"weights": PlannerWeights(banded_barriers=True)}),
+    "mpc, banded barriers, 0.02 / 0.05": (
+        "mpc",
+        {"weights": PlannerWeights(banded_barriers=True), "mass_uncertainty": 0.02},
+    ),
 }
 """Each variant's controller and settings (its mass / μ uncertainty in its name; the last two
-with the cone rows' barrier ρ at the earlier default 100, a tenth of today's, RABBIT's own
-weights otherwise)."""
+with the cone rows' barrier ρ at the earlier default 100, a tenth of today's; the banded ones
+with every barrier flat wherever its row keeps its value at x*,
+``PlannerWeights.banded_barriers``; RABBIT's own weights otherwise)."""
 PERTURBED = ("mu-0.25", "mass-10", "mass+10")
 
 
@@ -111,7 +117,9 @@ def run_case(case: tuple[str, tuple[float, int], str]) -> dict:
     }
     started = time.perf_counter()
     if initial_feasibility(perturbation.plant_model(biped), x0, torque0) != "feasible":
-        row.update(success=False, outcome="infeasible at t = 0", margin_level="", wall_s=0.0)
+        row.update(
+            success=False, outcome="infeasible at t = 0", margin_level="", wall_s=0.0, settle_s=""
+        )
         return row
     result = simulate(
         biped,
@@ -126,7 +134,14 @@ def run_case(case: tuple[str, tuple[float, int], str]) -> dict:
     outcome = "ok" if result.success else (result.fall_cause or result.outcome)
     wall = round(time.perf_counter() - started, 2)
     level = getattr(controller, "level", "")
-    row.update(success=bool(result.success), outcome=outcome, margin_level=level, wall_s=wall)
+    settle = result.settling_time if result.success else None
+    row.update(
+        success=bool(result.success),
+        outcome=outcome,
+        margin_level=level,
+        wall_s=wall,
+        settle_s="" if settle is None else round(settle, 3),
+    )
     return row
 
 
@@ -157,8 +172,8 @@ def report(
         "",
         "| controller, mass / μ uncertainty | planned μ_c, F_N floor (N) | basin (nominal) | "
         + " | ".join(f"{name}: kept" for name in PERTURBED)
-        + " | nominal failures | runs at the light level |",
-        "|---|---|---|" + "---|" * len(PERTURBED) + "---|---|",
+        + " | settles (median, s) | nominal failures | runs at the light level |",
+        "|---|---|---|" + "---|" * len(PERTURBED) + "---|---|---|",
     ]
     for variant, (name, settings) in VARIANTS.items():
         mine = [r for r in rows if r["variant"] == variant]
@@ -181,10 +196,11 @@ def report(
             cone = f"{margins.friction_coefficient:.3f}, {margins.normal_floor:.1f}"
             light = "-"
         causes = Counter(r["outcome"] for r in nominal if not r["success"])
+        settles = [r["settle_s"] for r in nominal if r["success"] and r["settle_s"] != ""]
         lines.append(
             f"| {variant} | {cone} | {_share(len(won), len(nominal))} | "
             + " | ".join(cells)
-            + " | "
+            + f" | {f'{np.median(settles):.2f}' if settles else '-'} | "
             + (", ".join(f"{k} {v}" for k, v in causes.most_common()) or "none")
             + f" | {light} |"
         )
@@ -250,6 +266,7 @@ def committed_rows(variants: set[str]) -> list[dict]:
                     index=int(row["index"]),
                     success=row["success"] == "True",
                     wall_s=float(row["wall_s"]),
+                    settle_s=float(row["settle_s"]) if row.get("settle_s") else "",
                 )
                 rows.append(row)
     return rows

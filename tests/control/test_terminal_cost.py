@@ -84,3 +84,26 @@ def test_pricing_the_barriers_raises_the_cost_to_go_in_every_direction(planner_p
     # the actuators' torque τ, free in the quadratic weights, is priced by the cone
     torque = slice(pieces.z.numel() - pieces.u.numel(), None)
     assert np.all(np.diag(with_barriers)[torque] > 10.0 * np.diag(quadratic)[torque])
+
+
+def test_banded_barriers_leave_x_star_to_the_quadratic_weights(planner_pieces):
+    # Every row of RABBIT's and the acrobot's plans has room at x*, so banded
+    # barriers add nothing there: the running cost's Hessian at (z*, u*) is the
+    # residuals' weights alone, while the recentred barriers add their curvature.
+    pieces, weights, _ = planner_pieces
+    point = (pieces.z_star, pieces.u_star)
+
+    def hessian_at_target(chosen):
+        (_, gradient, hessian), _, _ = running_cost(pieces, chosen)
+        blocks = ca.Function("H", [pieces.z, pieces.u], [*gradient, hessian[0][0], hessian[1][1]])
+        return [np.array(block) for block in blocks(*point)]
+
+    gz, gu, hzz, huu = hessian_at_target(dataclasses.replace(weights, banded_barriers=True))
+    m = pieces.u.numel()
+    chain = pieces.z.numel() - m  # (q, q̇): the actual torques have no weight
+    quadratic = pieces.running_weights
+    np.testing.assert_allclose(np.r_[gz.ravel(), gu.ravel()], 0.0, atol=1e-9)
+    np.testing.assert_allclose(hzz, np.diag(np.r_[quadratic[:chain], np.zeros(m)]), atol=1e-9)
+    np.testing.assert_allclose(huu, np.diag(quadratic[-m:] / pieces.scale**2), rtol=1e-9)
+    _, _, recentred_zz, _ = hessian_at_target(weights)
+    assert np.trace(recentred_zz) > np.trace(hzz) * 1.01

@@ -7,7 +7,12 @@ import pytest
 from gaitstop.control.margins import uncertainty_margins
 from gaitstop.control.mpc_problem import PlannerWeights, standing_problem
 from gaitstop.ddp import ConstrainedDDP, SolverOptions
-from gaitstop.ddp.casadi_problem import CasadiProblem, gauss_newton_cost, relaxed_barrier
+from gaitstop.ddp.casadi_problem import (
+    CasadiProblem,
+    banded_barrier,
+    gauss_newton_cost,
+    relaxed_barrier,
+)
 from gaitstop.ddp.compiled_ilqr import CompiledILQR
 from gaitstop.model.actuator import default_actuators
 
@@ -145,6 +150,50 @@ def test_relaxed_barrier_is_twice_continuously_differentiable():
     below, above = evaluate(0.1 - 1e-9), evaluate(0.1 + 1e-9)
     for left, right in zip(below, above):
         assert float(left) == pytest.approx(float(right), rel=1e-6)
+
+
+def test_banded_barrier_is_smooth_convex_and_vanishes_above_its_band():
+    c = ca.SX.sym("c")
+    band = 0.4
+    value, slope, curvature = banded_barrier(c, 0.1, np.array([band]))
+    evaluate = ca.Function("banded", [c], [value, slope, curvature])
+    full = ca.Function("barrier", [c], list(relaxed_barrier(c, 0.1)))
+    h = 1e-6
+    for point in (-0.3, 0.05, 0.1 + 1e-7, 0.25, band - 1e-3):
+        v, s, k = (float(a) for a in evaluate(point))
+        assert s == pytest.approx(
+            (float(evaluate(point + h)[0]) - float(evaluate(point - h)[0])) / (2 * h), rel=1e-5
+        )
+        assert k == pytest.approx(
+            (float(evaluate(point + h)[1]) - float(evaluate(point - h)[1])) / (2 * h), rel=1e-4
+        )
+        assert v > 0.0 and s < 0.0 and k > 0.0
+    for point in (band, band + 1e-3, 2.0):
+        assert all(float(a) == 0.0 for a in evaluate(point))
+    for left, right in zip(evaluate(band - 1e-9), evaluate(band)):
+        assert float(left) == pytest.approx(float(right), abs=1e-6)
+    # below the band its slope is the barrier's, less at most 2 / b
+    for point in (0.0, 0.1, 0.2, 0.3):
+        difference = float(evaluate(point)[1]) - float(full(point)[1])
+        assert 0.0 <= difference <= 2.0 / band
+
+
+def test_banded_cost_leaves_the_target_to_the_quadratic_cost():
+    z = ca.SX.sym("z", 2)
+    rows = ca.vertcat(0.5 + z[0] - z[1] ** 2, 0.05 + z[1])
+    centre = np.array([0.5, 0.05])
+    plain = gauss_newton_cost([z], z, np.ones(2))
+    banded = gauss_newton_cost([z], z, np.ones(2), rows, 10.0, 0.1, centre, banded=True)
+    recentred = gauss_newton_cost([z], z, np.ones(2), rows, 10.0, 0.1, centre)
+    at = ca.Function("at", [z], [banded[1][0], banded[2][0][0], recentred[2][0][0]])
+    gradient, hessian, recentred_hessian = (np.array(a) for a in at(np.zeros(2)))
+    np.testing.assert_allclose(gradient.ravel(), 0.0, atol=1e-12)
+    # the row with room (0.5 > 2 delta) adds no curvature, the one without stays recentred
+    row_curvature = np.array(ca.Function("J", [z], [ca.jacobian(rows, z)])(np.zeros(2)))
+    expected = np.eye(2) + 10.0 * (1 / 0.1**2) * np.outer(row_curvature[1], row_curvature[1])
+    np.testing.assert_allclose(hessian, expected, rtol=1e-9)
+    assert recentred_hessian[0, 0] > hessian[0, 0] + 10.0
+    assert float(ca.Function("v", [z], [plain[0]])(np.zeros(2))) == 0.0
 
 
 def test_gauss_newton_gradient_matches_finite_differences():

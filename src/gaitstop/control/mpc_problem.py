@@ -101,6 +101,12 @@ class PlannerWeights:
         δ of the kinematic rows' barriers (a fraction of the height for the
         clearance, rad for the ranges): small, so that a plan through the
         floor or past a range costs far more than any detour.
+    banded_barriers : bool
+        Whether every barrier row with room at x* is banded there
+        (:func:`~gaitstop.ddp.casadi_problem.banded_barrier`): no value, slope or
+        curvature while the row keeps its value at x*, so that near x* the plan
+        is the quadratic cost's regulator; else recentred (no slope at x*, but
+        the barrier's curvature ρ/c°² on each row).
     multiplier_penalty : float
         ρ of the augmented Lagrangian on the joint-limit and clearance rows,
         per second per unit row² (with ``MPCSettings.constraints="multipliers"``);
@@ -117,6 +123,7 @@ class PlannerWeights:
     clearance: float = 0.05
     clearance_barrier: float = 100.0
     clearance_relaxation: float = 0.01
+    banded_barriers: bool = False
     multiplier_penalty: float = 1e4
 
     def __post_init__(self):
@@ -282,7 +289,7 @@ def running_cost(pieces: StandingRows, weights: PlannerWeights) -> tuple:
     centre : numpy.ndarray
         The cone and torque rows at (z*, u*).
     clearance : tuple
-        ``(rows, ρ, δ, rows at z*)`` of the kinematic rows' barrier.
+        ``(rows, ρ, δ, rows at z*, banded)`` of the kinematic rows' barrier.
     """
     z, u = pieces.z, pieces.u
     rows = ca.vertcat(pieces.cone_rows, pieces.torque_rows)
@@ -293,6 +300,7 @@ def running_cost(pieces: StandingRows, weights: PlannerWeights) -> tuple:
         weights.clearance_barrier,
         weights.clearance_relaxation,
         np.array(ca.Function("kinematic", [z], [kinematic])(pieces.z_star)).ravel(),
+        weights.banded_barriers,
     )
     cost = with_barrier(
         gauss_newton_cost(
@@ -303,6 +311,7 @@ def running_cost(pieces: StandingRows, weights: PlannerWeights) -> tuple:
             weights.barrier,
             weights.relaxation,
             centre,
+            weights.banded_barriers,
         ),
         [z, u],
         *clearance,
@@ -420,6 +429,7 @@ def standing_problem(
         terminal_interval * weights.barrier,
         weights.relaxation,
         centre[: cone_rows.numel()],
+        weights.banded_barriers,
     )
     terminal = with_barrier(
         terminal, [z], clearance[0], terminal_interval * weights.clearance_barrier, *clearance[2:]

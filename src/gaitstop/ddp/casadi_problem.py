@@ -40,19 +40,59 @@ def relaxed_barrier(c: ca.SX, relaxation: float) -> tuple[ca.SX, ca.SX, ca.SX]:
     return value, slope, curvature
 
 
+def banded_barrier(
+    c: ca.SX, relaxation: float, band: np.ndarray
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """The relaxed barrier less its second-order expansion at ``b``, and 0 above ``b``.
+
+    ``β_b(c) = β(c) − β(b) − β'(b) (c − b) − ½ β''(b) (c − b)²`` for ``c < b``
+    and 0 for ``c ≥ b``: twice continuously differentiable, convex (β'' does
+    not increase), its slope β's less at most 2/b, and with no value,
+    slope or curvature wherever a row keeps ``b`` of room. With ``b`` the
+    rows' values at the target the barrier leaves the regulator there to the
+    quadratic cost alone. ``b`` above ``δ`` (at or below it β is quadratic
+    there and β_b vanishes).
+    """
+    b = ca.DM(np.asarray(band, float))
+    value, slope, curvature = relaxed_barrier(c, relaxation)
+    at_band = relaxed_barrier(b, relaxation)
+    step = c - b
+    below = c < b
+    return (
+        ca.if_else(below, value - at_band[0] - at_band[1] * step - 0.5 * at_band[2] * step**2, 0),
+        ca.if_else(below, slope - at_band[1] - at_band[2] * step, 0),
+        ca.if_else(below, curvature - at_band[2], 0),
+    )
+
+
 def barrier_cost(
     variables: list[ca.SX],
     rows: ca.SX,
     weight: float,
     relaxation: float,
     centre: np.ndarray | None = None,
+    banded: bool = False,
 ) -> tuple[ca.SX, list[ca.SX], list[list[ca.SX]]]:
-    """``ρ Σ β(c_j)`` with its gradient and Gauss-Newton Hessian (see :func:`gauss_newton_cost`)."""
+    """``ρ Σ β(c_j)`` with its gradient and Gauss-Newton Hessian (see :func:`gauss_newton_cost`).
+
+    With ``banded`` (and ``centre``) a row whose value at the target is above
+    2δ takes :func:`banded_barrier` at that value instead of the recentred
+    barrier; the others stay recentred.
+    """
     value, slope, curvature = relaxed_barrier(rows, relaxation)
     if centre is not None:
-        _, centre_slope, _ = relaxed_barrier(ca.DM(np.asarray(centre, float)), relaxation)
+        centre = np.asarray(centre, float)
+        _, centre_slope, _ = relaxed_barrier(ca.DM(centre), relaxation)
         value = value - centre_slope * rows
         slope = slope - centre_slope
+        if banded:
+            band = np.maximum(centre, 2.0 * relaxation)
+            banded_terms = banded_barrier(rows, relaxation, band)
+            room = ca.DM((centre > 2.0 * relaxation).astype(float))
+            value, slope, curvature = (
+                room * b + (1 - room) * r
+                for b, r in zip(banded_terms, (value, slope, curvature))
+            )
     jacobians = [ca.jacobian(rows, v) for v in variables]
     gradient = [weight * ca.mtimes(Ja.T, slope) for Ja in jacobians]
     hessian = [
@@ -70,6 +110,7 @@ def gauss_newton_cost(
     barrier_weight: float = 0.0,
     relaxation: float = 1.0,
     centre: np.ndarray | None = None,
+    banded: bool = False,
 ) -> tuple[ca.SX, list[ca.SX], list[list[ca.SX]]]:
     """``½ Σ w_j r_j² + ρ Σ β(c_j)`` with its gradient and Gauss-Newton Hessian.
 
@@ -94,6 +135,8 @@ def gauss_newton_cost(
         δ of :func:`relaxed_barrier`.
     centre : numpy.ndarray, optional
         c° for recentring.
+    banded : bool
+        Band the rows with room at the target instead (:func:`barrier_cost`).
 
     Returns
     -------
@@ -112,7 +155,7 @@ def gauss_newton_cost(
     ]
     cost = (cost, gradient, hessian)
     if rows is not None and rows.numel() and barrier_weight > 0.0:
-        cost = with_barrier(cost, variables, rows, barrier_weight, relaxation, centre)
+        cost = with_barrier(cost, variables, rows, barrier_weight, relaxation, centre, banded)
     return cost
 
 
@@ -123,9 +166,10 @@ def with_barrier(
     weight: float,
     relaxation: float,
     centre: np.ndarray | None = None,
+    banded: bool = False,
 ) -> tuple:
     """A :func:`gauss_newton_cost` result plus ``ρ Σ β(c_j)`` of further rows (their own ρ, δ)."""
-    return with_terms(cost, barrier_cost(variables, rows, weight, relaxation, centre))
+    return with_terms(cost, barrier_cost(variables, rows, weight, relaxation, centre, banded))
 
 
 def multiplier_cost(
