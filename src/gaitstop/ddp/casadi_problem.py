@@ -40,9 +40,7 @@ def relaxed_barrier(c: ca.SX, relaxation: float) -> tuple[ca.SX, ca.SX, ca.SX]:
     return value, slope, curvature
 
 
-def banded_barrier(
-    c: ca.SX, relaxation: float, band: np.ndarray
-) -> tuple[ca.SX, ca.SX, ca.SX]:
+def banded_barrier(c: ca.SX, relaxation: float, band: np.ndarray) -> tuple[ca.SX, ca.SX, ca.SX]:
     """The relaxed barrier less its second-order expansion at ``b``, and 0 above ``b``.
 
     ``β_b(c) = β(c) − β(b) − β'(b) (c − b) − ½ β''(b) (c − b)²`` for ``c < b``
@@ -90,8 +88,7 @@ def barrier_cost(
             banded_terms = banded_barrier(rows, relaxation, band)
             room = ca.DM((centre > 2.0 * relaxation).astype(float))
             value, slope, curvature = (
-                room * b + (1 - room) * r
-                for b, r in zip(banded_terms, (value, slope, curvature))
+                room * b + (1 - room) * r for b, r in zip(banded_terms, (value, slope, curvature))
             )
     jacobians = [ca.jacobian(rows, v) for v in variables]
     gradient = [weight * ca.mtimes(Ja.T, slope) for Ja in jacobians]
