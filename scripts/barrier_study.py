@@ -1,13 +1,14 @@
-"""The cone barrier's stiffness against the basin, on robots beside RABBIT.
+"""The cone barrier's stiffness and shape against the basin, on robots beside RABBIT.
 
 The MPC's plan keeps the cone and the torque limits through relaxed log
 barriers of weight ρ (``PlannerWeights.barrier``; per unit weight, the same
-rule for every robot). RABBIT's study of it is ``margins_rabbit.md`` and
-``plan_consistency_rabbit.md``; this runs the MPC with each ρ of
-:data:`BARRIERS` from the seeded post-impact states of the sweeps
+rule for every robot), recentred at x* or banded there
+(``PlannerWeights.banded_barriers``). RABBIT's study of them is
+``margins_rabbit.md`` and ``plan_consistency_rabbit.md``; this runs the MPC
+with each barrier of :data:`BARRIERS` from the seeded post-impact states of the sweeps
 (``gaitstop.sweep.states``, :data:`STATES` per velocity level, zero initial
 torque, pinned foot, up to 30 s) of each robot in :data:`ROBOTS`, and counts
-the recoveries and the falls by cause. Writes ``barrier_study.md`` and
+the recoveries, their settling time and the falls by cause. Writes ``barrier_study.md`` and
 ``.csv``.
 
 Usage: python scripts/barrier_study.py [--workers 2] [--limit N] (N states per robot, spread
@@ -40,45 +41,56 @@ from gaitstop.sweep.states import post_impact_state
 
 RESULTS = results_directory(__file__)
 ROBOTS = ("chain4", "acrobot")
-BARRIERS = (100.0, 1000.0)
-"""ρ of the cone and torque rows' barriers: the earlier default and today's."""
+BARRIERS = {
+    "100, recentred": {"barrier": 100.0, "banded_barriers": False},
+    "1000, recentred": {"barrier": 1000.0, "banded_barriers": False},
+    "1000, banded": {"barrier": 1000.0, "banded_barriers": True},
+}
+"""The cone and torque rows' barriers by name: ρ and their shape at x*."""
 STATES = 20
 DURATION = 30.0
 
 
 @functools.cache
-def _controller(robot: str, barrier: float):
+def _controller(robot: str, barrier: str):
     """The robot and its MPC with this barrier (the robot's own other weights), per worker."""
     biped = load_biped(robot)
-    weights = replace(MPCSettings.for_robot(biped).weights, barrier=barrier)
+    weights = replace(MPCSettings.for_robot(biped).weights, **BARRIERS[barrier])
     return biped, make_controller(biped, "mpc", weights=weights)
 
 
-def run_case(case: tuple[str, float, tuple[float, int]]) -> dict:
+def run_case(case: tuple[str, str, tuple[float, int]]) -> dict:
     """One robot, barrier and state: the run's outcome."""
     robot, barrier, state = case
     biped, controller = _controller(robot, barrier)
     x0, torque0 = post_impact_state(biped, *state), np.zeros(biped.n_inputs)
     row = {"robot": robot, "barrier": barrier, "level": state[0], "index": state[1]}
     if initial_feasibility(biped, x0, torque0) != "feasible":
-        return {**row, "success": False, "outcome": "infeasible at t = 0"}
+        return {**row, "success": False, "outcome": "infeasible at t = 0", "settle_s": ""}
     result = simulate(
         biped, controller, x0, duration=DURATION, initial_torque=torque0, stop_on_convergence=True
     )
     outcome = "ok" if result.success else (result.fall_cause or result.outcome)
-    return {**row, "success": bool(result.success), "outcome": outcome}
+    settle = result.settling_time if result.success else None
+    return {
+        **row,
+        "success": bool(result.success),
+        "outcome": outcome,
+        "settle_s": "" if settle is None else round(settle, 3),
+    }
 
 
 def report(rows: list[dict], command: str, wall: float) -> str:
-    """Markdown: per robot and barrier, the recoveries and the falls by cause."""
+    """Markdown: per robot and barrier, the recoveries, their settling and the falls by cause."""
     lines = [
-        "# The cone barrier's stiffness against the basin: chain4 and the acrobot",
+        "# The cone barrier's stiffness and shape against the basin: chain4 and the acrobot",
         "",
         f"Command: `{command}` ({len(rows)} runs in {wall:.0f} s of wall time on this shared "
         "2-core machine). See the script's docstring for the protocol.",
         "",
-        "| robot | cone barrier ρ | feasible states | recovered | falls by cause |",
-        "|---|---|---|---|---|",
+        "| robot | cone barrier ρ, shape at x* | feasible states | recovered | "
+        "settles (median, s) | falls by cause |",
+        "|---|---|---|---|---|---|",
     ]
     for robot in ROBOTS:
         for barrier in BARRIERS:
@@ -89,7 +101,9 @@ def report(rows: list[dict], command: str, wall: float) -> str:
             won = sum(r["success"] for r in feasible)
             causes = Counter(r["outcome"] for r in feasible if not r["success"])
             falls = ", ".join(f"{k} {v}" for k, v in causes.most_common()) or "none"
-            lines.append(f"| {robot} | {barrier:g} | {len(feasible)} | {won} | {falls} |")
+            settles = [r["settle_s"] for r in feasible if r["success"]]
+            settle = f"{np.median(settles):.2f}" if settles else "-"
+            lines.append(f"| {robot} | {barrier} | {len(feasible)} | {won} | {settle} | {falls} |")
     return "\n".join(lines) + "\n"
 
 
