@@ -5,7 +5,8 @@ barriers of weight ρ (``PlannerWeights.barrier``; per unit weight, the same
 rule for every robot), recentred at x* or banded there
 (``PlannerWeights.banded_barriers``). RABBIT's study of them is
 ``margins_rabbit.md`` and ``plan_consistency_rabbit.md``; this runs the MPC
-with each barrier of :data:`BARRIERS` from the seeded post-impact states of the sweeps
+with each barrier of
+:data:`~gaitstop.studies.barrier_variants.BARRIERS` from the seeded post-impact states of the sweeps
 (``gaitstop.sweep.states``, :data:`STATES` per velocity level, zero initial
 torque, pinned foot, up to 30 s) of each robot in :data:`ROBOTS`, and counts
 the recoveries, their settling time and the falls by cause. Writes ``barrier_study.md`` and
@@ -19,15 +20,14 @@ from __future__ import annotations
 
 import functools
 from collections import Counter
-from dataclasses import replace
 
 import numpy as np
 
 from gaitstop.contact.admissible_set import initial_feasibility
-from gaitstop.control.mpc import MPCSettings
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
+from gaitstop.studies.barrier_variants import BARRIERS, barrier_weights
 from gaitstop.studies.results import (
     results_directory,
     run_cases,
@@ -41,12 +41,6 @@ from gaitstop.sweep.states import post_impact_state
 
 RESULTS = results_directory(__file__)
 ROBOTS = ("chain4", "acrobot")
-BARRIERS = {
-    "100, recentred": {"barrier": 100.0, "banded_barriers": False},
-    "1000, recentred": {"barrier": 1000.0, "banded_barriers": False},
-    "1000, banded": {"barrier": 1000.0, "banded_barriers": True},
-}
-"""The cone and torque rows' barriers by name: ρ and their shape at x*."""
 STATES = 20
 DURATION = 30.0
 
@@ -55,8 +49,7 @@ DURATION = 30.0
 def _controller(robot: str, barrier: str):
     """The robot and its MPC with this barrier (the robot's own other weights), per worker."""
     biped = load_biped(robot)
-    weights = replace(MPCSettings.for_robot(biped).weights, **BARRIERS[barrier])
-    return biped, make_controller(biped, "mpc", weights=weights)
+    return biped, make_controller(biped, "mpc", weights=barrier_weights(biped, barrier))
 
 
 def run_case(case: tuple[str, str, tuple[float, int]]) -> dict:

@@ -54,34 +54,36 @@ RESULTS = results_directory(__file__)
 ROBOT = "rabbit"
 DURATION = 10.0
 ROBUST_STATES = 12
+RECENTRED = PlannerWeights(banded_barriers=False)
+"""Stop 39's barriers: recentred at x*, their curvature there on every row."""
 VARIANTS = {
     "mpc, 0.1 / 0.05 (default)": ("mpc", {}),
     "mpc, 0.02 / 0.05": ("mpc", {"mass_uncertainty": 0.02}),
-    "mpc, 0.1 / 0.02": ("mpc", {"friction_uncertainty": 0.02}),
-    "mpc, 0.02 / 0.02 (the light level)": (
+    "mpc, recentred, 0.1 / 0.05 (stop 39's default)": ("mpc", {"weights": RECENTRED}),
+    "mpc, recentred, 0.02 / 0.05": ("mpc", {"weights": RECENTRED, "mass_uncertainty": 0.02}),
+    "mpc, recentred, 0.1 / 0.02": (
         "mpc",
-        {"mass_uncertainty": 0.02, "friction_uncertainty": 0.02},
+        {"weights": RECENTRED, "friction_uncertainty": 0.02},
     ),
-    "graded: mpc-oracle": ("mpc-oracle", {}),
-    "graded on line: mpc-graded": ("mpc-graded", {}),
-    "mpc, cone barrier ρ 100 (the earlier default)": (
+    "mpc, recentred, 0.02 / 0.02 (the light level)": (
         "mpc",
-        {"weights": PlannerWeights(barrier=100.0)},
+        {"weights": RECENTRED, "mass_uncertainty": 0.02, "friction_uncertainty": 0.02},
     ),
-    "graded on line, cone barrier ρ 100": (
+    "graded, recentred: mpc-oracle": ("mpc-oracle", {"weights": RECENTRED}),
+    "graded on line, recentred: mpc-graded": ("mpc-graded", {"weights": RECENTRED}),
+    "mpc, recentred, cone barrier ρ 100 (stop 38's default)": (
+        "mpc",
+        {"weights": PlannerWeights(barrier=100.0, banded_barriers=False)},
+    ),
+    "graded on line, recentred, cone barrier ρ 100": (
         "mpc-graded",
-        {"weights": PlannerWeights(barrier=100.0)},
-    ),
-    "mpc, banded barriers": ("mpc", {"weights": PlannerWeights(banded_barriers=True)}),
-    "mpc, banded barriers, 0.02 / 0.05": (
-        "mpc",
-        {"weights": PlannerWeights(banded_barriers=True), "mass_uncertainty": 0.02},
+        {"weights": PlannerWeights(barrier=100.0, banded_barriers=False)},
     ),
 }
-"""Each variant's controller and settings (its mass / μ uncertainty in its name; the last two
-with the cone rows' barrier ρ at the earlier default 100, a tenth of today's; the banded ones
-with every barrier flat wherever its row keeps its value at x*,
-``PlannerWeights.banded_barriers``; RABBIT's own weights otherwise)."""
+"""Each variant's controller and settings: its mass / μ uncertainty in its name, the
+barriers banded at x* (today's default, ``PlannerWeights.banded_barriers``) unless named
+recentred (stop 39's), the cone rows' barrier ρ 1000 unless named 100 (stop 38's),
+RABBIT's own weights otherwise."""
 PERTURBED = ("mu-0.25", "mass-10", "mass+10")
 
 

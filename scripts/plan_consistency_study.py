@@ -17,8 +17,8 @@ RABBIT sweep's oracle found a plan for (zero initial torque, pinned foot):
 - the GRF the run actually kept over those :data:`SPAN` s (the filter's
   doing), the same rows;
 
-for the default cone barrier (ρ 1000) and the earlier default, ten times
-softer (ρ 100). Writes
+for each barrier variant of :data:`~gaitstop.studies.barrier_variants.BARRIERS`
+(ρ 100 and 1000 recentred at x*, and 1000 banded there). Writes
 ``plan_consistency_rabbit.md`` and ``.csv``.
 
 Usage: python scripts/plan_consistency_study.py [--workers 2] [--limit N]
@@ -31,10 +31,10 @@ import functools
 import numpy as np
 
 from gaitstop.control.margins import uncertainty_margins
-from gaitstop.control.mpc_problem import PlannerWeights
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
+from gaitstop.studies.barrier_variants import BARRIERS, barrier_weights
 from gaitstop.studies.results import (
     results_directory,
     run_cases,
@@ -51,17 +51,15 @@ ROBOT = "rabbit"
 SPAN = 0.02
 AHEAD = 0.1
 REFINE = 100
-BARRIERS = (100.0, 1000.0)
-"""ρ of the cone rows' barriers: the earlier default, and today's (ten times it)."""
 LEAVES = 0.05
 """A plan 'leaves the cone' where a row is below −this (per unit weight: 5 % of m g)."""
 
 
 @functools.cache
-def _setup(barrier: float):
+def _setup(barrier: str):
     """The robot, the MPC with this barrier, and the true cone's rows, once per worker."""
     biped = load_biped(ROBOT)
-    controller = make_controller(biped, "mpc", weights=PlannerWeights(barrier=barrier))
+    controller = make_controller(biped, "mpc", weights=barrier_weights(biped, barrier))
     G, h = uncertainty_margins(biped, 0.0, 0.0).contact_inequalities(biped)
     return biped, controller, G, h
 
@@ -77,7 +75,7 @@ def _plan_forces(biped, states: np.ndarray) -> np.ndarray:
     return np.array([biped.grf(z[: 2 * n], z[2 * n :]) for z in states])
 
 
-def run_case(case: tuple[float, tuple[float, int]]) -> dict:
+def run_case(case: tuple[str, tuple[float, int]]) -> dict:
     """One state and barrier: the lowest cone rows of the plan, the refined plan and the run."""
     barrier, state = case
     biped, controller, G, h = _setup(barrier)
@@ -108,7 +106,7 @@ def report(rows: list[dict], command: str, wall: float) -> str:
         f"{AHEAD:g} s ahead, {SPAN:g} s into the run; below 0 is outside the cone. Median "
         f"[p10, min] over the states; 'leaves' counts rows below −{LEAVES:g}.",
         "",
-        "| cone barrier ρ | states | plan as used | leaves | plan after "
+        "| cone barrier ρ, shape at x* | states | plan as used | leaves | plan after "
         f"{REFINE} more iterations | leaves | the run's GRF (first {SPAN:g} s) |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -124,7 +122,7 @@ def report(rows: list[dict], command: str, wall: float) -> str:
             np.array([r[k] for r in mine]) for k in ("planned", "refined", "run")
         )
         lines.append(
-            f"| {barrier:g} | {len(mine)} | {spread(planned)} | {int(np.sum(planned < -LEAVES))} "
+            f"| {barrier} | {len(mine)} | {spread(planned)} | {int(np.sum(planned < -LEAVES))} "
             f"| {spread(refined)} | {int(np.sum(refined < -LEAVES))} | {spread(run)} |"
         )
     return "\n".join(lines) + "\n"

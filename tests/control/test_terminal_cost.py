@@ -21,7 +21,8 @@ def planner_pieces(request, models):
     )
     return (
         pieces,
-        dataclasses.replace(settings.weights, terminal_barriers=True),
+        # the terminal LQR prices the recentred barriers (banded ones have no curvature at x*)
+        dataclasses.replace(settings.weights, terminal_barriers=True, banded_barriers=False),
         float(settings.intervals[-1]),
     )
 
@@ -105,5 +106,5 @@ def test_banded_barriers_leave_x_star_to_the_quadratic_weights(planner_pieces):
     np.testing.assert_allclose(np.r_[gz.ravel(), gu.ravel()], 0.0, atol=1e-9)
     np.testing.assert_allclose(hzz, np.diag(np.r_[quadratic[:chain], np.zeros(m)]), atol=1e-9)
     np.testing.assert_allclose(huu, np.diag(quadratic[-m:] / pieces.scale**2), rtol=1e-9)
-    _, _, recentred_zz, _ = hessian_at_target(weights)
+    _, _, recentred_zz, _ = hessian_at_target(weights)  # the fixture's: recentred
     assert np.trace(recentred_zz) > np.trace(hzz) * 1.01

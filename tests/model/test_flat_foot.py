@@ -9,6 +9,7 @@ import pytest
 import gaitstop
 from gaitstop.contact.admissible_set import admissible_set
 from gaitstop.contact.foot_support import FootSupport
+from gaitstop.control.mpc import MPCSettings
 from gaitstop.control.mpc_problem import joint_limit_rows
 from gaitstop.errors import FootGeometryError, InfeasibleStateError, SettingError
 from gaitstop.model.example_robots import load_example_robot
@@ -119,3 +120,12 @@ def test_the_ankle_keeps_its_limits_from_the_level_foot(talos_feet):
     at_limit = np.array(rows(np.r_[ankle.foot_angle + ankle.upper, np.zeros(flat.n_links - 1)]))
     assert at_limit[1, 0] == pytest.approx(0.0, abs=1e-12)  # the ankle's upper row, second
     assert joint_limit_rows(flat, q).numel() == joint_limit_rows(point, ca.SX.sym("p", 4)).numel()
+
+
+def test_a_flat_foot_plans_with_recentred_barriers_a_point_foot_with_banded(talos_feet):
+    # the flat foot's terminal LQR prices the barriers' curvature at x*, which
+    # banded barriers do not have
+    point, flat = talos_feet
+    on_point, on_flat = MPCSettings.for_robot(point).weights, MPCSettings.for_robot(flat).weights
+    assert on_point.banded_barriers and not on_point.terminal_barriers
+    assert on_flat.terminal_barriers and not on_flat.banded_barriers

@@ -188,7 +188,8 @@ class MPCSettings:
         (``terminal_barriers``): the ankle's torque moves the centre of
         pressure, and a terminal cost that leaves τ free lets a plan end with
         the pressure at an edge (``scripts/results/robots.md``; without it 2 of the
-        5 goal humanoids recover the standard push, with it 4).
+        5 goal humanoids recover the standard push, with it 4), and its barriers
+        stay recentred (banded ones have no curvature at x* to price).
         """
         rate = speed_ratio(biped)
         planning = planning_ratio(biped, actuator_bandwidth)
@@ -199,6 +200,7 @@ class MPCSettings:
                 tuned.weights,
                 velocity=tuned.weights.velocity / rate**2,
                 terminal_barriers=biped.is_flat_footed,
+                banded_barriers=not biped.is_flat_footed,
             ),
         )
         return replace(scaled, **given)

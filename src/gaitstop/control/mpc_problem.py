@@ -106,7 +106,13 @@ class PlannerWeights:
         (:func:`~gaitstop.ddp.casadi_problem.banded_barrier`): no value, slope or
         curvature while the row keeps its value at x*, so that near x* the plan
         is the quadratic cost's regulator; else recentred (no slope at x*, but
-        the barrier's curvature ρ/c°² on each row).
+        the barrier's curvature ρ/c°² on each row, which at ρ 1000 outweighs
+        the angle weights on the cone rows and slows the approach to x*).
+        Banded by default (``MPCSettings.for_robot`` keeps a flat foot's
+        recentred, whose terminal LQR prices that curvature): on RABBIT's 62
+        oracle-recoverable states the MPC recovers 55 against 54, keeps 24/24
+        on μ 0.25 and at −10 % mass and 22/24 at +10 %, and settles in 2.8 s
+        against 3.5 s (median; ``scripts/results/margins_rabbit.md``).
     multiplier_penalty : float
         ρ of the augmented Lagrangian on the joint-limit and clearance rows,
         per second per unit row² (with ``MPCSettings.constraints="multipliers"``);
@@ -123,7 +129,7 @@ class PlannerWeights:
     clearance: float = 0.05
     clearance_barrier: float = 100.0
     clearance_relaxation: float = 0.01
-    banded_barriers: bool = False
+    banded_barriers: bool = True
     multiplier_penalty: float = 1e4
 
     def __post_init__(self):
