@@ -59,6 +59,10 @@ RECENTRED = PlannerWeights(banded_barriers=False)
 VARIANTS = {
     "mpc, 0.1 / 0.05 (default)": ("mpc", {}),
     "mpc, 0.02 / 0.05": ("mpc", {"mass_uncertainty": 0.02}),
+    "mpc, kinematic rows' barrier ρ 1000": (
+        "mpc",
+        {"weights": PlannerWeights(clearance_barrier=1000.0)},
+    ),
     "mpc, recentred, 0.1 / 0.05 (stop 39's default)": ("mpc", {"weights": RECENTRED}),
     "mpc, recentred, 0.02 / 0.05": ("mpc", {"weights": RECENTRED, "mass_uncertainty": 0.02}),
     "mpc, recentred, 0.1 / 0.02": (
@@ -82,8 +86,9 @@ VARIANTS = {
 }
 """Each variant's controller and settings: its mass / μ uncertainty in its name, the
 barriers banded at x* (today's default, ``PlannerWeights.banded_barriers``) unless named
-recentred (stop 39's), the cone rows' barrier ρ 1000 unless named 100 (stop 38's),
-RABBIT's own weights otherwise."""
+recentred (stop 39's), the cone rows' barrier ρ 1000 unless named 100 (stop 38's), the
+kinematic rows' (joint ranges, ground clearance) ρ 100 unless named, RABBIT's own weights
+otherwise."""
 PERTURBED = ("mu-0.25", "mass-10", "mass+10")
 
 
