@@ -7,8 +7,9 @@ actuators the GRF ``F(q, q̇, τ)`` is a function of the state alone. Costs:
 
 - running, per second: ``½ (‖q − q*‖²_{w_q} + ‖q̇‖²_{w_v} + ‖u − u*‖²_{w_u})``
   plus relaxed log barriers (weight ρ) on the tightened cone rows, scaled by
-  the weight ``m g``, and on the torque limits, recentred so that they have no
-  gradient at x* (the optimum stays at x*); and steep ones (their own ρ, δ) on
+  the weight ``m g``, and on the torque limits, banded at x* (flat while a
+  row keeps its value there, ``PlannerWeights.banded_barriers``) or
+  recentred (no gradient there), so that the optimum stays at x*; and steep ones (their own ρ, δ) on
   the kinematic rows: the joint position limits (every finite range,
   :func:`joint_limit_rows`) and every joint and the tip above the ground by a
   clearance (the plants know no contact but the foot's: a plan through the

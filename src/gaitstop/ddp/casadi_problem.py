@@ -48,8 +48,8 @@ def banded_barrier(c: ca.SX, relaxation: float, band: np.ndarray) -> tuple[ca.SX
     not increase), its slope β's less at most 2/b, and with no value,
     slope or curvature wherever a row keeps ``b`` of room. With ``b`` the
     rows' values at the target the barrier leaves the regulator there to the
-    quadratic cost alone. ``b`` above ``δ`` (at or below it β is quadratic
-    there and β_b vanishes).
+    quadratic cost alone. ``b`` must be above δ: at or below it β is
+    quadratic on (−∞, b] and β_b vanishes everywhere.
     """
     b = ca.DM(np.asarray(band, float))
     value, slope, curvature = relaxed_barrier(c, relaxation)
