@@ -151,7 +151,7 @@ EXPERIMENTS = (
         "terminate.md",
         ("--speeds", "0.4", "--phases", "1", "--workers", "1"),
     ),
-    _sweep("rabbit", 30, 12, more=GRADED_SWEEP),
+    _sweep("rabbit", 40, 12, more=GRADED_SWEEP),
     Experiment(
         "The oracle again on the states the sweep's oracle missed",
         "oracle_strength.py",
