@@ -31,6 +31,7 @@ from gaitstop.studies.barrier_variants import BARRIERS, barrier_weights
 from gaitstop.studies.results import (
     results_directory,
     run_cases,
+    study_command,
     study_parser,
     write_keeping_discussion,
     write_rows,
@@ -108,8 +109,7 @@ def main() -> None:
     cases = [(r, b, s) for r in ROBOTS for b in BARRIERS for s in states]
     rows, wall = run_cases(run_case, cases, arguments.workers, chunksize=2)
     write_rows(RESULTS / "barrier_study.csv", rows)
-    command = f"python scripts/barrier_study.py --workers {arguments.workers}"
-    command += f" --limit {arguments.limit}" if arguments.limit else ""
+    command = study_command(__file__, arguments)
     path = write_keeping_discussion(RESULTS / "barrier_study.md", report(rows, command, wall))
     print(f"report: {path}")
 

@@ -44,7 +44,12 @@ from gaitstop.control.mpc_problem import PlannerWeights
 from gaitstop.model.loader import load_biped
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
-from gaitstop.studies.results import results_directory, write_keeping_discussion, write_rows
+from gaitstop.studies.results import (
+    results_directory,
+    study_command,
+    write_keeping_discussion,
+    write_rows,
+)
 from gaitstop.sweep import evenly_spaced, read_table
 from gaitstop.sweep.cases import PERTURBATIONS
 from gaitstop.sweep.stages import LEVELS, ROBUST_LEVELS, oracle_plan_states, oracle_recoverable
@@ -252,8 +257,7 @@ def main() -> None:
     order = list(VARIANTS)
     rows = sorted(kept + rows, key=lambda row: order.index(row["variant"]))
     write_rows(RESULTS / f"margins_{ROBOT}.csv", rows)
-    command = f"python scripts/margin_study.py --workers {arguments.workers}"
-    command += f" --limit {arguments.limit}" if arguments.limit else ""
+    command = study_command(__file__, arguments)
     rerun = " ".join(f"'{t}'" for t in arguments.rerun or ())
     path = write_keeping_discussion(
         RESULTS / f"margins_{ROBOT}.md",

@@ -38,6 +38,7 @@ from gaitstop.studies.barrier_variants import BARRIERS, barrier_weights
 from gaitstop.studies.results import (
     results_directory,
     run_cases,
+    study_command,
     study_parser,
     write_keeping_discussion,
     write_rows,
@@ -136,8 +137,7 @@ def main() -> None:
     cases = [(barrier, state) for barrier in BARRIERS for state in states]
     rows, wall = run_cases(run_case, cases, arguments.workers, chunksize=4)
     write_rows(RESULTS / f"plan_consistency_{ROBOT}.csv", rows)
-    command = f"python scripts/plan_consistency_study.py --workers {arguments.workers}"
-    command += f" --limit {arguments.limit}" if arguments.limit else ""
+    command = study_command(__file__, arguments)
     path = write_keeping_discussion(
         RESULTS / f"plan_consistency_{ROBOT}.md", report(rows, command, wall)
     )

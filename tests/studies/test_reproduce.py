@@ -12,6 +12,7 @@ from gaitstop.studies.results import (
     RESULTS_VARIABLE,
     results_directory,
     run_cases,
+    study_command,
     study_parser,
     write_rows,
 )
@@ -138,3 +139,8 @@ def test_a_study_runs_its_cases_in_order_and_takes_the_shared_options():
     assert rows == [3, 2, 1, 0, 7] and wall >= 0.0
     arguments = study_parser("A study.\n\nMore.").parse_args(["--limit", "3"])
     assert (arguments.workers, arguments.limit) == (2, 3)
+    assert study_command("/any/where/scripts/x_study.py", arguments) == (
+        "python scripts/x_study.py --workers 2 --limit 3"
+    )
+    unlimited = study_parser("A study.").parse_args(["--workers", "1"])
+    assert study_command("x_study.py", unlimited) == "python scripts/x_study.py --workers 1"

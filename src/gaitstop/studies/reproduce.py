@@ -272,7 +272,7 @@ EXPERIMENTS = (
         needs=("sweep_rabbit",),
     ),
     Experiment(
-        "The cone barrier's stiffness against the basin: chain4 and the acrobot",
+        "The cone barrier's stiffness and shape against the basin: chain4 and the acrobot",
         "barrier_study.py",
         ("--workers", "2"),
         "barrier_study.md",

@@ -81,6 +81,13 @@ def study_parser(doc: str) -> argparse.ArgumentParser:
     return parser
 
 
+def study_command(script: str, arguments: argparse.Namespace) -> str:
+    """The command a study's report names: ``python scripts/<script> --workers W`` and its
+    ``--limit`` when given (``script`` the study's ``__file__`` or file name)."""
+    command = f"python scripts/{Path(script).name} --workers {arguments.workers}"
+    return command + (f" --limit {arguments.limit}" if arguments.limit else "")
+
+
 def run_cases(
     run_case: Callable, cases: Sequence, workers: int, chunksize: int = 4
 ) -> tuple[list, float]:
