@@ -135,36 +135,55 @@ def _falling(rabbit, node: int) -> np.ndarray:
     return configurations
 
 
-def test_the_light_level_takes_over_when_only_the_robust_plan_shows_a_fall(
+def _falling_at(rabbit, mpc, when: float) -> np.ndarray:
+    """Configurations of ``mpc``'s plan with the hip past its range from the time ``when`` on."""
+    times = mpc.plan.times[1:] if mpc.plan is not None else np.zeros(30)
+    return _falling(rabbit, int(np.searchsorted(times, when)))
+
+
+def test_the_light_level_takes_over_once_the_robust_plans_fall_is_approaching(
     rabbit, levels, monkeypatch
 ):
     robust, light = levels
     graded = SelfGradedMPC(robust, light)
     x0 = post_impact_state(rabbit, 0.5, 0)
     upright = np.tile(rabbit.equilibrium[: rabbit.n_links], (30, 1))
-    startup = robust.settings.startup_iterations
+    startup, span = robust.settings.startup_iterations, graded.evidence.span
+    steps = startup + round(span / 1e-3) + 10
+
+    def fixed():  # a fall at t = 0.4 s, whenever the plan is made
+        return _falling_at(rabbit, robust, 0.4)
+
+    def ahead():  # a fall four nodes ahead of every plan: it recedes with the horizon
+        return _falling(rabbit, 4)
+
     cases = {  # (the robust plan's, the light plan's) configurations: the level at the end
-        "robust falls": ((_falling(rabbit, 4), upright), LIGHT),
-        "both fall": ((_falling(rabbit, 4), _falling(rabbit, 20)), ROBUST),
-        "neither": ((upright, upright), ROBUST),
-        "the light falls": ((upright, _falling(rabbit, 4)), ROBUST),
+        "a fall fixed in time": ((fixed, lambda: upright), LIGHT),
+        "both fall": ((fixed, ahead), LIGHT),
+        "a fall receding with the horizon": ((ahead, lambda: upright), ROBUST),
+        "neither": ((lambda: upright, lambda: upright), ROBUST),
+        "the light falls": ((lambda: upright, lambda: _falling(rabbit, 4)), ROBUST),
     }
     for (robust_plan, light_plan), level in cases.values():
-        monkeypatch.setattr(robust, "planned_configurations", lambda q=robust_plan: q)
-        monkeypatch.setattr(light, "planned_configurations", lambda q=light_plan: q)
+        monkeypatch.setattr(robust, "planned_configurations", robust_plan)
+        monkeypatch.setattr(light, "planned_configurations", light_plan)
         graded.reset(x0, np.zeros(2))
-        _run(graded, x0, startup - 1)
-        assert graded.level == ROBUST  # the startup's first plans are not judged
-        _run(graded, x0, startup + 5)
+        _run(graded, x0, startup + round(span / 1e-3) - 5)
+        assert graded.level == ROBUST  # neither the startup's plans nor a shorter span decide
+        for k in range(startup + round(span / 1e-3) - 5, steps):
+            graded.command(k * 1e-3, x0)
         assert graded.level == level and graded.active is (robust if level == ROBUST else light)
         switches = [s for s in graded.log.switches if s.reason.startswith("level")]
         assert len(switches) == (level == LIGHT)
         if level == LIGHT:
             assert "joint limit" in switches[0].reason and "hip" in switches[0].reason
-            assert graded.switch_time == switches[0].time >= (startup - 1) * 1e-3
+            assert "not receding" in switches[0].reason
+            assert graded.switch_time == switches[0].time
+            assert graded.switch_time - graded.evidence.streak_start >= span
             assert graded.log is light.log is robust.log  # one record of the run
     graded.reset(x0, np.zeros(2))
     assert graded.level == ROBUST and graded.active is robust and graded.switch_time is None
+    assert graded.evidence.streak_start is None
 
 
 def test_mpc_graded_is_the_self_graded_mpc(rabbit):

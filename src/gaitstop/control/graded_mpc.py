@@ -38,10 +38,12 @@ from typing import Protocol
 
 import numpy as np
 
+from gaitstop.control.fall_evidence import ApproachingFall
 from gaitstop.control.mpc import MPCController, MPCSettings
 from gaitstop.control.plan import Plan
 from gaitstop.errors import SettingError
 from gaitstop.model.kinematic_falls import KinematicFalls
+from gaitstop.model.time_scale import time_scale
 from gaitstop.protocols import Switch
 
 ROBUST, LIGHT = "robust", "light"
@@ -149,20 +151,25 @@ class GradedMPC(_TwoLevels):
 
 class SelfGradedMPC(_TwoLevels):
     """Both levels plan from every measurement; the light one takes over when the robust
-    plan predicts a fall its own plan avoids (the level decided in real time).
+    plan's predicted fall is approaching (the level decided in real time).
 
     The robust MPC commands the robot and the light one plans beside it as
     its shadow (the same measurements, the robust level's actuator state:
     :meth:`~gaitstop.control.mpc.MPCController.follow`). After a replan of
     either, once the startup iterations have refined the first plans from the
-    straight line, both plans are checked node by node for the falls the
+    straight line, the robust plan is checked node by node for the falls the
     plants call from a configuration alone
     (:class:`~gaitstop.model.kinematic_falls.KinematicFalls`: toppled, a
-    ground strike, a joint past its range). When the robust plan shows one
-    and the light plan does not, the light MPC takes command for the rest of
-    the run: the evidence that holding the robust cone folds the chain is
-    the robust plan's own, the evidence that the light cone need not is the
-    light plan's. No oracle and no library is asked: until the decision the
+    ground strike, a joint past its range). A single plan's fall is weak
+    evidence: most recede as the horizon moves on. The light MPC takes
+    command for the rest of the run once the fall is approaching
+    (:class:`~gaitstop.control.fall_evidence.ApproachingFall`: shown by every
+    replan for half the robot's time scale, T/2, 0.13 s on RABBIT, and not
+    receding in time). Whether the light plan shows a fall too is not asked:
+    the light cone contains the robust one, so its plans have every recovery
+    the robust level has and more, and its shadow plan, made from the robust
+    run's states, shows falls its own run avoids. No oracle and no library is
+    asked: until the decision the
     shadow replans too, through the startup in the same periods as the
     robust level, after it in the periods between the robust level's replans
     (a period where the robust level replans, the shadow only observes:
@@ -195,12 +202,15 @@ class SelfGradedMPC(_TwoLevels):
         light level took command).
     horizon : float
         The robust planner's horizon, s.
+    evidence : ApproachingFall
+        Whether the robust plans' predicted fall is approaching.
     """
 
     def __init__(self, robust: MPCController, light: MPCController):
         super().__init__(robust, light)
         self.falls = KinematicFalls(robust.biped)
         self.horizon = float(np.sum(robust.settings.intervals))
+        self.evidence = ApproachingFall(0.5 * time_scale(robust.biped), robust.period)
         self._startup = (robust.settings.startup_iterations - 0.5) * robust.period
         self.reset(robust.biped.equilibrium, robust.biped.equilibrium_input)
 
@@ -214,6 +224,7 @@ class SelfGradedMPC(_TwoLevels):
         self._start: float | None = None
         self._last_fall = 0.0
         self._judged: tuple = (None, None)
+        self.evidence.reset()
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The level in command's torque command at time t for the measured state x, N m."""
@@ -241,18 +252,22 @@ class SelfGradedMPC(_TwoLevels):
         return command
 
     def _judge(self, t: float) -> None:
-        """Hand command to the light level if the robust plan shows a fall and its plan not."""
+        """Hand command to the light level once the robust plan's fall is approaching."""
         robust_fall = self.falls.first_fall(self.robust.planned_configurations())
         if robust_fall is None:
+            self.evidence.observe(t, None)
             return
         self._last_fall = t
-        if self.light.plan is None:
-            return
-        if self.falls.first_fall(self.light.planned_configurations()) is not None:
-            return
         node, cause, what = robust_fall
-        at = self.robust.plan.times[node + 1] - t
-        reason = f"level robust -> light: the robust plan shows a {cause} in {at:.3f} s ({what})"
+        times = self.robust.plan.times
+        approaching = self.evidence.observe(t, (times[node + 1], times[node + 1] - times[node]))
+        if not approaching or self.light.plan is None:
+            return
+        since = t - self.evidence.streak_start
+        reason = (
+            f"level robust -> light: the robust plans have shown a fall for {since:.3f} s,"
+            f" not receding: a {cause} in {times[node + 1] - t:.3f} s ({what})"
+        )
         self.robust.log.switches.append(Switch(t, self.robust.mode, self.light.mode, reason))
         self.light.log = self.robust.log  # one record of the run
         self.active, self.level, self.switch_time = self.light, LIGHT, t
