@@ -115,6 +115,21 @@ def test_lower_ground_friction_makes_the_foot_slip(models, rabbit_balancing):
     assert nominal.outcome == "timeout" and not nominal.contact_lost
 
 
+def test_a_friction_error_lowers_the_plants_mu_by_it_on_every_robot(models):
+    for name in ("rabbit", "acrobot"):
+        biped = models[name]
+        mu = biped.friction_cone.mu
+        plant = gaitstop.Perturbation(friction_error=0.05).plant_model(biped)
+        assert plant.friction_cone.mu == pytest.approx(mu - 0.05)
+        assert plant.friction_cone.f_max == biped.friction_cone.f_max
+        assert biped.friction_cone.mu == mu  # the controller's model is left alone
+    rabbit = models["rabbit"]
+    lowered = gaitstop.Perturbation(friction_error=0.05).plant_model(rabbit).friction_cone
+    absolute = gaitstop.Perturbation(friction_coefficient=0.25).plant_model(rabbit).friction_cone
+    assert lowered.mu == pytest.approx(absolute.mu, abs=1e-15)
+    assert gaitstop.Perturbation(friction_error=0.0).plant_model(rabbit) is rabbit
+
+
 def test_measurement_delay_and_noise_reach_the_controller_only(models):
     rabbit = models["rabbit"]
     x0 = rabbit.equilibrium + np.r_[0.0, 0.0, 0.0, 0.05, -0.05, 0.05]

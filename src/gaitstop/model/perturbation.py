@@ -47,6 +47,10 @@ class Perturbation:
         links, or one per link from the foot up).
     friction_coefficient : float or None
         μ of the plant's ground (None: the model's).
+    friction_error : float
+        How much lower the plant's μ is than the model's (a relative error, the same on
+        every robot: 0.05 makes RABBIT's 0.3 a 0.25 and a 0.6 a 0.55); not with
+        ``friction_coefficient``.
     actuator_bandwidth : float or None
         a of the plant's actuators ``a/(s + a)`` (None: the controller's).
     sensor_noise : float
@@ -62,6 +66,7 @@ class Perturbation:
     inertia_scale: float | tuple = 1.0
     com_scale: float | tuple = 1.0
     friction_coefficient: float | None = None
+    friction_error: float = 0.0
     actuator_bandwidth: float | None = None
     sensor_noise: float = 0.0
     measurement_delay: int = 0
@@ -78,6 +83,12 @@ class Perturbation:
             value = getattr(self, name)
             if value is not None and not is_real(value):
                 raise SettingError(name, value, "a number")
+        if not (is_real(self.friction_error) and np.isfinite(self.friction_error)):
+            raise SettingError("friction_error", self.friction_error, "a finite number")
+        if self.friction_error != 0.0 and self.friction_coefficient is not None:
+            raise SettingError(
+                "friction_error", self.friction_error, "either it or friction_coefficient, not both"
+            )
         for name in ("measurement_delay", "seed"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
@@ -97,7 +108,8 @@ class Perturbation:
     def changes_model(self) -> bool:
         """Whether the plant's robot or ground differ from the controller's model."""
         scales = (self.mass_scale, self.inertia_scale, self.com_scale)
-        return self.friction_coefficient is not None or any(
+        friction = self.friction_coefficient is not None or self.friction_error != 0.0
+        return friction or any(
             bool(np.any(np.asarray(scale) != 1.0)) for scale in scales
         )
 
@@ -105,6 +117,11 @@ class Perturbation:
         """The robot the plant simulates: ``biped`` scaled, on the perturbed ground.
 
         Returns ``biped`` itself when nothing about the robot or ground changes.
+
+        Raises
+        ------
+        SettingError
+            ``friction_error`` leaves the ground no friction (μ ≤ 0).
         """
         if not self.changes_model:
             return biped
@@ -120,6 +137,15 @@ class Perturbation:
         cone = biped.friction_cone
         if self.friction_coefficient is not None:
             cone = FrictionCone(float(self.friction_coefficient), cone.f_max)
+        if self.friction_error != 0.0:
+            mu = cone.mu - float(self.friction_error)
+            if not mu > 0.0:
+                raise SettingError(
+                    "friction_error",
+                    self.friction_error,
+                    f"at most the model's μ {cone.mu:g} (it leaves the ground μ {mu:g})",
+                )
+            cone = FrictionCone(mu, cone.f_max)
         return StandingModel(scaled, biped.gravity, cone)
 
     def plant_actuators(self, actuators: ActuatorModel) -> ActuatorModel:

@@ -33,6 +33,7 @@ PERTURBATIONS: dict[str, tuple[Perturbation, float | str]] = {
     "delay-1": (Perturbation(measurement_delay=1), 0.0),
     "delay-5": (Perturbation(measurement_delay=5), 0.0),
     "mu-0.25": (Perturbation(friction_coefficient=0.25), 0.0),
+    "mu-0.05": (Perturbation(friction_error=0.05), 0.0),
     "bandwidth-20": (Perturbation(actuator_bandwidth=20.0), 0.0),
     "latency-measured": (Perturbation(), "measured"),
 }
@@ -41,7 +42,8 @@ PERTURBATIONS: dict[str, tuple[Perturbation, float | str]] = {
 ``mass±p`` scales every link's mass and inertia by 1 ± p %; ``noise-σ`` adds
 Gaussian noise of σ (rad, rad/s) to the measured state; ``delay-k`` delays
 the measurement by k periods; ``mu-0.25`` is a ground of μ = 0.25 under a
-controller that assumes the model's; ``bandwidth-20`` actuators of 20 rad/s
+controller that assumes the model's, ``mu-0.05`` a ground of μ 0.05 below the
+model's (RABBIT's μ 0.3 against 0.25, to rounding; a μ 0.6 robot's against 0.55); ``bandwidth-20`` actuators of 20 rad/s
 under a controller that assumes 30; ``latency-measured`` applies each
 command after the controller's own compute time.
 """
