@@ -22,11 +22,11 @@ Each MPC keeps its own compiled planner and filter (both built at
 construction, so no run waits for a compile). :class:`GradedMPC` takes the
 level from a source at reset; :class:`SelfGradedMPC` decides it on line from
 the two levels' own plans, with no source to ask. Measured on RABBIT's 62
-oracle-recoverable sweep states with the oracle as the source
-(``margins_rabbit.md``): 60 recovered against the robust MPC's 54 and the
-light MPC's 58, 21 of 24 kept on μ 0.25 against the light MPC's 12 of 23
-(the 3 lost are light-level runs); graded on line, 54 (at the planner's
-earlier, softer cone barrier it lifted 50 to 57). The light level is not zero:
+oracle-recoverable states of the first 30 per level of the sweep, with the
+oracle as the source (``library_rabbit.md``): all 62 recovered against the
+robust MPC's 55. On the whole committed sweep (``sweep_rabbit.md``, 84
+oracle-recoverable states) the self-graded MPC recovers 75 against the robust
+MPC's 73 and keeps at least 22 of 24 under every goal perturbation. The light level is not zero:
 with no margin at all the filter holds the GRF on the cone's boundary and
 RABBIT's MPC slipped within 10 ms from each of the 7 states tried.
 """
@@ -179,10 +179,14 @@ class SelfGradedMPC(_TwoLevels):
     passed since a robust plan last showed a fall: the run has lived through
     the span a plan can see with none in sight.
 
-    Measured on RABBIT's 62 oracle-recoverable sweep states
-    (``scripts/results/margins_rabbit.md``): see the file for the basin rate
-    and the share kept on μ 0.25 beside the robust MPC's and the oracle-graded
-    :class:`GradedMPC`'s.
+    Measured on RABBIT's committed sweep (``scripts/results/sweep_rabbit.md``):
+    75 of the 84 oracle-recoverable states against the robust MPC's 73, every
+    goal perturbation kept on at least 22 of 24 (stop 40's rule, a single
+    plan's fall where the light plan showed none, recovered 77 but kept 19 of
+    24 under its measured latency and 21 on μ 0.25: it handed over on
+    falls that were not coming), 74 of 75 held on MuJoCo, and 1 of 87
+    outcomes flipped between the plants. The rule and its span were chosen on
+    other states (``scripts/results/fall_evidence_rabbit.md``).
 
     Parameters
     ----------

@@ -272,6 +272,13 @@ EXPERIMENTS = (
         needs=("sweep_rabbit",),
     ),
     Experiment(
+        "When the self-graded MPC leaves the robust level: the falls its plans predict",
+        "fall_evidence_study.py",
+        ("--workers", "2"),
+        "fall_evidence_rabbit.md",
+        ("--workers", "1", "--limit", "1"),
+    ),
+    Experiment(
         "The cone barrier's stiffness and shape against the basin: chain4 and the acrobot",
         "barrier_study.py",
         ("--workers", "2"),
