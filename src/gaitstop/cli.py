@@ -20,6 +20,7 @@ from gaitstop import __version__
 from gaitstop.errors import GaitstopError, SettingError
 from gaitstop.model.example_robots import load_example_robot
 from gaitstop.model.loader import load_biped
+from gaitstop.recovery.factory import default_controller
 from gaitstop.recovery.report import write_report
 from gaitstop.recovery.scenarios import SCENARIOS, scenario_state
 from gaitstop.recovery.stabilize import CONTROLLERS, stabilize
@@ -163,14 +164,12 @@ def _run(arguments: argparse.Namespace):
     torque0 = _initial_torque(arguments, biped)
     print(f"{biped.name}: {biped.n_links} links; initial state", flush=True)
     print(describe_state(biped, x0, torque0), flush=True)
-    print(
-        f"simulating {arguments.duration} s with the {arguments.controller} controller ...",
-        flush=True,
-    )
+    controller = arguments.controller or default_controller(biped)
+    print(f"simulating {arguments.duration} s with the {controller} controller ...", flush=True)
     result = stabilize(
         biped,
         x0,
-        controller=arguments.controller,
+        controller=controller,
         plant=arguments.plant,
         duration=arguments.duration,
         initial_torque=torque0,
@@ -342,9 +341,9 @@ def _cache_command(arguments: argparse.Namespace) -> int:
 
         biped = _load(arguments)
         started = time.perf_counter()
-        for name in ("balancing", "mpc"):
+        for name in dict.fromkeys(("balancing", "mpc", default_controller(biped))):
             make_controller(biped, name)
-        print(f"{biped.name}: K_B and the MPC built in {time.perf_counter() - started:.1f} s")
+        print(f"{biped.name}: K_B and the MPCs built in {time.perf_counter() - started:.1f} s")
         return 0
     if arguments.action == "prune":
         removed = codegen.prune_cache(arguments.days)
@@ -561,7 +560,11 @@ def _add_run_arguments(parser: argparse.ArgumentParser) -> None:
         help="named x0 (default: hard for a 3-link robot, else the robot's standard push)",
     )
     parser.add_argument("--x0", help="initial state q…,q̇… (overrides --scenario)")
-    parser.add_argument("--controller", default="mpc", choices=CONTROLLERS, help="controller")
+    parser.add_argument(
+        "--controller",
+        choices=CONTROLLERS,
+        help="controller (default: mpc-graded on a point foot, mpc on a flat foot)",
+    )
     parser.add_argument(
         "--plant", default="pinned", choices=PLANTS, help="pinned foot, or MuJoCo's sphere foot"
     )

@@ -129,3 +129,11 @@ def test_a_flat_foot_plans_with_recentred_barriers_a_point_foot_with_banded(talo
     on_point, on_flat = MPCSettings.for_robot(point).weights, MPCSettings.for_robot(flat).weights
     assert on_point.banded_barriers and not on_point.terminal_barriers
     assert on_flat.terminal_barriers and not on_flat.banded_barriers
+
+
+def test_the_default_controller_is_graded_on_a_point_foot_and_the_mpc_on_a_flat_one(talos_feet):
+    from gaitstop.recovery.factory import FLAT_FOOT_CONTROLLERS, default_controller
+
+    point, flat = talos_feet
+    assert default_controller(point) == "mpc-graded"
+    assert default_controller(flat) == "mpc" and "mpc" in FLAT_FOOT_CONTROLLERS

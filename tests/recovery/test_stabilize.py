@@ -83,3 +83,34 @@ def test_invalid_initial_states_raise_before_simulating(models):
         gaitstop.stabilize(rabbit, rabbit.equilibrium, controller="nope")
     with pytest.raises(ValueError, match="scenario"):
         gaitstop.scenario_state("nope", rabbit)
+
+
+class _Built(Exception):
+    """Raised by a stand-in make_controller once the controller is built (no run wanted)."""
+
+
+def test_stabilize_runs_the_default_controller_unless_told(models, monkeypatch):
+    import gaitstop.recovery.stabilize as module
+    from gaitstop.control.graded_mpc import SelfGradedMPC
+    from gaitstop.control.mpc import MPCController, MPCSettings
+
+    make = module.make_controller
+
+    def build(*arguments, **settings):
+        raise _Built(make(*arguments, **settings))
+
+    monkeypatch.setattr(module, "make_controller", build)
+    rabbit = models["rabbit"]
+    x0 = gaitstop.scenario_state("mild", rabbit)
+    for controller, start_plan, kind in (
+        (None, None, SelfGradedMPC),
+        ("mpc", None, MPCController),
+        (None, "a plan", MPCController),  # a start plan is the single-level MPC's
+    ):
+        with pytest.raises(_Built) as built:
+            gaitstop.stabilize(rabbit, x0, controller=controller, start_plan=start_plan)
+        assert type(built.value.args[0]) is kind
+    settings = MPCSettings.for_robot(rabbit, startup_iterations=7)
+    with pytest.raises(_Built) as built:
+        gaitstop.stabilize(rabbit, x0, controller="mpc-graded", settings=settings)
+    assert built.value.args[0].robust.settings.startup_iterations == 7

@@ -109,9 +109,7 @@ class Perturbation:
         """Whether the plant's robot or ground differ from the controller's model."""
         scales = (self.mass_scale, self.inertia_scale, self.com_scale)
         friction = self.friction_coefficient is not None or self.friction_error != 0.0
-        return friction or any(
-            bool(np.any(np.asarray(scale) != 1.0)) for scale in scales
-        )
+        return friction or any(bool(np.any(np.asarray(scale) != 1.0)) for scale in scales)
 
     def plant_model(self, biped: StandingModel) -> StandingModel:
         """The robot the plant simulates: ``biped`` scaled, on the perturbed ground.

@@ -30,6 +30,23 @@ CONTROLLERS = (
 """Names accepted by :func:`make_controller`."""
 FLAT_FOOT_CONTROLLERS = ("mpc",)
 """The controllers a flat-footed model runs (its ankle is actuated)."""
+MPC_CONTROLLERS = ("mpc", "mpc-graded", "mpc-library", "mpc-oracle")
+"""The controllers built from :class:`~gaitstop.control.mpc.MPCSettings`."""
+
+
+def default_controller(biped: StandingModel) -> str:
+    """The controller gaitstop runs unless told otherwise.
+
+    ``"mpc-graded"`` on a point foot: on RABBIT's committed sweep it recovers
+    75 of the 84 oracle-recoverable states against the single-level MPC's 73,
+    keeps as many under every goal perturbation, holds 74 of 75 on MuJoCo
+    against 70 of 73 and flips 1 of 87 outcomes between the plants against 3
+    of 85 (``scripts/results/sweep_rabbit.md``). ``"mpc"`` on a flat foot, the
+    one controller it runs (:data:`FLAT_FOOT_CONTROLLERS`).
+    """
+    biped = require_model(biped)
+    return "mpc" if biped.is_flat_footed else "mpc-graded"
+
 
 _DDP_ONLY_SETTINGS = ("horizon", "alpha", "max_iterations", "control_weight", "margin")
 
@@ -166,7 +183,7 @@ def make_controller(
             " and the recoverability oracle assume an unactuated point foot)",
         )
     actuators = actuators or default_actuators(biped)
-    if name in ("mpc", "mpc-graded", "mpc-library", "mpc-oracle"):
+    if name in MPC_CONTROLLERS:
         from gaitstop.control.mpc import MPCController, MPCSettings
 
         _unknown(name, settings, [f.name for f in dataclasses.fields(MPCSettings)])

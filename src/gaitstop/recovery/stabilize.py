@@ -17,7 +17,12 @@ from gaitstop.model.ground_clearance import link_outline
 from gaitstop.model.joint_limits import joint_ranges, limit_violation
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.model.standing_model import StandingModel, require_model
-from gaitstop.recovery.factory import CONTROLLERS, make_controller
+from gaitstop.recovery.factory import (
+    CONTROLLERS,
+    MPC_CONTROLLERS,
+    default_controller,
+    make_controller,
+)
 from gaitstop.sim.result import StabilizeResult
 from gaitstop.sim.simulate import simulate
 
@@ -86,7 +91,7 @@ def stabilize(
     biped: StandingModel,
     x0: np.ndarray,
     *,
-    controller: str = "mpc",
+    controller: str | None = None,
     plant: str = "pinned",
     duration: float = 10.0,
     period: float = 1e-3,
@@ -114,11 +119,16 @@ def stabilize(
         From :func:`gaitstop.load_biped`.
     x0 : numpy.ndarray
         Initial state (q, q̇), shape (2n,).
-    controller : str
-        "mpc" (default: receding-horizon compiled iLQR with a proxsuite safety
-        filter), "switching" (the thesis's Algorithm 1), "balancing" (K_B
-        alone), "ddp" (K_D alone: one DDP to x* over the whole duration, then
-        K_B) or "oracle" (the recoverability oracle's plan, tracked).
+    controller : str, optional
+        Default :func:`~gaitstop.recovery.factory.default_controller`:
+        "mpc-graded" on a point foot (the MPC at a robust and a light margin
+        level, the light one taking over once the robust plans' fall is
+        approaching), "mpc" on a flat foot or with a ``start_plan``. Or "mpc"
+        (receding-horizon compiled iLQR with a proxsuite safety filter, one
+        margin level), "mpc-library", "mpc-oracle", "switching" (the thesis's
+        Algorithm 1), "balancing" (K_B alone), "ddp" (K_D alone: one DDP to x*
+        over the whole duration, then K_B) or "oracle" (the recoverability
+        oracle's plan, tracked).
     plant : str
         "pinned" (Pinocchio, foot held by a point contact) or "mujoco" (a
         sphere foot with Coulomb friction; needs ``gaitstop[mujoco]``).
@@ -143,7 +153,7 @@ def stabilize(
     stop_on_convergence : bool
         End the run once converged.
     settings : MPCSettings or SwitchingSettings, optional
-        Tuning of the MPC or of the switching controller.
+        Tuning of the MPC (every "mpc…" controller) or of the switching controller.
     balancing : BalancingController, optional
         Reuse a built K_B (its construction compiles the symbolic twin).
     start_plan : Plan, optional
@@ -177,12 +187,14 @@ def stabilize(
     )
     check_initial_state(biped, x0, torque0)
     actuators = default_actuators(biped, actuator_bandwidth)
-    tuned = {"mpc": MPCSettings, "switching": SwitchingSettings}
+    if controller is None:
+        controller = "mpc" if start_plan is not None else default_controller(biped)
+    tuned = {name: MPCSettings for name in MPC_CONTROLLERS} | {"switching": SwitchingSettings}
     if settings is not None and not isinstance(settings, tuned.get(controller, ())):
         raise SettingError(
             "settings",
             type(settings).__name__,
-            "MPCSettings tune 'mpc', SwitchingSettings 'switching'",
+            "MPCSettings tune the 'mpc' controllers, SwitchingSettings 'switching'",
         )
     options = (
         {}

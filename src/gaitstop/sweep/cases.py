@@ -42,9 +42,10 @@ PERTURBATIONS: dict[str, tuple[Perturbation, float | str]] = {
 ``mass±p`` scales every link's mass and inertia by 1 ± p %; ``noise-σ`` adds
 Gaussian noise of σ (rad, rad/s) to the measured state; ``delay-k`` delays
 the measurement by k periods; ``mu-0.25`` is a ground of μ = 0.25 under a
-controller that assumes the model's, ``mu-0.05`` a ground of μ 0.05 below the
-model's (RABBIT's μ 0.3 against 0.25, to rounding; a μ 0.6 robot's against 0.55); ``bandwidth-20`` actuators of 20 rad/s
-under a controller that assumes 30; ``latency-measured`` applies each
+controller that assumes the model's, ``mu-0.05`` a ground of μ 0.05 below
+the model's (RABBIT's μ 0.3 against 0.25, to rounding; a μ 0.6 robot's
+against 0.55); ``bandwidth-20`` actuators of 20 rad/s under a controller
+that assumes 30; ``latency-measured`` applies each
 command after the controller's own compute time.
 """
 
