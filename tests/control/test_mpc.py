@@ -282,3 +282,26 @@ def test_a_refined_plan_costs_no_more_and_leaves_the_run_as_it_was(rabbit):
         ).cost
 
     assert cost(xs, us) <= cost(plan.xs, plan.us) * (1 + 1e-12)
+
+
+def test_a_plan_locates_one_time_as_it_locates_many(rabbit, mpc):
+    x0 = post_impact_state(rabbit, 0.5, 0)
+    mpc.reset(x0, np.zeros(2))
+    mpc.command(0.0, x0)
+    plan = mpc.plan
+    times = np.r_[plan.times[0] - 1.0, plan.times, plan.times[:-1] + 1e-4, plan.times[-1] + 1.0]
+    many_j, many_fraction = plan.locate(times)
+    for t, j, fraction in zip(times, many_j, many_fraction):
+        one_j, one_fraction = plan.locate_one(float(t))
+        assert one_j == j and one_fraction == pytest.approx(fraction, abs=1e-12)
+
+
+def test_the_actuators_advance_by_the_exact_blend_within_their_limits(rabbit):
+    actuators = ActuatorModel(30.0, rabbit.torque_limits)
+    assert actuators.blend(1e-3) == pytest.approx(1.0 - np.exp(-30.0 * 1e-3), rel=1e-14)
+    command = np.array([1e4, -1e4])
+    limits = rabbit.torque_limits
+    np.testing.assert_array_equal(actuators.saturate(command), [limits[0], -limits[1]])
+    inside = np.array([0.5, -0.25]) * limits
+    np.testing.assert_array_equal(actuators.saturate(inside), inside)
+    assert ActuatorModel(np.inf, rabbit.torque_limits).blend(1e-3) == 1.0

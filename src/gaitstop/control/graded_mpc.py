@@ -244,7 +244,7 @@ class SelfGradedMPC(_TwoLevels):
         if started and self.robust.plan is not last:
             self.light.observe(t, x)  # the robust level replanned: the shadow's turn is next
         else:
-            self.light.command(t, x)
+            self.light.plan_only(t, x)  # its commands are nobody's: no filter
         self.light.follow(self.robust)
         plans = (self.robust.plan, self.light.plan)
         fresh = any(plan is not judged for plan, judged in zip(plans, self._judged))

@@ -221,6 +221,14 @@ class _Plan:
         fraction = (t - self.times[j]) / (self.times[j + 1] - self.times[j])
         return j, np.clip(fraction, 0.0, 1.0)
 
+    def locate_one(self, t: float) -> tuple[int, float]:
+        """:meth:`locate` of one time, in scalars (the control step's; a tenth of the cost)."""
+        times = self.times
+        t = min(max(t, times[0]), times[-1])
+        j = min(max(int(np.searchsorted(times, t, side="right")) - 1, 0), self.us.shape[0] - 1)
+        fraction = (t - times[j]) / (times[j + 1] - times[j])
+        return j, min(max(float(fraction), 0.0), 1.0)
+
 
 @dataclass
 class _Pending:
@@ -558,22 +566,12 @@ class MPCController:
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The torque command at time t for the measured state x, N m."""
-        x = x + self._turns
-        if self.estimator is not None:
-            x = self._estimate(x)
-        z = np.concatenate([x, self.torque])
-        plan = self.plan
-        due = plan is None or t - plan.times[0] >= self.settings.replan_period - 0.5 * self.period
-        self.planner_time = 0.0
-        if self.settings.planning != "inline":
-            self._plan_beside(t, z, due)
-        elif due or self._startup_left > 0:
-            self._replan(t, z)
+        x, z = self.plan_only(t, x)
         plan = self.plan
         if plan is None:  # asynchronous, before the first plan: the planner's LQR at x*
             planned = self.biped.equilibrium_input + self.lqr_gain @ (z - self.z_star)
         else:
-            j, fraction = plan.locate(t)
+            j, fraction = plan.locate_one(t)
             nominal = (1.0 - fraction) * plan.xs[j] + fraction * plan.xs[j + 1]
             planned = plan.us[j] + plan.gains[j] @ (z - nominal)
         if not np.all(np.isfinite(planned)):
@@ -597,6 +595,29 @@ class MPCController:
             self._applied = 0.5 * (self.torque + advanced)
         self.torque = advanced
         return filtered.command
+
+    def plan_only(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The planning half of :meth:`command`: take the measurement x at time t and replan
+        when due, with no command (a shadow MPC's step, whose commands nobody sends).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            The state in the planner's unwrapped angles (estimated, with an estimator) and
+            z, that state with the actual torques.
+        """
+        x = x + self._turns
+        if self.estimator is not None:
+            x = self._estimate(x)
+        z = np.concatenate([x, self.torque])
+        plan = self.plan
+        due = plan is None or t - plan.times[0] >= self.settings.replan_period - 0.5 * self.period
+        self.planner_time = 0.0
+        if self.settings.planning != "inline":
+            self._plan_beside(t, z, due)
+        elif due or self._startup_left > 0:
+            self._replan(t, z)
+        return x, z
 
     def refined_plan(self, iterations: int) -> tuple[np.ndarray, np.ndarray]:
         """The current plan improved by ``iterations`` more iterations from its first node.

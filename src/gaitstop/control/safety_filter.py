@@ -94,16 +94,15 @@ class SafetyFilter:
         """Filter the planner's ``command`` at state ``x``, estimated actual torques ``torque``."""
         command = self.actuators.saturate(command)
         prediction = predict_grf(self.biped, self.actuators, x, torque, self.period)
-        matrices = [prediction.M]
-        offsets = [prediction.c]
+        rows, upper = self.G @ prediction.M, self.h - self.G @ prediction.c
+        matrices = 1
         if prediction.now_matrix is not None:
-            matrices.append(prediction.now_matrix)
-            offsets.append(prediction.now_offset)
-        rows = np.vstack([self.G @ M for M in matrices])
-        upper = np.concatenate([self.h - self.G @ c for c in offsets])
+            matrices = 2
+            rows = np.vstack([rows, self.G @ prediction.now_matrix])
+            upper = np.concatenate([upper, self.h - self.G @ prediction.now_offset])
         if np.all(rows @ command <= upper):
             return FilteredCommand(command, False, 0.0, "inside")
-        norms = np.tile(self.norms, len(matrices))
+        norms = np.tile(self.norms, matrices)
         m = self.m
         C = np.zeros((rows.shape[0] + 1 + m, m + 1))
         C[: rows.shape[0], :m] = rows

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +28,8 @@ class ActuatorModel:
 
     def saturate(self, command: np.ndarray) -> np.ndarray:
         """The command clipped to the torque limits."""
-        return np.clip(command, -self.torque_limits, self.torque_limits)
+        limits = self.torque_limits
+        return np.minimum(np.maximum(command, -limits), limits)  # np.clip's cost, a third
 
     def rate(self, torque: np.ndarray, command: np.ndarray) -> np.ndarray:
         """τ̇ for a (saturated) command (finite bandwidth only)."""
@@ -39,13 +42,19 @@ class ActuatorModel:
 
     def blend(self, period: float) -> float:
         """Fraction ``1 − e^{−a T}`` of the way τ moves to a constant command in ``T`` s."""
-        if np.isinf(self.bandwidth):
+        if math.isinf(self.bandwidth):
             return 1.0
-        return float(1.0 - np.exp(-self.bandwidth * period))
+        return _blend(self.bandwidth, period)
 
     def advance(self, torque: np.ndarray, command: np.ndarray, period: float) -> np.ndarray:
         """Exact τ after ``period`` s of a constant command (zero-order hold)."""
         return torque + self.blend(period) * (self.saturate(command) - torque)
+
+
+@functools.lru_cache(maxsize=64)
+def _blend(bandwidth: float, period: float) -> float:
+    """``1 − e^{−a T}`` (cached: every control step asks it of the same period)."""
+    return float(1.0 - np.exp(-bandwidth * period))
 
 
 THESIS_BANDWIDTH = 30.0
