@@ -85,7 +85,7 @@ def test_invalid_initial_states_raise_before_simulating(models):
         gaitstop.scenario_state("nope", rabbit)
 
 
-class _Built(Exception):
+class _BuiltSignal(Exception):  # noqa: N818 - a signal, not an error
     """Raised by a stand-in make_controller once the controller is built (no run wanted)."""
 
 
@@ -97,7 +97,7 @@ def test_stabilize_runs_the_default_controller_unless_told(models, monkeypatch):
     make = module.make_controller
 
     def build(*arguments, **settings):
-        raise _Built(make(*arguments, **settings))
+        raise _BuiltSignal(make(*arguments, **settings))
 
     monkeypatch.setattr(module, "make_controller", build)
     rabbit = models["rabbit"]
@@ -107,10 +107,10 @@ def test_stabilize_runs_the_default_controller_unless_told(models, monkeypatch):
         ("mpc", None, MPCController),
         (None, "a plan", MPCController),  # a start plan is the single-level MPC's
     ):
-        with pytest.raises(_Built) as built:
+        with pytest.raises(_BuiltSignal) as built:
             gaitstop.stabilize(rabbit, x0, controller=controller, start_plan=start_plan)
         assert type(built.value.args[0]) is kind
     settings = MPCSettings.for_robot(rabbit, startup_iterations=7)
-    with pytest.raises(_Built) as built:
+    with pytest.raises(_BuiltSignal) as built:
         gaitstop.stabilize(rabbit, x0, controller="mpc-graded", settings=settings)
     assert built.value.args[0].robust.settings.startup_iterations == 7
