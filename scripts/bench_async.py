@@ -1,11 +1,13 @@
 """The MPC's control step with the planner inline and beside the loop (simulated).
 
-The same RABBIT post-impact states are run with ``planning="inline"`` (each
-replan inside the step that asks for it) and ``planning="simulated"`` (the
-planner beside the loop: a plan usable its measured compute time after its
-measurement; the step's own time excludes it), in this process, alternating.
-Reported: the loop's step time (median, p99, p99.9 over every step of every
-run), the replan's compute time, and the outcomes of both. Issue 22's goal:
+The same RABBIT post-impact states are run by the single-level MPC
+(``"mpc"``) and the default self-graded one (``"mpc-graded"``), each with
+``planning="inline"`` (each replan inside the step that asks for it) and
+``planning="simulated"`` (the planner beside the loop: a plan usable its
+measured compute time after its measurement; the step's own time excludes
+it), in this process, alternating. Reported: the loop's step time (median,
+p99, p99.9 over every step of every run), the replan's compute time (the
+commanding level's), and the outcomes. Issue 22's goal:
 step median ≤ 100 µs, p99.9 ≤ 1 ms with the planner asynchronous. Writes
 ``bench_async.md`` and ``bench_async.json``.
 
@@ -29,6 +31,7 @@ from gaitstop.sweep.states import post_impact_state
 
 RESULTS = results_directory(__file__)
 MODES = ("inline", "simulated")
+CONTROLLERS = ("mpc", "mpc-graded")
 LEVELS = (0.25, 0.5)
 
 
@@ -38,54 +41,56 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=5.0, help="simulated s per run")
     arguments = parser.parse_args()
     biped = load_biped("rabbit")
-    controllers = {mode: make_controller(biped, "mpc", planning=mode) for mode in MODES}
-    steps = {mode: [] for mode in MODES}
-    replans = {mode: [] for mode in MODES}
-    outcomes = {mode: Counter() for mode in MODES}
+    runs = [(name, mode) for name in CONTROLLERS for mode in MODES]
+    controllers = {run: make_controller(biped, run[0], planning=run[1]) for run in runs}
+    steps = {run: [] for run in runs}
+    replans = {run: [] for run in runs}
+    outcomes = {run: Counter() for run in runs}
     for level in LEVELS:
         for index in range(arguments.states):
             x0 = post_impact_state(biped, level, index)
-            for mode, controller in controllers.items():
+            for run, controller in controllers.items():
                 result = simulate(
                     biped, controller, x0, duration=arguments.duration, stop_on_convergence=True
                 )
-                steps[mode].extend(result.step_times.tolist())
-                replans[mode].extend(a.solve_time for a in controller.log.ddp_activations)
-                outcomes[mode][result.outcome] += 1
+                steps[run].extend(result.step_times.tolist())
+                replans[run].extend(a.solve_time for a in controller.log.ddp_activations)
+                outcomes[run][result.outcome] += 1
     summary = {
-        mode: {
-            "steps": len(steps[mode]),
-            "step_median_us": 1e6 * float(np.median(steps[mode])),
-            "step_p99_ms": 1e3 * float(np.percentile(steps[mode], 99)),
-            "step_p999_ms": 1e3 * float(np.percentile(steps[mode], 99.9)),
-            "replan_median_ms": 1e3 * float(np.median(replans[mode])),
-            "outcomes": dict(outcomes[mode]),
+        f"{name}, {mode}": {
+            "steps": len(steps[(name, mode)]),
+            "step_median_us": 1e6 * float(np.median(steps[(name, mode)])),
+            "step_p99_ms": 1e3 * float(np.percentile(steps[(name, mode)], 99)),
+            "step_p999_ms": 1e3 * float(np.percentile(steps[(name, mode)], 99.9)),
+            "replan_median_ms": 1e3 * float(np.median(replans[(name, mode)])),
+            "outcomes": dict(outcomes[(name, mode)]),
         }
-        for mode in MODES
+        for name, mode in runs
     }
     (RESULTS / "bench_async.json").write_text(json.dumps(summary, indent=2))
-    runs = len(LEVELS) * arguments.states
+    states = len(LEVELS) * arguments.states
     lines = [
         "# The MPC's control step, planner inline and beside the loop (scripts/bench_async.py)",
         "",
         f"Command: `python scripts/bench_async.py --states {arguments.states} "
         f"--duration {arguments.duration:g}`",
         "",
-        f"{runs} RABBIT post-impact states (levels {', '.join(f'{v:g}' for v in LEVELS)} rad/s, "
+        f"{states} RABBIT post-impact states (levels {', '.join(f'{v:g}' for v in LEVELS)} rad/s, "
         f"first {arguments.states} each), {arguments.duration:g} s simulated or until "
-        f"convergence, each run with both planning modes in one process, alternating; "
+        f"convergence, each run by both controllers in both planning modes in one process, "
+        "alternating; "
         f"{os.cpu_count()} cores, shared machine. Step: the loop's own compute per 1 ms "
         "period (with `simulated` the replan is not the loop's). Goal (issue 22): median "
         "≤ 100 µs, p99.9 ≤ 1 ms.",
         "",
-        "| planning | steps | step median (µs) | step p99 (ms) | step p99.9 (ms) | "
+        "| controller, planning | steps | step median (µs) | step p99 (ms) | step p99.9 (ms) | "
         "replan median (ms) | outcomes |",
         "|---|---|---|---|---|---|---|",
     ]
-    for mode, row in summary.items():
+    for run, row in summary.items():
         outcome = ", ".join(f"{k} {v}" for k, v in sorted(row["outcomes"].items()))
         lines.append(
-            f"| {mode} | {row['steps']} | {row['step_median_us']:.0f} | {row['step_p99_ms']:.2f} "
+            f"| {run} | {row['steps']} | {row['step_median_us']:.0f} | {row['step_p99_ms']:.2f} "
             f"| {row['step_p999_ms']:.2f} | {row['replan_median_ms']:.2f} | {outcome} |"
         )
     (RESULTS / "bench_async.md").write_text("\n".join(lines) + "\n")

@@ -3,12 +3,13 @@
 Measures, in one process, on the built-in RABBIT (compiled K_B), from the
 "hard" and "thesis" scenarios, each run ``--duration`` s simulated (10 s):
 
-- per controller (``"mpc"``, the default of stabilize(); ``"switching"``, the
+- per controller (``"mpc"``, the single-level MPC; ``"switching"``, the
   thesis's Algorithm 1, with K_D on the Python constrained DDP (its default)
   and again with ``ddp_solver="compiled"`` (K_D on the compiled iLQR, the cone
   as barriers), labelled "switching (compiled K_D)"; ``"balancing"``, K_B
-  alone; ``"mpc-graded"``, the self-graded MPC, whose light level plans
-  beside the robust one until it takes over), instant latency, and ``"mpc"``
+  alone; ``"mpc-graded"``, the self-graded MPC and stabilize()'s default on
+  a point foot, whose light level plans beside the robust one until it
+  takes over or the robust level is kept), instant latency, and ``"mpc"``
   again with ``latency="measured"`` (each command applied after its own
   compute time): the outcome and the
   compute time of a control step (median, p99, p99.9, max); for mpc the

@@ -234,3 +234,16 @@ def test_the_robust_level_is_kept_a_horizon_after_its_plan_last_showed_a_fall(
     for k in range(45 + horizon, 50 + horizon):
         graded.command(k * 1e-3, x0)
     assert light.plan is shadowed  # the shadow has stopped planning
+
+
+def test_the_shadows_simulated_planning_is_the_planners_time_not_the_loops(rabbit):
+    actuators = default_actuators(rabbit)
+    settings = MPCSettings.for_robot(rabbit, actuators.bandwidth, planning="simulated")
+    robust = MPCController(rabbit, actuators, 1e-3, settings)
+    light = MPCController(rabbit, actuators, 1e-3, light_settings(settings))
+    graded = SelfGradedMPC(robust, light)
+    x0 = post_impact_state(rabbit, 0.5, 0)
+    graded.reset(x0, np.zeros(2))
+    graded.command(0.0, x0)  # the startup: both levels plan in every period
+    assert robust.planner_time > 0.0 and light.planner_time > 0.0
+    assert graded.planner_time == robust.planner_time + light.planner_time

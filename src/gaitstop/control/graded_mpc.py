@@ -228,10 +228,18 @@ class SelfGradedMPC(_TwoLevels):
         self._start: float | None = None
         self._last_fall = 0.0
         self._judged: tuple = (None, None)
+        self._shadow_time = 0.0
         self.evidence.reset()
+
+    @property
+    def planner_time(self) -> float:
+        """Seconds the simulated planners took in the last step: the level in command's, and
+        the shadow's while it plans (a planner's, not the loop's)."""
+        return self.active.planner_time + self._shadow_time
 
     def command(self, t: float, x: np.ndarray) -> np.ndarray:
         """The level in command's torque command at time t for the measured state x, N m."""
+        self._shadow_time = 0.0
         if self.level == LIGHT:
             return self.light.command(t, x)
         if self._start is None:
@@ -245,6 +253,7 @@ class SelfGradedMPC(_TwoLevels):
             self.light.observe(t, x)  # the robust level replanned: the shadow's turn is next
         else:
             self.light.plan_only(t, x)  # its commands are nobody's: no filter
+            self._shadow_time = self.light.planner_time
         self.light.follow(self.robust)
         plans = (self.robust.plan, self.light.plan)
         fresh = any(plan is not judged for plan, judged in zip(plans, self._judged))
