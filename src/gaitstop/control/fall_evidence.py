@@ -39,6 +39,7 @@ class ApproachingFall:
 
     Attributes
     ----------
+    span, period : float
     streak_start : float or None
         When the current run of replans that all show a fall began (None: the
         last replan showed none).

@@ -25,10 +25,11 @@ the two levels' own plans, with no source to ask. Measured on RABBIT's 62
 oracle-recoverable states of the first 30 per level of the sweep, with the
 oracle as the source (``library_rabbit.md``): all 62 recovered against the
 robust MPC's 55. On the whole committed sweep (``sweep_rabbit.md``, 84
-oracle-recoverable states) the self-graded MPC recovers 75 against the robust
-MPC's 73 and keeps at least 22 of 24 under every goal perturbation. The light level is not zero:
-with no margin at all the filter holds the GRF on the cone's boundary and
-RABBIT's MPC slipped within 10 ms from each of the 7 states tried.
+oracle-recoverable states) the self-graded MPC recovers 75 against the
+robust MPC's 73 and keeps at least 22 of 24 under every goal perturbation.
+The light level is not zero: with no margin at all the filter holds the
+GRF on the cone's boundary and RABBIT's MPC slipped within 10 ms from each
+of the 7 states tried.
 """
 
 from __future__ import annotations
@@ -169,10 +170,11 @@ class SelfGradedMPC(_TwoLevels):
     the light cone contains the robust one, so its plans have every recovery
     the robust level has and more, and its shadow plan, made from the robust
     run's states, shows falls its own run avoids. No oracle and no library is
-    asked: until the decision the
-    shadow replans too, through the startup in the same periods as the
-    robust level, after it in the periods between the robust level's replans
-    (a period where the robust level replans, the shadow only observes:
+    asked: until the decision the shadow replans too (it plans, with no
+    filter: :meth:`~gaitstop.control.mpc.MPCController.plan_only`), through
+    the startup in the same periods as the robust level, after it in the
+    periods between the robust level's replans (a period where the robust
+    level replans, the shadow only observes:
     :meth:`~gaitstop.control.mpc.MPCController.observe`), so no period after
     the startup computes two replans. The robust level is kept for good, and
     the shadow stops, once a whole planning horizon (0.72 s on RABBIT) has
