@@ -12,7 +12,7 @@ from gaitstop.model.example_robots import load_example_robot
 from gaitstop.model.joint_selection import ReductionWarning
 from gaitstop.model.perturbation import Perturbation
 from gaitstop.protocols import Controller, Plant, PlantMeasurement
-from gaitstop.recovery.factory import make_controller
+from gaitstop.recovery.factory import default_controller, make_controller
 from gaitstop.recovery.scenarios import scenario_state
 from gaitstop.recovery.stabilize import stabilize
 from gaitstop.sim.mujoco_plant import MujocoPlant
@@ -42,6 +42,7 @@ __all__ = [
     "SwitchingSettings",
     "TerminationResult",
     "admissible_set",
+    "default_controller",
     "is_blocked",
     "load_biped",
     "load_example_robot",

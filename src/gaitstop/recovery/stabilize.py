@@ -120,7 +120,7 @@ def stabilize(
     x0 : numpy.ndarray
         Initial state (q, q̇), shape (2n,).
     controller : str, optional
-        Default :func:`~gaitstop.recovery.factory.default_controller`:
+        Default :func:`gaitstop.default_controller`:
         "mpc-graded" on a point foot (the MPC at a robust and a light margin
         level, the light one taking over once the robust plans' fall is
         approaching), "mpc" on a flat foot or with a ``start_plan``. Or "mpc"
