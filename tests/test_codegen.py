@@ -178,7 +178,7 @@ def test_a_fast_build_is_unoptimised_and_gives_the_same_numbers(cache, monkeypat
 def test_cache_warm_builds_a_robots_controllers_and_says_what_it_compiles(cache, capsys):
     assert main(["cache", "warm", "--robot", "acrobot"]) == 0
     said = capsys.readouterr()
-    assert "acrobot: K_B and the MPC built" in said.out
+    assert "acrobot: K_B and the MPCs built" in said.out  # the single-level and the default
     compiled = [line for line in said.err.splitlines() if line.startswith("gaitstop: compiling ")]
     assert any("ilqr_iteration" in line for line in compiled)
     assert len(compiled) == len(codegen.cache_entries()) >= 3  # one line per library built
