@@ -26,6 +26,7 @@ from gaitstop.recovery.scenarios import SCENARIOS, scenario_state
 from gaitstop.recovery.stabilize import CONTROLLERS, stabilize
 from gaitstop.sim.simulate import PLANTS
 from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, INITIAL_TORQUES
+from gaitstop.sweep.stages import CONTROLLERS as SWEEP_CONTROLLERS
 from gaitstop.sweep.states import FAMILIES, LIBRARY_PUSHES
 from gaitstop.termination.stop_table import POINTS as STOP_TABLE_POINTS
 
@@ -678,7 +679,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--robot", default="rabbit", help="built-in robot name, or erd:<name> (example-robot-data)"
     )
-    sweep.add_argument("--controllers", default="mpc,balancing,switching", help="comma-separated")
+    sweep.add_argument("--controllers", default=",".join(SWEEP_CONTROLLERS), help="comma-separated")
     sweep.add_argument("--levels", default="0.25,0.5,1,1.5,2", help="velocity levels, rad/s")
     sweep.add_argument("--states", type=int, default=60, help="states per level")
     sweep.add_argument("--family", default="box", choices=FAMILIES)

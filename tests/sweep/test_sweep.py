@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import gaitstop
 from gaitstop.cli import main
 from gaitstop.errors import SettingError
 from gaitstop.sweep import (
@@ -158,6 +159,16 @@ def test_a_case_that_errs_again_is_retried_but_not_written_twice(tmp_path, monke
     assert len(runner.read_table(table)) == len(cases) + 1
 
 
+def test_a_sweep_runs_the_default_controller_beside_the_others_unless_told():
+    from gaitstop.cli import build_parser
+    from gaitstop.sweep.stages import CONTROLLERS
+
+    arguments = build_parser().parse_args(["sweep", "--robot", "acrobot"])
+    assert arguments.controllers.split(",") == list(CONTROLLERS)
+    assert CONTROLLERS[0] == gaitstop.default_controller(gaitstop.load_biped("acrobot"))
+    assert {"mpc", "switching"} <= set(CONTROLLERS)
+
+
 def test_report_and_cli(tmp_path):
     code = main(
         [
@@ -178,6 +189,8 @@ def test_report_and_cli(tmp_path):
             "tiny",
             "--perturbations",
             "nominal,delay-1",
+            "--controllers",
+            "mpc,balancing,switching",
             "--oracle",
         ]
     )

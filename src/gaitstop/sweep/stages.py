@@ -39,7 +39,9 @@ from gaitstop.sweep.states import SLICE_SIDE
 STAGES = ("nominal", "oracle", "robustness", "mujoco", "slice", "torque", "knife-edge")
 LEVELS = (0.25, 0.5, 1.0, 1.5, 2.0)
 """rad/s: the post-impact velocity levels."""
-CONTROLLERS = ("mpc", "balancing", "switching")
+CONTROLLERS = ("mpc-graded", "mpc", "balancing", "switching")
+"""The controllers a sweep runs unless told: the default (``"mpc-graded"``), the
+single-level MPC, K_B alone and the thesis's switching controller."""
 ROBUSTNESS = tuple(name for name in PERTURBATIONS if name != "nominal")
 ROBUST_LEVELS = 2
 """The robustness stage perturbs states of this many of the lowest levels."""
