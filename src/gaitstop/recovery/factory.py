@@ -39,9 +39,11 @@ def default_controller(biped: StandingModel) -> str:
 
     ``"mpc-graded"`` on a point foot: on RABBIT's committed sweep it recovers
     75 of the 84 oracle-recoverable states against the single-level MPC's 73,
-    keeps as many under every goal perturbation, holds 74 of 75 on MuJoCo
-    against 70 of 73 and flips 1 of 87 outcomes between the plants against 3
-    of 85 (``scripts/results/sweep_rabbit.md``). ``"mpc"`` on a flat foot, the
+    keeps at least 22 of its 24 robustness successes under every goal
+    perturbation as that MPC does (one fewer on μ 0.25, 23; one more at
+    +10 % mass, under noise 1e-2 and under its latency), holds 74 of 75 on
+    MuJoCo against 70 of 73 and flips 1 of 87 outcomes between the plants
+    against 3 of 85 (``scripts/results/sweep_rabbit.md``). ``"mpc"`` on a flat foot, the
     one controller it runs (:data:`FLAT_FOOT_CONTROLLERS`).
     """
     biped = require_model(biped)
