@@ -183,8 +183,17 @@ EXPERIMENTS = (
         ("--per-level", "1", "--repeats", "1"),
     ),
     _sweep("acrobot", 20, 4, more=GRADED_SWEEP),
-    # without the MPC: its first build at n = 4 alone takes ~2 min (issue 22's cold-build goal)
-    _sweep("chain4", 20, 4, "--controllers", "balancing,switching"),
+    # the quick form without the MPC: its first build at n = 4 alone takes ~2 min (issue 22's
+    # cold-build goal); the full one without the slice and torque stages (the oracle's ~100 s a
+    # chain4 state leaves them no time)
+    _sweep(
+        "chain4",
+        10,
+        4,
+        "--controllers",
+        "balancing,switching",
+        more=("--stages", "nominal,oracle,robustness,mujoco,knife-edge", *GRADED_SWEEP),
+    ),
     *(
         Experiment(
             f"Sensor noise with and without the state estimator ({robot})",
