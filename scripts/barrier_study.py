@@ -29,18 +29,14 @@ from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
 from gaitstop.studies.barrier_variants import BARRIERS, barrier_weights
 from gaitstop.studies.results import (
-    results_directory,
     run_cases,
-    study_command,
     study_parser,
-    write_keeping_discussion,
-    write_rows,
+    write_study,
 )
 from gaitstop.sweep import evenly_spaced
 from gaitstop.sweep.stages import LEVELS
 from gaitstop.sweep.states import post_impact_state
 
-RESULTS = results_directory(__file__)
 ROBOTS = ("chain4", "acrobot")
 STATES = 20
 DURATION = 30.0
@@ -108,10 +104,9 @@ def main() -> None:
     )
     cases = [(r, b, s) for r in ROBOTS for b in BARRIERS for s in states]
     rows, wall = run_cases(run_case, cases, arguments.workers, chunksize=2)
-    write_rows(RESULTS / "barrier_study.csv", rows)
-    command = study_command(__file__, arguments)
-    path = write_keeping_discussion(RESULTS / "barrier_study.md", report(rows, command, wall))
-    print(f"report: {path}")
+    write_study(
+        __file__, arguments, "barrier_study", rows, lambda command: report(rows, command, wall)
+    )
 
 
 if __name__ == "__main__":

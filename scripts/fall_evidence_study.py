@@ -41,17 +41,13 @@ from gaitstop.model.time_scale import time_scale
 from gaitstop.recovery.factory import make_controller
 from gaitstop.sim.simulate import simulate
 from gaitstop.studies.results import (
-    results_directory,
     run_cases,
-    study_command,
     study_parser,
-    write_keeping_discussion,
-    write_rows,
+    write_study,
 )
 from gaitstop.sweep import evenly_spaced
 from gaitstop.sweep.states import post_impact_state
 
-RESULTS = results_directory(__file__)
 ROBOT = "rabbit"
 SEEDS = (1, 2)
 LEVELS = (0.25, 0.5, 1.0, 1.5, 2.0)
@@ -201,12 +197,13 @@ def main() -> None:
         for index in range(STATES_PER_LEVEL)
     ]
     rows, wall = run_cases(run_case, evenly_spaced(states, arguments.limit), arguments.workers)
-    write_rows(RESULTS / f"fall_evidence_{ROBOT}.csv", rows)
-    command = study_command(__file__, arguments)
-    path = write_keeping_discussion(
-        RESULTS / f"fall_evidence_{ROBOT}.md", report(rows, command, wall)
+    write_study(
+        __file__,
+        arguments,
+        f"fall_evidence_{ROBOT}",
+        rows,
+        lambda command: report(rows, command, wall),
     )
-    print(f"report: {path}")
 
 
 if __name__ == "__main__":

@@ -38,10 +38,8 @@ from gaitstop.studies.barrier_variants import BARRIERS, barrier_weights
 from gaitstop.studies.results import (
     results_directory,
     run_cases,
-    study_command,
     study_parser,
-    write_keeping_discussion,
-    write_rows,
+    write_study,
 )
 from gaitstop.sweep import evenly_spaced, read_table
 from gaitstop.sweep.stages import oracle_plan_states
@@ -136,12 +134,13 @@ def main() -> None:
     )
     cases = [(barrier, state) for barrier in BARRIERS for state in states]
     rows, wall = run_cases(run_case, cases, arguments.workers, chunksize=4)
-    write_rows(RESULTS / f"plan_consistency_{ROBOT}.csv", rows)
-    command = study_command(__file__, arguments)
-    path = write_keeping_discussion(
-        RESULTS / f"plan_consistency_{ROBOT}.md", report(rows, command, wall)
+    write_study(
+        __file__,
+        arguments,
+        f"plan_consistency_{ROBOT}",
+        rows,
+        lambda command: report(rows, command, wall),
     )
-    print(f"report: {path}")
 
 
 if __name__ == "__main__":

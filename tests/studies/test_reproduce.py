@@ -15,6 +15,7 @@ from gaitstop.studies.results import (
     study_command,
     study_parser,
     write_rows,
+    write_study,
 )
 
 COMMITTED = SCRIPTS / "results"
@@ -36,7 +37,9 @@ def test_each_experiment_runs_the_command_its_committed_result_names():
 
 def test_every_script_that_writes_results_is_an_experiment():
     writers = {
-        path.name for path in SCRIPTS.glob("*.py") if "results_directory(" in path.read_text()
+        path.name
+        for path in SCRIPTS.glob("*.py")
+        if "results_directory(" in path.read_text() or "write_study(" in path.read_text()
     }
     assert writers == {experiment.script for experiment in EXPERIMENTS}
 
@@ -144,3 +147,16 @@ def test_a_study_runs_its_cases_in_order_and_takes_the_shared_options():
     )
     unlimited = study_parser("A study.").parse_args(["--workers", "1"])
     assert study_command("x_study.py", unlimited) == "python scripts/x_study.py --workers 1"
+
+
+def test_a_study_writes_its_rows_and_its_report_naming_its_command(tmp_path, monkeypatch):
+    monkeypatch.setenv(RESULTS_VARIABLE, str(tmp_path))
+    arguments = study_parser("A study.").parse_args(["--workers", "1", "--limit", "2"])
+    rows = [{"state": 0, "success": True}, {"state": 1, "success": False}]
+    path = write_study("x_study.py", arguments, "x", rows, lambda command: f"Command: `{command}`")
+    assert path == tmp_path / "x.md"
+    assert "python scripts/x_study.py --workers 1 --limit 2" in path.read_text()
+    assert (tmp_path / "x.csv").read_text().splitlines()[0] == "state,success"
+    path.write_text(path.read_text() + "kept by hand\n")
+    write_study("x_study.py", arguments, "x", rows, lambda command: "again")
+    assert path.read_text().startswith("again") and "kept by hand" in path.read_text()

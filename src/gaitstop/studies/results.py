@@ -88,6 +88,25 @@ def study_command(script: str, arguments: argparse.Namespace) -> str:
     return command + (f" --limit {arguments.limit}" if arguments.limit else "")
 
 
+def write_study(
+    script: str | Path,
+    arguments: argparse.Namespace,
+    stem: str,
+    rows: list[dict],
+    report: Callable[[str], str],
+) -> Path:
+    """A study's results: its rows as ``<stem>.csv`` and ``report(command)`` as ``<stem>.md``
+    (its discussion kept), in the script's results directory; prints and returns the report's
+    path. ``command`` is :func:`study_command`'s."""
+    directory = results_directory(script)
+    write_rows(directory / f"{stem}.csv", rows)
+    path = write_keeping_discussion(
+        directory / f"{stem}.md", report(study_command(script, arguments))
+    )
+    print(f"report: {path}")
+    return path
+
+
 def run_cases(
     run_case: Callable, cases: Sequence, workers: int, chunksize: int = 4
 ) -> tuple[list, float]:
