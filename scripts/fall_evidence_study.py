@@ -67,17 +67,13 @@ class _Witness(SelfGradedMPC):
         self.judged: list[tuple] = []  # (t, (fall time, node interval) or None, light falls)
 
     def _judge(self, t: float) -> None:
-        fall = self.falls.first_fall(self.robust.planned_configurations())
+        fall = self.predicted_fall()
         light = self.light.plan is not None and (
             self.falls.first_fall(self.light.planned_configurations()) is not None
         )
-        if fall is None:
-            self.judged.append((t, None, light))
-            return
-        self._last_fall = t
-        times = self.robust.plan.times
-        node = fall[0]
-        self.judged.append((t, (times[node + 1], times[node + 1] - times[node]), light))
+        if fall is not None:
+            self._last_fall = t
+        self.judged.append((t, None if fall is None else fall[0], light))
 
 
 @functools.cache

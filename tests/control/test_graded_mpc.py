@@ -178,6 +178,8 @@ def test_the_light_level_takes_over_once_the_robust_plans_fall_is_approaching(
         if level == LIGHT:
             assert "joint limit" in switches[0].reason and "hip" in switches[0].reason
             assert "not receding" in switches[0].reason
+            (at, interval), cause, _ = graded.predicted_fall()
+            assert cause == "joint limit" and at >= 0.4 > at - interval - 1e-9
             assert graded.switch_time == switches[0].time
             assert graded.switch_time - graded.evidence.streak_start >= span
             assert graded.log is light.log is robust.log  # one record of the run

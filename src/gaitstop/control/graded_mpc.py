@@ -266,22 +266,30 @@ class SelfGradedMPC(_TwoLevels):
             self.decision_time = t  # a horizon without a fall in the robust plan
         return command
 
+    def predicted_fall(self) -> tuple[tuple[float, float], str, str] | None:
+        """The robust plan's first fall: ((its time, s, the interval of the node that shows
+        it, s), cause, what shows it), or None."""
+        fall = self.falls.first_fall(self.robust.planned_configurations())
+        if fall is None:
+            return None
+        node, cause, what = fall
+        times = self.robust.plan.times
+        return (times[node + 1], times[node + 1] - times[node]), cause, what
+
     def _judge(self, t: float) -> None:
         """Hand command to the light level once the robust plan's fall is approaching."""
-        robust_fall = self.falls.first_fall(self.robust.planned_configurations())
-        if robust_fall is None:
+        fall = self.predicted_fall()
+        if fall is None:
             self.evidence.observe(t, None)
             return
         self._last_fall = t
-        node, cause, what = robust_fall
-        times = self.robust.plan.times
-        approaching = self.evidence.observe(t, (times[node + 1], times[node + 1] - times[node]))
-        if not approaching or self.light.plan is None:
+        (at, interval), cause, what = fall
+        if not self.evidence.observe(t, (at, interval)) or self.light.plan is None:
             return
         since = t - self.evidence.streak_start
         reason = (
             f"level robust -> light: the robust plans have shown a fall for {since:.3f} s,"
-            f" not receding: a {cause} in {times[node + 1] - t:.3f} s ({what})"
+            f" not receding: a {cause} in {at - t:.3f} s ({what})"
         )
         self.robust.log.switches.append(Switch(t, self.robust.mode, self.light.mode, reason))
         self.light.log = self.robust.log  # one record of the run

@@ -81,6 +81,14 @@ class SafetyFilter:
         limits = np.where(np.isfinite(actuators.torque_limits), actuators.torque_limits, INFINITY)
         self.limits = limits
         self.norms = np.linalg.norm(self.G, axis=1)
+        # the QP's rows [G M, −‖G_j‖ s; slack ≥ 0; |u| ≤ u_max]: all but G M made here once
+        faces = self.faces
+        self._constraints = np.zeros((faces + 1 + m, m + 1))
+        self._constraints[:faces, m] = -np.tile(self.norms, faces // self.G.shape[0])
+        self._constraints[faces, m] = 1.0
+        self._constraints[faces + 1 :, :m] = np.eye(m)
+        self._lower = np.concatenate([np.full(faces, -INFINITY), [0.0], -limits])
+        self._upper = np.concatenate([np.zeros(faces), [INFINITY], limits])
 
     def reset(self) -> None:
         """A fresh QP workspace: no warm start or proximal state from an earlier run."""
@@ -95,22 +103,15 @@ class SafetyFilter:
         command = self.actuators.saturate(command)
         prediction = predict_grf(self.biped, self.actuators, x, torque, self.period)
         rows, upper = self.G @ prediction.M, self.h - self.G @ prediction.c
-        matrices = 1
         if prediction.now_matrix is not None:
-            matrices = 2
             rows = np.vstack([rows, self.G @ prediction.now_matrix])
             upper = np.concatenate([upper, self.h - self.G @ prediction.now_offset])
         if np.all(rows @ command <= upper):
             return FilteredCommand(command, False, 0.0, "inside")
-        norms = np.tile(self.norms, matrices)
-        m = self.m
-        C = np.zeros((rows.shape[0] + 1 + m, m + 1))
-        C[: rows.shape[0], :m] = rows
-        C[: rows.shape[0], m] = -norms
-        C[rows.shape[0], m] = 1.0
-        C[rows.shape[0] + 1 :, :m] = np.eye(m)
-        lower = np.concatenate([np.full(rows.shape[0], -INFINITY), [0.0], -self.limits])
-        upper_all = np.concatenate([upper, [INFINITY], self.limits])
+        m, faces = self.m, self.faces
+        C, lower, upper_all = self._constraints, self._lower, self._upper
+        C[:faces, :m] = rows
+        upper_all[:faces] = upper
         g = np.r_[-command, SLACK_PRICE]
         if self.initialised:
             self.qp.update(self.H, g, None, None, C, lower, upper_all)
