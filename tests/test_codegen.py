@@ -104,6 +104,50 @@ def test_an_unusable_cache_warns_and_falls_back_to_the_vm(tmp_path, function, mo
         assert codegen.compile_function(function) is function
 
 
+def _rosenbrock_nlp() -> dict:
+    """A parametric NLP with a nonlinear constraint: Rosenbrock's valley inside a disc."""
+    x, p = ca.MX.sym("x", 2), ca.MX.sym("p")
+    return {
+        "x": x,
+        "p": p,
+        "f": (1 - x[0]) ** 2 + 100 * (x[1] - x[0] ** 2) ** 2,
+        "g": ca.sumsqr(x) - p,
+    }
+
+
+NLP_OPTIONS = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"}
+
+
+def test_a_compiled_nlp_iterates_as_the_vms_and_is_built_once(cache):
+    """The compiled solver's functions are the VM's: same iterations, same solution (the
+    constraint active), for two values of the parameter; a second solver loads the library."""
+    nlp = _rosenbrock_nlp()
+    vm = ca.nlpsol("probe_nlp", "ipopt", nlp, NLP_OPTIONS)
+    compiled = codegen.compile_nlp("probe_nlp", nlp, NLP_OPTIONS)
+    (library,) = cache.glob("probe_nlp_*.so")
+    for radius in (0.5, 2.0):
+        arguments = {"x0": [-1.0, 1.5], "p": radius, "ubg": 0.0}
+        want, got = vm(**arguments), compiled(**arguments)
+        assert compiled.stats()["iter_count"] == vm.stats()["iter_count"]
+        assert compiled.stats()["success"]
+        np.testing.assert_allclose(np.asarray(got["x"]), np.asarray(want["x"]), atol=1e-12)
+    assert float(ca.sumsqr(got["x"])) <= 2.0 + 1e-8
+    built = library.stat().st_mtime_ns
+    codegen.compile_nlp("probe_nlp", _rosenbrock_nlp(), NLP_OPTIONS)
+    assert cache.glob("probe_nlp_*.so") and library.stat().st_mtime_ns >= built
+    assert len(list(cache.glob("probe_nlp_*.so"))) == 1
+
+
+def test_an_nlp_without_a_usable_cache_warns_and_solves_in_the_vm(tmp_path, monkeypatch):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory")
+    monkeypatch.setenv("GAITSTOP_CACHE", str(blocker / "cache"))
+    with pytest.warns(UserWarning, match="cannot be used"):
+        solver = codegen.compile_nlp("probe_nlp", _rosenbrock_nlp(), NLP_OPTIONS)
+    solution = solver(x0=[-1.0, 1.5], p=2.0, ubg=0.0)
+    assert solver.stats()["success"] and float(ca.sumsqr(solution["x"])) <= 2.0 + 1e-8
+
+
 def test_cache_info_and_clear(cache, function, capsys):
     codegen.compile_function(function)
     assert main(["cache", "info"]) == 0

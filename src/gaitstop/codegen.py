@@ -121,18 +121,17 @@ def _remove(library: Path) -> None:
         path.unlink(missing_ok=True)
 
 
-def _build(function: ca.Function, command: str, library: Path, flags: tuple) -> str | None:
-    """Compile ``function`` into ``library`` atomically; None on success, else why not.
+def _build(functions: list[ca.Function], name: str, command: str, library: Path, flags: tuple):
+    """Compile ``functions`` into ``library`` atomically; None on success, else why not.
 
     Says so on the ``gaitstop`` logger (INFO) before and after: a build takes
     from a second to minutes, and the command line shows these lines.
     """
-    name = function.name()
     started = time.perf_counter()
     LOGGER.info(
         "compiling %s to C (%s, first use; kept in %s) ...", name, " ".join(flags), library.parent
     )
-    reason = _compile(function, command, library, flags)
+    reason = _compile(functions, name, command, library, flags)
     LOGGER.info(
         "compiled %s in %.1f s" if reason is None else "compiling %s failed after %.1f s",
         name,
@@ -141,13 +140,15 @@ def _build(function: ca.Function, command: str, library: Path, flags: tuple) -> 
     return reason
 
 
-def _compile(function: ca.Function, command: str, library: Path, flags: tuple) -> str | None:
-    name = function.name()
+def _compile(
+    functions: list[ca.Function], name: str, command: str, library: Path, flags: tuple
+) -> str | None:
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as scratch:
         # generated straight into the scratch folder: an interrupted build leaves
         # nothing in the working directory
         generator = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-        generator.add(function)
+        for function in functions:
+            generator.add(function)
         source = Path(generator.generate(f"{scratch}{os.sep}"))
         partial = Path(scratch) / f"{name}{LIBRARY_SUFFIX}"
         completed = subprocess.run(
@@ -162,6 +163,47 @@ def _compile(function: ca.Function, command: str, library: Path, flags: tuple) -
         os.replace(record, library.with_suffix(DIGEST_SUFFIX))
         os.replace(partial, library)
     return None
+
+
+def _cached(
+    name: str,
+    content: str,
+    functions: Callable[[], list[ca.Function]],
+    load: Callable[[str], ca.Function],
+    flags: tuple,
+) -> ca.Function | str:
+    """``load`` of the cached library of ``functions`` (built first if it is not there), or
+    why not.
+
+    ``content`` identifies what the functions compute (with the flags, the
+    cache key); ``functions`` gives them only when a build is needed.
+    """
+    command = compiler()
+    if command is None:
+        return "no C compiler"
+    key = hashlib.sha256((content + " ".join(flags)).encode()).hexdigest()[:20]
+    library = cache_directory() / f"{name}_{key}{LIBRARY_SUFFIX}"
+    for _attempt in range(2):
+        try:
+            if not _is_intact(library):
+                library.parent.mkdir(parents=True, exist_ok=True)
+                with _building(library):
+                    reason = None
+                    if not _is_intact(library):  # not built while this one waited
+                        _remove(library)
+                        reason = _build(functions(), name, command, library, flags)
+                if reason is not None:
+                    return reason
+            loaded = load(str(library))
+            with contextlib.suppress(OSError):
+                os.utime(library)  # last use, for prune_cache
+            return loaded
+        except OSError as error:
+            return f"the cache {library.parent} cannot be used ({error})"
+        except RuntimeError as error:
+            reason = f"the library {library.name} did not load ({str(error)[:120]})"
+            _remove(library)
+    return reason
 
 
 def compile_function(function: ca.Function, flags: tuple = COMPILER_FLAGS) -> ca.Function:
@@ -179,38 +221,70 @@ def compile_function(function: ca.Function, flags: tuple = COMPILER_FLAGS) -> ca
         The C library's function, or ``function`` when there is no C compiler,
         the cache cannot be used, or the library cannot be built or loaded.
     """
-    command = compiler()
-    if command is None:
+    if compiler() is None:
         return function
-    flags = build_flags(flags)
-    key = hashlib.sha256((function.serialize() + " ".join(flags)).encode()).hexdigest()[:20]
     name = function.name()
-    library = cache_directory() / f"{name}_{key}{LIBRARY_SUFFIX}"
-    for attempt in range(2):
-        try:
-            if not _is_intact(library):
-                library.parent.mkdir(parents=True, exist_ok=True)
-                with _building(library):
-                    reason = None
-                    if not _is_intact(library):  # not built while this one waited
-                        _remove(library)
-                        reason = _build(function, command, library, flags)
-                if reason is not None:
-                    break
-            loaded = ca.external(name, str(library))
-            with contextlib.suppress(OSError):
-                os.utime(library)  # last use, for prune_cache
-            return loaded
-        except OSError as error:
-            reason = f"the cache {library.parent} cannot be used ({error})"
-            break
-        except RuntimeError as error:
-            reason = f"the library {library.name} did not load ({str(error)[:120]})"
-            _remove(library)
-            if attempt == 1:
-                break
-    warnings.warn(f"{name}: {reason}; using CasADi's VM (slower)", stacklevel=2)
-    return function
+    loaded = _cached(
+        name,
+        function.serialize(),
+        lambda: [function],
+        lambda library: ca.external(name, library),
+        build_flags(flags),
+    )
+    if isinstance(loaded, str):
+        warnings.warn(f"{name}: {loaded}; using CasADi's VM (slower)", stacklevel=2)
+        return function
+    return loaded
+
+
+NLP_DERIVATIVES = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+"""The functions of an IPOPT ``nlpsol`` its compiled library holds beside the problem
+``nlp`` itself (as CasADi's ``generate_dependencies`` writes them): cost, constraints,
+gradients, the constraints' Jacobian and the Lagrangian's Hessian."""
+
+
+def compile_nlp(name: str, nlp: dict, options: dict, flags: tuple = COMPILER_FLAGS) -> ca.Function:
+    """An IPOPT solver of ``nlp`` whose functions and derivatives are compiled C, cached.
+
+    The solver is first made in CasADi's VM; the problem and its
+    :data:`NLP_DERIVATIVES` are compiled once per machine (keyed by the
+    problem's expressions and the flags, so bounds, parameters and IPOPT's
+    options can change without a rebuild) and the solver is made again from
+    the library. It iterates as the VM's does.
+
+    Parameters
+    ----------
+    name : str
+        The solver's name (and the library's).
+    nlp : dict
+        ``x``, ``p``, ``f``, ``g`` as for ``casadi.nlpsol``.
+    options : dict
+        ``nlpsol`` options (``expand`` is the VM solver's only).
+    flags : tuple of str
+        Compiler flags (part of the cache key).
+
+    Returns
+    -------
+    casadi.Function
+        The compiled solver, or the VM's (with a warning) when there is no C
+        compiler, the cache cannot be used, or the library cannot be built or loaded.
+    """
+    solver = ca.nlpsol(name, "ipopt", nlp, options)
+    if compiler() is None:
+        return solver
+    problem = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]], ["x", "p"], ["f", "g"])
+    loaded_options = {key: value for key, value in options.items() if key != "expand"}
+    loaded = _cached(
+        name,
+        problem.serialize(),
+        lambda: [problem, *(solver.get_function(part) for part in NLP_DERIVATIVES)],
+        lambda library: ca.nlpsol(name, "ipopt", library, loaded_options),
+        build_flags(flags),
+    )
+    if isinstance(loaded, str):
+        warnings.warn(f"{name}: {loaded}; using CasADi's VM (slower)", stacklevel=2)
+        return solver
+    return loaded
 
 
 def cache_entries() -> list[Path]:

@@ -329,7 +329,7 @@ def test_the_oracles_plans_keep_every_joint_in_its_urdf_range(rabbit, dropped_ve
         ("multiple-shooting", 10.0),
     ):
         settings = OracleSettings(
-            transcription=transcription, shooting_intervals=20, range_margin=margin
+            transcription=transcription, shooting_intervals=20, range_margin=margin, compiled=False
         )
         oracle = RecoverabilityOracle(rabbit, settings)
         bounds = oracle._problem().bounds

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -73,6 +75,18 @@ def test_a_solution_keeps_every_constraint_at_its_nodes_and_integrates_node_to_n
     assert np.all(np.abs(solution.nodes[:, 2 * n :]) <= limits)
     assert np.all(np.abs(solution.node_commands) <= limits)
     np.testing.assert_allclose(solution.nodes[-1, : 2 * n], rabbit.equilibrium, atol=1e-6)
+
+
+def test_the_compiled_nlp_iterates_as_casadis_vm(rabbit, oracle):
+    """The default, compiled NLP and the VM's from the same start: the same IPOPT path."""
+    vm = RecoverabilityOracle(rabbit, replace(oracle.settings, compiled=False))
+    z0 = np.r_[post_impact_state(rabbit, 0.5, 1), np.zeros(rabbit.n_inputs)]
+    horizon = 3.0
+    solutions = [
+        each._solve(z0, horizon, each._guess(z0, horizon, "braking"), 5.0) for each in (oracle, vm)
+    ]
+    assert solutions[0].iterations == solutions[1].iterations
+    np.testing.assert_allclose(solutions[0].nodes, solutions[1].nodes, atol=1e-6)
 
 
 def test_a_shooting_verdict_is_a_tracked_plan_with_held_commands(rabbit, oracle):

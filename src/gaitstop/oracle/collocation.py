@@ -227,6 +227,11 @@ class OracleSettings:
         N of the multiple-shooting transcription.
     hessian : str
         ``"exact"`` or ``"limited-memory"`` (IPOPT's L-BFGS).
+    compiled : bool
+        The multiple-shooting NLP's functions as compiled C, built once per
+        machine and cached (:mod:`gaitstop.oracle.shooting`); False: CasADi's
+        VM, ~9× slower an iteration on RABBIT. The collocation, expanded to
+        SX, runs in the VM either way.
     max_iterations : int
         IPOPT iteration limit per start.
     tolerance : float
@@ -260,6 +265,7 @@ class OracleSettings:
     transcription: str = "hermite-simpson"
     shooting_intervals: int = 200
     hessian: str = "exact"
+    compiled: bool = True
     max_iterations: int = 150
     tolerance: float = 1e-6
     track_infeasibility: float = 1e-3

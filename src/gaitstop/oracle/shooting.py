@@ -18,6 +18,13 @@ recoverable:
 The explicit dynamics make a larger expression than the implicit residual
 the collocation uses, but the NLP has no acceleration variables and no
 midpoints: fewer variables, a different path for IPOPT from the same guess.
+
+The NLP's functions (the mapped steps' Jacobian and the Lagrangian's
+Hessian) are compiled to C once per machine (:func:`gaitstop.codegen.compile_nlp`,
+``-O1``): on RABBIT at 200 intervals a Hessian evaluation takes 19 ms against
+180 ms in CasADi's VM, the same iterates; the build takes ~35 s (-O0: 14 s,
+its Hessian 50 ms). One library serves every horizon, margin, bound and IPOPT
+option, since they are parameters, bounds and options of the same functions.
 """
 
 from __future__ import annotations
@@ -27,9 +34,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from gaitstop.codegen import compile_nlp
 from gaitstop.model.joint_limits import angle_bounds
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.symbolic_twin import SymbolicTwin
+
+COMPILER_FLAGS = ("-O1", "-shared", "-fPIC")
+"""The NLP's build flags (``-O1``, measured above against ``-O0``)."""
 
 
 @dataclass(frozen=True)
@@ -79,8 +90,8 @@ def build_shooting(
     ----------
     biped : StandingModel
     settings : OracleSettings
-        ``shooting_intervals``, ``actuator_bandwidth``, ``settle_rate`` and the
-        cost weights are used.
+        ``shooting_intervals``, ``actuator_bandwidth``, ``settle_rate``, the
+        cost weights and ``compiled`` are used.
     cone : casadi.Function
         ``cone(z, q̈, margin, clearance_margin)``: the rows ≤ 0 (the collocation's).
     torque_scale : numpy.ndarray
@@ -144,7 +155,10 @@ def build_shooting(
     # derivatives are generated once and mapped, where the expanded graph of
     # N explicit RK4 steps took minutes and gigabytes to differentiate twice
     options = {**ipopt_options, "expand": False}
-    solver = ca.nlpsol("recoverability_shooting", "ipopt", nlp, options)
+    if settings.compiled:
+        solver = compile_nlp("recoverability_shooting", nlp, options, COMPILER_FLAGS)
+    else:
+        solver = ca.nlpsol("recoverability_shooting", "ipopt", nlp, options)
     z_lower, z_upper, limits = scaled_bounds(biped, settings.range_margin)
     n_equal, n_rows = equalities.numel(), rows.numel()
     bounds = {
