@@ -7,6 +7,7 @@ import pytest
 
 from gaitstop.errors import SettingError
 from gaitstop.sweep import ORACLE, PERTURBATIONS, runner
+from gaitstop.sweep.cases import ORACLE_SHOOTING, ORACLES
 from gaitstop.sweep.stages import (
     STAGES,
     SweepProtocol,
@@ -21,15 +22,18 @@ PROTOCOL = SweepProtocol(
     "acrobot", states=4, robust_states=2, levels=(0.25, 0.5, 1.0), torque_states=1
 )
 RECOVERABLE = {(0.25, 1), (0.25, 3), (0.5, 0), (1.0, 2)}
-"""(level, index) pairs the fake oracle finds a plan for."""
+"""(level, index) pairs the fake collocation oracle finds a plan for."""
+SHOOTING_FINDS = {(0.25, 0), (0.25, 1), (1.0, 2)}
+"""(level, index) pairs the fake shooting oracle finds a plan for: (0.25, 0) only it."""
 
 
 def _fake_row(case, duration):
     """A row as run_case writes it: the oracle recovers RECOVERABLE, K_B succeeds on index 0."""
     row = dict.fromkeys(runner.COLUMNS, "")
     row.update(key=case.key, **{name: getattr(case, name) for name in runner.CASE_COLUMNS})
-    if case.controller == ORACLE:
-        success = (case.level, case.index) in RECOVERABLE
+    if case.controller in ORACLES:
+        found = RECOVERABLE if case.controller == ORACLE else SHOOTING_FINDS
+        success = (case.level, case.index) in found
     else:
         success = case.index == 0 and case.plant == "pinned"
     row.update(outcome="converged" if success else "fell", success=success, wall_s=1.0)
@@ -48,7 +52,11 @@ def test_robustness_perturbs_only_oracle_recoverable_states_of_the_two_lowest_le
     rows = run_stages(PROTOCOL, table, ("nominal", "oracle", "robustness"), serial=True)
     robust = [r for r in rows if r["perturbation"] != "nominal"]
     states = {(float(r["level"]), int(r["index"])) for r in robust}
-    assert states == {(0.25, 1), (0.25, 3), (0.5, 0)}
+    assert states == {(0.25, 1), (0.25, 3), (0.5, 0)}  # the collocation's: they stay put
+    asked = {(r["controller"], float(r["level"]), int(r["index"])) for r in rows}
+    for level in PROTOCOL.levels:
+        for index in range(PROTOCOL.states):
+            assert {(oracle, level, index) for oracle in ORACLES} <= asked
     assert {r["perturbation"] for r in robust} == set(PERTURBATIONS) - {"nominal"}
     per_state = len(PROTOCOL.controllers) * (len(PERTURBATIONS) - 1)
     assert len(robust) == per_state * len(states)
@@ -61,7 +69,7 @@ def test_mujoco_reruns_every_nominal_pinned_success_and_nothing_else(tmp_path, f
     successes = [
         r
         for r in rows
-        if r["success"] == "True" and r["controller"] != ORACLE and r["plant"] == "pinned"
+        if r["success"] == "True" and r["controller"] not in ORACLES and r["plant"] == "pinned"
     ]
     assert sorted((r["controller"], r["level"], r["index"]) for r in on_mujoco) == sorted(
         (r["controller"], r["level"], r["index"]) for r in successes
@@ -119,6 +127,76 @@ def test_the_oracle_table_says_unknown_unless_the_start_proves_it():
     assert values["unrecoverable (proved at t = 0)"] == "1"
     assert values["recovered, oracle found none"] == "1"
     assert values["witnessed recoverable"] == "2"
+
+
+def _report_row(controller, index, success, note="", level="0.5"):
+    values = dict.fromkeys(runner.COLUMNS, "")
+    values.update(
+        controller=controller, level=level, index=str(index), success=str(success), note=note
+    )
+    values.update(family="box", perturbation="nominal", plant="pinned", initial_torque="zero")
+    values.update(feasibility="feasible")
+    return values
+
+
+def test_a_plan_from_either_transcription_makes_a_state_recoverable():
+    """The oracle's verdict is both transcriptions': the denominators count a state the
+    shooting oracle found a plan for though the collocation did not, once."""
+    from gaitstop.sweep.report import findings, level_table, oracle_table
+
+    iteration_limit = "no plan found in 3 starts (iteration limit, iteration limit)"
+    rows = [
+        _report_row(ORACLE, 0, True, "found"),
+        _report_row(ORACLE, 1, False, iteration_limit),
+        _report_row(ORACLE, 2, False, iteration_limit),
+        _report_row(ORACLE_SHOOTING, 0, True, "found"),
+        _report_row(ORACLE_SHOOTING, 1, True, "found"),
+        _report_row(ORACLE_SHOOTING, 2, False, "no plan found in 1 start (infeasible)"),
+        *(_report_row("mpc", index, index == 1) for index in range(3)),
+    ]
+    header, _, line = oracle_table(rows)
+    columns = [cell.strip() for cell in header.split("|")[1:-1]]
+    values = dict(zip(columns, (cell.strip() for cell in line.split("|")[1:-1]), strict=True))
+    assert values["states asked"] == "3" and values["oracle: plan found"] == "2"
+    assert values["unknown (no plan)"] == "1"
+    mpc, oracle = findings(rows)
+    assert "1/2 (50%) of the oracle-recoverable" in mpc
+    assert oracle.startswith("- oracle: a plan for 2 of 3 states (collocation 1; shooting 2)")
+    (mpc_line,) = level_table(rows)[2:]
+    assert "| 2/3 (67%) | 1/2 (50%) |" in mpc_line
+    assert oracle_plan_states(rows) == [(0.5, 0), (0.5, 1)]
+
+
+def test_the_transcriptions_are_compared_state_by_state():
+    from gaitstop.sweep.report import transcription_table
+
+    infeasible = "no plan found in 2 starts (infeasible, infeasible)"
+    rows = [
+        _report_row(ORACLE, 0, True, "found"),
+        _report_row(ORACLE_SHOOTING, 0, True, "found"),
+        _report_row(ORACLE, 1, True, "found"),
+        _report_row(ORACLE_SHOOTING, 1, False, infeasible),
+        _report_row(ORACLE, 2, False, "no plan found in 3 starts (iteration limit)"),
+        _report_row(ORACLE_SHOOTING, 2, True, "found"),
+        _report_row(ORACLE, 3, False, "no plan found in 3 starts (iteration limit)"),
+        _report_row(ORACLE_SHOOTING, 3, False, infeasible),
+        _report_row(ORACLE, 4, False, "no plan found in 3 starts (iteration limit)"),
+        _report_row(ORACLE_SHOOTING, 4, False, f"{infeasible[:-1]}, iteration limit)"),
+        _report_row(ORACLE, 5, True, "found"),  # asked of one transcription only
+    ]
+    header, _, line = transcription_table(rows)
+    columns = [cell.strip() for cell in header.split("|")[1:-1]]
+    values = dict(zip(columns, (cell.strip() for cell in line.split("|")[1:-1]), strict=True))
+    assert values == {
+        "level (rad/s)": "0.5",
+        "asked both": "5",
+        "both found a plan": "1",
+        "collocation only": "1",
+        "shooting only": "1",
+        "neither": "2",
+        "neither: shooting locally infeasible at every start": "1",
+    }
+    assert transcription_table(rows[:1]) == ["(no state asked of both transcriptions)"]
 
 
 def test_the_findings_rate_each_controller_on_the_witnessed_recoverable_states_too():
@@ -206,7 +284,7 @@ def test_the_mujoco_table_counts_only_the_pinned_successes():
     assert [r["index"] for r in pinned_successes_on_mujoco(rows)] == ["0"]
 
 
-def test_the_basin_is_every_nominal_state_the_oracle_found_a_plan_for():
+def test_the_basin_is_every_nominal_state_an_oracle_found_a_plan_for():
     rows = []
     for level, index in [(0.25, 1), (0.25, 0), (1.0, 2), (0.5, 3)]:
         planned = (level, index) in RECOVERABLE
@@ -224,3 +302,5 @@ def test_the_basin_is_every_nominal_state_the_oracle_found_a_plan_for():
             )
         rows.append({**rows[-3], "controller": "mpc", "success": "True"})
     assert oracle_plan_states(rows) == [(0.25, 1), (1.0, 2)]
+    rows.append({**rows[-1], "controller": ORACLE_SHOOTING, "index": "3", "level": "0.5"})
+    assert oracle_plan_states(rows) == [(0.25, 1), (0.5, 3), (1.0, 2)]

@@ -6,6 +6,7 @@ import pytest
 import gaitstop
 from gaitstop.cli import main
 from gaitstop.errors import SettingError
+from gaitstop.oracle import STATUSES
 from gaitstop.sweep import (
     SweepCase,
     post_impact_box,
@@ -230,10 +231,11 @@ def test_mujoco_and_oracle_cases_fill_their_columns():
     assert mujoco["outcome"] in ("timeout", "fell") and mujoco["max_slip_mm"] != ""
     pinned = run_case(SweepCase("acrobot", "balancing", 0.25, 0), DURATION)
     assert float(pinned["max_slip_mm"]) == 0.0
-    verdict = run_case(SweepCase("acrobot", runner.ORACLE, 0.25, 0), DURATION)
-    assert verdict["outcome"] in ("recoverable", "not found")
-    assert (verdict["outcome"] == "recoverable") == verdict["success"]
-    assert verdict["note"]
+    for oracle in runner.ORACLES:
+        verdict = run_case(SweepCase("acrobot", oracle, 0.25, 0), DURATION)
+        assert verdict["outcome"] in STATUSES
+        assert (verdict["outcome"] == "recoverable") == verdict["success"]
+        assert verdict["note"] and float(verdict["wall_s"]) > 0.0
 
 
 def test_a_start_outside_the_plants_own_cone_is_infeasible(models, monkeypatch):

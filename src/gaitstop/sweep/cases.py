@@ -13,12 +13,28 @@ import numpy as np
 
 from gaitstop.errors import SettingError
 from gaitstop.model.perturbation import Perturbation
+from gaitstop.oracle.collocation import OracleSettings
 from gaitstop.recovery.factory import CONTROLLERS
 from gaitstop.sim.simulate import PLANTS
 from gaitstop.sweep.states import FAMILIES, PUSH_DIRECTIONS, SLICE_SIDE
 
 ORACLE = "oracle-verdict"
-"""The pseudo-controller of a case that asks the recoverability oracle about its state."""
+"""The pseudo-controller of a case that asks the recoverability oracle about its state
+(the Hermite–Simpson collocation, :class:`~gaitstop.oracle.OracleSettings`' defaults)."""
+ORACLE_SHOOTING = "oracle-shooting"
+"""The pseudo-controller that asks the oracle's second transcription (:data:`SHOOTING_ORACLE`)."""
+ORACLES = (ORACLE, ORACLE_SHOOTING)
+"""Both transcriptions: a state either finds a verified plan for is recoverable."""
+SHOOTING_ORACLE = OracleSettings(
+    transcription="multiple-shooting",
+    starts=((1.0, "braking"), (4.0 / 3.0, "braking")),
+    max_iterations=1000,
+    escalation=(),
+)
+"""The second transcription's search: RK4 multiple shooting on 200 intervals, T = 3 and 4 s
+from the braking guess, up to 1000 IPOPT iterations, so that a start ends solved or
+"locally infeasible" rather than at the limit (on 8 states the collocation leaves unknown,
+150 iterations ended every start at the limit, 1000 ended them locally infeasible)."""
 
 PERTURBATIONS: dict[str, tuple[Perturbation, float | str]] = {
     "nominal": (Perturbation(), 0.0),
@@ -59,14 +75,15 @@ catalogue call (:mod:`gaitstop.model.example_robots`)."""
 
 @dataclass(frozen=True, order=True)
 class SweepCase:
-    """One closed-loop run of a sweep (or, with ``controller="oracle-verdict"``, one oracle query).
+    """One closed-loop run of a sweep (or, with an oracle as ``controller``, one oracle query).
 
     Attributes
     ----------
     robot : str
         Built-in robot name, or ``erd:<name>`` (:data:`EXAMPLE_ROBOT_PREFIX`).
     controller : str
-        A name of :func:`gaitstop.make_controller`, or ``"oracle-verdict"``.
+        A name of :func:`gaitstop.make_controller`, or ``"oracle-verdict"`` /
+        ``"oracle-shooting"`` (:data:`ORACLES`).
     level : float
         Velocity level of the post-impact state, rad/s.
     index : int
@@ -91,9 +108,9 @@ class SweepCase:
     initial_torque: str = "zero"
 
     def __post_init__(self):
-        if self.controller not in (*CONTROLLERS, ORACLE):
+        if self.controller not in (*CONTROLLERS, *ORACLES):
             raise SettingError(
-                "controller", self.controller, f"choose from {[*CONTROLLERS, ORACLE]}"
+                "controller", self.controller, f"choose from {[*CONTROLLERS, *ORACLES]}"
             )
         if self.plant not in PLANTS:
             raise SettingError("plant", self.plant, f"choose from {list(PLANTS)}")

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitstop.oracle.collocation import RECOVERABLE, UNRECOVERABLE, status_of
+from gaitstop.oracle.collocation import RECOVERABLE, UNKNOWN, UNRECOVERABLE, status_of
 from gaitstop.sim.result import FALL_CAUSES
-from gaitstop.sweep.runner import ORACLE
+from gaitstop.sweep.cases import ORACLE, ORACLE_SHOOTING, ORACLES
 from gaitstop.sweep.states import SLICE_SIDE
 
 
@@ -34,10 +34,20 @@ def _rate(successes: int, total: int) -> str:
 
 
 def _recoverable_states(rows) -> set:
+    """The states either transcription found a verified plan for."""
+    return {_state(r) for r in rows if r["controller"] in ORACLES and _true(r)}
+
+
+def _verdicts(rows) -> dict[tuple, str]:
+    """Each state's status over both transcriptions: recoverable if either found a plan,
+    unrecoverable if either proved it at t = 0, else unknown."""
+    statuses: dict[tuple, set] = {}
+    for r in rows:
+        if r["controller"] in ORACLES:
+            statuses.setdefault(_state(r), set()).add(status_of(_true(r), r["note"]))
     return {
-        (r["level"], r["index"], r["initial_torque"])
-        for r in rows
-        if r["controller"] == ORACLE and _true(r)
+        state: next(s for s in (RECOVERABLE, UNRECOVERABLE, UNKNOWN) if s in found)
+        for state, found in statuses.items()
     }
 
 
@@ -56,8 +66,9 @@ def level_table(rows: list[dict], initial_torque: str = "zero", family: str = "b
     if not base:
         return ["(no runs)"]
     recoverable = _recoverable_states(base)
-    has_oracle = any(r["controller"] == ORACLE for r in base)
-    controllers = sorted({r["controller"] for r in base} - {ORACLE})
+    verdicts = _verdicts(base)
+    has_oracle = bool(verdicts)
+    controllers = sorted({r["controller"] for r in base} - set(ORACLES))
     unit = "push (m/s per m)" if family == "push" else "level (rad/s)"
     lines = [
         f"| controller | {unit} | states | infeasible at t = 0 | success (of feasible) "
@@ -81,13 +92,9 @@ def level_table(rows: list[dict], initial_torque: str = "zero", family: str = "b
             ]
             if has_oracle:
                 on = [r for r in feasible if _state(r) in recoverable]
-                oracle_rows = [
-                    r
-                    for r in _select(base, controller=ORACLE)
-                    if float(r["level"]) == level and r["feasibility"] == "feasible"
-                ]
+                asked = [_state(r) for r in feasible if _state(r) in verdicts]
                 cells += [
-                    _rate(sum(_true(r) for r in oracle_rows), len(oracle_rows)),
+                    _rate(sum(verdicts[s] == RECOVERABLE for s in asked), len(asked)),
                     _rate(sum(_true(r) for r in on), len(on)),
                 ]
             cells += [
@@ -104,21 +111,20 @@ def level_table(rows: list[dict], initial_torque: str = "zero", family: str = "b
 def oracle_table(rows: list[dict]) -> list[str]:
     """Markdown: per level, what the oracle found against what the controllers achieved.
 
-    A state some controller recovered is recoverable whatever the oracle
-    says: those the oracle missed measure its incompleteness. A state with
-    no plan is "unknown" unless its start proves it unrecoverable
+    The oracle's verdict is both transcriptions' (:func:`_verdicts`). A state
+    some controller recovered is recoverable whatever the oracle says: those
+    the oracle missed measure its incompleteness. A state with no plan is
+    "unknown" unless its start proves it unrecoverable
     (:data:`gaitstop.oracle.collocation.PROOFS`); the witnessed recoverable
     states are the oracle's plans and the controllers' recoveries together.
     """
     base = _select(
         rows, family="box", perturbation="nominal", plant="pinned", initial_torque="zero"
     )
-    verdicts = {
-        _state(r): status_of(_true(r), r["note"]) for r in base if r["controller"] == ORACLE
-    }
+    verdicts = _verdicts(base)
     if not verdicts:
         return ["(no oracle verdicts)"]
-    recovered = {_state(r) for r in base if r["controller"] != ORACLE and _true(r)}
+    recovered = {_state(r) for r in base if r["controller"] not in ORACLES and _true(r)}
     lines = [
         "| level (rad/s) | states asked | oracle: plan found | unknown (no plan) "
         "| unrecoverable (proved at t = 0) | recovered by a controller "
@@ -140,6 +146,54 @@ def oracle_table(rows: list[dict]) -> list[str]:
     return lines
 
 
+def transcription_table(rows: list[dict]) -> list[str]:
+    """Markdown: per level, the two transcriptions' verdicts on the states both were asked.
+
+    Where neither found a plan, the shooting search's starts (run to 1000
+    iterations) say how IPOPT ended: "locally infeasible" at every start is
+    evidence, not proof, that no plan exists.
+    """
+    base = _select(
+        rows, family="box", perturbation="nominal", plant="pinned", initial_torque="zero"
+    )
+    found = {name: {} for name in ORACLES}
+    notes = {}
+    for r in base:
+        if r["controller"] in ORACLES and r["feasibility"] == "feasible":
+            found[r["controller"]][_state(r)] = _true(r)
+            if r["controller"] == ORACLE_SHOOTING:
+                notes[_state(r)] = r["note"]
+    both = set(found[ORACLE]) & set(found[ORACLE_SHOOTING])
+    if not both:
+        return ["(no state asked of both transcriptions)"]
+    lines = [
+        "| level (rad/s) | asked both | both found a plan | collocation only | shooting only "
+        "| neither | neither: shooting locally infeasible at every start |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for level in _levels(base):
+        states = [s for s in both if float(s[0]) == level]
+        collocation = {s for s in states if found[ORACLE][s]}
+        shooting = {s for s in states if found[ORACLE_SHOOTING][s]}
+        neither = [s for s in states if s not in collocation | shooting]
+        infeasible = sum(_every_start_infeasible(notes[s]) for s in neither)
+        lines.append(
+            f"| {level:g} | {len(states)} | {len(collocation & shooting)} "
+            f"| {len(collocation - shooting)} | {len(shooting - collocation)} "
+            f"| {len(neither)} | {infeasible} |"
+        )
+    return lines
+
+
+def _every_start_infeasible(note: str) -> bool:
+    """Whether an oracle note lists only "infeasible" outcomes for its starts."""
+    if "(" not in note:
+        return False
+    start = note.index("(") + 1
+    outcomes = note[start : note.index(")", start)].split(", ")
+    return all(outcome == "infeasible" for outcome in outcomes)
+
+
 def robustness_table(rows: list[dict]) -> list[str]:
     """Markdown: success per perturbation and controller on the states that carry perturbations.
 
@@ -151,7 +205,7 @@ def robustness_table(rows: list[dict]) -> list[str]:
     perturbed = {_state(r) for r in pinned if r["perturbation"] != "nominal"}
     if not perturbed:
         return ["(no perturbed runs)"]
-    controllers = sorted({r["controller"] for r in pinned} - {ORACLE})
+    controllers = sorted({r["controller"] for r in pinned} - set(ORACLES))
     perturbations = list(dict.fromkeys(r["perturbation"] for r in pinned))
     lines = [
         "| perturbation | " + " | ".join(controllers) + " |",
@@ -236,7 +290,7 @@ def knife_edge_table(rows: list[dict]) -> list[str]:
     pinned = {
         (r["controller"], _state(r)): _true(r)
         for r in _select(nominal, family="box", plant="pinned")
-        if r["controller"] != ORACLE and r["feasibility"] == "feasible"
+        if r["controller"] not in ORACLES and r["feasibility"] == "feasible"
     }
     nudged = {
         (r["controller"], _state(r)): _true(r)
@@ -274,12 +328,12 @@ def findings(rows: list[dict]) -> list[str]:
     base = _select(
         rows, family="box", perturbation="nominal", plant="pinned", initial_torque="zero"
     )
-    verdicts = {_state(r): _true(r) for r in base if r["controller"] == ORACLE}
-    recoverable = {state for state, found in verdicts.items() if found}
-    recovered = {_state(r) for r in base if r["controller"] != ORACLE and _true(r)}
+    verdicts = _verdicts(base)
+    recoverable = {state for state, status in verdicts.items() if status == RECOVERABLE}
+    recovered = {_state(r) for r in base if r["controller"] not in ORACLES and _true(r)}
     witnessed_states = recoverable | recovered
     lines = []
-    for controller in sorted({r["controller"] for r in base} - {ORACLE}):
+    for controller in sorted({r["controller"] for r in base} - set(ORACLES)):
         runs = [r for r in _select(base, controller=controller) if r["feasibility"] == "feasible"]
         won = [r for r in runs if _true(r)]
         line = f"- {controller}: {_rate(len(won), len(runs))} of the feasible states"
@@ -303,8 +357,14 @@ def findings(rows: list[dict]) -> list[str]:
             line += f"; in MuJoCo {_rate(sum(held), len(held))} of its pinned-foot successes hold"
         lines.append(line + ".")
     if verdicts:
+        per_transcription = "; ".join(
+            f"{label} {len(_recoverable_states(_select(base, controller=name)))}"
+            for name, label in ((ORACLE, "collocation"), (ORACLE_SHOOTING, "shooting"))
+            if _select(base, controller=name)
+        )
         lines.append(
-            f"- oracle: a plan for {len(recoverable)} of {len(verdicts)} states; of the "
+            f"- oracle: a plan for {len(recoverable)} of {len(verdicts)} states "
+            f"({per_transcription}); of the "
             f"{len(recovered)} states some controller recovered it missed "
             f"{len(recovered - recoverable)}; {len(recoverable - recovered)} recoverable states "
             "no controller recovered."
@@ -337,13 +397,13 @@ def write_figures(rows: list[dict], directory: Path, stem: str) -> list[Path]:
                 if float(r["level"]) == level and r["feasibility"] == "feasible"
             ]
             rates.append(100.0 * np.mean([_true(r) for r in runs]) if runs else np.nan)
-        label = "oracle: recoverable" if controller == ORACLE else controller
-        rate_axes.plot(levels, rates, "o-", label=label)
+        label = {ORACLE: "oracle: collocation", ORACLE_SHOOTING: "oracle: shooting"}
+        rate_axes.plot(levels, rates, "o-", label=label.get(controller, controller))
     rate_axes.set(xlabel="velocity level (rad/s)", ylabel="% of feasible states", ylim=(0, 100))
     rate_axes.set_title("success against velocity level")
     rate_axes.legend(fontsize=8)
     kinds = ["converged", *FALL_CAUSES, "diverged", "stalled", "timeout"]
-    runners = [c for c in controllers if c != ORACLE]
+    runners = [c for c in controllers if c not in ORACLES]
     width = 0.8 / max(len(runners), 1)
     for k, controller in enumerate(runners):
         feasible = [
@@ -439,6 +499,9 @@ def write_report(rows: list[dict], path: Path, *, title: str, preamble: list[str
         ]
     lines += ["## Recoverability oracle against the controllers", ""]
     lines += oracle_table(rows) + [""]
+    if any(r["controller"] == ORACLE_SHOOTING for r in rows):
+        lines += ["## The oracle's two transcriptions", ""]
+        lines += transcription_table(rows) + [""]
     lines += ["## Robustness (pinned foot)", ""] + robustness_table(rows) + [""]
     lines += ["## Independent MuJoCo plant (the pinned successes)", ""] + mujoco_table(rows)
     lines += [""]

@@ -27,7 +27,14 @@ import numpy as np
 
 from gaitstop.contact.admissible_set import initial_feasibility
 from gaitstop.errors import OptionalDependencyError, SettingError
-from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, ORACLE, PERTURBATIONS, SweepCase
+from gaitstop.sweep.cases import (
+    EXAMPLE_ROBOT_PREFIX,
+    ORACLE,
+    ORACLES,
+    PERTURBATIONS,
+    SHOOTING_ORACLE,
+    SweepCase,
+)
 from gaitstop.sweep.states import post_impact_state
 
 RUN_DURATION = 30.0
@@ -128,7 +135,8 @@ def _empty_row(case: SweepCase, feasibility: str) -> dict:
 def _oracle_row(case: SweepCase, x0: np.ndarray, torque0: np.ndarray, row: dict) -> dict:
     from gaitstop.oracle import recoverability
 
-    verdict = recoverability(_biped(case.robot), x0, torque0)
+    settings = None if case.controller == ORACLE else SHOOTING_ORACLE
+    verdict = recoverability(_biped(case.robot), x0, torque0, settings=settings)
     row["outcome"] = verdict.status
     row["success"] = verdict.recoverable
     row["note"] = f"{verdict.reason} (thorough search)" if verdict.thorough else verdict.reason
@@ -190,7 +198,7 @@ def run_case(case: SweepCase, duration: float = RUN_DURATION) -> dict:
         row["outcome"] = "infeasible"
         return row
     try:
-        if case.controller == ORACLE:
+        if case.controller in ORACLES:
             return _oracle_row(case, x0, torque0, row)
         return _run_row(case, x0, torque0, row, duration)
     except Exception as error:  # noqa: BLE001 - a sweep records a failed case and goes on

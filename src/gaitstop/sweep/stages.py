@@ -4,7 +4,8 @@ Stages, in order, all into one resumable CSV table:
 
 1. ``nominal``: every controller on ``states`` seeded post-impact states per
    velocity level (pinned foot, zero initial torque);
-2. ``oracle``: the recoverability oracle's verdict on the same states;
+2. ``oracle``: the recoverability oracle's verdicts on the same states, from both
+   transcriptions (:data:`~gaitstop.sweep.cases.ORACLES`);
 3. ``robustness``: every perturbation of :data:`~gaitstop.sweep.PERTURBATIONS`
    on the first ``robust_states`` oracle-recoverable states of each of the
    two lowest levels;
@@ -32,7 +33,7 @@ from pathlib import Path
 
 from gaitstop.errors import SettingError
 from gaitstop.numbers import check_field_types
-from gaitstop.sweep.cases import PERTURBATIONS, SweepCase, nominal_start
+from gaitstop.sweep.cases import ORACLES, PERTURBATIONS, SweepCase, nominal_start
 from gaitstop.sweep.runner import ORACLE, read_table, run_sweep, sweep_cases
 from gaitstop.sweep.states import SLICE_SIDE
 
@@ -98,7 +99,9 @@ def finished_rows(table: Path) -> list[dict]:
 
 
 def oracle_recoverable(rows: list[dict], level: float, count: int) -> list[int]:
-    """The first ``count`` state indices of ``level`` the oracle found a plan for."""
+    """The first ``count`` state indices of ``level`` the collocation oracle found a plan for
+    (the robustness stage's states: the first transcription's, so that they stay the same
+    when the second answers later)."""
     indices = [
         int(row["index"])
         for row in rows
@@ -108,12 +111,14 @@ def oracle_recoverable(rows: list[dict], level: float, count: int) -> list[int]:
 
 
 def oracle_plan_states(rows: list[dict]) -> list[tuple[float, int]]:
-    """Every nominal (level, index) of a sweep table the oracle found a plan for, sorted: the
-    basin's denominator."""
+    """Every nominal (level, index) of a sweep table either oracle found a plan for, sorted:
+    the basin's denominator."""
     return sorted(
-        (float(row["level"]), int(row["index"]))
-        for row in rows
-        if row["controller"] == ORACLE and nominal_start(row) and row["success"] == "True"
+        {
+            (float(row["level"]), int(row["index"]))
+            for row in rows
+            if row["controller"] in ORACLES and nominal_start(row) and row["success"] == "True"
+        }
     )
 
 
@@ -129,7 +134,7 @@ def stage_cases(protocol: SweepProtocol, stage: str, rows: list[dict]) -> list[S
     if stage == "nominal":
         return sweep_cases(robot, controllers, levels, protocol.states)
     if stage == "oracle":
-        return sweep_cases(robot, [ORACLE], levels, protocol.states)
+        return sweep_cases(robot, list(ORACLES), levels, protocol.states)
     if stage == "robustness":
         return [
             SweepCase(robot, controller, level, index, perturbation=perturbation)
@@ -150,7 +155,7 @@ def stage_cases(protocol: SweepProtocol, stage: str, rows: list[dict]) -> list[S
             )
             for row in rows
             if row["success"] == "True"
-            and row["controller"] != ORACLE
+            and row["controller"] not in ORACLES
             and row["plant"] == "pinned"
             and row["perturbation"] == "nominal"
             and row["family"] == "box"
