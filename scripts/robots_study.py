@@ -2,17 +2,20 @@
 
 For each robot of :data:`gaitstop.model.example_robots.EXAMPLE_ROBOTS`: the one call
 that loads it, the reduced chain (links, mass, kept and locked joints), and
-the outcome of the default controller (``mpc``) and of the thesis's
-switching controller (point feet only: the humanoids with a sole frame stand
-on flat feet, :data:`~gaitstop.model.example_robots.FLAT_FEET`) from the
-standard push (x* with the top joint turning
-so that the centre of mass moves at 0.1 m/s per metre of its height, the
-actuators holding u*), on the pinned foot and on the MuJoCo plant, 10 s
-each; then each robot's push family (:data:`gaitstop.sweep.states.PUSH_LEVELS`,
-forward and backward) under the default controller on both plants. Runs go
-through ``gaitstop.sweep.run_sweep`` (a Dask LocalCluster) into the resumable
-table ``scripts/results/robots.csv``, with the recoverability oracle's verdict
-on each push; the report is ``scripts/results/robots.md``.
+the outcome of the default controller (:func:`gaitstop.default_controller`:
+``mpc-graded`` on a point foot, ``mpc`` on a flat one), of the single-level
+``mpc`` and of the thesis's switching controller (point feet only: the
+humanoids with a sole frame stand on flat feet,
+:data:`~gaitstop.model.example_robots.FLAT_FEET`) from the standard push (x*
+with the top joint turning so that the centre of mass moves at 0.1 m/s per
+metre of its height, the actuators holding u*), on the pinned foot and on
+the MuJoCo plant, 10 s each; then each robot's push family
+(:data:`gaitstop.sweep.states.PUSH_LEVELS`, forward and backward) under the
+default controller on both plants. Runs go through
+``gaitstop.sweep.run_sweep`` (a Dask LocalCluster) into the resumable table
+``scripts/results/robots.csv``, with both of the recoverability oracle's
+transcriptions asked about each push of a point-footed robot (a plan from
+either makes it recoverable); the report is ``scripts/results/robots.md``.
 
 Usage: python scripts/robots_study.py [--workers 2] [--robots bolt,solo8] [--push-levels 0.1,0.2]
        [--report robots]
@@ -30,23 +33,28 @@ from gaitstop.model.example_robots import (
     HUMANOIDS,
     load_example_robot,
 )
-from gaitstop.recovery.factory import FLAT_FOOT_CONTROLLERS
+from gaitstop.recovery.factory import FLAT_FOOT_CONTROLLERS, POINT_FOOT_DEFAULT
 from gaitstop.recovery.stabilize import check_initial_state
 from gaitstop.studies.results import results_directory
-from gaitstop.sweep import ORACLE, SweepCase, run_sweep
-from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX
+from gaitstop.sweep import SweepCase, run_sweep
+from gaitstop.sweep.cases import EXAMPLE_ROBOT_PREFIX, ORACLES
 from gaitstop.sweep.states import PUSH_DIRECTIONS, PUSH_LEVELS, standard_push
 
 RESULTS = results_directory(__file__)
 PUSH = 0.1
 """m/s of centre of mass speed per metre of its height."""
 DURATION = 10.0
-CONTROLLERS = ("mpc", "switching")
+CONTROLLERS = (POINT_FOOT_DEFAULT, "mpc", "switching")
+"""The controllers a point-footed robot runs from the standard push."""
 HUMANOID_GOAL = ("talos", "icub", "romeo", "g1", "simple_humanoid")
 """The humanoids of issue 23's goal (≥ 4 of 5 recover the push in both plants)."""
-FAMILY_CONTROLLER = "mpc"
-"""The default controller: the one the push family measures."""
 PLANTS = ("pinned", "mujoco")
+PLANT_NAMES = {"pinned": "pinned", "mujoco": "MuJoCo"}
+
+
+def default_of(name: str) -> str:
+    """The default controller of robot ``name``: the one its goals and push family measure."""
+    return FLAT_FOOT_CONTROLLERS[0] if name in FLAT_FEET else POINT_FOOT_DEFAULT
 
 
 def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> list[SweepCase]:
@@ -72,7 +80,7 @@ def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> li
     runs += [
         SweepCase(
             EXAMPLE_ROBOT_PREFIX + name,
-            FAMILY_CONTROLLER,
+            default_of(name),
             level,
             index,
             "push",
@@ -85,10 +93,11 @@ def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> li
         if (level, index) != (PUSH, 0)
     ]
     verdicts = [
-        SweepCase(EXAMPLE_ROBOT_PREFIX + name, ORACLE, level, index, "push", initial_torque="hold")
+        SweepCase(EXAMPLE_ROBOT_PREFIX + name, oracle, level, index, "push", initial_torque="hold")
         for name in robots
         if name not in FLAT_FEET  # the oracle's model has a point foot
         for level, index in pushes
+        for oracle in ORACLES
     ]
     return runs + verdicts
 
@@ -103,9 +112,9 @@ def family_table(rows: list[dict], robots: list[str]) -> tuple[list[str], list[s
     pushes the oracle recovers, on both plants; a flat-footed robot has no oracle: of the
     pushes feasible at t = 0)."""
     lines = [
-        "| robot | pushes | feasible at t = 0 | oracle: plan found | MPC pinned | MPC both"
-        " plants | MPC both plants, of the oracle's |",
-        "|---|---|---|---|---|---|---|",
+        "| robot | default controller | pushes | feasible at t = 0 | oracle: plan found | pinned"
+        " | both plants | both plants, of the oracle's |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     met = []
     for name in robots:
@@ -113,7 +122,7 @@ def family_table(rows: list[dict], robots: list[str]) -> tuple[list[str], list[s
         runs = {
             (r["level"], r["index"], r["plant"]): r
             for r in mine
-            if r["controller"] == FAMILY_CONTROLLER
+            if r["controller"] == default_of(name)
         }
         pushes = sorted(
             {(level, index) for level, index, _ in runs}, key=lambda key: (float(key[0]), key[1])
@@ -124,15 +133,20 @@ def family_table(rows: list[dict], robots: list[str]) -> tuple[list[str], list[s
         if name in FLAT_FEET:
             planned, oracle = feasible, "n/a (point-foot oracle)"
         else:
-            verdicts = {(r["level"], r["index"]): r for r in mine if r["controller"] == ORACLE}
-            planned = [k for k in feasible if verdicts[k]["success"] == "True"]
+            found = {
+                (r["level"], r["index"])
+                for r in mine
+                if r["controller"] in ORACLES and r["success"] == "True"
+            }
+            planned = [k for k in feasible if k in found]
             oracle = str(len(planned))
         kept = [k for k in planned if k in both]
         share = len(kept) / len(planned) if planned else float("nan")
         if planned and share >= 0.9:
             met.append(name)
         lines.append(
-            f"| {name} | {len(pushes)} | {len(feasible)} | {oracle} | {len(pinned)} |"
+            f"| {name} | `{default_of(name)}` | {len(pushes)} | {len(feasible)} | {oracle}"
+            f" | {len(pinned)} |"
             f" {len(both)} | {len(kept)}/{len(planned)}"
             + (f" ({100 * share:.0f} %)" if planned else "")
             + " |"
@@ -216,9 +230,10 @@ def write_report(
         " anyway, converged.",
         "",
         "| robot | call | chain: links, mass | kept joints (stance leg) | locked | posture"
-        " zeroed | feet | x0 | oracle | MPC pinned | MPC MuJoCo | switching pinned |"
-        " switching MuJoCo |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        " zeroed | feet | x0 | oracle | "
+        + " | ".join(f"{c} {PLANT_NAMES[p]}" for c in CONTROLLERS for p in PLANTS)
+        + " |",
+        "|---" * (9 + len(CONTROLLERS) * len(PLANTS)) + "|",
     ]
     small_feet, recovered, failures, planned = [], [], [], []
     humanoids_recovered, humanoids_failed = [], []
@@ -231,13 +246,14 @@ def write_report(
             for c in CONTROLLERS
             for p in PLANTS
         ]
-        verdict = by_case.get((name, ORACLE, "pinned"))
+        verdicts = [by_case[(name, o, "pinned")] for o in ORACLES if (name, o, "pinned") in by_case]
+        found = any(verdict["success"] == "True" for verdict in verdicts)
         plan = (
             "n/a (point feet)"
-            if verdict is None
+            if not verdicts
             else "plan found"
-            if verdict["success"] == "True"
-            else verdict["outcome"]
+            if found
+            else verdicts[0]["outcome"]
         )
         lines.append(
             f"| {name} | {_call(name)} | {biped.n_links}, {biped.total_mass:.3g} kg |"
@@ -245,14 +261,14 @@ def write_report(
             f" {info['start']} | {plan} | " + " | ".join(cells) + " |"
         )
         ok = info["start"] == "feasible" and all(
-            by_case[(name, "mpc", p)]["success"] == "True" for p in PLANTS
+            by_case[(name, default_of(name), p)]["success"] == "True" for p in PLANTS
         )
         if name in HUMANOID_GOAL:
             (humanoids_recovered if ok else humanoids_failed).append(name)
         if name not in HUMANOIDS:
             small_feet.append(name)
             (recovered if ok else failures).append(name)
-            if not ok and info["start"] == "feasible" and verdict["success"] == "True":
+            if not ok and info["start"] == "feasible" and found:
                 planned.append(name)
     share = len(recovered) / max(len(small_feet), 1)
     goals = [f"- All load: {len(robots)}/{len(robots)} (met)."]
@@ -286,7 +302,7 @@ def write_report(
         "",
         f"Each robot's pushes at {', '.join(f'{v:g}' for v in push_levels)} m/s"
         " per metre of height, forward and backward, actuators holding u*, the default controller"
-        f" (`{FAMILY_CONTROLLER}`) on both plants; the oracle's verdict on each (pinned foot;"
+        " on both plants; the oracle's verdict on each (pinned foot, either transcription;"
         " the oracle has no flat foot yet).",
         "",
         *family,

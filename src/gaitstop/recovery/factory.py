@@ -30,6 +30,8 @@ CONTROLLERS = (
 """Names accepted by :func:`make_controller`."""
 FLAT_FOOT_CONTROLLERS = ("mpc",)
 """The controllers a flat-footed model runs (its ankle is actuated)."""
+POINT_FOOT_DEFAULT = "mpc-graded"
+"""The default controller on a point foot (:func:`default_controller`)."""
 MPC_CONTROLLERS = ("mpc", "mpc-graded", "mpc-library", "mpc-oracle")
 """The controllers built from :class:`~gaitstop.control.mpc.MPCSettings`."""
 
@@ -47,7 +49,7 @@ def default_controller(biped: StandingModel) -> str:
     one controller it runs (:data:`FLAT_FOOT_CONTROLLERS`).
     """
     biped = require_model(biped)
-    return "mpc" if biped.is_flat_footed else "mpc-graded"
+    return FLAT_FOOT_CONTROLLERS[0] if biped.is_flat_footed else POINT_FOOT_DEFAULT
 
 
 _DDP_ONLY_SETTINGS = ("horizon", "alpha", "max_iterations", "control_weight", "margin")
