@@ -442,7 +442,8 @@ def _csv_list(text: str, kind=str) -> list:
 
 
 def _sweep_command(arguments: argparse.Namespace) -> int:
-    from gaitstop.sweep import ORACLE, run_sweep, sweep_cases
+    from gaitstop.sweep import run_sweep, sweep_cases
+    from gaitstop.sweep.cases import ORACLES
     from gaitstop.sweep.report import write_report as write_sweep_report
 
     name = arguments.name
@@ -464,7 +465,7 @@ def _sweep_command(arguments: argparse.Namespace) -> int:
     if arguments.oracle:
         cases += sweep_cases(
             arguments.robot,
-            [ORACLE],
+            list(ORACLES),
             _csv_list(arguments.levels, float),
             arguments.states,
             family=arguments.family,
@@ -690,7 +691,9 @@ def build_parser() -> argparse.ArgumentParser:
         default="zero",
         help=f"comma-separated, of {', '.join(INITIAL_TORQUES)}",
     )
-    sweep.add_argument("--oracle", action="store_true", help="also ask the oracle per state")
+    sweep.add_argument(
+        "--oracle", action="store_true", help="also ask the oracle per state (both transcriptions)"
+    )
     sweep.add_argument("--duration", type=float, default=30.0, help="simulated s per run")
     sweep.add_argument("--out", default="out/sweep", help="directory of table and report")
     sweep.add_argument("--name", default="sweep", help="file stem of table and report")

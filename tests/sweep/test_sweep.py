@@ -201,8 +201,9 @@ def test_report_and_cli(tmp_path):
     assert "delay-1" in report and "kept" in report
     assert (tmp_path / "figures" / "tiny_rates.png").stat().st_size > 1000
     rows = read_table(tmp_path / "tiny.csv")
-    assert len(rows) == 7  # 3 controllers x 1 state x 2 perturbations, and its verdict
+    assert len(rows) == 8  # 3 controllers x 1 state x 2 perturbations, and two verdicts
     assert "| 0.5 | 1 |" in report.split("Recoverability oracle")[1]
+    assert "| 0.5 | 1 |" in report.split("The oracle's two transcriptions")[1]
     write_report(rows, tmp_path / "again.md", title="again", preamble=[])
     assert "Robustness" in (tmp_path / "again.md").read_text()
     assert main(["sweep", "--robot", "acrobot", "--states", "0", "--serial"]) == 2
