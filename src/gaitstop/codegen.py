@@ -246,11 +246,11 @@ gradients, the constraints' Jacobian and the Lagrangian's Hessian."""
 def compile_nlp(name: str, nlp: dict, options: dict, flags: tuple = COMPILER_FLAGS) -> ca.Function:
     """An IPOPT solver of ``nlp`` whose functions and derivatives are compiled C, cached.
 
-    The solver is first made in CasADi's VM; the problem and its
-    :data:`NLP_DERIVATIVES` are compiled once per machine (keyed by the
+    The problem and its :data:`NLP_DERIVATIVES` (as CasADi's VM solver of
+    ``nlp`` makes them) are compiled once per machine, keyed by the
     problem's expressions and the flags, so bounds, parameters and IPOPT's
-    options can change without a rebuild) and the solver is made again from
-    the library. It iterates as the VM's does.
+    options can change without a rebuild; the solver is made from the
+    library. It iterates as the VM's does.
 
     Parameters
     ----------
@@ -266,24 +266,32 @@ def compile_nlp(name: str, nlp: dict, options: dict, flags: tuple = COMPILER_FLA
     Returns
     -------
     casadi.Function
-        The compiled solver, or the VM's (with a warning) when there is no C
-        compiler, the cache cannot be used, or the library cannot be built or loaded.
+        The compiled solver; the VM's when there is no C compiler, and (with a
+        warning) when the cache cannot be used or the library cannot be built or loaded.
     """
-    solver = ca.nlpsol(name, "ipopt", nlp, options)
+
+    def in_the_vm() -> ca.Function:
+        return ca.nlpsol(name, "ipopt", nlp, options)
+
     if compiler() is None:
-        return solver
+        return in_the_vm()
     problem = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]], ["x", "p"], ["f", "g"])
     loaded_options = {key: value for key, value in options.items() if key != "expand"}
+
+    def functions() -> list[ca.Function]:
+        solver = in_the_vm()
+        return [problem, *(solver.get_function(part) for part in NLP_DERIVATIVES)]
+
     loaded = _cached(
         name,
         problem.serialize(),
-        lambda: [problem, *(solver.get_function(part) for part in NLP_DERIVATIVES)],
+        functions,
         lambda library: ca.nlpsol(name, "ipopt", library, loaded_options),
         build_flags(flags),
     )
     if isinstance(loaded, str):
         warnings.warn(f"{name}: {loaded}; using CasADi's VM (slower)", stacklevel=2)
-        return solver
+        return in_the_vm()
     return loaded
 
 
