@@ -1,5 +1,7 @@
 """The graded MPC: the level and start plan its source chooses, each level its own MPC."""
 
+import time
+
 import numpy as np
 import pytest
 
@@ -135,10 +137,10 @@ def _falling(rabbit, node: int) -> np.ndarray:
     return configurations
 
 
-def _falling_at(rabbit, mpc, when: float) -> np.ndarray:
-    """Configurations of ``mpc``'s plan with the hip past its range from the time ``when`` on."""
-    times = mpc.plan.times[1:] if mpc.plan is not None else np.zeros(30)
-    return _falling(rabbit, int(np.searchsorted(times, when)))
+def _plans_show(graded, configurations) -> None:
+    """Make the robust planner appraise each new plan as if its configurations were
+    ``configurations(node times)``."""
+    graded.robust.appraise = lambda _, times: graded.falls.first_fall(configurations(times))
 
 
 def test_the_light_level_takes_over_once_the_robust_plans_fall_is_approaching(
@@ -151,21 +153,24 @@ def test_the_light_level_takes_over_once_the_robust_plans_fall_is_approaching(
     startup, span = robust.settings.startup_iterations, graded.evidence.span
     steps = startup + round(span / 1e-3) + 10
 
-    def fixed():  # a fall at t = 0.4 s, whenever the plan is made
-        return _falling_at(rabbit, robust, 0.4)
+    def fixed(times):  # a fall at t = 0.4 s, whenever the plan is made
+        return _falling(rabbit, int(np.searchsorted(times[1:], 0.4)))
 
-    def ahead():  # a fall four nodes ahead of every plan: it recedes with the horizon
+    def ahead(times=None):  # a fall four nodes ahead of every plan: it recedes with the horizon
         return _falling(rabbit, 4)
 
+    def standing(times=None):
+        return upright
+
     cases = {  # (the robust plan's, the light plan's) configurations: the level at the end
-        "a fall fixed in time": ((fixed, lambda: upright), LIGHT),
+        "a fall fixed in time": ((fixed, standing), LIGHT),
         "both fall": ((fixed, ahead), LIGHT),
-        "a fall receding with the horizon": ((ahead, lambda: upright), ROBUST),
-        "neither": ((lambda: upright, lambda: upright), ROBUST),
-        "the light falls": ((lambda: upright, lambda: _falling(rabbit, 4)), ROBUST),
+        "a fall receding with the horizon": ((ahead, standing), ROBUST),
+        "neither": ((standing, standing), ROBUST),
+        "the light falls": ((standing, ahead), ROBUST),
     }
     for (robust_plan, light_plan), level in cases.values():
-        monkeypatch.setattr(robust, "planned_configurations", robust_plan)
+        _plans_show(graded, robust_plan)
         monkeypatch.setattr(light, "planned_configurations", light_plan)
         graded.reset(x0, np.zeros(2))
         _run(graded, x0, startup + round(span / 1e-3) - 5)
@@ -220,14 +225,14 @@ def test_the_robust_level_is_kept_a_horizon_after_its_plan_last_showed_a_fall(
     graded = SelfGradedMPC(robust, light)
     x0 = post_impact_state(rabbit, 0.5, 0)
     both_fall = (_falling(rabbit, 4), _falling(rabbit, 20))  # a fall, but no light escape
-    monkeypatch.setattr(robust, "planned_configurations", lambda: both_fall[0])
+    _plans_show(graded, lambda _: both_fall[0])
     monkeypatch.setattr(light, "planned_configurations", lambda: both_fall[1])
     graded.reset(x0, np.zeros(2))
     horizon = round(graded.horizon / 1e-3)
     for k in range(40):
         graded.command(k * 1e-3, x0)
     upright = np.tile(rabbit.equilibrium[: rabbit.n_links], (30, 1))
-    monkeypatch.setattr(robust, "planned_configurations", lambda: upright)
+    _plans_show(graded, lambda _: upright)
     for k in range(40, 40 + horizon + 5):
         graded.command(k * 1e-3, x0)
     assert graded.level == ROBUST
@@ -249,3 +254,38 @@ def test_the_shadows_simulated_planning_is_the_planners_time_not_the_loops(rabbi
     graded.command(0.0, x0)  # the startup: both levels plan in every period
     assert robust.planner_time > 0.0 and light.planner_time > 0.0
     assert graded.planner_time == robust.planner_time + light.planner_time
+
+
+def test_the_robust_planner_checks_each_plan_for_falls_as_it_makes_it(rabbit, levels):
+    """Each robust plan carries its own fall check (the shadow's none), and in a simulated
+    planner the check's time is the replan's: the plan waits for it."""
+    robust, light = levels
+    graded = SelfGradedMPC(robust, light)
+    x0 = post_impact_state(rabbit, 0.25, 1)  # a state whose robust plans show a fall
+    graded.reset(x0, np.zeros(2))
+    appraised = []
+    for k in range(80):
+        graded.command(k * 1e-3, x0)
+        plan = robust.plan
+        assert plan.appraisal == graded.falls.first_fall(robust.planned_configurations())
+        appraised.append(plan.appraisal is not None)
+        assert light.plan is None or light.plan.appraisal is None
+    assert any(appraised)
+
+    actuators = default_actuators(rabbit)
+    settings = MPCSettings.for_robot(rabbit, actuators.bandwidth, planning="simulated")
+    robust = MPCController(rabbit, actuators, 1e-3, settings)
+    graded = SelfGradedMPC(robust, MPCController(rabbit, actuators, 1e-3, light_settings(settings)))
+    check = robust.appraise
+
+    def slow_check(configurations, times):
+        time.sleep(3e-3)
+        return check(configurations, times)
+
+    robust.appraise = slow_check
+    graded.reset(x0, np.zeros(2))
+    graded.command(0.0, x0)
+    assert robust.planner_time >= 3e-3
+    for k in range(1, 4):  # its replan took more than three periods: no plan yet
+        graded.command(k * 1e-3, x0)
+        assert robust.plan is None

@@ -156,12 +156,14 @@ class SelfGradedMPC(_TwoLevels):
 
     The robust MPC commands the robot and the light one plans beside it as
     its shadow (the same measurements, the robust level's actuator state:
-    :meth:`~gaitstop.control.mpc.MPCController.follow`). After a replan of
-    either, once the startup iterations have refined the first plans from the
-    straight line, the robust plan is checked node by node for the falls the
-    plants call from a configuration alone
-    (:class:`~gaitstop.model.kinematic_falls.KinematicFalls`: toppled, a
-    ground strike, a joint past its range). A single plan's fall is weak
+    :meth:`~gaitstop.control.mpc.MPCController.follow`). The robust planner
+    checks each of its plans node by node for the falls the plants call from
+    a configuration alone (:class:`~gaitstop.model.kinematic_falls.KinematicFalls`:
+    toppled, a ground strike, a joint past its range), as part of the replan
+    (:attr:`~gaitstop.control.mpc.MPCController.appraise`: beside the loop
+    when the planner is, its time the planner's). After a replan of either
+    level, once the startup iterations have refined the first plans from the
+    straight line, the check's verdict is judged. A single plan's fall is weak
     evidence: most recede as the horizon moves on. The light MPC takes
     command for the rest of the run once the fall is approaching
     (:class:`~gaitstop.control.fall_evidence.ApproachingFall`: shown by every
@@ -215,6 +217,7 @@ class SelfGradedMPC(_TwoLevels):
     def __init__(self, robust: MPCController, light: MPCController):
         super().__init__(robust, light)
         self.falls = KinematicFalls(robust.biped)
+        robust.appraise = self._first_fall  # checked by the planner, with each robust plan
         self.horizon = float(np.sum(robust.settings.intervals))
         self.evidence = ApproachingFall(0.5 * time_scale(robust.biped), robust.period)
         self._startup = (robust.settings.startup_iterations - 0.5) * robust.period
@@ -266,15 +269,19 @@ class SelfGradedMPC(_TwoLevels):
             self.decision_time = t  # a horizon without a fall in the robust plan
         return command
 
+    def _first_fall(self, configurations: np.ndarray, times: np.ndarray):
+        """The robust planner's appraisal of a new plan: its first fall node (see
+        :meth:`~gaitstop.model.kinematic_falls.KinematicFalls.first_fall`), or None."""
+        return self.falls.first_fall(configurations)
+
     def predicted_fall(self) -> tuple[tuple[float, float], str, str] | None:
         """The robust plan's first fall: ((its time, s, the interval of the node that shows
-        it, s), cause, what shows it), or None."""
-        fall = self.falls.first_fall(self.robust.planned_configurations())
-        if fall is None:
+        it, s), cause, what shows it), or None (no fall, or no plan yet)."""
+        plan = self.robust.plan
+        if plan is None or plan.appraisal is None:
             return None
-        node, cause, what = fall
-        times = self.robust.plan.times
-        return (times[node + 1], times[node + 1] - times[node]), cause, what
+        node, cause, what = plan.appraisal
+        return (plan.times[node + 1], plan.times[node + 1] - plan.times[node]), cause, what
 
     def _judge(self, t: float) -> None:
         """Hand command to the light level once the robust plan's fall is approaching."""

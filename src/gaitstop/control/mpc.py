@@ -213,6 +213,7 @@ class _Plan:
     us: np.ndarray
     gains: np.ndarray
     multipliers: np.ndarray | None = None
+    appraisal: object = None  # what MPCController.appraise made of it, when it was planned
 
     def locate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Interval index and fraction of each time in ``t`` (clamped to the plan)."""
@@ -277,6 +278,12 @@ class MPCController:
     planner_time : float
         s of the last command spent on a replan that runs beside the loop
         (``planning="simulated"``; 0 otherwise).
+    appraise : callable or None
+        ``appraise(configurations, times)``, called by the planner on each new
+        plan (its (N, n) configurations at nodes 1..N as the plants report
+        angles, and its N + 1 node times): what it returns is kept as the
+        plan's ``appraisal``, and its time is the replan's. None (default):
+        no appraisal.
     mode : str
         ``"MPC"``, or ``"filter"`` when the filter changed the command.
     log : ControllerLog
@@ -350,6 +357,7 @@ class MPCController:
         self.lqr_gain = self._lqr_gain(problem)
         self._executor: ThreadPoolExecutor | None = None
         self._pending: _Pending | None = None
+        self.appraise: Callable[[np.ndarray, np.ndarray], object] | None = None
         self.estimator = (
             StateEstimator(biped, period, settings.measurement_noise, settings.mass_uncertainty)
             if settings.measurement_noise > 0.0
@@ -476,10 +484,13 @@ class MPCController:
         xs, us, gains, cost, self.schedule = best
         if multipliers is not None and np.isfinite(cost):
             multipliers = self.multipliers.updated(multipliers, xs, us)
+        plan = _Plan(t + self.offsets, xs, us, gains, multipliers)
+        if self.appraise is not None:
+            plan.appraisal = self.appraise(self._configurations(plan), plan.times)
         activation = DDPActivation(
             t, self.settings.iterations, time.perf_counter() - started, "planned", cost
         )
-        return _Plan(t + self.offsets, xs, us, gains, multipliers), activation
+        return plan, activation
 
     def _shifted_multipliers(self, t: float) -> np.ndarray | None:
         """The last plan's multipliers at the nodes of a replan at t (None without them)."""
@@ -654,8 +665,11 @@ class MPCController:
         plan: none)."""
         if self.plan is None:
             return np.zeros((0, self.biped.n_links))
+        return self._configurations(self.plan)
+
+    def _configurations(self, plan: _Plan) -> np.ndarray:
         n = self.biped.n_links
-        return self.plan.xs[1:, :n] - self._turns[:n]
+        return plan.xs[1:, :n] - self._turns[:n]
 
     def observe(self, t: float, x: np.ndarray) -> None:
         """Take the measurement x at time t without planning or commanding (a shadow MPC's
