@@ -33,7 +33,7 @@ from gaitstop.model.example_robots import (
     HUMANOIDS,
     load_example_robot,
 )
-from gaitstop.recovery.factory import FLAT_FOOT_CONTROLLERS, POINT_FOOT_DEFAULT
+from gaitstop.recovery.factory import FLAT_FOOT_CONTROLLERS, POINT_FOOT_DEFAULT, default_for_foot
 from gaitstop.recovery.stabilize import check_initial_state
 from gaitstop.studies.results import results_directory
 from gaitstop.sweep import SweepCase, run_sweep
@@ -54,7 +54,7 @@ PLANT_NAMES = {"pinned": "pinned", "mujoco": "MuJoCo"}
 
 def default_of(name: str) -> str:
     """The default controller of robot ``name``: the one its goals and push family measure."""
-    return FLAT_FOOT_CONTROLLERS[0] if name in FLAT_FEET else POINT_FOOT_DEFAULT
+    return default_for_foot(name in FLAT_FEET)
 
 
 def cases(robots: list[str], push_levels: tuple[float, ...] = PUSH_LEVELS) -> list[SweepCase]:

@@ -48,8 +48,12 @@ def default_controller(biped: StandingModel) -> str:
     against 3 of 85 (``scripts/results/sweep_rabbit.md``). ``"mpc"`` on a flat foot, the
     one controller it runs (:data:`FLAT_FOOT_CONTROLLERS`).
     """
-    biped = require_model(biped)
-    return FLAT_FOOT_CONTROLLERS[0] if biped.is_flat_footed else POINT_FOOT_DEFAULT
+    return default_for_foot(require_model(biped).is_flat_footed)
+
+
+def default_for_foot(flat_footed: bool) -> str:
+    """:func:`default_controller`'s choice for a flat foot or a point foot."""
+    return FLAT_FOOT_CONTROLLERS[0] if flat_footed else POINT_FOOT_DEFAULT
 
 
 _DDP_ONLY_SETTINGS = ("horizon", "alpha", "max_iterations", "control_weight", "margin")

@@ -65,8 +65,8 @@ def level_table(rows: list[dict], initial_torque: str = "zero", family: str = "b
     )
     if not base:
         return ["(no runs)"]
-    recoverable = _recoverable_states(base)
     verdicts = _verdicts(base)
+    recoverable = {state for state, status in verdicts.items() if status == RECOVERABLE}
     has_oracle = bool(verdicts)
     controllers = sorted({r["controller"] for r in base} - set(ORACLES))
     unit = "push (m/s per m)" if family == "push" else "level (rad/s)"
