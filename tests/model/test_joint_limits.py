@@ -11,6 +11,7 @@ import gaitstop
 from gaitstop.errors import InfeasibleStateError
 from gaitstop.model.catalogue import builtin_robot
 from gaitstop.model.joint_limits import angle_bounds, joint_ranges, limit_violation
+from gaitstop.model.joint_selection import ReductionWarning
 from gaitstop.protocols import HELD
 from gaitstop.recovery.stabilize import check_initial_state
 from gaitstop.sim.simulate import _ContactWatch
@@ -91,3 +92,17 @@ def test_cached_plans_are_keyed_by_the_ranges(rabbit, short_knee):
     same_text = gaitstop.load_biped(builtin_robot("rabbit").urdf.read_text())
     assert model_fingerprint(same_text, settings) == model_fingerprint(rabbit, settings)
     assert model_fingerprint(short_knee, settings) != model_fingerprint(rabbit, settings)
+
+
+def test_an_empty_range_is_a_placeholder_said_and_dropped(rabbit):
+    """``lower="0" upper="0"`` (the URDF spec's defaults, written by files that mean "no
+    range"): a kept joint with it would be frozen, so it is read as none, with a warning."""
+    text = builtin_robot("rabbit").urdf.read_text()
+    placeholder = text.replace(KNEE_LIMIT, '<limit effort="200.0" lower="0" upper="0"', 1)
+    assert placeholder.count('lower="0" upper="0"') == 1
+    with pytest.warns(ReductionWarning, match=r"joint 'knee' has an empty range"):
+        unranged = gaitstop.load_biped(placeholder)
+    assert [j.name for j in joint_ranges(unranged) if np.isfinite(j.maximum)] == ["hip"]
+    lower, upper = angle_bounds(unranged)
+    np.testing.assert_array_equal(lower, [-np.inf, -np.inf, -np.pi])
+    np.testing.assert_array_equal(upper, [np.inf, np.inf, np.pi])

@@ -169,6 +169,17 @@ def test_gap_to_the_pinned_plant_is_linear_in_the_foot_radius(thesis_runs, rabbi
         assert 0.08 < little / big < 0.12
 
 
+def test_the_point_foot_is_in_proportion_to_the_robot(rabbit):
+    """5 mm on RABBIT (ℓ = 0.70 m); 1% of ℓ on the smaller Bolt (ℓ = 0.38 m), by default."""
+    assert mujoco_plant.point_foot_radius(rabbit) == 0.005
+    assert MujocoPlant(rabbit).foot_radius == 0.005
+    bolt = gaitstop.load_biped("bolt")
+    height = float(bolt.com(bolt.equilibrium[: bolt.n_links])[1])
+    assert height == pytest.approx(0.38, abs=0.01)
+    assert MujocoPlant(bolt).foot_radius == pytest.approx(0.01 * height)
+    assert MujocoPlant(bolt, foot_radius=0.004).foot_radius == 0.004
+
+
 def test_rolling_is_not_slip(thesis_runs):
     """The sphere's centre rolls by −r Δq0 (3.7 mm here); the reported slip removes it."""
     run, plant = thesis_runs[0.005], thesis_runs[0.005].plant

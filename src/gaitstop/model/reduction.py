@@ -9,6 +9,8 @@ its posture, which becomes the chain's zero configuration.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from gaitstop.errors import AsymmetricLegsError, ChainStructureError, InertiaError, PostureError
@@ -16,6 +18,7 @@ from gaitstop.model.joint_selection import (
     VERTICAL,
     FeetChoice,
     JointSelection,
+    ReductionWarning,
     is_movable,
     kept_axis,
     tree_path,
@@ -346,16 +349,37 @@ def _check_postures(joints: list[TreeJoint]) -> None:
         A joint stands upright beyond one of its stops.
     """
     for joint in joints:
-        if not (
+        if not _empty_range(joint) and not (
             joint.lower - POSTURE_TOLERANCE <= joint.posture <= joint.upper + POSTURE_TOLERANCE
         ):
             raise PostureError(joint.name, joint.posture, joint.lower, joint.upper)
 
 
 def _chain_interval(joint: TreeJoint, sign: float) -> tuple[float, float]:
-    """The joint's position limits as an interval of the chain angle."""
+    """The joint's position limits as an interval of the chain angle.
+
+    A kept revolute joint whose URDF range is empty (``lower == upper``, most
+    often the ``lower="0" upper="0"`` a file writes as a placeholder, the URDF
+    spec's defaults) could not move at all, so no chain could stand on it: it
+    is read as no range, and said (a joint meant to stay put is a ``fixed``
+    joint or one of ``locked_joints``).
+    """
+    if _empty_range(joint):
+        warnings.warn(
+            f"joint {joint.name!r} has an empty range (lower = upper = {joint.lower:g} rad):"
+            " read as a placeholder, the joint is given no range; lock it (locked_joints)"
+            " or give its range in the URDF",
+            ReductionWarning,
+            stacklevel=4,
+        )
+        return -np.inf, np.inf
     ends = sorted((sign * (joint.lower - joint.posture), sign * (joint.upper - joint.posture)))
     return float(ends[0]), float(ends[1])
+
+
+def _empty_range(joint: TreeJoint) -> bool:
+    """A revolute joint whose URDF range is a single angle (see :func:`_chain_interval`)."""
+    return joint.joint_type == "revolute" and joint.lower == joint.upper
 
 
 def _chain_link_members(index, group, swing_groups, members_of, path_set, lateral_shift):

@@ -82,10 +82,28 @@ FOOT_PITCH = 2
 ROLL_ANGLE = 1e-3
 """rad a flat foot may turn from level before it has rolled onto its heel or toe (the soft
 contact's own tilt under a load shifted to one edge is below 1e-5 rad)."""
+FOOT_RADIUS = 0.005
+"""m: the point foot's sphere at most (the outside measurement's RABBIT foot)."""
+FOOT_RADIUS_PER_HEIGHT = 0.01
+"""The point foot's sphere at most this fraction of the centre of mass height at x*."""
 FOOT_THICKNESS = 0.01
 """m: the flat foot's box, heel to toe long, this thick (its top is not touched)."""
 FOOT_WIDTH = 0.1
 """m: the box's width (a planar chain: only its length matters)."""
+
+
+def point_foot_radius(biped: StandingModel) -> float:
+    """The sphere a point foot stands on: 5 mm, or 1% of the CoM height ℓ at x* if smaller, m.
+
+    The sphere's roll is the plant's one departure from a point foot: the moment
+    about m r ℓ q̈0 beside the inertial m ℓ² q̈0 (module notes), a fraction r/ℓ.
+    A sphere in proportion to the robot keeps that fraction at most 1% for
+    every robot: RABBIT (ℓ = 0.70 m), the acrobot and chain4 keep 5 mm; Bolt's
+    and Solo's ~0.28 m take ~2.8 mm, example-robot-data's double pendulum
+    (ℓ = 0.13 m) 1.3 mm, where 5 mm (4% of ℓ) rolled it out of its recovery.
+    """
+    height = float(biped.com(biped.equilibrium[: biped.n_links])[1])
+    return min(FOOT_RADIUS, FOOT_RADIUS_PER_HEIGHT * height)
 
 
 def chain_mjcf(
@@ -202,8 +220,8 @@ class MujocoPlant:
         Default: bandwidth 30 rad/s (eq. 117) and the biped's torque limits.
     friction_coefficient : float, optional
         μ of the foot on the ground; default the biped's cone's μ.
-    foot_radius : float
-        Radius of the foot sphere, m.
+    foot_radius : float, optional
+        Radius of a point foot's sphere, m; default :func:`point_foot_radius`.
     physics_step : float
         MuJoCo's time step, s; a divisor of
         :data:`~gaitstop.sim.plant.TIME_RESOLUTION`.
@@ -235,11 +253,13 @@ class MujocoPlant:
         actuators: ActuatorModel | None = None,
         *,
         friction_coefficient: float | None = None,
-        foot_radius: float = 0.005,
+        foot_radius: float | None = None,
         physics_step: float = TIME_RESOLUTION,
         slip_speed: float = SLIP_SPEED,
     ):
         mujoco = import_mujoco()
+        if foot_radius is None:
+            foot_radius = point_foot_radius(biped)
         mu = contact_settings(biped.friction_cone, friction_coefficient, foot_radius, physics_step)
         self.biped = biped
         self.actuators = actuators or default_actuators(biped)
