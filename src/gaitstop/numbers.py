@@ -26,8 +26,9 @@ def check_field_types(settings) -> None:
     """Refuse a settings dataclass field of the wrong kind, before its ranges are checked.
 
     A field annotated ``float`` takes a real number, ``int`` a whole number,
-    ``str`` text, and a field annotated with a class (or ``class | None``) an
-    instance of it; tuple fields are left to the class's own element checks.
+    ``str`` text, ``float | None`` a real number or None, and a field annotated
+    with a class (or ``class | None``) an instance of it; tuple fields are left
+    to the class's own element checks.
 
     Raises
     ------
@@ -37,6 +38,8 @@ def check_field_types(settings) -> None:
     """
     for name, hint, classes in _field_kinds(type(settings)):
         value = getattr(settings, name)
+        if float in classes and is_real(value):
+            continue
         if hint is float and not is_real(value):
             raise SettingError(name, value, "a real number")
         if hint is int and not is_whole(value):
@@ -44,7 +47,7 @@ def check_field_types(settings) -> None:
         if hint is str and not isinstance(value, str):
             raise SettingError(name, value, "text")
         if classes and not isinstance(value, classes):
-            names = " or ".join("None" if c is type(None) else c.__name__ for c in classes)
+            names = " or ".join(_kind_name(c) for c in classes)
             raise SettingError(name, value, f"a {names}")
 
 
@@ -58,6 +61,12 @@ def _field_kinds(cls: type) -> tuple:
         hint = hints[field.name]
         allowed = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
         allowed = tuple(typing.get_origin(c) or c for c in allowed)  # tuple[float, ...] → tuple
-        classes = tuple(c for c in allowed if isinstance(c, type) and c not in (float, int, str))
+        if len(allowed) == 1:
+            allowed = tuple(c for c in allowed if c not in (float, int, str))
+        classes = tuple(c for c in allowed if isinstance(c, type) and c not in (int, str))
         kinds.append((field.name, hint, () if tuple in classes else classes))
     return tuple(kinds)
+
+
+def _kind_name(kind: type) -> str:
+    return {type(None): "None", float: "real number"}.get(kind, kind.__name__)

@@ -238,6 +238,25 @@ def test_a_retry_widens_the_margin_of_the_boundary_crossed():
         OracleSettings(retry_factors=(np.inf,))
 
 
+def test_the_cone_margin_is_5_newtons_or_a_share_of_a_light_robots_weight(rabbit):
+    """RABBIT (313.6 N) keeps 5 N; the 0.6 kg double pendulum (5.9 N at μ 0.6) 1.6% of its
+    weight: x*'s GRF is 3.0 N from the cone's faces, so 5 N would leave it no plan at all."""
+    from gaitstop.model.example_robots import load_example_robot
+    from gaitstop.oracle import RecoverabilityOracle
+
+    with pytest.warns(UserWarning, match="empty range"):
+        pendulum = load_example_robot("double_pendulum")
+    weight = pendulum.total_mass * pendulum.gravity
+    assert OracleSettings().cone_margin(rabbit) == 5.0
+    assert OracleSettings().cone_margin(pendulum) == pytest.approx(0.016 * weight)
+    assert OracleSettings(margin=2.0).cone_margin(pendulum) == 2.0
+    assert RecoverabilityOracle(rabbit).settings.margin == 5.0
+    assert RecoverabilityOracle(pendulum).settings.margin == pytest.approx(0.016 * weight)
+    mu = pendulum.friction_cone.mu
+    to_the_faces = mu * weight / np.hypot(1.0, mu)
+    assert OracleSettings().cone_margin(pendulum) < to_the_faces < 5.0
+
+
 def test_a_found_plan_keeps_the_cone_at_every_control_period(rabbit, dropped_verdict):
     from gaitstop.oracle.collocation import oracle_for
 

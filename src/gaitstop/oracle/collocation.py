@@ -124,9 +124,13 @@ STATUS_NAMES = {
 LOOSENED = "loosened"
 """Outcome of a homotopy solve (a loosened margin): a stepping stone, never a plan."""
 BETWEEN_NODES = "plan left the cone between nodes"
+"""Outcome of a solved plan whose GRF, sampled at the control period, leaves the cone."""
 GROUND_STRIKE = "tracking fell (ground strike)"
 """Outcome of a plan whose tracking put a joint, or the tip, below the ground."""
-"""Outcome of a solved plan whose GRF, sampled at the control period, leaves the cone."""
+CONE_MARGIN = 5.0
+"""N: the cone margin a plan keeps at most (the outside measurement's on RABBIT)."""
+CONE_MARGIN_PER_WEIGHT = 0.016
+"""The cone margin at most this fraction of the robot's weight m g."""
 THOROUGH_SEARCH = (
     ("intervals", 150),
     ("grading", 3.0),
@@ -160,9 +164,14 @@ class OracleSettings:
         Ratio of the last interval's length to the first's: the intervals
         grow geometrically, fine where the actuators move the torque from τ0
         and the velocities are largest, coarse near x*.
-    margin : float
+    margin : float, optional
         N by which the planned GRF stays inside each face of the cone (at the
-        nodes and midpoints); the verification checks the true cone.
+        nodes and midpoints); the verification checks the true cone. Default
+        :data:`CONE_MARGIN` (5 N), or :data:`CONE_MARGIN_PER_WEIGHT` of the
+        robot's weight m g if smaller (:meth:`cone_margin`): RABBIT's 5 N is
+        1.6% of its 313.6 N; the same 5 N would leave no admissible GRF at x*
+        to a robot under 9.7 N at μ = 0.6 (example-robot-data's 0.6 kg double
+        pendulum: no plan for any push).
     retry_factors : tuple of float
         When a start's plan is solved but leaves the cone between its nodes or
         its tracking fails (the plan rode a boundary between the collocation
@@ -247,7 +256,7 @@ class OracleSettings:
     horizon_time: float = 3.0
     intervals: int = 60
     grading: float = 6.0
-    margin: float = 5.0
+    margin: float | None = None
     retry_factors: tuple = (3.0, 8.0)
     cone_margins: ConeMargins | None = None
     ground_clearance: float = 0.0
@@ -289,6 +298,8 @@ class OracleSettings:
             raise SettingError("intervals", self.intervals, "an integer of at least 2")
         for name in ("margin", "clearance_margin", "range_margin"):
             value = getattr(self, name)
+            if name == "margin" and value is None:
+                continue
             if not (np.isfinite(value) and value >= 0.0):
                 raise SettingError(name, value, "must be non-negative and finite")
         factors = np.asarray(self.retry_factors, dtype=float)
@@ -334,6 +345,16 @@ class OracleSettings:
         if not self.escalation:
             return None
         return replace(self, **dict(self.escalation), escalation=())
+
+    def cone_margin(self, biped: StandingModel) -> float:
+        """The cone margin planned for ``biped``, N: ``margin``, or its default rule."""
+        if self.margin is not None:
+            return float(self.margin)
+        return min(CONE_MARGIN, CONE_MARGIN_PER_WEIGHT * biped.total_mass * biped.gravity)
+
+    def for_robot(self, biped: StandingModel) -> OracleSettings:
+        """These settings with ``margin`` resolved for ``biped`` (:meth:`cone_margin`)."""
+        return replace(self, margin=self.cone_margin(biped))
 
     def retry_margins(self, levels: tuple[int, int]) -> tuple[float, float]:
         """The (cone margin N, clearance margin) of a solve whose margins have been widened
@@ -511,7 +532,7 @@ class RecoverabilityOracle:
 
     def __init__(self, biped: StandingModel, settings: OracleSettings | None = None):
         self.biped = biped
-        self.settings = settings or OracleSettings()
+        self.settings = (settings or OracleSettings()).for_robot(biped)
         self.actuators = ActuatorModel(self.settings.actuator_bandwidth, biped.torque_limits)
         limits = biped.torque_limits
         self.torque_scale = np.where(np.isfinite(limits), limits, biped.total_mass * biped.gravity)
