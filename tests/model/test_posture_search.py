@@ -1,4 +1,5 @@
-"""A posture moved off the ground: the offset chain is the same robot, and A1 stands clear."""
+"""A posture moved off the ground or the joints' stops: the offset chain is the same robot, A1
+stands clear, simple_humanoid's knee is off its stop."""
 
 import warnings
 
@@ -9,7 +10,12 @@ import pytest
 import gaitstop
 from gaitstop.model.ground_clearance import TIP, link_outline
 from gaitstop.model.joint_selection import ReductionWarning
-from gaitstop.model.posture_search import STANDING_CLEARANCE, offset_chain
+from gaitstop.model.posture_search import (
+    STANDING_CLEARANCE,
+    STANDING_RANGE_MARGIN,
+    offset_chain,
+    posture_problems,
+)
 from gaitstop.model.standing_model import StandingModel
 
 
@@ -60,6 +66,21 @@ def test_a1_on_its_hind_legs_is_moved_off_the_ground_and_says_so():
     lows, highs = a1.position_limits.T
     assert np.all(lows <= 0.0) and np.all(highs >= 0.0)  # x* within the joint limits
     assert "posture moved off the ground" in a1.reduction.summary()
+    assert not posture_problems(a1)
+
+
+def test_a_knee_straight_at_its_stop_is_bent_off_it_and_says_so():
+    """simple_humanoid's knee range is [−0.7, 0]: upright as given, x* holds it at the stop."""
+    with pytest.warns(ReductionWarning, match=r"LLEG_KNEE within 0.05 rad of a range's end"):
+        humanoid = gaitstop.load_example_robot("simple_humanoid")
+    assert humanoid.reduction.posture_adjusted == {"LLEG_KNEE": pytest.approx(-0.05)}
+    knee = humanoid.chain.joint_names.index("LLEG_KNEE")
+    low, high = humanoid.position_limits[knee]
+    assert (low, high) == pytest.approx((-0.7 + 0.05, 0.05))  # x*'s knee 0.05 rad inside
+    assert high == pytest.approx(STANDING_RANGE_MARGIN)
+    assert not posture_problems(humanoid)
+    outline = link_outline(humanoid.chain)
+    assert np.all(outline.heights(humanoid.equilibrium[: humanoid.n_links]) >= 0.0)
 
 
 def test_a_posture_clear_of_the_ground_is_left_as_it_is(models):

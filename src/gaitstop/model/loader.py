@@ -21,7 +21,7 @@ from gaitstop.model.flat_foot import stand_on_flat_foot
 from gaitstop.model.foot_geometry import given_footprint, sole_extent
 from gaitstop.model.joint_selection import ReductionWarning, choose_feet, select_joints
 from gaitstop.model.posture import parse_up_axis, resolve_posture
-from gaitstop.model.posture_search import clear_posture_offsets, offset_chain
+from gaitstop.model.posture_search import clear_posture_offsets, offset_chain, posture_problems
 from gaitstop.model.reduction import foot_links, reduce_to_planar_chain
 from gaitstop.model.standing_model import StandingModel
 from gaitstop.model.urdf_tree import KinematicTree, parse_urdf
@@ -329,21 +329,23 @@ def load_biped(
     if contact == "flat":
         chain = stand_on_flat_foot(chain)
     model = StandingModel(chain, defaults.gravity if gravity is None else gravity, cone)
-    return _off_the_ground(model)
+    return _standing_posture(model)
 
 
-def _off_the_ground(model: StandingModel) -> StandingModel:
-    """The model, its posture moved (and said) if standing in it puts a part below the ground."""
+def _standing_posture(model: StandingModel) -> StandingModel:
+    """The model, its posture moved (and said) if standing upright in it puts a part below the
+    ground or a joint at its range's end (:mod:`gaitstop.model.posture_search`)."""
+    problems = posture_problems(model)
     offsets = clear_posture_offsets(model)
     if offsets is None or not np.any(offsets):
-        return model  # clear, or no posture clears it: the initial-state check names the part
+        return model  # right, or no posture puts it right: the initial-state check names it
     chain = model.chain
     moved = {name: float(value) for name, value in zip(chain.joint_names, offsets) if value}
     report = dataclasses.replace(chain.reduction, posture_adjusted=moved)
     chain = dataclasses.replace(offset_chain(chain, offsets), reduction=report)
     warnings.warn(
-        f"{model.name}: standing upright in its posture puts part of it below the ground;"
-        " the posture is moved to clear it by "
+        f"{model.name}: standing upright in its posture {' and '.join(problems)};"
+        " the posture is moved by "
         + ", ".join(f"{name} {value:+.3f} rad" for name, value in moved.items())
         + " (model.reduction.posture_adjusted)",
         ReductionWarning,

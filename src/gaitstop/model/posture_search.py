@@ -1,13 +1,17 @@
-"""A standing posture clear of the ground: the nearest joint angles that lift every point.
+"""A standing posture clear of the ground and of the joints' stops: the nearest that is.
 
 A robot stood on one pair of its legs in its URDF's own posture can have a
 knee or a shin on the floor (example-robot-data's A1 and Go1 on their hind
-legs: the lower leg lies level, the knee 2-15 mm below the ground). The
-posture is then moved by the smallest joint offsets Δ (in ‖Δ‖) that put
-every point of the chain's outline a clearance above the ground at
-the upright equilibrium (the posture turned about the foot until the centre
-of mass is above it), within the joint limits; :func:`offset_chain` makes
-that posture the chain's zero.
+legs: the lower leg lies level, the knee 2-15 mm below the ground), or a
+joint at the end of its range (the straight knees of simple_humanoid and
+human, whose ranges end at 0: the first command of any recovery that
+straightens them further passed the range, a fall at t = 0). The posture is
+then moved by the smallest joint offsets Δ (in ‖Δ‖) that put every point of
+the chain's outline a clearance above the ground (or, when none was below
+it, keep them above it) and every joint :data:`STANDING_RANGE_MARGIN` inside
+its range at the upright equilibrium (the posture turned about the foot
+until the centre of mass is above it); :func:`offset_chain` makes that
+posture the chain's zero.
 """
 
 from __future__ import annotations
@@ -24,6 +28,12 @@ from gaitstop.model.standing_model import StandingModel
 STANDING_CLEARANCE = 0.06
 """Fraction of the upright tip height every point of the outline keeps at x*: the MPC's
 ground clearance (5 %) and its barrier's band (1 %), so that x* is not inside the barrier."""
+
+
+STANDING_RANGE_MARGIN = 0.05
+"""rad every joint keeps inside its range at x* (at most a quarter of the range's width):
+five times the band of the MPC's barrier on the joint ranges (``clearance_relaxation``), so
+that x* is well outside it."""
 
 
 def _frame_rotation(angle: float) -> np.ndarray:
@@ -68,12 +78,42 @@ def offset_chain(chain: PlanarChain, offsets: np.ndarray) -> PlanarChain:
     )
 
 
-def clear_posture_offsets(model: StandingModel, clearance: float = STANDING_CLEARANCE):
-    """The smallest joint offsets that lift an upright outline that is below the ground.
+def range_bounds(model: StandingModel, margin: float = STANDING_RANGE_MARGIN) -> np.ndarray:
+    """(n−1, 2) the joint offsets that keep each joint ``margin`` rad inside its range (at
+    most a quarter of the range's width in), rad; ±inf where a joint has no range."""
+    limits = model.position_limits
+    inside = np.minimum(margin, 0.25 * (limits[:, 1] - limits[:, 0]))
+    return np.column_stack([limits[:, 0] + inside, limits[:, 1] - inside])
 
-    Only a posture with some point below the ground is moved (a humanoid's
-    ankle a few centimetres above its sole stays as it is); it is moved until
-    every point is ``clearance`` above the ground.
+
+def posture_problems(model: StandingModel) -> list[str]:
+    """What standing upright in the posture does wrong: a part below the ground, joints
+    within :data:`STANDING_RANGE_MARGIN` of a range's end; empty when nothing."""
+    problems = []
+    if np.any(link_outline(model.chain).heights(model.equilibrium[: model.n_links]) < 0.0):
+        problems.append("puts part of it below the ground")
+    bounds = range_bounds(model)
+    ends = [
+        name
+        for name, (low, high) in zip(model.chain.joint_names, bounds)
+        if not low - 1e-9 <= 0.0 <= high + 1e-9
+    ]
+    if ends:
+        problems.append(
+            f"holds {', '.join(ends)} within {STANDING_RANGE_MARGIN} rad of a range's end"
+        )
+    return problems
+
+
+def clear_posture_offsets(model: StandingModel, clearance: float = STANDING_CLEARANCE):
+    """The smallest joint offsets that lift an upright outline below the ground and take
+    every joint off its range's ends (:func:`posture_problems`).
+
+    A posture with nothing wrong stays as it is (a humanoid's ankle a few
+    centimetres above its sole). One with a part below the ground is moved
+    until every point is ``clearance`` above it; one with a joint at an end,
+    until every joint is :data:`STANDING_RANGE_MARGIN` inside, no point going
+    below the ground.
 
     Parameters
     ----------
@@ -84,8 +124,8 @@ def clear_posture_offsets(model: StandingModel, clearance: float = STANDING_CLEA
     Returns
     -------
     numpy.ndarray or None
-        (n−1,) offsets in rad: zeros when nothing is below the ground, None
-        when no posture within the joint limits clears it.
+        (n−1,) offsets in rad: zeros when nothing is wrong, None when no
+        posture within the joint limits puts it right.
     """
     outline = link_outline(model.chain)
     n = model.n_links
@@ -97,15 +137,17 @@ def clear_posture_offsets(model: StandingModel, clearance: float = STANDING_CLEA
         q[0] = np.pi / 2 - np.arctan2(com[1], com[0])
         return q
 
+    below = bool(np.any(outline.heights(model.equilibrium[:n]) < 0.0))
+    floor = clearance if below else 0.0
+
     def margins(offsets: np.ndarray) -> np.ndarray:  # / the tip's upright height there
         heights = outline.heights(upright(offsets))
-        return heights / heights[tip] - clearance
+        return heights / heights[tip] - floor
 
     start = np.zeros(n - 1)
-    if np.all(outline.heights(model.equilibrium[:n]) >= 0.0):
-        return start  # nothing below the ground: the posture stands as given
-    limits = model.position_limits
-    bounds = [(max(lo, -np.pi / 2), min(hi, np.pi / 2)) for lo, hi in limits]
+    if not posture_problems(model):
+        return start  # the posture stands as given
+    bounds = [(max(lo, -np.pi / 2), min(hi, np.pi / 2)) for lo, hi in range_bounds(model)]
     found = minimize(
         lambda offsets: float(offsets @ offsets),
         start,

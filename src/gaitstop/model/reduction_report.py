@@ -32,7 +32,8 @@ class ReductionReport:
     posture_adjusted : dict of str to float
         Chain joints moved from the requested posture (rad, in the chain's
         angles) because standing upright in it put part of the robot below
-        the ground (:mod:`gaitstop.model.posture_search`).
+        the ground or a joint at its range's end
+        (:mod:`gaitstop.model.posture_search`).
     """
 
     stance_foot: str
@@ -73,7 +74,7 @@ class ReductionReport:
             )
         if self.posture_adjusted:
             lines.append(
-                "posture moved off the ground (chain angles, rad): "
+                "posture moved off the ground or the joints' stops (chain angles, rad): "
                 + ", ".join(f"{name} {value:+.4g}" for name, value in self.posture_adjusted.items())
             )
         return "\n".join(lines)
