@@ -4,7 +4,9 @@ For each robot of :data:`gaitstop.model.example_robots.EXAMPLE_ROBOTS`: the one 
 that loads it, the reduced chain (links, mass, kept and locked joints), and
 the outcome of the default controller (:func:`gaitstop.default_controller`:
 ``mpc-graded`` on a point foot, ``mpc`` on a flat one), of the single-level
-``mpc`` and of the thesis's switching controller (point feet only: the
+``mpc``, of ``mpc-oracle`` (the MPC started from the oracle's plan from the
+very state, at its level: not real time, the bound a recovery library refined
+on line could reach) and of the thesis's switching controller (point feet only: the
 humanoids with a sole frame stand on flat feet,
 :data:`~gaitstop.model.example_robots.FLAT_FEET`) from the standard push (x*
 with the top joint turning so that the centre of mass moves at 0.1 m/s per
@@ -44,8 +46,10 @@ RESULTS = results_directory(__file__)
 PUSH = 0.1
 """m/s of centre of mass speed per metre of its height."""
 DURATION = 10.0
-CONTROLLERS = (POINT_FOOT_DEFAULT, "mpc", "switching")
+CONTROLLERS = (POINT_FOOT_DEFAULT, "mpc", "mpc-oracle", "switching")
 """The controllers a point-footed robot runs from the standard push."""
+STARTED = "mpc-oracle"
+"""The MPC from the oracle's start plan: what a library of the robot's plans could give."""
 HUMANOID_GOAL = ("talos", "icub", "romeo", "g1", "simple_humanoid")
 """The humanoids of issue 23's goal (≥ 4 of 5 recover the push in both plants)."""
 PLANTS = ("pinned", "mujoco")
@@ -235,7 +239,7 @@ def write_report(
         + " |",
         "|---" * (9 + len(CONTROLLERS) * len(PLANTS)) + "|",
     ]
-    small_feet, recovered, failures, planned = [], [], [], []
+    small_feet, recovered, failures, planned, started = [], [], [], [], []
     humanoids_recovered, humanoids_failed = [], []
     for name in robots:
         info = describe(name)
@@ -270,6 +274,10 @@ def write_report(
             (recovered if ok else failures).append(name)
             if not ok and info["start"] == "feasible" and found:
                 planned.append(name)
+            if info["start"] == "feasible" and all(
+                by_case[(name, STARTED, p)]["success"] == "True" for p in PLANTS
+            ):
+                started.append(name)
     share = len(recovered) / max(len(small_feet), 1)
     goals = [f"- All load: {len(robots)}/{len(robots)} (met)."]
     if small_feet:
@@ -281,6 +289,14 @@ def write_report(
             f"- Of those not recovered from a feasible start, the oracle found a recovery"
             f" (tracked in the pinned plant) for {len(planned)}: {', '.join(planned) or 'none'}"
             " — there the controller, not the push, is what fails.",
+            f"- Started from the oracle's plan at reset (`{STARTED}`, not real time: what a"
+            f" library of the robot's plans refined on line could reach): {len(started)}/"
+            f"{len(small_feet)} in both plants"
+            + (
+                f" (not: {', '.join(n for n in small_feet if n not in started)})."
+                if len(started) < len(small_feet)
+                else "."
+            ),
         ]
     if set(HUMANOID_GOAL) <= set(robots):
         goals.append(
