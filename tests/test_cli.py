@@ -42,7 +42,7 @@ def test_a_library_build_says_which_cached_library_it_replaces(tmp_path, monkeyp
         fingerprint = library_module.library_path(biped).stem.rsplit("_", 1)[1]
         empty = np.zeros((0, 2 * biped.n_links))
         return library_module.RecoveryLibrary(
-            biped.name, fingerprint, empty, (), time_scale(biped), len(states)
+            biped.name, fingerprint, empty, (), time_scale(biped), np.array(states)
         )
 
     monkeypatch.setenv("GAITSTOP_CACHE", str(tmp_path))

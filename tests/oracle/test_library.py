@@ -3,6 +3,8 @@ start, kept under the model's fingerprint, and the MPC's start plan at every res
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -42,7 +44,7 @@ def _synthetic(rabbit, count: int = 25, seed: int = 5) -> RecoveryLibrary:
     rng = np.random.default_rng(seed)
     starts = rabbit.equilibrium + rng.normal(0.0, [0.2, 0.2, 0.2, 1.0, 1.0, 1.0], (count, 6))
     plans = tuple(_plan(start, float(k)) for k, start in enumerate(starts))
-    return RecoveryLibrary("rabbit", "test", starts, plans, time_scale(rabbit), count)
+    return RecoveryLibrary("rabbit", "test", starts, plans, time_scale(rabbit), np.zeros((0, 6)))
 
 
 def test_the_lookup_is_the_nearest_start_in_the_scaled_metric(rabbit):
@@ -60,7 +62,7 @@ def test_the_lookup_is_the_nearest_start_in_the_scaled_metric(rabbit):
         assert distance == pytest.approx(min(brute))
     plan, distance = library.nearest(library.states[7])
     assert plan is library.plans[7] and distance == 0.0
-    empty = RecoveryLibrary("rabbit", "test", np.zeros((0, 6)), (), T, 3)
+    empty = RecoveryLibrary("rabbit", "test", np.zeros((0, 6)), (), T, np.zeros((3, 6)))
     assert empty.nearest(x0) == (None, np.inf)
     with pytest.raises(StateError, match="finite"):
         library.nearest(np.full(6, np.nan))
@@ -205,9 +207,10 @@ def test_a_study_can_keep_its_libraries_apart_from_the_users(rabbit, tmp_path, m
     assert library_path(rabbit) == users
 
 
-def test_the_graded_library_levels_a_run_by_the_nearest_plan_of_either(rabbit, monkeypatch):
+def test_the_graded_library_levels_a_run_by_the_nearest_evidence(rabbit, monkeypatch):
     """The light library holds the states the robust search missed, planned in the light
-    cone; a run takes the level of the nearest plan over both libraries."""
+    cone; a run takes the level of the nearest evidence: a robust plan, a light plan, or a
+    state neither search planned (the light level from the straight line)."""
     from gaitstop.oracle import library as module
     from gaitstop.oracle.library import LibraryLevels, build_graded_library, light_plan_settings
 
@@ -225,16 +228,26 @@ def test_the_graded_library_levels_a_run_by_the_nearest_plan_of_either(rabbit, m
     states = [rabbit.equilibrium + np.r_[0, 0, 0, v, 0, 0] for v in (-1.0, -0.5, 0.5, 1.0, 3.0)]
     robust, light = build_graded_library(rabbit, states, progress=False)
     assert len(robust) == 2 and robust.tried == 5 and len(light) == 2 and light.tried == 3
+    np.testing.assert_array_equal(robust.unplanned, states[2:])
+    np.testing.assert_array_equal(light.unplanned, states[4:])
     assert light.fingerprint == model_fingerprint(rabbit, light_settings)
     assert asked.count(light_settings) == 3 and light_settings != mpc_plan_settings(rabbit)
     levels = LibraryLevels(robust, light)
-    for speed, level, marker in ((-0.8, "robust", 1.0), (0.8, "light", 2.0), (2.9, "light", 2.0)):
+    for speed, level, marker in (
+        (-0.8, "robust", 1.0),
+        (0.8, "light", 2.0),
+        (-0.25, "robust", 1.0),
+    ):
         chosen, plan = levels.level(rabbit.equilibrium + np.r_[0, 0, 0, speed, 0, 0])
         assert chosen == level and plan.torques[0, 0] == marker
-    empty = RecoveryLibrary("rabbit", "test", np.zeros((0, 6)), (), robust.time_scale, 0)
-    assert LibraryLevels(robust, empty).level(states[3])[0] == "robust"
+    # nearest 3.0 rad/s, which neither level planned: light, from the straight line
+    assert levels.level(rabbit.equilibrium + np.r_[0, 0, 0, 2.9, 0, 0]) == ("light", None)
+    nothing = np.zeros((0, 6))
+    empty = RecoveryLibrary("rabbit", "test", nothing, (), robust.time_scale, nothing)
+    assert LibraryLevels(robust, empty).level(states[3]) == ("light", None)
+    assert LibraryLevels(empty, empty).level(states[3]) == ("robust", None)
     with pytest.raises(SettingError, match="library"):
-        LibraryLevels(robust, RecoveryLibrary("acrobot", "t", np.zeros((0, 4)), (), 1.0, 0))
+        LibraryLevels(robust, RecoveryLibrary("acrobot", "t", nothing[:, :4], (), 1.0, nothing))
 
 
 def test_mpc_library_is_graded_when_both_levels_libraries_are_cached(rabbit, tmp_path, monkeypatch):
@@ -242,10 +255,12 @@ def test_mpc_library_is_graded_when_both_levels_libraries_are_cached(rabbit, tmp
     from gaitstop.oracle.library import light_plan_settings
 
     monkeypatch.setenv("GAITSTOP_LIBRARIES", str(tmp_path))
-    _synthetic(rabbit, count=3).save(library_path(rabbit))
+    light = _synthetic(rabbit, count=2, seed=8)  # planned where the robust search was not
+    robust = dataclasses.replace(_synthetic(rabbit, count=3), unplanned=light.states)
+    robust.save(library_path(rabbit))
     plain = gaitstop.make_controller(rabbit, "mpc-library")
     assert not isinstance(plain, GradedMPC) and len(plain.library) == 3
-    _synthetic(rabbit, count=2, seed=8).save(library_path(rabbit, light_plan_settings(rabbit)))
+    light.save(library_path(rabbit, light_plan_settings(rabbit)))
     graded = gaitstop.make_controller(rabbit, "mpc-library")
     assert isinstance(graded, GradedMPC)
     assert (len(graded.levels.robust), len(graded.levels.light)) == (3, 2)

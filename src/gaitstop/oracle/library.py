@@ -36,8 +36,8 @@ from gaitstop.model.time_scale import time_scale
 from gaitstop.oracle.ahead import map_ahead
 from gaitstop.oracle.collocation import OracleSettings, recoverability
 
-FORMAT = 1
-"""Version of the file layout (part of the fingerprint)."""
+FORMAT = 2
+"""Version of the file layout (part of the fingerprint; 2: the states without a plan kept)."""
 PLAN_FIELDS = ("times", "states", "torques", "commands", "grf")
 
 
@@ -120,8 +120,9 @@ class RecoveryLibrary:
     plans : tuple of Plan
     time_scale : float
         T of the distance, s.
-    tried : int
-        States the build asked the oracle about (K of them had a plan).
+    unplanned : numpy.ndarray
+        (K', 2n) the states the build asked the oracle about and it found no plan for:
+        evidence too, that no recovery inside this library's cone starts there.
     """
 
     robot: str
@@ -129,13 +130,18 @@ class RecoveryLibrary:
     states: np.ndarray
     plans: tuple
     time_scale: float
-    tried: int
+    unplanned: np.ndarray
 
     def __len__(self) -> int:
         return len(self.plans)
 
-    def distances(self, x0: np.ndarray) -> np.ndarray:
-        """(K,) scaled distances from ``x0`` to every plan's start."""
+    @property
+    def tried(self) -> int:
+        """States the build asked the oracle about (``len(self)`` of them had a plan)."""
+        return len(self.plans) + len(self.unplanned)
+
+    def distances(self, x0: np.ndarray, states: np.ndarray | None = None) -> np.ndarray:
+        """(K,) scaled distances from ``x0`` to every plan's start (or to ``states``)."""
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (self.states.shape[1],) or not np.all(np.isfinite(x0)):
             raise StateError(
@@ -143,7 +149,14 @@ class RecoveryLibrary:
             )
         n = x0.size // 2
         scale = np.concatenate([np.ones(n), np.full(n, self.time_scale)])
-        return np.linalg.norm((self.states - x0) * scale, axis=1)
+        reference = self.states if states is None else states
+        return np.linalg.norm((reference - x0) * scale, axis=1)
+
+    def nearest_unplanned(self, x0: np.ndarray) -> float:
+        """The scaled distance from ``x0`` to the nearest state without a plan (∞: none)."""
+        if not len(self.unplanned):
+            return np.inf
+        return float(np.min(self.distances(x0, self.unplanned)))
 
     def nearest(self, x0: np.ndarray) -> tuple[Plan | None, float]:
         """The plan whose start is nearest ``x0`` and its distance (None, ∞ when empty)."""
@@ -156,7 +169,7 @@ class RecoveryLibrary:
     def save(self, path: Path) -> Path:
         """Write the library to ``path`` (``.npz``) atomically; returns the path."""
         path = Path(path)
-        arrays = {"states": self.states}
+        arrays = {"states": self.states, "unplanned": self.unplanned}
         for index, plan in enumerate(self.plans):
             for name in PLAN_FIELDS:
                 arrays[f"plan{index}_{name}"] = getattr(plan, name)
@@ -165,7 +178,6 @@ class RecoveryLibrary:
             "robot": self.robot,
             "fingerprint": self.fingerprint,
             "time_scale": self.time_scale,
-            "tried": self.tried,
             "plans": len(self.plans),
             "format": FORMAT,
         }
@@ -194,6 +206,7 @@ class RecoveryLibrary:
                     for index in range(header["plans"])
                 )
                 states = np.array(data["states"])
+                unplanned = np.array(data["unplanned"])
         except (OSError, KeyError, ValueError) as error:
             raise SettingError("library", str(path), f"cannot be read ({error})") from error
         return cls(
@@ -202,7 +215,7 @@ class RecoveryLibrary:
             states,
             plans,
             float(header["time_scale"]),
-            int(header["tried"]),
+            unplanned,
         )
 
 
@@ -284,9 +297,15 @@ class LibraryLevels:
 
     The robust library's plans keep the robust cone; the light one's keep the light cone
     and start from the states the robust search found nothing for
-    (:func:`build_graded_library`). A run takes the level of the nearest plan's start
-    over both (ties to the robust one), and that plan: the nearest sampled evidence of
-    whether the robust cone admits a recovery from here.
+    (:func:`build_graded_library`). The evidence nearest the run's start decides
+    whether the robust cone admits a recovery from there: a robust plan's start
+    (the robust level, from that plan), or a state the robust search found
+    nothing for (the light level, from the light plan made there when there is
+    one, else from the straight line); ties go to the robust level. (Format 1
+    libraries kept no plan-less states, so a robust miss without a light plan
+    was no evidence: on RABBIT's sweep the nearest evidence was then nearly
+    always a robust plan, and the graded run recovered 54 of 62 against the
+    straight-line MPC's 55.)
 
     Parameters
     ----------
@@ -301,10 +320,13 @@ class LibraryLevels:
     def level(self, x0: np.ndarray) -> tuple[str, Plan | None]:
         """(level, start plan) for a run from ``x0``."""
         robust, robust_distance = self.robust.nearest(x0)
+        missed = self.robust.nearest_unplanned(x0)
+        if robust is not None and robust_distance <= missed:
+            return ROBUST, robust
         light, light_distance = self.light.nearest(x0)
-        if light is not None and light_distance < robust_distance:
+        if light is not None and light_distance <= missed:
             return LIGHT, light
-        return ROBUST, robust
+        return (LIGHT, None) if np.isfinite(missed) else (ROBUST, robust)
 
 
 def light_plan_settings(biped: StandingModel) -> OracleSettings:
@@ -331,13 +353,16 @@ def build_graded_library(
     """
     states = [np.asarray(x, dtype=float) for x in states]
     robust = build_library(biped, states, workers=workers, progress=progress)
-    missed = [x for x in states if not any(np.array_equal(x, kept) for kept in robust.states)]
     settings = light_plan_settings(biped)
-    if not missed:
+    if not len(robust.unplanned):
         empty = np.zeros((0, 2 * biped.n_links))
         fingerprint = model_fingerprint(biped, settings)
-        return robust, RecoveryLibrary(biped.name, fingerprint, empty, (), robust.time_scale, 0)
-    light = build_library(biped, missed, settings=settings, workers=workers, progress=progress)
+        return robust, RecoveryLibrary(
+            biped.name, fingerprint, empty, (), robust.time_scale, empty.copy()
+        )
+    light = build_library(
+        biped, list(robust.unplanned), settings=settings, workers=workers, progress=progress
+    )
     return robust, light
 
 
@@ -386,11 +411,13 @@ def build_library(
     jobs = [(x0, settings) for x0 in states]
     plans = map_ahead(_verdict, biped, jobs, workers=workers, progress=progress, unit="state")
     kept = [index for index, plan in enumerate(plans) if plan is not None]
+    missed = [index for index, plan in enumerate(plans) if plan is None]
+    width = 2 * biped.n_links
     return RecoveryLibrary(
         biped.name,
         model_fingerprint(biped, settings),
-        np.array([states[index] for index in kept]).reshape(len(kept), 2 * biped.n_links),
+        np.array([states[index] for index in kept]).reshape(len(kept), width),
         tuple(plans[index] for index in kept),
         time_scale(biped),
-        len(states),
+        np.array([states[index] for index in missed]).reshape(len(missed), width),
     )
