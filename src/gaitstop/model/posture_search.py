@@ -86,11 +86,17 @@ def range_bounds(model: StandingModel, margin: float = STANDING_RANGE_MARGIN) ->
     return np.column_stack([limits[:, 0] + inside, limits[:, 1] - inside])
 
 
+def _below_ground(model: StandingModel) -> bool:
+    """Whether a point of the chain's outline is below the ground at x*."""
+    heights = link_outline(model.chain).heights(model.equilibrium[: model.n_links])
+    return bool(np.any(heights < 0.0))
+
+
 def posture_problems(model: StandingModel) -> list[str]:
     """What standing upright in the posture does wrong: a part below the ground, joints
     within :data:`STANDING_RANGE_MARGIN` of a range's end; empty when nothing."""
     problems = []
-    if np.any(link_outline(model.chain).heights(model.equilibrium[: model.n_links]) < 0.0):
+    if _below_ground(model):
         problems.append("puts part of it below the ground")
     bounds = range_bounds(model)
     ends = [
@@ -137,8 +143,7 @@ def clear_posture_offsets(model: StandingModel, clearance: float = STANDING_CLEA
         q[0] = np.pi / 2 - np.arctan2(com[1], com[0])
         return q
 
-    below = bool(np.any(outline.heights(model.equilibrium[:n]) < 0.0))
-    floor = clearance if below else 0.0
+    floor = clearance if _below_ground(model) else 0.0
 
     def margins(offsets: np.ndarray) -> np.ndarray:  # / the tip's upright height there
         heights = outline.heights(upright(offsets))
