@@ -250,6 +250,8 @@ def test_the_cone_margin_is_5_newtons_or_a_share_of_a_light_robots_weight(rabbit
     assert OracleSettings().cone_margin(rabbit) == 5.0
     assert OracleSettings().cone_margin(pendulum) == pytest.approx(0.016 * weight)
     assert OracleSettings(margin=2.0).cone_margin(pendulum) == 2.0
+    with pytest.raises(SettingError, match="margin = '5': a real number or None"):
+        OracleSettings(margin="5")
     assert RecoverabilityOracle(rabbit).settings.margin == 5.0
     assert RecoverabilityOracle(pendulum).settings.margin == pytest.approx(0.016 * weight)
     mu = pendulum.friction_cone.mu
