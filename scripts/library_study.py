@@ -12,7 +12,7 @@ in the library. Rates are over the states the committed sweep's oracle
 verified recoverable (its ``oracle-verdict`` rows), and over every state.
 Writes ``library_rabbit.md`` and ``library_rabbit.csv`` (resumable).
 
-Usage: python scripts/library_study.py [--library-states 20] [--states 30] [--workers 2]
+Usage: python scripts/library_study.py [--library-states 40] [--states 30] [--workers 2]
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ def causes(rows: list[dict]) -> list[str]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--library-states", type=int, default=20, help="per level, seed 1")
+    parser.add_argument("--library-states", type=int, default=40, help="per level, seed 1")
     parser.add_argument("--states", type=int, default=30, help="sweep states per level, seed 0")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--levels", default=",".join(f"{v:g}" for v in LEVELS), help="rad/s")

@@ -711,7 +711,7 @@ def build_parser() -> argparse.ArgumentParser:
     library.add_argument("action", choices=("build", "info"))
     _add_robot_arguments(library)
     library.add_argument("--levels", default="0.25,0.5,1,1.5,2", help="velocity levels, rad/s")
-    library.add_argument("--states", type=int, default=20, help="post-impact states per level")
+    library.add_argument("--states", type=int, default=40, help="post-impact states per level")
     library.add_argument(
         "--pushes",
         default=",".join(f"{speed:g}" for speed in LIBRARY_PUSHES),

@@ -305,8 +305,8 @@ class LibraryLevels:
     libraries kept no plan-less states, so a robust miss without a light plan
     was no evidence: on RABBIT's sweep the nearest evidence was then nearly
     always a robust plan, and the graded run recovered 54 of 62 against the
-    straight-line MPC's 55; graded by the nearest evidence, 56:
-    ``scripts/results/library_rabbit.md``.)
+    straight-line MPC's 55; graded by the nearest evidence, 56 from those 108
+    states and 58 from 208: ``scripts/results/library_rabbit.md``.)
 
     Parameters
     ----------

@@ -163,7 +163,7 @@ EXPERIMENTS = (
     Experiment(
         "The recovery library: the MPC from its nearest plan on unseen states",
         "library_study.py",
-        ("--library-states", "20", "--states", "30", "--workers", "2"),
+        ("--library-states", "40", "--states", "30", "--workers", "2"),
         "library_rabbit.md",
         ("--library-states", "1", "--states", "1", "--workers", "1", "--levels", "0.25"),
         needs=("sweep_rabbit",),
