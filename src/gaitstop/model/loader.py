@@ -336,6 +336,8 @@ def _standing_posture(model: StandingModel) -> StandingModel:
     """The model, its posture moved (and said) if standing upright in it puts a part below the
     ground or a joint at its range's end (:mod:`gaitstop.model.posture_search`)."""
     problems = posture_problems(model)
+    if not problems:
+        return model
     offsets = clear_posture_offsets(model)
     if offsets is None or not np.any(offsets):
         return model  # right, or no posture puts it right: the initial-state check names it

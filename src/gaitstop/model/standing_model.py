@@ -159,6 +159,11 @@ class StandingModel:
         return self.chain.velocity_limits
 
     @property
+    def com_height(self) -> float:
+        """ℓ, the centre of mass height above the foot at the upright equilibrium x*, m."""
+        return float(self.com(self.equilibrium[: self.n_links])[1])
+
+    @property
     def torque_scale(self) -> np.ndarray:
         """Per actuated joint, the smaller of its torque limit and the weight torque m g ℓ.
 
@@ -169,8 +174,7 @@ class StandingModel:
         the robot can use (example-robot-data's Bolt and Solo give 1000 N m
         for a 1-2 kg robot).
         """
-        height = float(self.com(self.equilibrium[: self.n_links])[1])
-        return np.minimum(self.torque_limits, self.total_mass * self.gravity * height)
+        return np.minimum(self.torque_limits, self.total_mass * self.gravity * self.com_height)
 
     @property
     def default_initial_torque(self) -> np.ndarray:
@@ -181,9 +185,7 @@ class StandingModel:
         whose links' centres of mass are off their axes (Solo12, Bolt) starts
         held, and one whose u* is rounding noise starts from exactly zero.
         """
-        scale = (
-            self.total_mass * self.gravity * float(self.com(self.equilibrium[: self.n_links])[1])
-        )
+        scale = self.total_mass * self.gravity * self.com_height
         if np.max(np.abs(self.equilibrium_input), initial=0.0) > 1e-9 * scale:
             return self.equilibrium_input.copy()
         return np.zeros(self.n_inputs)

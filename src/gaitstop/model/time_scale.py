@@ -21,8 +21,7 @@ REFERENCE_TIME_SCALE = float.fromhex("0x1.11b32fa83e028p-2")
 
 def time_scale(biped: StandingModel) -> float:
     """T = √(ℓ/g), s, with ℓ the centre of mass height at the upright equilibrium."""
-    height = float(biped.com(biped.equilibrium[: biped.n_links])[1])
-    return math.sqrt(height / biped.gravity)
+    return math.sqrt(biped.com_height / biped.gravity)
 
 
 def speed_ratio(biped: StandingModel) -> float:

@@ -327,7 +327,7 @@ class LibraryLevels:
         light, light_distance = self.light.nearest(x0)
         if light is not None and light_distance <= missed:
             return LIGHT, light
-        return (LIGHT, None) if np.isfinite(missed) else (ROBUST, robust)
+        return (LIGHT, None) if np.isfinite(missed) else (ROBUST, None)  # no evidence at all
 
 
 def light_plan_settings(biped: StandingModel) -> OracleSettings:

@@ -102,8 +102,7 @@ def point_foot_radius(biped: StandingModel) -> float:
     and Solo's ~0.28 m take ~2.8 mm, example-robot-data's double pendulum
     (ℓ = 0.13 m) 1.3 mm, where 5 mm (4% of ℓ) rolled it out of its recovery.
     """
-    height = float(biped.com(biped.equilibrium[: biped.n_links])[1])
-    return min(FOOT_RADIUS, FOOT_RADIUS_PER_HEIGHT * height)
+    return min(FOOT_RADIUS, FOOT_RADIUS_PER_HEIGHT * biped.com_height)
 
 
 def chain_mjcf(
