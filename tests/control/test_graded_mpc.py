@@ -289,3 +289,41 @@ def test_the_robust_planner_checks_each_plan_for_falls_as_it_makes_it(rabbit, le
     for k in range(1, 4):  # its replan took more than three periods: no plan yet
         graded.command(k * 1e-3, x0)
         assert robust.plan is None
+
+
+def _diverging():
+    """What an MPC's iterations return when they diverge: the reference, cost ∞."""
+    return lambda z, reference, parameters, iterations=None: (*reference, np.inf)
+
+
+def test_a_robust_plan_that_diverged_hands_command_to_a_finite_light_plan(
+    rabbit, levels, monkeypatch
+):
+    robust, light = levels
+    graded = SelfGradedMPC(robust, light)
+    x0 = post_impact_state(rabbit, 0.5, 0)
+    graded.reset(x0, np.zeros(2))
+    graded.command(0.0, x0)
+    assert np.isfinite(robust.plan.cost) and np.isfinite(light.plan.cost)
+    assert robust.plan.cost == robust.log.ddp_activations[-1].cost
+    assert graded.level == ROBUST
+
+    monkeypatch.setattr(robust, "_improve", _diverging())
+    graded.reset(x0, np.zeros(2))
+    graded.command(0.0, x0)
+    assert robust.plan.cost == np.inf and np.isfinite(light.plan.cost)
+    assert graded.level == LIGHT and graded.active is light and graded.switch_time == 0.0
+    (switch,) = [s for s in graded.log.switches if s.reason.startswith("level")]
+    assert "diverged" in switch.reason
+    diverged, light_plans = robust.plan, {id(light.plan)}
+    for k in range(1, 6):  # the light level plans and commands; the robust one is idle
+        graded.command(k * 1e-3, x0)
+        light_plans.add(id(light.plan))
+    assert robust.plan is diverged and len(light_plans) > 1
+    assert graded.log is light.log is robust.log
+
+    monkeypatch.setattr(light, "_improve", _diverging())  # no finite plan at either level
+    graded.reset(x0, np.zeros(2))
+    for k in range(5):
+        graded.command(k * 1e-3, x0)
+    assert graded.level == ROBUST and graded.switch_time is None

@@ -181,7 +181,12 @@ class SelfGradedMPC(_TwoLevels):
     the startup computes two replans. The robust level is kept for good, and
     the shadow stops, once a whole planning horizon (0.72 s on RABBIT) has
     passed since a robust plan last showed a fall: the run has lived through
-    the span a plan can see with none in sight.
+    the span a plan can see with none in sight. Until then, a robust plan that
+    is not finite (its iterations diverged, so the robust MPC would run on its
+    straight line and the LQR gain) hands command over at once when the light
+    plan is finite: the robust level has no plan at all. On ANYmal B, whose
+    body carries most of its mass, the robust planner diverges from the
+    straight line within its first replans while the light one does not.
 
     Measured on RABBIT's committed sweep (``scripts/results/sweep_rabbit.md``):
     75 of the 84 oracle-recoverable states against the robust MPC's 73, every
@@ -262,7 +267,9 @@ class SelfGradedMPC(_TwoLevels):
         self.light.follow(self.robust)
         plans = (self.robust.plan, self.light.plan)
         fresh = any(plan is not judged for plan, judged in zip(plans, self._judged))
-        if fresh and started:
+        if self.robust.plan is not last and self._diverged():
+            self._hand_over(t, "the robust plan diverged (not finite), the light one did not")
+        elif fresh and started:
             self._judged = plans
             self._judge(t)
         if self.level == ROBUST and t - self._last_fall >= self.horizon:
@@ -294,10 +301,26 @@ class SelfGradedMPC(_TwoLevels):
         if not self.evidence.observe(t, (at, interval)) or self.light.plan is None:
             return
         since = t - self.evidence.streak_start
-        reason = (
-            f"level robust -> light: the robust plans have shown a fall for {since:.3f} s,"
-            f" not receding: a {cause} in {at - t:.3f} s ({what})"
+        self._hand_over(
+            t,
+            f"the robust plans have shown a fall for {since:.3f} s,"
+            f" not receding: a {cause} in {at - t:.3f} s ({what})",
         )
+
+    def _diverged(self) -> bool:
+        """Whether the robust plan is not finite (its iterations diverged: the MPC would run
+        on its straight line) while the light level has a finite plan."""
+        robust, light = self.robust.plan, self.light.plan
+        return (
+            robust is not None
+            and not np.isfinite(robust.cost)
+            and light is not None
+            and bool(np.isfinite(light.cost))
+        )
+
+    def _hand_over(self, t: float, why: str) -> None:
+        """The light level takes command at t for the rest of the run."""
+        reason = f"level robust -> light: {why}"
         self.robust.log.switches.append(Switch(t, self.robust.mode, self.light.mode, reason))
         self.light.log = self.robust.log  # one record of the run
         self.active, self.level, self.switch_time = self.light, LIGHT, t

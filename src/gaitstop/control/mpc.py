@@ -212,6 +212,7 @@ class _Plan:
     xs: np.ndarray
     us: np.ndarray
     gains: np.ndarray
+    cost: float  # the plan's cost, ∞ when the iterations diverged (the plan is the reference)
     multipliers: np.ndarray | None = None
     appraisal: object = None  # what MPCController.appraise made of it, when it was planned
 
@@ -484,7 +485,7 @@ class MPCController:
         xs, us, gains, cost, self.schedule = best
         if multipliers is not None and np.isfinite(cost):
             multipliers = self.multipliers.updated(multipliers, xs, us)
-        plan = _Plan(t + self.offsets, xs, us, gains, multipliers)
+        plan = _Plan(t + self.offsets, xs, us, gains, cost, multipliers)
         if self.appraise is not None:
             plan.appraisal = self.appraise(self._configurations(plan), plan.times)
         activation = DDPActivation(
