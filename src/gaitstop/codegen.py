@@ -413,9 +413,11 @@ class BufferedFunction:
 def write_atomically(path: Path, write: Callable[[BinaryIO], None]) -> Path:
     """Write ``path`` through ``write(stream)`` into a private file, then rename it into place.
 
-    A reader sees the old file or the new one, never a partial one; returns the path.
+    A reader sees the old file or the new one, never a partial one; the folder is made if
+    it does not exist yet (a new ``$GAITSTOP_LIBRARIES``, an empty cache). Returns the path.
     """
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
     with open(partial, "wb") as stream:
         write(stream)

@@ -207,6 +207,14 @@ def test_a_study_can_keep_its_libraries_apart_from_the_users(rabbit, tmp_path, m
     assert library_path(rabbit) == users
 
 
+def test_a_library_is_saved_into_a_folder_that_does_not_exist_yet(rabbit, tmp_path, monkeypatch):
+    monkeypatch.setenv("GAITSTOP_LIBRARIES", str(tmp_path / "new" / "libraries"))
+    library = _synthetic(rabbit, count=3)
+    path = library.save(library_path(rabbit))
+    assert path.parent == tmp_path / "new" / "libraries"
+    assert len(RecoveryLibrary.load(path)) == len(library)
+
+
 def test_the_graded_library_levels_a_run_by_the_nearest_evidence(rabbit, monkeypatch):
     """The light library holds the states the robust search missed, planned in the light
     cone; a run takes the level of the nearest evidence: a robust plan, a light plan, or a
