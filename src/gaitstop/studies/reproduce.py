@@ -118,7 +118,7 @@ EXPERIMENTS = (
     Experiment(
         "Thesis §4.4, Figs. 4.3-4.5: constrained DDP",
         "bench_ddp.py",
-        ("--repeats", "1", "--starts", "3"),
+        ("--repeats", "1", "--starts", "20"),
         "bench_ddp.md",
         ("--repeats", "1", "--starts", "1", "--problems", "pendulum", "--peers", "ipopt"),
     ),
