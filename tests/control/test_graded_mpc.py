@@ -291,9 +291,9 @@ def test_the_robust_planner_checks_each_plan_for_falls_as_it_makes_it(rabbit, le
         assert robust.plan is None
 
 
-def _diverging():
+def _diverging(z, reference, parameters, iterations=None):
     """What an MPC's iterations return when they diverge: the reference, cost ∞."""
-    return lambda z, reference, parameters, iterations=None: (*reference, np.inf)
+    return (*reference, np.inf)
 
 
 def test_a_robust_plan_that_diverged_hands_command_to_a_finite_light_plan(
@@ -308,7 +308,7 @@ def test_a_robust_plan_that_diverged_hands_command_to_a_finite_light_plan(
     assert robust.plan.cost == robust.log.ddp_activations[-1].cost
     assert graded.level == ROBUST
 
-    monkeypatch.setattr(robust, "_improve", _diverging())
+    monkeypatch.setattr(robust, "_improve", _diverging)
     graded.reset(x0, np.zeros(2))
     graded.command(0.0, x0)
     assert robust.plan.cost == np.inf and np.isfinite(light.plan.cost)
@@ -322,7 +322,7 @@ def test_a_robust_plan_that_diverged_hands_command_to_a_finite_light_plan(
     assert robust.plan is diverged and len(light_plans) > 1
     assert graded.log is light.log is robust.log
 
-    monkeypatch.setattr(light, "_improve", _diverging())  # no finite plan at either level
+    monkeypatch.setattr(light, "_improve", _diverging)  # no finite plan at either level
     graded.reset(x0, np.zeros(2))
     for k in range(5):
         graded.command(k * 1e-3, x0)
